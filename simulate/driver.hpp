@@ -28,6 +28,10 @@ struct RunOptions {
   int steady_agree = 3;      // K agreeing block pairs
   double steady_tol = 0.02;  // relative tolerance besides 2 standard errors
   long max_spinup_blocks = 50;  // then warn and sample anyway (steady_reached = 0)
+  // fixed schedule in physical time (for comparisons whose cost must not depend on when the
+  // criterion fires, e.g. `make tradeoff`): 0 keeps the automatic choice
+  long spinup_blocks = 0;    // exactly this many blocks of spin-up (criterion still recorded)
+  double window = 0;         // sampling window / (d / (Omega Ri)) instead of the --strain rule
   // checkpoint and resume (checkpoint.hpp)
   std::string checkpoint;    // restart file (empty: none)
   bool resume = false;       // continue from `checkpoint` (start afresh if it does not exist)

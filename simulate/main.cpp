@@ -34,6 +34,8 @@ int main(int argc, char** argv) {
     run->add_option("--steady-agree", ro.steady_agree, "consecutive agreeing block pairs for steady state")->capture_default_str();
     run->add_option("--steady-tol", ro.steady_tol, "relative tolerance of block agreement (besides 2 standard errors)")->capture_default_str();
     run->add_option("--max-spinup-blocks", ro.max_spinup_blocks, "blocks after which sampling starts anyway (warning, steady_reached = 0)")->capture_default_str();
+    run->add_option("--spinup-blocks", ro.spinup_blocks, "fixed spin-up of exactly this many blocks (0: until steady; the criterion is still recorded)")->capture_default_str();
+    run->add_option("--window", ro.window, "fixed sampling window / (d/(Omega Ri)) instead of --strain (0: from --strain)")->capture_default_str();
     run->add_option("--checkpoint", ro.checkpoint, "restart file, written periodically and atomically");
     run->add_flag("--resume", ro.resume, "continue from --checkpoint (starts afresh if it does not exist yet)");
     run->add_option("--checkpoint-every", ro.checkpoint_every, "time steps between checkpoints (0: every --checkpoint-wall seconds)")->capture_default_str();

@@ -61,7 +61,8 @@ std::string fingerprint(const RunOptions& o) {
   f << "steps=" << o.steps << " sample_every=" << o.sample_every << " snapshots=" << o.snapshots
     << " strain=" << o.strain << " monitor_every=" << o.monitor_every << " speed=" << o.speed
     << " steady_block=" << o.steady_block << " steady_agree=" << o.steady_agree << " steady_tol=" << o.steady_tol
-    << " max_spinup_blocks=" << o.max_spinup_blocks;
+    << " max_spinup_blocks=" << o.max_spinup_blocks << " spinup_blocks=" << o.spinup_blocks
+    << " window=" << o.window;
   return f.str();
 }
 
@@ -82,6 +83,13 @@ long run_loop(const Scene& s, const std::string& scene_toml, const RunOptions& o
   if (!(o.steady_block > 0) || o.steady_agree < 1 || !(o.steady_tol >= 0) || o.max_spinup_blocks < o.steady_agree + 1)
     throw Error("invalid steady-state options (--steady-block > 0, --steady-agree >= 1, --steady-tol >= 0, "
                 "--max-spinup-blocks > --steady-agree)");
+  if (o.spinup_blocks < 0) throw Error("--spinup-blocks must be >= 0 (0: until steady)");
+  if (o.spinup_blocks > 0 && o.spinup_blocks < o.steady_agree + 1)
+    warn("simulate", "--spinup-blocks " + std::to_string(o.spinup_blocks) + " is shorter than the steady-state test (" +
+                         std::to_string(o.steady_agree + 1) + " blocks): steady_reached will be 0");
+  if (o.window < 0 || !std::isfinite(o.window)) throw Error("--window must be >= 0 (0: from --strain)");
+  if (fixed && (o.spinup_blocks > 0 || o.window > 0))
+    throw Error("--spinup-blocks and --window belong to the automatic schedule; they cannot be combined with --steps");
   if (o.resume && o.checkpoint.empty()) throw Error("--resume needs --checkpoint FILE");
   if (!(o.checkpoint_wall > 0) || o.checkpoint_every < 0) throw Error("--checkpoint-every and --checkpoint-wall must be > 0");
   const bool ckpt = !o.checkpoint.empty();
@@ -203,7 +211,8 @@ long run_loop(const Scene& s, const std::string& scene_toml, const RunOptions& o
     if (!det.steady())
       warn("simulate", "no steady state after " + std::to_string(nb) + " blocks (" + fmt("%.4g", e->time() - ls.t_start) +
                            " s): sampling anyway (steady_reached = 0); " + det.describe());
-    SamplePlan plan = plan_sampling(ls.gamma, o.strain, o.snapshots, e->dt());
+    SamplePlan plan = o.window > 0 ? plan_window(o.window * d / (omega * Ri), ls.gamma, o.snapshots, e->dt())
+                                   : plan_sampling(ls.gamma, o.strain, o.snapshots, e->dt());
     if (o.sample_every > 0) {
       plan.sample_every = o.sample_every;
       plan.window = (o.snapshots - 1) * o.sample_every * e->dt();
@@ -240,7 +249,10 @@ long run_loop(const Scene& s, const std::string& scene_toml, const RunOptions& o
         const long b = det.block_of(row.time);
         shear.add(b, e->particles());
         det.add(row.time, {row.vane_torque, row.kinetic_energy, row.bed_height});
-        if (det.steady() || det.blocks() >= o.max_spinup_blocks) start_sampling(next);
+        // automatic: until steady (or the cap); fixed: exactly spinup_blocks whatever the test says
+        const bool done = o.spinup_blocks > 0 ? det.blocks() >= o.spinup_blocks
+                                              : det.steady() || det.blocks() >= o.max_spinup_blocks;
+        if (done) start_sampling(next);
       }
       mon.push_back(std::move(row));
     }
@@ -293,7 +305,10 @@ long run_loop(const Scene& s, const std::string& scene_toml, const RunOptions& o
   if (!fixed) {
     f.set_attr("/", "steady_reached", static_cast<int64_t>(ls.steady_reached));
     f.set_attr("/", "steady_time", ls.steady_time);
-    f.set_attr("/", "spinup_time", ls.steady_time - ls.t_start);
+    // a fixed spin-up ends at its block count, not when the criterion first fired
+    f.set_attr("/", "spinup_time", o.spinup_blocks > 0 && ls.every > 0 ? double(ls.s_first - ls.every) * e->dt()
+                                                                       : ls.steady_time - ls.t_start);
+    f.set_attr("/", "spinup_blocks_fixed", static_cast<int64_t>(o.spinup_blocks));
     f.set_attr("/", "steady_criterion", det.describe());
     f.set_attr("/", "steady_block", sp.block);
     f.set_attr("/", "steady_deviation", det.deviation());

@@ -210,6 +210,17 @@ SamplePlan plan_sampling(double gamma_dot, double strain, long snapshots, double
   return p;
 }
 
+SamplePlan plan_window(double window, double gamma_dot, long snapshots, double dt) {
+  if (!(window > 0) || !std::isfinite(window)) throw Error("--window must be > 0");
+  if (snapshots < 2) throw Error("--snapshots must be >= 2 for the automatic schedule (the window spans first to last)");
+  SamplePlan p;
+  p.snapshots = snapshots;
+  p.sample_every = std::max(1L, static_cast<long>(std::ceil(window / ((snapshots - 1) * dt))));
+  p.window = (snapshots - 1) * p.sample_every * dt;
+  p.strain = gamma_dot * p.window;
+  return p;
+}
+
 double omega_of_speed(double V, double gravity, double Hm, double d) {
   return V * std::sqrt(gravity * Hm) / d;
 }

@@ -104,6 +104,8 @@ struct SamplePlan {
 };
 /// Equally spaced snapshots whose span times gamma_dot reaches `strain`.
 SamplePlan plan_sampling(double gamma_dot, double strain, long snapshots, double dt);
+/// Equally spaced snapshots spanning at least `window` seconds (strain = gamma_dot * window).
+SamplePlan plan_window(double window, double gamma_dot, long snapshots, double dt);
 
 /// Vane angular speed of Eq. 2: Omega = V sqrt(g Hm) / d (Hm, d in m).
 double omega_of_speed(double V, double gravity, double Hm, double d);

@@ -226,3 +226,57 @@ TEST_CASE("simulate run writes a matching sidecar; automatic schedule needs a va
   CHECK(line.find("--steps is required") != std::string::npos);
   for (const auto& p : {scene, table, out, xp, err}) std::remove(p.c_str());
 }
+
+TEST_CASE("fixed schedule in physical time: --spinup-blocks and --window set spin-up and window whatever the criterion says",
+          "[blackbox][schedule]") {
+  // the tiny vane cell of test_vane.cpp; V = 0.1: Omega = 22.1 rad/s, a block of 10 d/(Omega Ri) = 0.113 s
+  const std::string scene = tmp("tiny.toml"), pack = tmp("tiny_pack.h5"), out = tmp("tiny_run.h5"), err = tmp("tiny_err.txt");
+  std::ofstream(scene) << "[geometry]\nkind = \"vane\"\nRi = 4.0\nRo = 12.0\nheight = 6.0\nHm = 5.0\nblades = 6\n"
+                          "blade_thickness = 1.0\nshaft_radius = 2.0\nwedge_blades = 2\n[run]\nthreads = 1\n[analysis]\nzmin = 1\n";
+  const std::string sim = std::string(VANECELL_BIN_DIR) + "/simulate";
+  REQUIRE(std::system((sim + " pack --scene " + scene + " --out " + pack + " --quiet").c_str()) == 0);
+  const std::string run = sim + " run --scene " + scene + " --init " + pack + " --speed 0.1 --snapshots 5 --out " + out;
+  REQUIRE(std::system((run + " --spinup-blocks 2 --window 4 --monitor-every 50 --quiet 2>" + err).c_str()) == 0);
+  auto f = vc::h5::File::open(out);
+  const double d = 1e-3, Ri = 4e-3, omega = omega_of_speed(0.1, 9.81, 5e-3, d);
+  const double dt = f.attr_double("/", "dt"), block = 10 * d / (omega * Ri);
+  CHECK(f.attr_double("/", "steady_block") == Approx(block));
+  // spin-up: exactly two blocks, to within the one monitor interval that detects the block end
+  CHECK(f.attr_double("/", "spinup_time") >= 2 * block - 1e-12);
+  CHECK(f.attr_double("/", "spinup_time") <= 2 * block + 50 * dt + 1e-12);
+  CHECK(f.attr_int("/", "steady_reached") == 0);   // two blocks are too few for the test of K = 3 pairs
+  // window: 4 tip times d/(Omega Ri), rounded up to whole steps per snapshot interval
+  const double W = 4 * d / (omega * Ri);
+  CHECK(f.attr_double("/", "sample_window") >= W - 1e-12);
+  CHECK(f.attr_double("/", "sample_window") <= W + 4 * dt + 1e-12);
+  CHECK(f.shape(vc::layout::samples::position)[0] == 5);
+  // the fixed spin-up is shorter than the steady test: said once on stderr
+  std::ifstream e(err);
+  std::stringstream ss;
+  ss << e.rdbuf();
+  CHECK(ss.str().find("shorter than the steady-state test") != std::string::npos);
+  // refused: negative values, and the combination with --steps (a fixed step count has no spin-up)
+  for (const std::string bad : {"--spinup-blocks -1", "--window -2", "--steps 100 --window 3", "--steps 100 --spinup-blocks 4"}) {
+    const int st = std::system((run + " " + bad + " --quiet 2>" + err).c_str());
+    INFO(bad);
+    CHECK(WEXITSTATUS(st) == 1);
+    std::ifstream e2(err);
+    std::string line, rest;
+    std::getline(e2, line);
+    CHECK(line.find("error") != std::string::npos);
+    CHECK(!std::getline(e2, rest));
+  }
+  for (const auto& p : {scene, pack, out, err, tmp("tiny_run.xdmf")}) std::remove(p.c_str());
+}
+
+TEST_CASE("window plan: the snapshots span at least the window, by less than one step per interval more", "[unit][schedule]") {
+  const double dt = 4.7e-6;
+  for (double W : {1e-5, 0.05, 3.0}) {
+    const SamplePlan p = plan_window(W, 20.0, 40, dt);
+    INFO("window " << W);
+    CHECK(p.window >= W);
+    CHECK(p.window < W + 39 * dt + 1e-15);
+    CHECK(p.strain == Approx(20.0 * p.window));
+  }
+  CHECK_THROWS_WITH(plan_window(0, 1, 10, dt), Catch::Contains("--window"));
+}
