@@ -50,6 +50,7 @@
 
 #include "atomic.hpp"
 #include "error.hpp"
+#include "format.hpp"
 #include "h5.hpp"
 #include "layout.hpp"
 #include "provenance.hpp"
@@ -690,6 +691,13 @@ Fields compute_fields(const Params& p) {
   // particle_weights spans at most 64 bins per direction; refuse here, not inside OpenMP
   if (*std::max_element(in.radius.begin(), in.radius.end()) >= 31 * delta)
     throw Error("--bin " + std::to_string(out.bin_d) + " d is too small for the largest particle (needs bin > diameter/62)");
+  // Eq. 8 takes pairs whose separations in r, theta and z all lie between d and 2 d, both
+  // centres in one bin: a bin narrower than 2 d holds few such pairs, one of d or less none
+  if (out.bin_d < 2.0)
+    warn("average", "--bin " + num(out.bin_d) + " d is below the 2 d of the strain-rate pairs (Eq. 8: d..2d apart in r, theta "
+                    "and z within one bin): " + (out.bin_d <= 1.0 ? "no pair fits, so no strain rate and no valid bin"
+                                                                  : "few pairs fit, so many bins lack a strain rate and are not valid") +
+                    "; phi, velocities, T and stresses are unaffected");
   std::vector<double> pos = in.f.read_rows<double>(L::position, sel.front(), 1);
   check_finite(in.f, L::position, sel.front(), pos);
   double rmax = 0, ztop = in.H;

@@ -11,17 +11,13 @@
 #include <sstream>
 
 #include "error.hpp"
+#include "format.hpp"
 
 namespace vc::profile {
 
 namespace {
 
-std::string fmt(double v) {
-  std::ostringstream s;
-  s.precision(4);
-  s << v;
-  return s.str();
-}
+std::string fmt(double v) { return num(v, 4); }
 
 bool finite(double v) { return std::isfinite(v); }
 

@@ -5,17 +5,13 @@
 #include <sstream>
 
 #include "error.hpp"
+#include "format.hpp"
 #include "profile_solver.hpp"
 
 namespace vc::fit {
 
 namespace {
-std::string tag(double v) {
-  std::ostringstream s;
-  s.precision(6);
-  s << v;
-  return s.str();
-}
+std::string tag(double v) { return num(v, 6); }
 }  // namespace
 
 void fit_temperature(const std::vector<FieldsData>& fields, const FitOptions& opt,

@@ -10,18 +10,13 @@
 
 #include "atomic.hpp"
 #include "error.hpp"
+#include "format.hpp"
 #include "run.hpp"
 #include "vane.hpp"
 
 namespace vc::sim {
 
 namespace {
-
-std::string fmt(const char* f, double v) {
-  char b[64];
-  std::snprintf(b, sizeof b, f, v);
-  return b;
-}
 
 int thread_count(const Scene& s) {
   int t = s.run.threads > 0 ? s.run.threads : omp_get_max_threads();
@@ -180,7 +175,8 @@ void check_stability(const Engine& e, const Scene& s, bool* warned) {
     if (tc < kMinStepsPerCollision * e.dt()) {
       warn("simulate", "Hertz collision time at the fastest impact seen (" + fmt("%.3g", v) +
                            " m/s) is only " + fmt("%.1f", tc / e.dt()) +
-                           " time steps (< 30): contacts are poorly resolved; reduce run.dt_fraction");
+                           " time steps (< " + fmt("%g", kMinStepsPerCollision) +
+                           "): contacts are poorly resolved; reduce run.dt_fraction");
       *warned = true;
     }
   }

@@ -50,7 +50,9 @@ struct PackOptions {
 inline constexpr double kMaxDtFraction = 1.0;      // dt_fraction above this is refused
 inline constexpr double kWarnDtFraction = 0.35;    // above this a warning
 inline constexpr double kMaxOverlap = 0.10;        // overlap / smaller radius: runaway
-inline constexpr double kMinStepsPerCollision = 30;  // warn below this many dt per t_c
+// warn below this many dt per Hertz time: at ~13 steps per contact the energy error of one
+// collision reaches ~4e-3 (docs/LIMITS.md); the default f = 0.2 gives 22 at 0.1 m/s
+inline constexpr double kMinStepsPerCollision = 15;
 
 /// Validates the scene for simulate (vane cell checks of vane.hpp; dt_fraction limit).
 void check_scene(const Scene& s);

@@ -10,6 +10,7 @@
 #include "atomic.hpp"
 #include "checkpoint.hpp"
 #include "error.hpp"
+#include "format.hpp"
 #include "schedule.hpp"
 #include "xdmf.hpp"
 
@@ -19,12 +20,6 @@ namespace {
 
 using Clock = std::chrono::steady_clock;
 double since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
-
-std::string fmt(const char* f, double v) {
-  char b[64];
-  std::snprintf(b, sizeof b, f, v);
-  return b;
-}
 
 bool file_exists(const std::string& p) { return std::ifstream(p).good(); }
 

@@ -7,17 +7,12 @@
 
 #include "atomic.hpp"
 #include "error.hpp"
+#include "format.hpp"
 #include "wedge.hpp"
 
 namespace vc::sim {
 
 namespace {
-
-std::string fmt(const char* f, double v) {
-  char b[64];
-  std::snprintf(b, sizeof b, f, v);
-  return b;
-}
 
 double r_max_of(const Scene& s) { return 0.5 * s.particles.d_mean * (1 + s.particles.polydispersity); }
 

@@ -10,29 +10,16 @@
 #include "layout.hpp"
 #include "provenance.hpp"
 #include "scene.hpp"
+#include "tests/support/tool_run.hpp"
 
 using namespace vt;
 namespace LF = vc::layout::fields;
 
 namespace {
 
-struct Run {
-  int rc;
-  std::string err;
-};
-
-Run run_average(const std::string& args) {
-  const std::string errf = tmp("stderr.txt");
-  const std::string cmd = std::string(VANECELL_BIN_DIR) + "/average " + args + " 2>" + errf + " >/dev/null";
-  int st = std::system(cmd.c_str());
-  std::ifstream in(errf);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  std::remove(errf.c_str());
-  return {WIFEXITED(st) ? WEXITSTATUS(st) : -1, ss.str()};
-}
-
-bool exists(const std::string& p) { return std::ifstream(p).good(); }
+using Run = vc::testing::Result;
+using vc::testing::exists;
+Run run_average(const std::string& args) { return vc::testing::run_tool("average", args); }
 
 // A small Couette flow file: S snapshots, v_theta = A r + B/r.
 void couette_file(const std::string& path, int S) {
@@ -62,8 +49,8 @@ void couette_file(const std::string& path, int S) {
 
 void expect_clean_failure(const std::string& args, const std::string& out, const std::string& what) {
   Run r = run_average(args + " --out " + out + " --quiet");
-  INFO(args << " -> rc " << r.rc << " stderr: " << r.err);
-  CHECK(r.rc != 0);
+  INFO(args << " -> rc " << r.code << " stderr: " << r.err);
+  CHECK(r.code != 0);
   CHECK(r.err.rfind("average: error: ", 0) == 0);
   CHECK(std::count(r.err.begin(), r.err.end(), '\n') == 1);
   CHECK(r.err.find(what) != std::string::npos);
@@ -78,7 +65,7 @@ TEST_CASE("average writes a complete fields file with provenance", "[blackbox][a
   couette_file(in, 12);
   Run r = run_average("--in " + in + " --out " + out + " --quiet --strain-min 1 --zmin 2 --blocks 4");
   INFO(r.err);
-  REQUIRE(r.rc == 0);
+  REQUIRE(r.code == 0);
   auto f = vc::h5::File::open(out);
   CHECK_NOTHROW(vc::require_schema(f, LF::schema));
   CHECK(f.attr_string("/", "writer").rfind("average ", 0) == 0);
@@ -119,7 +106,7 @@ TEST_CASE("average writes a complete fields file with provenance", "[blackbox][a
   SECTION("a snapshot range selects snapshots") {
     const std::string out2 = tmp("bb_out2.h5");
     Run r2 = run_average("--in " + in + " --out " + out2 + " --quiet --first 2 --last 5");
-    REQUIRE(r2.rc == 0);
+    REQUIRE(r2.code == 0);
     auto f2 = vc::h5::File::open(out2);
     CHECK(f2.attr_int("/", LF::attr_n_snapshots) == 4);
     CHECK(f2.attr_double("/", LF::attr_window) == Approx(1.5));
@@ -128,17 +115,37 @@ TEST_CASE("average writes a complete fields file with provenance", "[blackbox][a
   SECTION("a stride thins the snapshots over the same window") {
     const std::string out4 = tmp("bb_out4.h5");
     Run r4 = run_average("--in " + in + " --out " + out4 + " --quiet --stride 3");
-    REQUIRE(r4.rc == 0);
+    REQUIRE(r4.code == 0);
     auto f4 = vc::h5::File::open(out4);
     CHECK(f4.attr_int("/", LF::attr_n_snapshots) == 4);  // snapshots 0, 3, 6, 9 of 12
     std::remove(out4.c_str());
     Run bad = run_average("--in " + in + " --out " + out4 + " --quiet --stride 0");
-    CHECK(bad.rc != 0);
+    CHECK(bad.code != 0);
+  }
+  SECTION("bins below the 2 d of the strain-rate pairs are said; at 1 d no bin has a strain rate") {
+    const std::string out5 = tmp("bb_out5.h5");
+    Run r5 = run_average("--in " + in + " --out " + out5 + " --quiet --bin 1 --strain-min 0");
+    INFO(r5.err);
+    REQUIRE(r5.code == 0);
+    CHECK(vc::testing::lines_with(r5.err, "no pair fits") == 1);
+    auto g = vc::h5::File::open(out5);
+    const auto nr5 = g.shape(LF::grid_r)[0], nz5 = g.shape(LF::grid_z)[0];
+    size_t finite_gd = 0, finite_phi = 0;
+    const auto gd = g.read<double>(LF::fields_group + std::string("gamma_dot"), {nr5, nz5});
+    const auto ph = g.read<double>(LF::fields_group + std::string("phi"), {nr5, nz5});
+    for (size_t q = 0; q < gd.size(); ++q) { finite_gd += std::isfinite(gd[q]); finite_phi += std::isfinite(ph[q]); }
+    CHECK(finite_gd == 0);
+    CHECK(finite_phi > 100);   // the other fields are there
+    Run r6 = run_average("--in " + in + " --out " + out5 + " --quiet --bin 1.5");
+    CHECK(vc::testing::lines_with(r6.err, "few pairs fit") == 1);
+    Run r7 = run_average("--in " + in + " --out " + out5 + " --quiet --bin 2");
+    CHECK(r7.err.find("strain-rate pairs") == std::string::npos);
+    std::remove(out5.c_str());
   }
   SECTION("the Gaussian kernel agrees with the box bins in the bulk") {
     const std::string out3 = tmp("bb_out3.h5");
     Run r3 = run_average("--in " + in + " --out " + out3 + " --quiet --kernel gaussian");
-    REQUIRE(r3.rc == 0);
+    REQUIRE(r3.code == 0);
     auto g = vc::h5::File::open(out3);
     auto pb = f.read<double>(std::string(LF::fields_group) + "phi");
     auto pg = g.read<double>(std::string(LF::fields_group) + "phi");
@@ -217,7 +224,7 @@ TEST_CASE("average writes a complete fields file with provenance", "[blackbox][a
     std::remove(ws.c_str());
     // Option errors are one line too (exit 2).
     Run r4 = run_average("--in " + in + " --out " + bad + " --kernel cubic");
-    CHECK(r4.rc == 2);
+    CHECK(r4.code == 2);
     CHECK(std::count(r4.err.begin(), r4.err.end(), '\n') == 1);
     CHECK_FALSE(exists(bad));
   }

@@ -15,6 +15,7 @@
 #include "h5.hpp"
 #include "helpers.hpp"
 #include "layout.hpp"
+#include "tests/average/helpers.hpp"
 
 using namespace vc::average;
 using vc::extremes::tmp;
@@ -24,28 +25,9 @@ namespace {
 constexpr double kPi = 3.14159265358979323846;
 constexpr double d = 1e-3, Ri = 10e-3, Ro = 30e-3, H = 12e-3;
 
-SamplesHeader header() {
-  SamplesHeader h;
-  h.d_mean = d;
-  h.Ri = Ri;
-  h.Ro = Ro;
-  h.bed_height = H;
-  h.wedge_angle = 2 * kPi / 3;
-  h.blades = 6;
-  return h;
-}
-
-Params params(const std::string& in, double bin = 2.0) {
-  Params p;
-  p.in = in;
-  p.out = in + ".fields.h5";
-  p.bin = bin;
-  p.zmin = 0;
-  p.strain_min = 0;
-  p.min_samples = 1;
-  p.quiet = true;
-  return p;
-}
+// the synthetic cell of tests/average (120 degree wedge, Ri 10 d, Ro 30 d, bed 12 d)
+SamplesHeader header() { return vt::header(vt::Cell{}); }
+using vt::params;
 
 // A jittered cubic lattice (spacing 1.05 d) in the 120 degree wedge between Ri and Ro, sheared
 // as v_theta = 0.05 (Ro - r)/(Ro - Ri) m/s with Gaussian noise, S snapshots 0.1 s apart.

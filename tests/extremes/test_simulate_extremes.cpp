@@ -19,13 +19,16 @@
 #include "scene.hpp"
 #include "simulate/contact.hpp"
 #include "simulate/driver.hpp"
+#include "tests/simulate/helpers.hpp"
 
 using namespace vc::sim;
 using vc::extremes::tmp;
+using vc::sim::test::reference_restitution;
+using vc::sim::test::sphere_mass;
 
 namespace {
 
-constexpr double kD = 1e-3, kR = 0.5e-3, kRho = 2400, kPiX = 3.14159265358979323846;
+constexpr double kD = 1e-3, kR = 0.5e-3, kRho = 2400;
 
 vc::Scene pair_scene(double e_rest, double mu, double f, double young = 2e7, double poly = 0.0) {
   vc::Scene s;
@@ -50,7 +53,6 @@ void add(InitState& in, double x, double y, double z, double vx, double vy, doub
   in.radius.push_back(r);
 }
 
-double sphere_mass(double r) { return kRho * 4.0 / 3.0 * kPiX * r * r * r; }
 
 struct Impact {
   bool done = false;
@@ -88,34 +90,6 @@ Impact head_on(const vc::Scene& s, double v, double R = kR, double gap = 2e-7) {
     prev = d;
   }
   return im;
-}
-
-// The normal law as an ODE for the overlap (non-attractive clamp included), RK4 with 200,000
-// steps per Hertz time: restitution and contact duration (independent of the engine).
-double reference_restitution(const ContactLaw& L, double Rs, double ms, double v0,
-                             double* duration = nullptr) {
-  auto acc = [&](double d, double u) {
-    if (d <= 0) return 0.0;
-    const double sr = std::sqrt(Rs * d);
-    const double fn = L.kn43 * sr * d + L.c_damp * L.sqrt_2E * std::sqrt(sr) * std::sqrt(ms) * u;
-    return -std::max(0.0, fn) / ms;
-  };
-  const double h = hertz_time(ms, Rs, L.E_star, v0) / 200000;
-  double d = 0, u = v0, t = 0;
-  for (long k = 0; k < 100000000; ++k) {
-    const double k1d = u, k1u = acc(d, u);
-    const double k2d = u + 0.5 * h * k1u, k2u = acc(d + 0.5 * h * k1d, u + 0.5 * h * k1u);
-    const double k3d = u + 0.5 * h * k2u, k3u = acc(d + 0.5 * h * k2d, u + 0.5 * h * k2u);
-    const double k4d = u + h * k3u, k4u = acc(d + h * k3d, u + h * k3u);
-    const double dn = d + h / 6 * (k1d + 2 * k2d + 2 * k3d + k4d);
-    const double un = u + h / 6 * (k1u + 2 * k2u + 2 * k3u + k4u);
-    if (dn <= 0 && k > 0) {
-      if (duration) *duration = t + h * d / (d - dn);
-      return -un / v0;
-    }
-    d = dn; u = un; t += h;
-  }
-  return NAN;
 }
 
 }  // namespace

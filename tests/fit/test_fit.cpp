@@ -22,6 +22,7 @@
 #include "h5.hpp"
 #include "fit/nls.hpp"
 #include "synthetic.hpp"
+#include "tests/support/tool_run.hpp"
 
 using namespace vc::fit;
 using Catch::Matchers::Contains;
@@ -31,25 +32,11 @@ namespace {
 
 const double kPi = 3.14159265358979323846;
 
-std::string tmpname(const std::string& stem) {
-  return "/tmp/vanecell_fit_" + std::to_string(getpid()) + "_" + stem;
-}
+std::string tmpname(const std::string& stem) { return vc::testing::tmp_path("fit", stem); }
 
-struct Run {
-  int rc;
-  std::string err;
-};
-Run run_fit(const std::string& args) {
-  std::string errf = tmpname("stderr.txt");
-  std::string cmd = std::string(VANECELL_BIN_DIR) + "/fit " + args + " 2> " + errf + " > /dev/null";
-  int st = std::system(cmd.c_str());
-  std::ifstream e(errf);
-  std::stringstream ss;
-  ss << e.rdbuf();
-  std::remove(errf.c_str());
-  return {WIFEXITED(st) ? WEXITSTATUS(st) : -1, ss.str()};
-}
-bool exists(const std::string& p) { return std::ifstream(p).good(); }
+using Run = vc::testing::Result;
+using vc::testing::exists;
+Run run_fit(const std::string& args) { return vc::testing::run_tool("fit", args); }
 
 std::vector<double> linspace(double a, double b, int n) {
   std::vector<double> v(n);
@@ -298,7 +285,7 @@ TEST_CASE("failure modes give errors naming the fit", "[unit][fit][errors]") {
 TEST_CASE("fit curves: columns and values (black box)", "[blackbox][fit]") {
   const std::string out = tmpname("curves.tsv");
   Run r = run_fit("curves --phi-min 0.3 --phi-max 0.6 --n 4 --tsv " + out);
-  REQUIRE(r.rc == 0);
+  REQUIRE(r.code == 0);
   std::ifstream f(out);
   std::string header, row;
   std::getline(f, header);
@@ -320,7 +307,7 @@ TEST_CASE("fit curves: columns and values (black box)", "[blackbox][fit]") {
   CHECK(n == 4);
   // Overrides: --e 1 gives K = 0 and --alpha3 scales muKT_dense.
   r = run_fit("curves --phi-min 0.3 --phi-max 0.6 --n 2 --e 1 --mu_p 0 --alpha3 1.36 --tsv " + out);
-  REQUIRE(r.rc == 0);
+  REQUIRE(r.code == 0);
   std::ifstream f2(out);
   std::getline(f2, header);
   std::getline(f2, row);
@@ -332,7 +319,7 @@ TEST_CASE("fit curves: columns and values (black box)", "[blackbox][fit]") {
   CHECK(v[13] == 1.0);
   // Literature set: the true Ma-Ahmadi g0.
   r = run_fit("curves --phi-min 0.3 --phi-max 0.6 --n 2 --closure-set literature --tsv " + out);
-  REQUIRE(r.rc == 0);
+  REQUIRE(r.code == 0);
   std::ifstream f3(out);
   std::getline(f3, header);
   std::getline(f3, row);
@@ -340,11 +327,11 @@ TEST_CASE("fit curves: columns and values (black box)", "[blackbox][fit]") {
   std::remove(out.c_str());
   // phi_max >= phi_c: a domain error, one line, no file.
   r = run_fit("curves --phi-min 0.3 --phi-max 0.64 --n 4 --tsv " + out);
-  CHECK(r.rc == 1);
+  CHECK(r.code == 1);
   CHECK_THAT(r.err, Contains("fit: error:") && Contains("phi_c"));
   CHECK(!exists(out));
   r = run_fit("curves --phi-min 0.3 --phi-max 0.6 --n 4 --e 1.5 --tsv " + out);
-  CHECK(r.rc == 1);
+  CHECK(r.code == 1);
   CHECK_THAT(r.err, Contains("e = 1.5"));
 }
 
@@ -365,7 +352,7 @@ TEST_CASE("whole tool on 7 synthetic speeds recovers the paper's numbers", "[bla
   double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   WARN("fit of 7 speeds, 29 x 19 bins each: " << secs << " s");
   INFO(r.err);
-  REQUIRE(r.rc == 0);
+  REQUIRE(r.code == 0);
   auto m = read_tsv(tsv);
   auto val = [&](const std::string& k) { REQUIRE(m.count(k)); return std::stod(m[k][2]); };
   auto se = [&](const std::string& k) { REQUIRE(m.count(k)); return std::stod(m[k][3]); };
@@ -419,11 +406,11 @@ TEST_CASE("a failing fit stops the tool unless --skip-failed", "[blackbox][fit][
   const std::string fin = tmpname("dilute.h5"), out = tmpname("c.h5"), tsv = tmpname("c.tsv");
   synth::write_fields(fin, 3, 7, L, 5);
   Run r = run_fit("--fields " + fin + " --out " + out + " --depths 20,30");
-  CHECK(r.rc == 1);
+  CHECK(r.code == 1);
   CHECK_THAT(r.err, Contains("fit: error: T_scaling: too few points"));
   CHECK(!exists(out));
   r = run_fit("--fields " + fin + " --out " + out + " --tsv " + tsv + " --depths 20,30 --skip-failed");
-  CHECK(r.rc == 0);
+  CHECK(r.code == 0);
   CHECK_THAT(r.err, Contains("warning: failed: T_scaling"));
   auto f = vc::h5::File::open(out);
   CHECK(f.attr_string("/T_scaling", "state") == "failed");
@@ -443,7 +430,7 @@ TEST_CASE("a failing fit stops the tool unless --skip-failed", "[blackbox][fit][
     (void)valid;
   });
   r = run_fit("--fields " + fin + " --out " + out + " --depths 20,30");
-  CHECK(r.rc == 1);
+  CHECK(r.code == 1);
   CHECK_THAT(r.err, Contains("mu_KT: non-finite mu"));
   synth::write_fields(fin, 3, 7, synth::Laws{}, 5, [](auto& F, auto& valid, size_t, size_t nz) {
     size_t id = 16 * nz + 4;
@@ -451,7 +438,7 @@ TEST_CASE("a failing fit stops the tool unless --skip-failed", "[blackbox][fit][
     valid[id] = 0;
   });
   r = run_fit("--fields " + fin + " --out " + out + " --depths 20,30");
-  CHECK(r.rc == 0);
+  CHECK(r.code == 0);
   for (auto p : {fin, out, tsv}) std::remove(p.c_str());
 }
 
@@ -460,7 +447,7 @@ TEST_CASE("bad input files give one-line errors and no output", "[blackbox][fit]
   const std::string txt = tmpname("not_h5.h5");
   { std::ofstream(txt) << "hello\n"; }
   Run r = run_fit("--fields " + txt + " --out " + out);
-  CHECK(r.rc == 1);
+  CHECK(r.code == 1);
   CHECK_THAT(r.err, Contains("fit: error:") && Contains(txt));
   CHECK(!exists(out));
   // Wrong schema.
@@ -470,7 +457,7 @@ TEST_CASE("bad input files give one-line errors and no output", "[blackbox][fit]
     vc::write_provenance(f, "vanecell.samples/1", "test", "");
   }
   r = run_fit("--fields " + wrong + " --out " + out);
-  CHECK(r.rc == 1);
+  CHECK(r.code == 1);
   CHECK_THAT(r.err, Contains("schema") && Contains("vanecell.fields/1"));
   // Missing dataset.
   const std::string miss = tmpname("miss.h5");
@@ -495,23 +482,23 @@ TEST_CASE("bad input files give one-line errors and no output", "[blackbox][fit]
     std::rename(m2.c_str(), miss.c_str());
   }
   r = run_fit("--fields " + miss + " --out " + out);
-  CHECK(r.rc == 1);
+  CHECK(r.code == 1);
   CHECK_THAT(r.err, Contains("/fields/eta"));
   CHECK(!exists(out));
   // Missing input file and missing options: CLI errors (exit 2) / usage errors.
   r = run_fit("--fields /nonexistent.h5 --out " + out);
-  CHECK(r.rc == 2);
+  CHECK(r.code == 2);
   r = run_fit("--out " + out);
-  CHECK(r.rc == 1);
+  CHECK(r.code == 1);
   CHECK_THAT(r.err, Contains("--fields"));
   // A depth outside the grid.
   const std::string ok = tmpname("ok.h5");
   synth::write_fields(ok, 0, 7, synth::Laws{}, 1);
   r = run_fit("--fields " + ok + " --out " + out + " --depths 20,80");
-  CHECK(r.rc == 1);
+  CHECK(r.code == 1);
   CHECK_THAT(r.err, Contains("depth 80"));
   r = run_fit("--fields " + ok + " --out " + out + " --closure-set printed");
-  CHECK(r.rc == 1);
+  CHECK(r.code == 1);
   CHECK_THAT(r.err, Contains("closure set"));
   for (auto p : {txt, wrong, miss, ok}) std::remove(p.c_str());
 }
@@ -529,7 +516,7 @@ TEST_CASE("bench: fit 7 speeds of the paper grid", "[.bench][fit]") {
   auto t0 = std::chrono::steady_clock::now();
   Run r = run_fit("--fields" + list + " --out " + out + " --depths 20,25,30");
   double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  REQUIRE(r.rc == 0);
+  REQUIRE(r.code == 0);
   std::printf("bench fit: 7 speeds x 29 x 19 bins, all fits: %.3f s (target < 10 s)\n", secs);
   CHECK(secs < 10.0);
   for (auto& p : files) std::remove(p.c_str());

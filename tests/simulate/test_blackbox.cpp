@@ -12,40 +12,18 @@
 
 #include "h5.hpp"
 #include "layout.hpp"
+#include "simulate/xdmf.hpp"
+#include "tests/support/tool_run.hpp"
 
 namespace L = vc::layout::samples;
 
 namespace {
-std::string tmp(const std::string& name) {
-  return "/tmp/vanecell_sim_" + std::to_string(getpid()) + "_" + name;
-}
-bool exists(const std::string& p) { return std::ifstream(p).good(); }
-
-struct Result {
-  int code;
-  std::string err;
-};
-Result sim(const std::string& args) {
-  const std::string errf = tmp("stderr.txt");
-  const std::string cmd = std::string(VANECELL_BIN_DIR) + "/simulate " + args + " 2>" + errf + " >/dev/null";
-  const int st = std::system(cmd.c_str());
-  std::ifstream in(errf);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  std::remove(errf.c_str());
-  return {WIFEXITED(st) ? WEXITSTATUS(st) : -1, ss.str()};
-}
-long lines(const std::string& s) {
-  long n = 0;
-  for (char c : s) n += c == '\n';
-  return n;
-}
-
-std::string write(const std::string& name, const std::string& text) {
-  const std::string p = tmp(name);
-  std::ofstream(p) << text;
-  return p;
-}
+using vc::testing::exists;
+using vc::testing::Result;
+std::string tmp(const std::string& name) { return vc::testing::tmp_path("sim", name); }
+Result sim(const std::string& args) { return vc::testing::run_tool("simulate", args); }
+long lines(const std::string& s) { return vc::testing::count_lines(s); }
+std::string write(const std::string& name, const std::string& text) { return vc::testing::write_file(tmp(name), text); }
 
 const char* kNoneScene = "[geometry]\nkind = \"none\"\n[run]\ngravity = 0.0\nthreads = 1\n";
 // two spheres of d = 1 mm approaching head-on at 0.04 m/s, one spinning
@@ -186,4 +164,22 @@ TEST_CASE("rejected inputs: one-line error, non-zero exit, no output file", "[bl
     CHECK(!exists(out + ".tmp"));
     CHECK(r.err.find("nan") == std::string::npos);
   }
+}
+
+TEST_CASE("a poorly resolved collision is said once; the default time step resolves a 0.1 m/s impact", "[blackbox][warning]") {
+  // head-on pair of d = 1 mm at 0.1 m/s relative: Hertz time 2.87 Rayleigh times of the pair
+  // (about 22 steps at f = 0.2, 9 at f = 0.5; the warning fires below 15)
+  const auto table = write("pair_fast.tsv", "-0.0006 0 0  0.05 0 0  0 0 0  0.0005\n0.0006 0 0 -0.05 0 0  0 0 0  0.0005\n");
+  const auto scene = write("none_fast.toml", kNoneScene);
+  const auto out = tmp("fast.h5");
+  Result r = sim("run --scene " + scene + " --init " + table + " --steps 2000 --monitor-every 1 --out " + out + " --quiet");
+  INFO(r.err);
+  REQUIRE(r.code == 0);
+  CHECK(r.err.find("poorly resolved") == std::string::npos);
+  r = sim("run --scene " + scene + " --run.dt_fraction 0.5 --init " + table + " --steps 1000 --monitor-every 1 --out " + out + " --quiet");
+  REQUIRE(r.code == 0);
+  CHECK(vc::testing::lines_with(r.err, "poorly resolved") == 1);
+  CHECK(r.err.find("(< 15)") != std::string::npos);
+  std::remove(out.c_str());
+  std::remove(vc::sim::xdmf_path(out).c_str());
 }

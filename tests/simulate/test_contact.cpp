@@ -46,37 +46,6 @@ Impact run_impact(Engine& e, const std::function<double()>& overlap,
   return im;
 }
 
-// Reference: the same normal law as an ODE for the overlap, m* delta'' = -Fn(delta, delta'),
-// Fn = max(0, (4/3) E* sqrt(R*) delta^1.5 + 2 sqrt(5/6)|beta| sqrt(Sn m*) delta'), integrated
-// with classical RK4 at 200,000 steps per contact. Returns separation speed / impact speed.
-double reference_restitution(const ContactLaw& L, double Rs, double ms, double v0,
-                             double* duration = nullptr) {
-  auto acc = [&](double d, double u) {
-    if (d <= 0) return 0.0;
-    const double s = std::sqrt(Rs * d);
-    const double fn = L.kn43 * s * d + L.c_damp * L.sqrt_2E * std::sqrt(s) * std::sqrt(ms) * u;
-    return -std::max(0.0, fn) / ms;
-  };
-  const double tc = hertz_time(ms, Rs, L.E_star, v0);
-  const double h = tc / 200000;
-  double d = 0, u = v0, t = 0;
-  for (long k = 0; k < 10000000; ++k) {
-    const double k1d = u, k1u = acc(d, u);
-    const double k2d = u + 0.5 * h * k1u, k2u = acc(d + 0.5 * h * k1d, u + 0.5 * h * k1u);
-    const double k3d = u + 0.5 * h * k2u, k3u = acc(d + 0.5 * h * k2d, u + 0.5 * h * k2u);
-    const double k4d = u + h * k3u, k4u = acc(d + h * k3d, u + h * k3u);
-    const double dn = d + h / 6 * (k1d + 2 * k2d + 2 * k3d + k4d);
-    const double un = u + h / 6 * (k1u + 2 * k2u + 2 * k3u + k4u);
-    if (dn <= 0 && k > 0) {
-      if (duration) *duration = t + h * d / (d - dn);
-      return -un / v0;
-    }
-    d = dn; u = un; t += h;
-  }
-  FAIL("reference ODE did not separate");
-  return 0;
-}
-
 Engine two_spheres(double e_rest, double v, double dt_fraction) {
   Engine e(params(e_rest, 0.0, dt_fraction, R));
   auto& p = e.particles();

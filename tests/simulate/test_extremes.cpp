@@ -22,24 +22,16 @@
 #include "layout.hpp"
 #include "simulate/driver.hpp"
 #include "simulate/io.hpp"
+#include "tests/support/tool_run.hpp"
 
 namespace L = vc::layout::samples;
 using namespace vc::sim;
 
 namespace {
-std::string tmp(const std::string& name) { return "/tmp/vanecell_sx_" + std::to_string(getpid()) + "_" + name; }
-bool exists(const std::string& p) { return std::ifstream(p).good(); }
-struct Out { int code; std::string err; };
-Out sim(const std::string& args) {
-  const std::string ef = tmp("err.txt");
-  const int st = std::system(("OMP_WAIT_POLICY=passive " + std::string(VANECELL_BIN_DIR) + "/simulate " + args + " 2>" + ef).c_str());
-  std::ifstream in(ef);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  std::remove(ef.c_str());
-  return {WIFEXITED(st) ? WEXITSTATUS(st) : -1, ss.str()};
-}
-long lines(const std::string& s) { long n = 0; for (char c : s) n += c == '\n'; return n; }
+using vc::testing::exists;
+std::string tmp(const std::string& name) { return vc::testing::tmp_path("sx", name); }
+vc::testing::Result sim(const std::string& args) { return vc::testing::run_tool("simulate", args); }
+long lines(const std::string& s) { return vc::testing::count_lines(s); }
 
 // tiny vane cell: a 2-blade wedge of a 6-blade vane, Ri = 4 d, Ro = 9 d, bed 5 d (~170 beads)
 const char* kTiny =
@@ -57,12 +49,12 @@ void check_finite_file(const std::string& path) {
 TEST_CASE("vane speeds V = 0.0005 and V = 0.4 on a tiny cell: stable, or a one-line diagnosis", "[blackbox][extremes]") {
   const std::string scene = tmp("tiny.toml"), pack = tmp("pack.h5");
   std::ofstream(scene) << kTiny;
-  const Out p = sim("pack --scene " + scene + " --out " + pack + " --quiet");
+  const vc::testing::Result p = sim("pack --scene " + scene + " --out " + pack + " --quiet");
   INFO(p.err);
   REQUIRE(p.code == 0);
   for (double V : {0.0005, 0.4}) {
     const std::string out = tmp("V.h5");
-    const Out r = sim("run --scene " + scene + " --init " + pack + " --speed " + std::to_string(V) +
+    const vc::testing::Result r = sim("run --scene " + scene + " --init " + pack + " --speed " + std::to_string(V) +
                       " --steps 4000 --sample-every 1000 --out " + out + " --quiet");
     INFO("V = " << V << ": " << r.err);
     REQUIRE(r.code == 0);
@@ -76,7 +68,7 @@ TEST_CASE("vane speeds V = 0.0005 and V = 0.4 on a tiny cell: stable, or a one-l
   // Hm = 25 (27.5/4)^2 d gives the tiny cell the same tip speed. The blades hit the beads far
   // faster than the contact law resolves: the overlap guard must stop it, naming the limit.
   const std::string out = tmp("fast.h5");
-  const Out r = sim("run --scene " + scene + " --geometry.Hm 1181.64 --init " + pack +
+  const vc::testing::Result r = sim("run --scene " + scene + " --geometry.Hm 1181.64 --init " + pack +
                     " --speed 0.4 --steps 8000 --sample-every 1000 --out " + out);
   INFO(r.err);
   CHECK(r.code == 1);
@@ -148,7 +140,7 @@ TEST_CASE("time step at the stability edge: the guards fire before a non-finite 
   const std::string scene = tmp("box.toml"), table = tmp("bed.tsv");
   std::ofstream(scene) << "[geometry]\nkind = \"box\"\nbox = [11.0, 11.0, 30.0]\n[run]\nthreads = 1\n";
   std::ofstream(table) << "0.005 0.005 0.005 0 0 0 0 0 0 0.0005\n";
-  const Out r = sim("run --scene " + scene + " --init " + table + " --run.dt_fraction 1.01 --steps 10 --out " + tmp("x.h5"));
+  const vc::testing::Result r = sim("run --scene " + scene + " --init " + table + " --run.dt_fraction 1.01 --steps 10 --out " + tmp("x.h5"));
   CHECK(r.code == 1);
   CHECK(lines(r.err) == 1);
   CHECK(r.err.find("stability limit") != std::string::npos);

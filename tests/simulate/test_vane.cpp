@@ -13,30 +13,16 @@
 
 #include "h5.hpp"
 #include "layout.hpp"
+#include "tests/support/tool_run.hpp"
 
 namespace L = vc::layout::samples;
 
 namespace {
-std::string tmp(const std::string& name) {
-  return "/tmp/vanecell_vane_" + std::to_string(getpid()) + "_" + name;
-}
-struct Result { int code; std::string err; };
-Result sim(const std::string& args) {
-  const std::string errf = tmp("stderr.txt");
-  const std::string cmd = std::string(VANECELL_BIN_DIR) + "/simulate " + args + " 2>" + errf + " >/dev/null";
-  const int st = std::system(cmd.c_str());
-  std::ifstream in(errf);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  std::remove(errf.c_str());
-  return {WIFEXITED(st) ? WEXITSTATUS(st) : -1, ss.str()};
-}
-long lines(const std::string& s) { long n = 0; for (char c : s) n += c == '\n'; return n; }
-std::string write(const std::string& name, const std::string& text) {
-  const std::string p = tmp(name);
-  std::ofstream(p) << text;
-  return p;
-}
+using vc::testing::Result;
+std::string tmp(const std::string& name) { return vc::testing::tmp_path("vane", name); }
+Result sim(const std::string& args) { return vc::testing::run_tool("simulate", args); }
+long lines(const std::string& s) { return vc::testing::count_lines(s); }
+std::string write(const std::string& name, const std::string& text) { return vc::testing::write_file(tmp(name), text); }
 // a tiny cell: 2 of 6 blades (120 degree wedge), gap of 8 d, bed of 6 d
 const char* kTiny =
     "[geometry]\nkind = \"vane\"\nRi = 4.0\nRo = 12.0\nheight = 6.0\nHm = 5.0\nblades = 6\n"

@@ -14,39 +14,18 @@
 #include "profile_solver.hpp"
 #include "provenance.hpp"
 #include "scene.hpp"
+#include "tests/support/tool_run.hpp"
 
 namespace L = vc::layout;
 using namespace vc::profile;
 
 namespace {
 
-std::string tmp(const std::string& name) {
-  return "/tmp/vc_sp_" + std::to_string(getpid()) + "_" + name;
-}
-
-struct Run {
-  int rc;
-  std::string err;
-};
-
-Run run(const std::string& args) {
-  const std::string errf = tmp("stderr.txt");
-  const std::string cmd = std::string(VANECELL_BIN_DIR) + "/solve_profile " + args + " 2> " + errf;
-  const int st = std::system(cmd.c_str());
-  std::ifstream in(errf);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  std::remove(errf.c_str());
-  return {WEXITSTATUS(st), ss.str()};
-}
-
-bool exists(const std::string& p) { return std::ifstream(p).good(); }
-
-int lines(const std::string& s) {
-  int n = 0;
-  for (char c : s) n += c == '\n';
-  return n;
-}
+using Run = vc::testing::Result;
+using vc::testing::exists;
+std::string tmp(const std::string& name) { return vc::testing::tmp_path("sp", name); }
+Run run(const std::string& args) { return vc::testing::run_tool("solve_profile", args); }
+long lines(const std::string& s) { return vc::testing::count_lines(s); }
 
 // The synthetic cell: paper geometry, d = 1 mm, bins 2 d, velocity of Fig. 3's shape.
 struct Synthetic {
@@ -132,7 +111,7 @@ TEST_CASE("no-DEM form: profile.h5 and TSV as in Appendix A", "[blackbox]") {
   const std::string out = tmp("nodem.h5"), tsv = tmp("nodem.tsv");
   Run r = run(kNoDem + "--T-inner 1e-4 --n 400 --out " + out + " --tsv " + tsv);
   INFO(r.err);
-  REQUIRE(r.rc == 0);
+  REQUIRE(r.code == 0);
   auto f = vc::h5::File::open(out);
   vc::require_schema(f, L::profile::schema);
   const auto rr = f.read<double>(L::profile::r), T = f.read<double>(L::profile::T);
@@ -173,7 +152,7 @@ TEST_CASE("fields file: velocity fit, T_inner at Ri + d, --fit-L recovers L~", "
   // depth 25 d below the free surface of a 38 d bed: the row at z = 13 d (index 6)
   Run r = run("--fields " + in + " --depth 25 --fit-L --out " + out + " --tsv " + tsv);
   INFO(r.err);
-  REQUIRE(r.rc == 0);
+  REQUIRE(r.code == 0);
   auto f = vc::h5::File::open(out);
   const auto c = f.attr_doubles("/", "velocity_coeffs");
   CHECK(c[0] == Approx(syn.vel.c0).margin(1e-6));
@@ -206,7 +185,7 @@ TEST_CASE("fields file: velocity fit, T_inner at Ri + d, --fit-L recovers L~", "
   // --model full on the same file: converges, T > 0
   r = run("--fields " + in + " --depth 25 --model full --n 300 --out " + out);
   INFO(r.err);
-  REQUIRE(r.rc == 0);
+  REQUIRE(r.code == 0);
   auto g = vc::h5::File::open(out);
   const auto T = g.read<double>(L::profile::T);
   for (double x : T) {
@@ -223,7 +202,7 @@ TEST_CASE("bad input: one-line errors, no output", "[blackbox]") {
   auto bad = [&](const std::string& args, const std::string& needle) {
     Run r = run(args + " --out " + out);
     INFO(args << " -> " << r.err);
-    CHECK(r.rc != 0);
+    CHECK(r.code != 0);
     CHECK(lines(r.err) == 1);
     CHECK(r.err.find("solve_profile: error:") == 0);
     CHECK(r.err.find(needle) != std::string::npos);
@@ -258,7 +237,7 @@ TEST_CASE("bad input: one-line errors, no output", "[blackbox]") {
     bad("--fields " + in + " --depth 60", "depth");
     // a profile file is not a fields file
     Run ok = run(kNoDem + "--T-inner 0 --n 20 --out " + in + ".p.h5");
-    REQUIRE(ok.rc == 0);
+    REQUIRE(ok.code == 0);
     bad("--fields " + in + ".p.h5", "schema");
     std::remove((in + ".p.h5").c_str());
     std::remove(in.c_str());
