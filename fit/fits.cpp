@@ -180,6 +180,12 @@ FitResult fit_mu_I(const std::vector<double>& I, const std::vector<double>& mu,
                 }};
   NlsResult r = solve_nls(pr);
   if (!(r.p[2] > 0)) throw Error(fit + ": fitted I0 = " + fmt(r.p[2]) + " is not positive");
+  // Eq. 1 is a friction law rising from mu_s >= 0 by dmu >= 0: a least-squares optimum outside
+  // that (e.g. mu_s = -128 +- 1e6 on points that span a too narrow range of I) is no fit
+  if (r.p[0] < 0 || r.p[1] < 0)
+    throw Error(fit + ": fitted mu_s = " + fmt(r.p[0]) + ", dmu = " + fmt(r.p[1]) +
+                " lie outside the physical domain of Eq. 1 (mu_s, dmu >= 0): the points (I = " + fmt(Imin) + " .. " +
+                fmt(Imax) + ") do not determine it; add speeds that widen the range of I");
   FitResult f = from_nls(fit, pr, r);
   const double deg = 180.0 / kPi;
   double phi_s = std::atan(r.p[0]) * deg;

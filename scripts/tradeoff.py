@@ -19,8 +19,8 @@ conservative (the shared noise cancels in the difference but not in the denomina
 Observables, all over the same bins (valid in the run and in the reference) of the bed body
 (analysis.zmin <= z <= H - 2 d):
   mu_tip    tau/P in the column next to the vane tip (depth mean)
-  A_stress  A of tau/Pm = A (Ri/r)^2 (Eq. 19 of the paper's stress analysis), weighted least
-            squares over the columns within 6 d of the tip
+  A_stress  A of tau/Pm = A (Ri/r)^2 (the paper's Fig. 4 law), least squares over the bins of
+            the columns within 6 d of the tip, all depths of the body
   v_prof    v_theta/(Omega Ri) in the columns within 6 d of the tip: rms over columns of z
   T_prof    T/(Omega Ri)^2, the same
   phi_gap   packing fraction over the same columns
@@ -169,9 +169,13 @@ def observe(run, ref, fallback):
         n = max(int(m.sum()), 1)
         res["mu_tip"] = (F["mu"][tip, m].mean(), math.sqrt((S["mu"][tip, m] ** 2).sum()) / n) if m.any() else (np.nan, np.nan)
         x = ((Ri / r)[:, None] ** 2 * np.ones_like(z)[None, :])[M]
-        y, s = F["tau"][M] / Pm, np.maximum(S["tau"][M] / Pm, 1e-12)
-        w = 1 / s**2
-        res["A_stress"] = ((w * x * y).sum() / (w * x * x).sum(), math.sqrt(1 / (w * x * x).sum())) if M.any() else (np.nan, np.nan)
+        y, s = F["tau"][M] / Pm, S["tau"][M] / Pm
+        # ordinary least squares with the bins' errors propagated: weights 1/se^2 from 10
+        # blocks of few snapshots are noisy, and a weighted fit with noisy weights is biased
+        # towards the bins whose error happens to come out small (seen: 20 snapshots moved A by
+        # 5 of its own standard errors)
+        sxx = (x * x).sum()
+        res["A_stress"] = ((x * y).sum() / sxx, math.sqrt((x * x * s * s).sum()) / sxx) if M.any() else (np.nan, np.nan)
         nn = max(int(M.sum()), 1)
         res["phi_gap"] = (F["phi"][M].mean(), math.sqrt((S["phi"][M] ** 2).sum()) / nn)
         for key, field, scale in (("v_prof", "v_theta", vt), ("T_prof", "T", vt**2)):

@@ -142,6 +142,17 @@ TEST_CASE("mu(I) on nearly degenerate data: clear error or honest error bars", "
     check_contract(o, "mu_I");
     if (!o.threw) CHECK((o.r.se[0] > 1 || o.r.se[1] > 1 || o.r.se[2] > 1));   // honest blow-up
   }
+  SECTION("a falling mu(I): the optimum lies outside Eq. 1's domain (dmu < 0), refused") {
+    std::vector<double> I, mu, s;
+    for (int k = 0; k < 20; ++k) {
+      const double x = 0.01 * std::pow(1.2, k);
+      I.push_back(x); mu.push_back(0.6 - 0.2 * x / (0.1 + x) + 0.002 * g(rng)); s.push_back(0.002);
+    }
+    const Outcome o = attempt([&] { return fit_mu_I(I, mu, s); });
+    VERBOSE("mu_I falling: %s\n", describe(o).c_str());
+    REQUIRE(o.threw);
+    CHECK(o.message.find("outside the physical domain of Eq. 1") != std::string::npos);
+  }
   SECTION("NaN standard error at a valid point") {
     std::vector<double> I{0.01, 0.02, 0.05, 0.1, 0.2}, mu, s(5, 0.01);
     for (double x : I) mu.push_back(mu_of(x));
