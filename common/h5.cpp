@@ -1,6 +1,7 @@
 #include "h5.hpp"
 
 #include <algorithm>
+#include <utility>
 
 namespace vc::h5 {
 
@@ -24,6 +25,18 @@ std::vector<std::string> split_path(const std::string& p) {
   }
   if (!cur.empty()) parts.push_back(cur);
   return parts;
+}
+
+// File space of rows [first, first + nrows) of a dataset of shape s, and a memory space of
+// their shape: the selection shared by row reads and row writes.
+std::pair<Handle, Handle> row_spaces(hid_t dataset, const Shape& s, hsize_t first, hsize_t nrows) {
+  Handle fs(H5Dget_space(dataset));
+  Shape start(s.size(), 0), count = s;
+  start[0] = first;
+  count[0] = nrows;
+  H5Sselect_hyperslab(fs.get(), H5S_SELECT_SET, start.data(), nullptr, count.data(), nullptr);
+  Handle ms(H5Screate_simple(static_cast<int>(count.size()), count.data(), nullptr));
+  return {std::move(fs), std::move(ms)};
 }
 }  // namespace
 
@@ -170,12 +183,7 @@ void File::write_rows_raw(const std::string& dset, hid_t type, hsize_t first, hs
     s = ns;
   }
   if (nrows == 0) return;
-  Handle fs(H5Dget_space(d.get()));
-  Shape start(s.size(), 0), count = s;
-  start[0] = first;
-  count[0] = nrows;
-  H5Sselect_hyperslab(fs.get(), H5S_SELECT_SET, start.data(), nullptr, count.data(), nullptr);
-  Handle ms(H5Screate_simple(static_cast<int>(count.size()), count.data(), nullptr));
+  auto [fs, ms] = row_spaces(d.get(), s, first, nrows);
   if (H5Dwrite(d.get(), type, ms.get(), fs.get(), H5P_DEFAULT, data) < 0)
     fail(dset, "cannot write rows");
 }
@@ -186,12 +194,7 @@ void File::read_rows_raw(const std::string& dset, hid_t type, hsize_t first, hsi
   Shape s = shape(dset);
   if (first + nrows > s[0]) fail(dset, "rows requested beyond the end of the dataset");
   if (nrows == 0) return;
-  Handle fs(H5Dget_space(d.get()));
-  Shape start(s.size(), 0), count = s;
-  start[0] = first;
-  count[0] = nrows;
-  H5Sselect_hyperslab(fs.get(), H5S_SELECT_SET, start.data(), nullptr, count.data(), nullptr);
-  Handle ms(H5Screate_simple(static_cast<int>(count.size()), count.data(), nullptr));
+  auto [fs, ms] = row_spaces(d.get(), s, first, nrows);
   if (H5Dread(d.get(), type, ms.get(), fs.get(), H5P_DEFAULT, data) < 0)
     fail(dset, "cannot read rows (corrupt?)");
 }

@@ -21,7 +21,8 @@ Observables, all over the same bins (valid in the run and in the reference) of t
   mu_tip    tau/P in the column next to the vane tip (depth mean)
   A_stress  A of tau/Pm = A (Ri/r)^2 (the paper's Fig. 4 law), least squares over the bins of
             the columns within 6 d of the tip, all depths of the body
-  v_prof    v_theta/(Omega Ri) in the columns within 6 d of the tip: rms over columns of z
+  v_prof    v_theta/(Omega Ri) (depth mean) in the columns within 6 d of the tip: relative L2
+            distance to the reference, and the rms over columns of z
   T_prof    T/(Omega Ri)^2, the same
   phi_gap   packing fraction over the same columns
   alpha3, b2 of mu_KT and A_over_Ri2 at depth 3 d: the fitted closure parameters (bin/fit);
@@ -361,20 +362,23 @@ def main():
                     zz = (m - mr) / np.sqrt(e**2 + er**2)
                     zz = zz[np.isfinite(zz)]
                     row[key + "_z"] = 0.0 if v == refv else (float(np.sqrt(np.mean(zz**2))) if zz.size else np.nan)
-                    rel = np.abs(m - mr) / np.abs(mr)
-                    rel = rel[np.isfinite(rel)]
-                    row[key + "_rel"] = float(rel.max()) if rel.size else np.nan
+                    # relative L2 distance over the columns of the band
+                    ok = np.isfinite(m) & np.isfinite(mr)
+                    row[key + "_rel"] = (float(np.sqrt(((m - mr)[ok] ** 2).sum() / (mr[ok] ** 2).sum()))
+                                         if ok.any() else np.nan)
             rows.append(row)
-        # fitted parameters: reference = the same knob's most accurate setting
-        fr = [f for f in per[refv]["fit"]]
-        for row in [r_ for r_ in rows if r_["knob"] == knob]:
-            fs = per[row["value"]]["fit"]
-            for spec in FITTED:
-                par = spec[1]
-                x, se, n, _ = combine([f[par] for f in fs if par in f])
-                xr, ser, nr_, _ = combine([f[par] for f in fr if par in f])
+        # fitted parameters: reference = the most accurate setting of the knob that has the fit
+        # (bins of 1 d have no valid bin, so no fit: their knob's reference is then 2 d)
+        order = sorted(values, reverse=pick is max) if pick else [refv] + [v for v in values if v != refv]
+        for spec in FITTED:
+            par = spec[1]
+            fref = next((v for v in order if any(par in f for f in per[v]["fit"])), None)
+            xr, ser, nr_, _ = combine([f[par] for f in per[fref]["fit"] if par in f]) if fref is not None else (np.nan,) * 4
+            for row in [r_ for r_ in rows if r_["knob"] == knob]:
+                x, se, n, _ = combine([f[par] for f in per[row["value"]]["fit"] if par in f])
                 row[par], row[par + "_n"] = x, n
-                row[par + "_z"] = (0.0 if row["value"] == refv else (x - xr) / math.hypot(se, ser)) if n and nr_ else np.nan
+                row[par + "_z"] = ((0.0 if row["value"] == fref else (x - xr) / math.hypot(se, ser))
+                                   if n and nr_ else np.nan)
     cols = ["knob", "value", "reference", "seeds", "particles", "steps", "particle_steps", "wall", "dt", "steady"]
     for key in SCALARS:
         cols += [key, key + "_se", key + "_rel", key + "_z"]
@@ -394,11 +398,15 @@ def main():
         z = r.get(k + "_z", np.nan)
         return "" if not np.isfinite(z) else f"{z:+.1f}"
 
+    def vz(r, k, spec):
+        x = r.get(k, np.nan)
+        return "-" if not np.isfinite(x) else f"{x:{spec}} ({zf(r, k)})"
+
     with open(os.path.join(top, "tradeoff.md"), "w") as f:
         f.write(f"Small cell, V = {V:g}, {len(seeds)} seeds; each cell: change against the knob's reference "
                 "setting, relative (%) and in standard errors (z); profiles: rms z over the columns within 6 d of the tip.\n\n")
         f.write("| knob | value | ref | N | particle-steps | wall s | mu_tip | dmu % (z) | A | dA % (z) | phi | dphi % (z) "
-                "| v prof (z) | T prof (z) | alpha3 (z) | b2 (z) |\n")
+                "| v L2 % (rms z) | T L2 % (rms z) | alpha3 (z) | b2 (z) |\n")
         f.write("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n")
         for r in rows:
             if r["failed"] and not r["seeds"]:
@@ -412,7 +420,8 @@ def main():
                     f"{r['mu_tip']:.3f} | {100 * r['mu_tip_rel']:+.1f} ({zf(r, 'mu_tip')}) | "
                     f"{r['A_stress']:.3f} | {100 * r['A_stress_rel']:+.1f} ({zf(r, 'A_stress')}) | "
                     f"{r['phi_gap']:.3f} | {100 * r['phi_gap_rel']:+.2f} ({zf(r, 'phi_gap')}) | "
-                    f"{r['v_prof_z']:.1f} | {r['T_prof_z']:.1f} | {zf(r, 'alpha3')} | {zf(r, 'b2')} |\n")
+                    f"{100 * r['v_prof_rel']:.1f} ({r['v_prof_z']:.1f}) | {100 * r['T_prof_rel']:.0f} ({r['T_prof_z']:.1f}) | "
+                    f"{vz(r, 'alpha3', '.2f')} | {vz(r, 'b2', '.3f')} |\n")
         f.write("\nSeed-to-seed scatter / internal standard error of the default setting: " +
                 ", ".join(f"{k} {v:.2f}" for k, v in calib.items()) + "\n")
         nmu = sum(1 for r in rows if r.get("mu_s_n", 0))
