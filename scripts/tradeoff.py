@@ -231,8 +231,10 @@ def cost(run_dir, default_dir):
     return {}
 
 
-def combine(vals):
-    """seed mean and se = max(internal, seed-to-seed) / sqrt(n) of [(x, se)]."""
+def combine(vals, k=1.0):
+    """seed mean and its se = max(k * internal, seed-to-seed) / sqrt(n) of [(x, se)], with k the
+    pooled calibration of the internal errors (calibration()); also the seed-to-seed / internal
+    ratio of these seeds."""
     vals = [(x, s) for x, s in vals if np.isfinite(x) and np.isfinite(s)]
     if not vals:
         return np.nan, np.nan, 0, np.nan
@@ -241,17 +243,45 @@ def combine(vals):
     n = len(x)
     internal = math.sqrt((s**2).mean())
     external = x.std(ddof=1) if n > 1 else 0.0
-    return x.mean(), max(internal, external) / math.sqrt(n), n, (external / internal if n > 1 and internal > 0 else np.nan)
+    return (x.mean(), max(max(k, 1.0) * internal, external) / math.sqrt(n), n,
+            (external / internal if n > 1 and internal > 0 else np.nan))
 
 
-def combine_profile(vals):
+def combine_profile(vals, k=1.0):
     v = np.array([a for a, _ in vals])
     e = np.array([b for _, b in vals])
     n = len(v)
     mean = np.nanmean(v, axis=0)
     internal = np.sqrt(np.nanmean(e**2, axis=0))
     external = np.nanstd(v, axis=0, ddof=1) if n > 1 else np.zeros_like(mean)
-    return mean, np.maximum(internal, external) / math.sqrt(n)
+    return mean, np.maximum(max(k, 1.0) * internal, external) / math.sqrt(n)
+
+
+def calibration(groups):
+    """Pooled seed-to-seed / internal error ratio, sqrt(mean of external^2 / internal^2) over
+    independent settings with >= 2 seeds: time blocks miss the scatter between packings
+    (frozen disorder), so the internal errors of some observables are too small."""
+    r2 = []
+    for vals in groups:
+        vals = [(x, e) for x, e in vals if np.isfinite(x) and np.isfinite(e) and e > 0]
+        if len(vals) < 2:
+            continue
+        x = np.array([v[0] for v in vals])
+        e = np.array([v[1] for v in vals])
+        r2.append(x.var(ddof=1) / (e**2).mean())
+    return (math.sqrt(np.mean(r2)), len(r2)) if r2 else (np.nan, 0)
+
+
+def calibration_profile(groups):
+    r2 = []
+    for vals in groups:
+        if len(vals) < 2:
+            continue
+        v = np.array([a for a, _ in vals])
+        e = np.array([b for _, b in vals])
+        q = np.nanvar(v, axis=0, ddof=1) / np.nanmean(e**2, axis=0)
+        r2 += list(q[np.isfinite(q)])
+    return (math.sqrt(np.mean(r2)), len(r2)) if r2 else (np.nan, 0)
 
 
 def self_test():
@@ -297,6 +327,10 @@ def self_test():
     assert abs(x - 1.0) < 1e-15 and n == 3 and abs(se - 0.2 / math.sqrt(3)) < 1e-12 and abs(cal - 2.0) < 1e-12
     x, se, n, cal = combine([(1.0, 0.5), (1.01, 0.5)])
     assert abs(se - 0.5 / math.sqrt(2)) < 1e-12
+    kk, ng = calibration([[(1.0, 0.1), (1.2, 0.1), (0.8, 0.1)], [(5.0, 1.0)]])
+    assert abs(kk - 2.0) < 1e-12 and ng == 1, f"calibration {kk} {ng}"
+    x, se, n, cal = combine([(1.0, 0.1), (1.01, 0.1)], 3.0)     # scaled internal wins
+    assert abs(se - 0.3 / math.sqrt(2)) < 1e-12
     print("tradeoff self-test passed")
 
 
@@ -310,8 +344,7 @@ def main():
         raise SystemExit("tradeoff: no default run under " + default)
     V = speeds[0]
     seeds = sorted({int(os.path.basename(p)[1:]) for p in glob.glob(os.path.join(default, f"V{V:g}", "s*"))})
-    rows = []
-    calib = {}
+    study = {}
     for knob in KNOBS:
         settings = {float(DEFAULTS[knob]): default}
         for p in glob.glob(os.path.join(top, knob, "*")):
@@ -339,6 +372,24 @@ def main():
                 per[v]["refobs"].append(b)
                 per[v]["fit"].append(fitted(os.path.join(settings[v], f"s{s}", "closures.tsv"), V))
                 per[v]["cost"].append(cost(vdir, os.path.join(default, f"V{V:g}", f"s{s}")))
+        study[knob] = (values, refv, pick, per)
+    # pooled calibration of the internal errors over the runs that are independent simulations
+    # (the averaging-only knobs reuse the default run; the default counts once)
+    groups = [(knob, v) for knob in study if knob not in ("bin", "snapshots") for v in study[knob][0]
+              if knob == "young" or v != DEFAULTS[knob]]
+    K = {}
+    for key in SCALARS:
+        K[key] = calibration([[o[key] for o in study[kn][3][v]["obs"]] for kn, v in groups])
+    for key in PROFILES:
+        K[key] = calibration_profile([[o[key] for o in study[kn][3][v]["obs"]] for kn, v in groups])
+    for spec in FITTED:
+        K[spec[1]] = calibration([[f[spec[1]] for f in study[kn][3][v]["fit"] if spec[1] in f] for kn, v in groups])
+    k = {key: (val if np.isfinite(val) else 1.0) for key, (val, _) in K.items()}
+    rows = []
+    for knob in KNOBS:
+        if knob not in study:
+            continue
+        values, refv, pick, per = study[knob]
         for v in values:
             P = per[v]
             row = dict(knob=knob, value=v, reference=refv, seeds=len(P["obs"]),
@@ -349,16 +400,14 @@ def main():
                 row["steady"] = sum(c_["steady"] for c_ in P["cost"])
             if P["obs"]:
                 for key in SCALARS:
-                    x, se, n, cal = combine([o[key] for o in P["obs"]])
-                    xr, ser, _, _ = combine([o[key] for o in P["refobs"]])
+                    x, se, n, _ = combine([o[key] for o in P["obs"]], k[key])
+                    xr, ser, _, _ = combine([o[key] for o in P["refobs"]], k[key])
                     row[key], row[key + "_se"] = x, se
                     row[key + "_rel"] = (x - xr) / abs(xr) if xr else np.nan
                     row[key + "_z"] = 0.0 if v == refv else (x - xr) / math.hypot(se, ser)
-                    if knob == "young" and v == DEFAULTS[knob]:
-                        calib[key] = cal
                 for key in PROFILES:
-                    m, e = combine_profile([o[key] for o in P["obs"]])
-                    mr, er = combine_profile([o[key] for o in P["refobs"]])
+                    m, e = combine_profile([o[key] for o in P["obs"]], k[key])
+                    mr, er = combine_profile([o[key] for o in P["refobs"]], k[key])
                     zz = (m - mr) / np.sqrt(e**2 + er**2)
                     zz = zz[np.isfinite(zz)]
                     row[key + "_z"] = 0.0 if v == refv else (float(np.sqrt(np.mean(zz**2))) if zz.size else np.nan)
@@ -373,9 +422,9 @@ def main():
         for spec in FITTED:
             par = spec[1]
             fref = next((v for v in order if any(par in f for f in per[v]["fit"])), None)
-            xr, ser, nr_, _ = combine([f[par] for f in per[fref]["fit"] if par in f]) if fref is not None else (np.nan,) * 4
+            xr, ser, nr_, _ = combine([f[par] for f in per[fref]["fit"] if par in f], k[par]) if fref is not None else (np.nan,) * 4
             for row in [r_ for r_ in rows if r_["knob"] == knob]:
-                x, se, n, _ = combine([f[par] for f in per[row["value"]]["fit"] if par in f])
+                x, se, n, _ = combine([f[par] for f in per[row["value"]]["fit"] if par in f], k[par])
                 row[par], row[par + "_n"] = x, n
                 row[par + "_z"] = ((0.0 if row["value"] == fref else (x - xr) / math.hypot(se, ser))
                                    if n and nr_ else np.nan)
@@ -422,8 +471,9 @@ def main():
                     f"{r['phi_gap']:.3f} | {100 * r['phi_gap_rel']:+.2f} ({zf(r, 'phi_gap')}) | "
                     f"{100 * r['v_prof_rel']:.1f} ({r['v_prof_z']:.1f}) | {100 * r['T_prof_rel']:.0f} ({r['T_prof_z']:.1f}) | "
                     f"{vz(r, 'alpha3', '.2f')} | {vz(r, 'b2', '.3f')} |\n")
-        f.write("\nSeed-to-seed scatter / internal standard error of the default setting: " +
-                ", ".join(f"{k} {v:.2f}" for k, v in calib.items()) + "\n")
+        f.write("\nSeed-to-seed scatter / internal (time-block or fit) standard error, pooled over the independent "
+                "settings (the internal errors are scaled up by this factor where it exceeds 1): " +
+                ", ".join(f"{key} {val:.2f} ({n})" for key, (val, n) in K.items() if n) + "\n")
         nmu = sum(1 for r in rows if r.get("mu_s_n", 0))
         f.write(f"mu(I) of Eq. 1 determined in {nmu} of {len(rows)} settings (speeds: {' '.join(f'{s:g}' for s in speeds)}).\n")
     fig, axs = plt.subplots(1, 2, figsize=(12, 5))
