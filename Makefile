@@ -125,7 +125,7 @@ pipeline: $(O)/closures.h5 $(PROFILES)
 
 # ---------------------------------------------------------------------------------------------
 # Speed against accuracy (SPEC section 8, issue 8): the small cell with each knob moved off its
-# default, one at a time, for several seeds. `make -j2 tradeoff` (about 70 min on 2 cores, see
+# default, one at a time, for several seeds. `make -j2 tradeoff` (about 80 min on 2 cores, see
 # README); runs in out/tradeoff/<knob>/<value>/V<speed>/s<seed>/, the study in
 # out/tradeoff/tradeoff.{tsv,md,png,svg}.
 #

@@ -483,7 +483,7 @@ def main():
             continue
         c = [r.get("particle_steps", np.nan) for r in rr]
         err = [np.nanmax([abs(r["mu_tip_z"]), abs(r["A_stress_z"]), r["v_prof_z"], r["T_prof_z"]]) for r in rr]
-        rel = [np.nanmax([abs(r["mu_tip_rel"]), abs(r["A_stress_rel"])]) * 100 for r in rr]
+        rel = [np.nanmax([abs(r["mu_tip_rel"]), abs(r["A_stress_rel"]), r["v_prof_rel"], r["T_prof_rel"]]) * 100 for r in rr]
         for ax, y in zip(axs, (err, rel)):
             ax.plot(c, y, "o-", label=knob)
             for r, cc, e in zip(rr, c, y):
@@ -493,7 +493,7 @@ def main():
                ylabel="largest |change| vs the knob's reference / standard errors",
                title=f"Speed against accuracy (small cell, V = {V:g}, {len(seeds)} seeds)")
     axs[1].set(xscale="log", yscale="log", xlabel="particle-steps of simulate",
-               ylabel="largest |relative change| of mu_tip, A / %", title="the same, relative")
+               ylabel="largest |relative change| of mu_tip, A, v (L2), T (L2) / %", title="the same, relative")
     axs[0].legend(fontsize=7)
     fig.tight_layout()
     for ext in ("png", "svg"):

@@ -404,12 +404,18 @@ TEST_CASE("a failing fit stops the tool unless --skip-failed", "[blackbox][fit][
   L.phi_lo = 0.50;
   L.phi_hi = 0.585;  // nothing above 0.59: T scaling and correlation length have no points
   const std::string fin = tmpname("dilute.h5"), out = tmpname("c.h5"), tsv = tmpname("c.tsv");
+  // the slowest and fastest speeds beside the middle one: one speed spans too narrow a range
+  // of I to determine mu(I) (fit refuses its optimum, dmu < 0), three determine it
+  const std::string slow = tmpname("dilute_slow.h5"), fast = tmpname("dilute_fast.h5");
+  synth::write_fields(slow, 0, 7, L, 6);
+  synth::write_fields(fast, 6, 7, L, 7);
   synth::write_fields(fin, 3, 7, L, 5);
-  Run r = run_fit("--fields " + fin + " --out " + out + " --depths 20,30");
+  const std::string others = " --fields " + slow + " --fields " + fast;
+  Run r = run_fit("--fields " + fin + others + " --out " + out + " --depths 20,30");
   CHECK(r.code == 1);
   CHECK_THAT(r.err, Contains("fit: error: T_scaling: too few points"));
   CHECK(!exists(out));
-  r = run_fit("--fields " + fin + " --out " + out + " --tsv " + tsv + " --depths 20,30 --skip-failed");
+  r = run_fit("--fields " + fin + others + " --out " + out + " --tsv " + tsv + " --depths 20,30 --skip-failed");
   CHECK(r.code == 0);
   CHECK_THAT(r.err, Contains("warning: failed: T_scaling"));
   auto f = vc::h5::File::open(out);
@@ -424,12 +430,14 @@ TEST_CASE("a failing fit stops the tool unless --skip-failed", "[blackbox][fit][
   ss << t.rdbuf();
   CHECK_THAT(ss.str(), Contains("# failed\tT_scaling\tT_scaling: too few points"));
   // A NaN in a valid bin is an error naming the fit; the same NaN with valid = 0 is ignored.
+  synth::write_fields(slow, 0, 7, synth::Laws{}, 6);
+  synth::write_fields(fast, 6, 7, synth::Laws{}, 7);
   synth::write_fields(fin, 3, 7, synth::Laws{}, 5, [](auto& F, auto& valid, size_t, size_t nz) {
     size_t id = 16 * nz + 4;  // a gap bin of a depth row (z = 9 d, depth 30)
     F[10][id] = NAN;          // mu
     (void)valid;
   });
-  r = run_fit("--fields " + fin + " --out " + out + " --depths 20,30");
+  r = run_fit("--fields " + fin + others + " --out " + out + " --depths 20,30");
   CHECK(r.code == 1);
   CHECK_THAT(r.err, Contains("mu_KT: non-finite mu"));
   synth::write_fields(fin, 3, 7, synth::Laws{}, 5, [](auto& F, auto& valid, size_t, size_t nz) {
@@ -437,9 +445,14 @@ TEST_CASE("a failing fit stops the tool unless --skip-failed", "[blackbox][fit][
     F[10][id] = NAN;
     valid[id] = 0;
   });
-  r = run_fit("--fields " + fin + " --out " + out + " --depths 20,30");
+  r = run_fit("--fields " + fin + others + " --out " + out + " --depths 20,30");
+  INFO(r.err);
   CHECK(r.code == 0);
-  for (auto p : {fin, out, tsv}) std::remove(p.c_str());
+  // the single middle speed alone: mu(I) is refused, not written with dmu < 0
+  r = run_fit("--fields " + fin + " --out " + out + " --depths 20,30 --skip-failed");
+  CHECK(r.code == 0);
+  CHECK_THAT(r.err, Contains("mu_I: fitted mu_s") && Contains("outside the physical domain of Eq. 1"));
+  for (auto p : {fin, slow, fast, out, tsv}) std::remove(p.c_str());
 }
 
 TEST_CASE("bad input files give one-line errors and no output", "[blackbox][fit][errors]") {

@@ -126,7 +126,7 @@ TEST_CASE("sphere on a plane and inside a cylinder: Hertz time, peak overlap, re
       REQUIRE(im.done);
       const double Es = e.params().law.E_star;
       // infinite wall radius and mass: R* = R, m* = m
-      double t_ref;
+      double t_ref = 0;
       const double e_ref = reference_restitution(e.params().law, R, m, v, &t_ref);
       INFO((shape == 0 ? "plane" : "cylinder") << " e = " << e_rest << ": t_c " << im.duration
                                                << " (ODE " << t_ref << ", Hertz " << hertz_time(m, R, Es, v)
