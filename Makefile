@@ -155,7 +155,11 @@ TRADE_SIM := default:0: \
   wedge_blades:1:--geometry.wedge_blades=1 wedge_blades:3:--geometry.wedge_blades=3 \
   wedge_blades:6:--geometry.wedge_blades=6 \
   gap:6:--geometry.Ro=14 gap:16:--geometry.Ro=24 gap:30:--geometry.Ro=38 \
-  skin:0.05:--run.skin=0.05 skin:0.1:--run.skin=0.1 skin:0.4:--run.skin=0.4
+  skin:0.05:--run.skin=0.05 skin:0.1:--run.skin=0.1 skin:0.4:--run.skin=0.4 \
+  preset:1:--geometry.wedge_blades=1,--run.dt_fraction=0.4 \
+  preset:2:--run.dt_fraction=0.4,--material.young=1.5e8
+# preset: the README's recommended "quick look" (1) and "production" (2) settings together,
+# against Y = 3.4e8 (the knobs' joint effect; options separated by commas)
 # knobs that do not change the packing start from the default's pack of the same seed (so the
 # soft Y = 2.7e6 is not refused while being poured: docs/LIMITS.md)
 TRADE_SHARED := young dt_fraction skin
@@ -165,7 +169,8 @@ TRADE_AVG := bin:1:--bin=1 bin:3:--bin=3 bin:4:--bin=4 \
   snapshots:10:--stride=20 snapshots:20:--stride=10 snapshots:98:--stride=2 snapshots:196:--stride=1
 w_ = $(word $(2),$(subst :, ,$(1)))
 trade_dir = $(TRADE)/$(call w_,$(1),1)/$(call w_,$(1),2)
-trade_opt = $(subst =, ,$(call w_,$(1),3))
+comma := ,
+trade_opt = $(subst $(comma), ,$(subst =, ,$(call w_,$(1),3)))
 trade_pack = $(if $(filter $(call w_,$(1),1),$(TRADE_SHARED)),$(TRADE)/default/0,$(call trade_dir,$(1)))/s$(2)/pack.h5
 # the one-line error of a refused run is kept as failed.txt (a finding, not a build error)
 define trade_sim_rules

@@ -51,13 +51,14 @@ KNOBS = {
     "snapshots": "snapshots averaged",
     "bin": "averaging bin / d",
     "skin": "Verlet skin / d",
+    "preset": "recommended settings together: 1 quick look, 2 production (0 = Y 3.4e8, the reference)",
 }
 # the value of each knob in the default run ($(TRADE)/default/0), shared by every knob
 DEFAULTS = {"young": 2e7, "dt_fraction": 0.2, "wedge_blades": 2, "gap": 10, "snapshots": 40,
-            "bin": 2, "skin": 0.2}
+            "bin": 2, "skin": 0.2, "preset": None}
 # which end of each knob is the most accurate (skin changes nothing physical: the default)
 MOST_ACCURATE = {"young": max, "dt_fraction": min, "wedge_blades": max, "gap": max,
-                 "snapshots": max, "bin": min, "skin": None}
+                 "snapshots": max, "bin": min, "skin": None, "preset": min}
 BAND = 6.0     # columns within BAND d of the vane tip
 FIELDS = ("mu", "tau", "P", "v_theta", "T", "phi")
 SCALARS = ("mu_tip", "A_stress", "phi_gap")
@@ -346,9 +347,13 @@ def main():
     seeds = sorted({int(os.path.basename(p)[1:]) for p in glob.glob(os.path.join(default, f"V{V:g}", "s*"))})
     study = {}
     for knob in KNOBS:
-        settings = {float(DEFAULTS[knob]): default}
+        settings = {float(DEFAULTS[knob]): default} if DEFAULTS[knob] is not None else {}
         for p in glob.glob(os.path.join(top, knob, "*")):
             settings[float(os.path.basename(p))] = p
+        if knob == "preset":
+            if not settings:
+                continue
+            settings[0.0] = os.path.join(top, "young", "3.4e8")
         values = sorted(settings)
         pick = MOST_ACCURATE[knob]
         refv = pick(values) if pick else float(DEFAULTS[knob])
@@ -376,7 +381,7 @@ def main():
     # pooled calibration of the internal errors over the runs that are independent simulations
     # (the averaging-only knobs reuse the default run; the default counts once)
     groups = [(knob, v) for knob in study if knob not in ("bin", "snapshots") for v in study[knob][0]
-              if knob == "young" or v != DEFAULTS[knob]]
+              if knob == "young" or (knob != "preset" and v != DEFAULTS[knob]) or (knob == "preset" and v > 0)]
     K = {}
     for key in SCALARS:
         K[key] = calibration([[o[key] for o in study[kn][3][v]["obs"]] for kn, v in groups])
