@@ -24,7 +24,8 @@ rate_of() { awk '/particle-steps\/s$/ {print $(NF-1)}' "$1" | tail -1; }
 echo "# machine: $(nproc) cores, $(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2 | xargs), $(date -u +%F)"
 printf "%-12s %8s %8s %14s\n" scene N threads steps_per_s
 # small vane cell
-spack=$w/small_pack.h5
+# the cached pack is keyed by the scene's text, so an edited scene is packed again
+spack=$w/small_pack.$(md5sum < "$root/data/scenes/small.toml" | cut -c1-8).h5
 [ -f "$spack" ] || "$sim" pack --scene "$root/data/scenes/small.toml" --out "$spack" --quiet
 for t in 1 2; do
   log=$w/vane_small.$t.log
@@ -69,6 +70,8 @@ for t in 1 2; do
 done
 rm -f "$w/vs.h5" "$w/vs.xdmf" "$w/pw.h5" "$w/pw.xdmf"
 # projection of one speed of the paper protocol (paper wedge, 2 threads)
+echo "# paper_wedge: a loose lattice fill collapsing under gravity has far fewer contacts than a sheared bed;"
+echo "# its rate (and the projection below) is an upper bound, not a measurement of the dense bed"
 r2=$(rate_of "$w/paper_wedge.2.log" 2>/dev/null || echo 0)
 n=$(awk '/steps of/ {print $5}' "$w/paper_wedge.2.log" 2>/dev/null | tail -1)
 dt=$(awk '/steps of/ {for (i=1;i<=NF;i++) if ($i=="(dt") {gsub(/,/,"",$(i+2)); print $(i+2)}}' "$w/paper_wedge.2.log" | tail -1)
