@@ -31,6 +31,7 @@ Bins differ between settings of the bin knob: the reference (1 d) is then re-bin
 coarser grid (volume weights for stresses, mass weights for velocity and T), so the change is
 the bias of the coarse bins, not a comparison of different places.
 """
+import functools
 import glob
 import math
 import os
@@ -78,18 +79,21 @@ def scene_value(scene, section, key, default):
     return default
 
 
+@functools.lru_cache(maxsize=None)
 def load(path):
-    f = h5py.File(path, "r")
-    A = {k: f.attrs[k] for k in f.attrs}
-    scene = A["scene"].decode() if isinstance(A["scene"], bytes) else str(A["scene"])
-    d = float(A["d_mean"])
-    o = dict(d=d, Ri=float(A["Ri"]), Ro=float(A["Ro"]), omega=float(A["omega"]),
-             H=float(A["bed_height"]), bin=float(A["bin"]), rho=float(A["rho_p"]), g=float(A["gravity"]),
-             zmin=scene_value(scene, "analysis", "zmin", 2.0) * d, Hm=scene_value(scene, "geometry", "Hm", 5.0) * d,
-             r=f["/grid/r"][()], z=f["/grid/z"][()], re=f["/grid/r_edges"][()], ze=f["/grid/z_edges"][()],
-             valid=f["/fields/valid"][()].astype(bool))
-    o["F"] = {k: f["/fields/" + k][()] for k in FIELDS}
-    o["S"] = {k: f["/stderr/" + k][()] for k in FIELDS}
+    """The fields of one run (read once: the default and the references serve many settings;
+    callers treat the arrays as read-only)."""
+    with h5py.File(path, "r") as f:
+        A = {k: f.attrs[k] for k in f.attrs}
+        scene = A["scene"].decode() if isinstance(A["scene"], bytes) else str(A["scene"])
+        d = float(A["d_mean"])
+        o = dict(d=d, Ri=float(A["Ri"]), Ro=float(A["Ro"]), omega=float(A["omega"]),
+                 H=float(A["bed_height"]), bin=float(A["bin"]), rho=float(A["rho_p"]), g=float(A["gravity"]),
+                 zmin=scene_value(scene, "analysis", "zmin", 2.0) * d, Hm=scene_value(scene, "geometry", "Hm", 5.0) * d,
+                 r=f["/grid/r"][()], z=f["/grid/z"][()], re=f["/grid/r_edges"][()], ze=f["/grid/z_edges"][()],
+                 valid=f["/fields/valid"][()].astype(bool))
+        o["F"] = {k: f["/fields/" + k][()] for k in FIELDS}
+        o["S"] = {k: f["/stderr/" + k][()] for k in FIELDS}
     return o
 
 

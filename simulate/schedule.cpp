@@ -199,15 +199,8 @@ void ShearEstimator::restore(const std::vector<double>& s) {
 
 SamplePlan plan_sampling(double gamma_dot, double strain, long snapshots, double dt) {
   if (!(gamma_dot > 0) || !std::isfinite(gamma_dot)) throw Error("internal: no shear rate to plan the sampling");
-  if (snapshots < 2) throw Error("--snapshots must be >= 2 for the automatic schedule (the window spans first to last)");
   if (!(strain > 0)) throw Error("--strain must be > 0");
-  SamplePlan p;
-  p.snapshots = snapshots;
-  const double W = strain / gamma_dot;
-  p.sample_every = std::max(1L, static_cast<long>(std::ceil(W / ((snapshots - 1) * dt))));
-  p.window = (snapshots - 1) * p.sample_every * dt;
-  p.strain = gamma_dot * p.window;
-  return p;
+  return plan_window(strain / gamma_dot, gamma_dot, snapshots, dt);
 }
 
 SamplePlan plan_window(double window, double gamma_dot, long snapshots, double dt) {
