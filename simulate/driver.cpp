@@ -103,32 +103,16 @@ void add_scene_walls(Engine& e, const Scene& s, double speed) {
   }
 }
 
-std::unique_ptr<Engine> make_engine(const Scene& s, const InitState& init_in, double speed) {
-  check_scene(s);
-  if (!std::isfinite(speed)) throw Error("--speed must be a finite number");
-  check_init_scene(s, init_in.scene_toml, "init file");
-  InitState vane_init;
-  if (s.geometry.kind == "vane") {
-    vane_init = init_in;
-    place_vane_init(vane_init, s, init_in.vane_angle);
-  }
-  const InitState& init = s.geometry.kind == "vane" ? vane_init : init_in;
+namespace {
+
+// The engine of the scene with these particles (rows in the given order), its walls and, for
+// a periodic wedge, its ghost layer; no check of where the particles lie (the callers do that:
+// a fresh start against the cell at t = 0, a resume against the cell at the checkpoint's time).
+std::unique_ptr<Engine> build_engine(const Scene& s, const InitState& init, double speed) {
   const size_t n = init.size();
   if (n == 0) throw Error("no particles to simulate");
   double rmin = init.radius[0];
   for (double r : init.radius) rmin = std::min(rmin, r);
-  if (s.geometry.kind == "box") {
-    const double d = s.particles.d_mean;
-    const double L[3] = {s.geometry.box[0] * d, s.geometry.box[1] * d, s.geometry.box[2] * d};
-    for (size_t i = 0; i < n; ++i) {
-      const double p[3] = {init.x[i], init.y[i], init.z[i]};
-      for (int c = 0; c < 3; ++c)
-        if (!(p[c] > 0 && p[c] < L[c]))
-          throw Error("particle " + std::to_string(i) + " lies outside the box of the scene (" +
-                      "geometry.box = " + fmt("%g", s.geometry.box[0]) + " x " +
-                      fmt("%g", s.geometry.box[1]) + " x " + fmt("%g", s.geometry.box[2]) + " d)");
-    }
-  }
   EngineParams prm;
   prm.law = ContactLaw::from_material(s.material.young, s.material.poisson,
                                       s.material.restitution, s.material.friction);
@@ -153,6 +137,73 @@ std::unique_ptr<Engine> make_engine(const Scene& s, const InitState& init_in, do
     warn("simulate", "run.dt_fraction = " + fmt("%g", s.run.dt_fraction) +
                          " is large; results may be inaccurate (0.2 is the default)");
   return e;
+}
+
+}  // namespace
+
+std::unique_ptr<Engine> make_engine(const Scene& s, const InitState& init_in, double speed) {
+  check_scene(s);
+  if (!std::isfinite(speed)) throw Error("--speed must be a finite number");
+  check_init_scene(s, init_in.scene_toml, "init file");
+  InitState vane_init;
+  if (s.geometry.kind == "vane") {
+    vane_init = init_in;
+    place_vane_init(vane_init, s, init_in.vane_angle);
+  }
+  const InitState& init = s.geometry.kind == "vane" ? vane_init : init_in;
+  const size_t n = init.size();
+  if (n == 0) throw Error("no particles to simulate");
+  if (s.geometry.kind == "box") {
+    const double d = s.particles.d_mean;
+    const double L[3] = {s.geometry.box[0] * d, s.geometry.box[1] * d, s.geometry.box[2] * d};
+    for (size_t i = 0; i < n; ++i) {
+      const double p[3] = {init.x[i], init.y[i], init.z[i]};
+      for (int c = 0; c < 3; ++c)
+        if (!(p[c] > 0 && p[c] < L[c]))
+          throw Error("particle " + std::to_string(i) + " lies outside the box of the scene (" +
+                      "geometry.box = " + fmt("%g", s.geometry.box[0]) + " x " +
+                      fmt("%g", s.geometry.box[1]) + " x " + fmt("%g", s.geometry.box[2]) + " d)");
+    }
+  }
+  return build_engine(s, init, speed);
+}
+
+std::unique_ptr<Engine> resume_engine(const Scene& s, const EngineState& st, double speed,
+                                      const std::string& source) {
+  check_scene(s);
+  if (!std::isfinite(speed)) throw Error("--speed must be a finite number");
+  // the rows of the checkpoint as they are: restore_state() replaces them anyway, but the
+  // radii fix the time step and the wedge's ghost cutoff exactly as at the fresh start
+  InitState init;
+  const Particles& P = st.particles;
+  init.x = std::vector<double>(P.x.begin(), P.x.begin() + P.n_real);
+  init.y = std::vector<double>(P.y.begin(), P.y.begin() + P.n_real);
+  init.z = std::vector<double>(P.z.begin(), P.z.begin() + P.n_real);
+  init.radius = std::vector<double>(P.radius.begin(), P.radius.begin() + P.n_real);
+  for (auto* v : {&init.vx, &init.vy, &init.vz, &init.wx, &init.wy, &init.wz}) v->assign(P.n_real, 0.0);
+  auto e = build_engine(s, init, speed);
+  e->restore_state(st);
+  check_state_in_cell(*e, source);
+  return e;
+}
+
+void check_state_in_cell(const Engine& e, const std::string& source) {
+  // Every wall where it stands at the engine's time (the vane has turned by omega t since
+  // t = 0): a centre deeper inside a wall than 10 % of its radius is a state of another cell
+  // or a corrupt file (a real run stops at that overlap with the overlap guard).
+  const Particles& P = e.particles();
+  const double t = e.time();
+  for (const Wall& w : e.walls()) {
+    const double th = w.theta0 + w.omega * t;
+    const WallPose pose{std::cos(th), std::sin(th), w.omega};
+    for (size_t i = 0; i < P.n_real; ++i) {
+      const double r = P.radius[i];
+      const WallHit h = wall_query(w, pose, P.x[i], P.y[i], P.z[i]);
+      if (!(h.D >= 0.9 * r))
+        throw Error(source + ": particle " + std::to_string(P.id[i]) + " lies inside the wall '" + w.name +
+                    "' at t = " + fmt("%.6g", t) + " s (a state of another cell, or a corrupt file)");
+    }
+  }
 }
 
 void check_stability(const Engine& e, const Scene& s, bool* warned) {
@@ -188,6 +239,9 @@ long run_stage(const Scene& s, const std::string& scene_toml, const RunOptions& 
   // the schedule, checkpoints and output live in run.cpp; the scene-specific parts here
   RunHooks h;
   h.make_engine = [&](const InitState& init) { return make_engine(s, init, o.speed); };
+  h.resume_engine = [&](const EngineState& st, const std::string& source) {
+    return resume_engine(s, st, o.speed, source);
+  };
   h.attrs = [&](const Engine& e) { return attrs_of(s, e, o.speed); };
   return run_loop(s, scene_toml, o, h);
 }

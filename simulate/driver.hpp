@@ -65,6 +65,15 @@ double time_step(const Scene& s, double r_min_present);
 /// for kind vane it is turned back by its vane angle to the blade pose of t = 0 and the
 /// periodic wedge is installed when wedge_blades < blades.
 std::unique_ptr<Engine> make_engine(const Scene& s, const InitState& init, double speed = 0);
+/// An engine of the scene continuing from a checkpointed state (restore_state done, no
+/// setup()). The state is checked against the cell as it stands at the state's time (blades
+/// turned by omega t), not against the pose of t = 0 that a fresh start is checked with.
+/// source names the checkpoint in errors.
+std::unique_ptr<Engine> resume_engine(const Scene& s, const EngineState& st, double speed,
+                                      const std::string& source);
+/// Refuses a state with a particle centre deeper than 10 % of its radius inside any wall of
+/// the engine at the engine's current time (one line naming source, the particle and wall).
+void check_state_in_cell(const Engine& e, const std::string& source);
 /// Adds the walls of the scene kind (box: six planes, x0 x1 y0 y1 bottom top; vane: bottom,
 /// outer, shaft, blades turning at omega_from_speed(s, speed)).
 void add_scene_walls(Engine& e, const Scene& s, double speed = 0);

@@ -102,17 +102,10 @@ long run_loop(const Scene& s, const std::string& scene_toml, const RunOptions& o
       throw Error("checkpoint " + o.checkpoint + " belongs to another scene (resume with the same scene and options)");
     if (c.fingerprint != fp)
       throw Error("checkpoint " + o.checkpoint + " was written with other run options (" + c.fingerprint + ")");
-    // an engine of the same scene with the checkpoint's particles; restore_state replaces them
-    InitState init;
-    const Particles& P = c.engine.particles;
-    for (size_t i = 0; i < P.size(); ++i) {
-      init.x.push_back(P.x[i]); init.y.push_back(P.y[i]); init.z.push_back(P.z[i]);
-      init.radius.push_back(P.radius[i]);
-      for (auto* v : {&init.vx, &init.vy, &init.vz, &init.wx, &init.wy, &init.wz}) v->push_back(0.0);
-    }
-    e = h.make_engine(init);
+    // the checkpoint's state as it is: no fresh-start check against the cell at t = 0 (the
+    // vane has turned since; resume_engine checks the state against the cell at its time)
+    e = h.resume_engine(c.engine, "checkpoint " + o.checkpoint);
     if (e->dt() != c.dt) throw Error("checkpoint " + o.checkpoint + ": time step differs from the scene's");
-    e->restore_state(c.engine);
     ls.restore(c.schedule.at("run"));
     if (ls.threads != e->params().threads)
       warn("simulate", "resuming with " + std::to_string(e->params().threads) + " threads instead of " +

@@ -12,7 +12,9 @@
 namespace vc::sim {
 
 struct RunHooks {
-  std::function<std::unique_ptr<Engine>(const InitState&)> make_engine;  // not yet set up
+  std::function<std::unique_ptr<Engine>(const InitState&)> make_engine;  // fresh start, not yet set up
+  // resume: an engine restored from a checkpoint's state (argument 2 names the file)
+  std::function<std::unique_ptr<Engine>(const EngineState&, const std::string&)> resume_engine;
   std::function<SampleAttrs(const Engine&)> attrs;
 };
 

@@ -20,6 +20,7 @@
 #include "layout.hpp"
 #include "simulate/checkpoint.hpp"
 #include "simulate/driver.hpp"
+#include "simulate/schedule.hpp"
 
 namespace L = vc::layout::samples;
 using namespace vc::sim;
@@ -236,4 +237,158 @@ TEST_CASE("SIGKILL at arbitrary moments, then --resume: datasets identical to an
     std::remove(errf.c_str());
   }
   for (const auto& p : {ref, out2, scene, bed, tmp("ref.xdmf"), tmp("walltime.xdmf")}) std::remove(p.c_str());
+}
+
+namespace {
+// Root attributes of two particle files: equal (exactly) but for the wall-clock figures. The
+// schedule's decisions (spin-up end, steady test, shear estimate, window) are attributes.
+void require_same_schedule(const std::string& a, const std::string& b) {
+  auto fa = vc::h5::File::open(a), fb = vc::h5::File::open(b);
+  const auto names = fa.attr_names("/");
+  REQUIRE(names == fb.attr_names("/"));
+  for (const auto& k : names) {
+    if (k == "wall_seconds" || k == "particle_steps_per_second") continue;
+    INFO("attribute " << k);
+    if (k == "steady_means" || k == "steady_deviation") {
+      CHECK(fa.attr_doubles("/", k) == fb.attr_doubles("/", k));
+      continue;
+    }
+    // the attribute's type decides the reader (a string read of a number throws)
+    std::string sa, sb;
+    bool is_string = true;
+    try {
+      sa = fa.attr_string("/", k);
+      sb = fb.attr_string("/", k);
+    } catch (const std::exception&) {
+      is_string = false;
+    }
+    if (is_string) CHECK(sa == sb);
+    else CHECK(fa.attr_doubles("/", k) == fb.attr_doubles("/", k));
+  }
+}
+
+// Step count of the checkpoint at path, or -1 while there is none (or it is being replaced).
+long checkpoint_step(const std::string& path) {
+  if (!exists(path)) return -1;
+  try {
+    return static_cast<long>(vc::h5::File::open(path).read<int64_t>("/engine/steps")[0]);
+  } catch (const std::exception&) {
+    return -1;
+  }
+}
+}  // namespace
+
+// A vane run killed after the vane has turned by many blade widths must resume: the
+// fresh-start check of the initial state against the blades at t = 0 does not apply to a
+// checkpoint (it refused every resume once the blades had moved). Kill points: before the
+// first checkpoint, during spin-up after the vane has turned by ~5 blade widths at the tip,
+// and during sampling (sealed segments and a half-written one). The automatic schedule runs
+// with a fixed spin-up and window, so the steady-state detector, the shear estimate, the
+// sampling plan and the segment numbering all cross a resume.
+TEST_CASE("vane cell killed after the vane has turned, wedge and full cell: resume is byte-identical",
+          "[blackbox][checkpoint][vane]") {
+  const std::string sim = std::string(VANECELL_BIN_DIR) + "/simulate";
+  const std::string env = "OMP_WAIT_POLICY=passive ";
+  // the tiny cell of test_vane.cpp with a gap of 5 d: blades 2 d long (shaft 2 d, Ri 4 d), 1 d thick
+  const std::string cell = "[geometry]\nkind = \"vane\"\nRi = 4.0\nRo = 9.0\nheight = 6.0\nHm = 5.0\nblades = 6\n"
+                           "blade_thickness = 1.0\nshaft_radius = 2.0\n[analysis]\nzmin = 1\n";
+  for (int wedge : {2, 6}) {
+    const std::string tag = wedge == 6 ? "full" : "wedge";
+    DYNAMIC_SECTION(tag) {
+      const int threads = wedge == 6 ? 2 : 1;
+      const std::string scene = tmp(tag + ".toml");
+      std::ofstream(scene) << cell.substr(0, cell.find("[analysis]")) << "wedge_blades = " << wedge << "\n"
+                           << cell.substr(cell.find("[analysis]")) << "[run]\nthreads = " << threads << "\n";
+      const std::string pack = tmp(tag + "_pack.h5");
+      REQUIRE(shell(env + sim + " pack --scene " + scene + " --out " + pack + " --quiet") == 0);
+      // V = 0.1: Omega = 22.1 rad/s, dt = 4.71e-6 s: 0.104 mrad per step; a blade is 0.25 rad
+      // wide at the tip. Spin-up 2 blocks of 9,580 steps (2 rad), window ~9,600 steps.
+      const std::string args = " run --scene " + scene + " --init " + pack +
+                               " --speed 0.1 --snapshots 5 --steady-block 4 --spinup-blocks 2 --window 4 --quiet";
+      const std::string ref = tmp(tag + "_ref.h5");
+      REQUIRE(shell(env + sim + args + " --out " + ref + " 2>/dev/null") == 0);
+      const double omega = omega_of_speed(0.1, 9.81, 5e-3, 1e-3);
+      const double dt = vc::h5::File::open(ref).attr_double("/", "dt");
+      // kill when the newest checkpoint has reached this step (-1: before any checkpoint)
+      for (long at : {-1L, 12000L, 24000L}) {
+        INFO(tag << ": kill at checkpoint step " << at << " (vane turned " << (at > 0 ? at * dt * omega : 0) << " rad)");
+        const std::string out = tmp(tag + "_killed.h5"), ck = tmp(tag + "_run.ck");
+        std::remove(out.c_str());
+        std::remove(ck.c_str());
+        const std::string opts = " --out " + out + " --checkpoint " + ck + " --checkpoint-every " + (at < 0 ? "40000" : "3000");
+        const pid_t pid = fork();
+        REQUIRE(pid >= 0);
+        if (pid == 0) {
+          const std::string cmd = env + "exec " + sim + args + opts + " 2>/dev/null";
+          execl("/bin/sh", "sh", "-c", cmd.c_str(), static_cast<char*>(nullptr));
+          _exit(127);
+        }
+        if (at < 0) {
+          std::this_thread::sleep_for(std::chrono::milliseconds(600));
+        } else {
+          const auto t0 = std::chrono::steady_clock::now();
+          while (checkpoint_step(ck) < at && std::chrono::steady_clock::now() - t0 < std::chrono::seconds(300))
+            std::this_thread::sleep_for(std::chrono::milliseconds(40));
+        }
+        kill(pid, SIGKILL);
+        int status = 0;
+        waitpid(pid, &status, 0);
+        REQUIRE(WIFSIGNALED(status));   // it really died mid-run
+        CHECK(!exists(out));
+        const long step = checkpoint_step(ck);
+        if (at < 0) CHECK(step == -1);
+        else {
+          CHECK(step >= at);
+          CHECK(step * dt * omega > 1.0);   // the blades stand > 4 blade widths from their start
+        }
+        const std::string err = tmp(tag + "_err.txt");
+        REQUIRE(shell(env + sim + args + opts + " --resume 2>" + err) == 0);
+        require_same_datasets(ref, out);
+        require_same_schedule(ref, out);
+        CHECK(!exists(ck));
+        CHECK(!exists(segment_path(ck, 0)));
+        std::remove(out.c_str());
+        std::remove(err.c_str());
+        std::remove(tmp(tag + "_killed.xdmf").c_str());
+      }
+      for (const auto& p : {scene, pack, ref, tmp(tag + "_ref.xdmf")}) std::remove(p.c_str());
+    }
+  }
+}
+
+TEST_CASE("a checkpoint whose particles lie inside a blade where it stands is refused with one line", "[unit][checkpoint][vane]") {
+  // an engine state of the tiny wedge, then one particle moved into blade 0 as it stands at
+  // the state's time (turned by omega t): resume_engine refuses it naming the wall
+  const char* scene_text = "[geometry]\nkind = \"vane\"\nRi = 4.0\nRo = 12.0\nheight = 6.0\nHm = 5.0\nblades = 6\n"
+                           "blade_thickness = 1.0\nshaft_radius = 2.0\nwedge_blades = 2\n[run]\nthreads = 1\n";
+  const vc::Scene s = vc::parse_scene(scene_text);
+  InitState in;
+  // a few particles in the outer region, clear of the blades at any angle
+  for (int k = 0; k < 6; ++k) {
+    const double th = 0.3 + 0.3 * k, rho = 8e-3;
+    in.x.push_back(rho * std::cos(th)); in.y.push_back(rho * std::sin(th)); in.z.push_back(1e-3);
+    in.radius.push_back(5e-4);
+    for (auto* v : {&in.vx, &in.vy, &in.vz, &in.wx, &in.wy, &in.wz}) v->push_back(0.0);
+  }
+  auto e = make_engine(s, in, 0.1);
+  e->setup();
+  e->step(6000);   // the vane turns by 0.62 rad, 2.5 blade widths at the tip
+  EngineState st = e->save_state();
+  // untouched: accepted (the particles are checked against the blades at t, not at 0)
+  REQUIRE_NOTHROW(resume_engine(s, st, 0.1, "ck.h5"));
+  // particle 0 moved onto the mid-line of blade 0 where it stands now
+  const Wall& b0 = e->walls()[3];
+  REQUIRE(b0.kind == WallKind::Plate);
+  const double th = b0.theta0 + b0.omega * e->time(), rho = 3e-3;
+  st.particles.x[0] = rho * std::cos(th);
+  st.particles.y[0] = rho * std::sin(th);
+  st.particles.z[0] = 1e-3;
+  CHECK_THROWS_WITH(resume_engine(s, st, 0.1, "ck.h5"),
+                    Catch::Contains("ck.h5") && Catch::Contains("inside the wall 'blade0'"));
+  // where the blade stood at t = 0 the same particle is fine now, if clear of every wall
+  const double th0 = b0.theta0;
+  st.particles.x[0] = rho * std::cos(th0);
+  st.particles.y[0] = rho * std::sin(th0);
+  REQUIRE(std::fabs(th - th0) > 0.5);
+  CHECK_NOTHROW(resume_engine(s, st, 0.1, "ck.h5"));
 }
