@@ -6,11 +6,11 @@ SHELL := /bin/bash
 .DEFAULT_GOAL := all
 
 CXX      ?= g++
-OPT      ?= -O3 -march=x86-64-v2
+OPT      ?= -O3 -march=native
 HDF5_CFLAGS := $(shell pkg-config --cflags hdf5 2>/dev/null)
 HDF5_LIBS   := $(shell pkg-config --libs hdf5 2>/dev/null)
 CPPFLAGS := -I. -Icommon -isystem /usr/include/eigen3 $(HDF5_CFLAGS)
-CXXFLAGS := -std=c++17 $(OPT) -g -fopenmp -Wall -Wextra -MMD -MP
+CXXFLAGS := -std=c++17 $(OPT) -fno-math-errno -g -fopenmp -Wall -Wextra -MMD -MP
 LDFLAGS  := -fopenmp
 LDLIBS   := $(HDF5_LIBS) -lgsl -lgslcblas -lm
 

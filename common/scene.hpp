@@ -38,11 +38,19 @@ struct MaterialParams {
   double restitution = 0.8;      // normal coefficient of restitution, (0, 1]
   double friction = 0.2;         // particle-particle sliding friction
   double wall_friction = 0.2;    // particle-wall sliding friction
+  // the contact law, composed of parts (simulate/contact.hpp)
+  std::string normal = "hertz";       // hertz | hooke
+  std::string tangential = "mindlin"; // mindlin | none
+  std::string rolling = "none";       // none | epsd
+  double rolling_friction = 0.0;      // mu_r of epsd: torque mu_r R* Fn (dimensionless)
+  double hooke_kn = 0.0;              // hooke stiffness / N m-1 (0: from hooke_velocity)
+  double hooke_velocity = 0.1;        // m/s: impact speed at which hooke's peak overlap is Hertz's
 };
 
 struct RunParams {
   double gravity = 9.81;         // m/s2 along -z; 0 switches gravity off
-  double dt_fraction = 0.2;      // of the Rayleigh time of the smallest particle
+  double dt_fraction = 0.2;      // of the law's time scale (hertz: Rayleigh time of the smallest
+                                 // particle; hooke: its collision time of two smallest spheres)
   double skin = 0.2;             // Verlet skin / d
   long seed = 1;                 // random seed (packing, generated velocities)
   int threads = 0;               // OpenMP threads, 0: all cores
@@ -94,8 +102,14 @@ void visit_scene(S& s, F&& f) {
   f("material", "restitution", s.material.restitution, "normal restitution coefficient");
   f("material", "friction", s.material.friction, "particle-particle sliding friction");
   f("material", "wall_friction", s.material.wall_friction, "particle-wall sliding friction");
+  f("material", "normal", s.material.normal, "normal contact law: hertz | hooke");
+  f("material", "tangential", s.material.tangential, "tangential contact law: mindlin | none");
+  f("material", "rolling", s.material.rolling, "rolling resistance: none | epsd");
+  f("material", "rolling_friction", s.material.rolling_friction, "rolling friction mu_r of epsd (torque mu_r R* Fn)");
+  f("material", "hooke_kn", s.material.hooke_kn, "hooke normal stiffness / N m-1 (0: from hooke_velocity)");
+  f("material", "hooke_velocity", s.material.hooke_velocity, "impact speed at which hooke matches hertz / m s-1");
   f("run", "gravity", s.run.gravity, "gravity along -z / m s-2");
-  f("run", "dt_fraction", s.run.dt_fraction, "time step / Rayleigh time of smallest particle");
+  f("run", "dt_fraction", s.run.dt_fraction, "time step / time scale of the law (hertz: Rayleigh time, hooke: collision time)");
   f("run", "skin", s.run.skin, "Verlet skin / d");
   f("run", "seed", s.run.seed, "random seed");
   f("run", "threads", s.run.threads, "OpenMP threads (0: all cores)");

@@ -1,25 +1,83 @@
-// The contact law of SPEC section 3: Hertz-Mindlin no-slip with viscoelastic damping, the
-// model LIGGGHTS calls `hertz` + `tangential history`. For a contact of overlap delta with
-// effective radius R* and effective mass m* (one material):
-//   E* = Y / (2 (1 - nu^2)),  G* = Y / (4 (2 - nu)(1 + nu)),
-//   Sn = 2 E* sqrt(R* delta),  St = 8 G* sqrt(R* delta),
-//   beta = ln e / sqrt(ln^2 e + pi^2),
-//   Fn = (4/3) E* sqrt(R*) delta^(3/2) - 2 sqrt(5/6) beta sqrt(Sn m*) v_n,  Fn >= 0,
-//   Ft = -St xi - 2 sqrt(5/6) beta sqrt(St m*) v_t,  |Ft| <= mu Fn,
-// xi the tangential spring, integrated from the tangential velocity at the contact point
-// and projected into the current tangent plane every step. Coulomb cap as in LIGGGHTS'
-// tangential history: if the spring force St |xi| alone exceeds mu Fn the contact slides,
-// xi is rescaled to St |xi| = mu Fn and Ft = -St xi (no dashpot); otherwise Ft is spring plus
-// dashpot, its magnitude additionally capped at mu Fn (the spring kept) so |Ft| <= mu Fn
-// always holds. (Rescaling xi to absorb the dashpot, the LAMMPS form, would store the large
-// dashpot force of the first contact steps in the spring and push the sphere forward.) A wall is a partner of infinite radius and mass: R* = R_i,
-// m* = m_i.
+// Contact laws composed of parts (cf. LAMMPS' granular sub-models, MercuryDPM's
+// Species<Normal, Friction, ...>): a normal part, a tangential part and a rolling part, chosen
+// by scene keys (material.normal, material.tangential, material.rolling) and combined at
+// compile time in ContactModel<N, T, R>, so that a scene pays only for the parts it switches
+// on. Each part declares its history size (doubles per contact, stored beside the neighbour
+// list), its force or torque, and its parameters' checks; the model's history is the
+// concatenation [tangential | rolling].
+//
+// Every part sees one contact through ContactIn: unit normal n from the partner towards i,
+// overlap delta > 0, effective radius R* and mass m*, contact radius a = sqrt(R* delta), the
+// velocity of i's surface relative to the partner's at the contact point, and the relative
+// angular velocity omega_i - omega_partner. A wall is a partner of infinite radius and mass
+// (R* = R_i, m* = m_i).
+//
+// Normal parts (force magnitude Fn >= 0, never attractive):
+//   hertz: Fn = (4/3) E* a delta - 2 sqrt(5/6) |beta| sqrt(Sn m*) v_n, Sn = 2 E* a,
+//          E* = Y / (2 (1 - nu^2)), beta = ln e / sqrt(ln^2 e + pi^2) (LIGGGHTS `hertz`).
+//   hooke: Fn = kn delta - gamma_n v_n, gamma_n = 2 |beta| sqrt(kn m*): a linear
+//          spring-dashpot whose restitution is exactly e (before the Fn >= 0 clamp) and whose
+//          contact time is t_c = pi / sqrt(kn/m* - (gamma_n / 2 m*)^2). kn is one constant:
+//          material.hooke_kn, or (0) the LIGGGHTS `hooke` stiffness of two mean spheres at the
+//          characteristic impact speed material.hooke_velocity,
+//          kn = (16/15) sqrt(R*) E* (15 m* v^2 / (16 sqrt(R*) E*))^(1/5),
+//          for which the peak overlap of an impact at v equals Hertz's.
+// Tangential parts (force Ft in the tangent plane, |Ft| <= mu Fn):
+//   mindlin: history spring xi (3 doubles), integrated from the tangential slip velocity and
+//          projected into the current tangent plane every step, St = 8 G* a,
+//          G* = Y / (4 (2 - nu)(1 + nu)), Ft = -St xi - 2 sqrt(5/6) |beta| sqrt(St m*) v_t.
+//          Coulomb cap as LIGGGHTS' `tangential history`: if the spring alone exceeds mu Fn
+//          the contact slides, xi is rescaled to St |xi| = mu Fn and Ft = -St xi (no dashpot);
+//          otherwise spring + dashpot, its magnitude capped at mu Fn with the spring kept.
+//          (Rescaling xi to absorb the dashpot, the LAMMPS form, would store the large dashpot
+//          force of the first contact steps in the spring and push the sphere forward.)
+//   none:  no tangential force (frictionless spheres never spin up).
+// Rolling parts (torque M on i, -M on the partner):
+//   none.
+//   epsd:  elastic-plastic spring-dashpot rolling resistance without its dashpot (the
+//          "EPSD2" form of LIGGGHTS' rolling_friction epsd2): a rolling spring torque (3
+//          doubles of history) loaded by the relative rolling angular velocity (omega_i -
+//          omega_j with its twisting component along n removed), M += -k_r omega_r dt,
+//          k_r = 2.25 k_n mu_r^2 R*^2 (k_n = Fn_elastic / delta of the normal part), kept in
+//          the tangent plane and capped at |M| <= mu_r R* Fn. In steady rolling the cap holds:
+//          a constant torque mu_r R* Fn opposing the rolling, so a sphere on a plane
+//          decelerates at (5/7) mu_r g; the spring lets it come to rest instead of chattering.
 #pragma once
 #include <cmath>
+#include <string>
 
 namespace vc::sim {
 
+/// What every part of a law sees of one contact (see the header comment).
+struct ContactIn {
+  double nx, ny, nz;     // unit normal, partner -> i
+  double delta;          // overlap > 0 / m
+  double Rs, ms;         // effective radius / m, effective mass / kg
+  double a;              // contact radius sqrt(R* delta) / m
+  double q;              // sqrt(a m*): both dashpots of Hertz-Mindlin scale with it
+  double vx, vy, vz;     // velocity of i's surface relative to the partner's / m s-1
+  double wx, wy, wz;     // omega_i - omega_partner / rad s-1 (rolling parts only)
+};
+
+/// Result of one contact evaluation.
+struct ContactOut {
+  double fx, fy, fz;     // total force on i / N
+  double ftx, fty, ftz;  // its tangential part (the caller turns it into torques) / N
+  double fn;             // normal force magnitude (>= 0) / N
+  double mx, my, mz;     // rolling torque on i (the partner gets -M) / N m
+  double vn;             // normal velocity (< 0: approaching) / m s-1
+};
+
+enum class NormalKind { Hertz, Hooke };
+enum class TangentialKind { Mindlin, None };
+enum class RollingKind { None, Epsd };
+
+/// The runtime description of a law: which parts, and every constant the parts need. The
+/// engine turns it into one compile-time ContactModel (engine.cpp).
 struct ContactLaw {
+  NormalKind normal = NormalKind::Hertz;
+  TangentialKind tangential = TangentialKind::Mindlin;
+  RollingKind rolling = RollingKind::None;
   double E_star = 0;     // effective Young's modulus / Pa
   double G_star = 0;     // effective shear modulus / Pa
   double beta = 0;       // ln e / sqrt(ln^2 e + pi^2), <= 0
@@ -29,69 +87,147 @@ struct ContactLaw {
   double t_ratio = 0;    // sqrt(St / Sn) = sqrt(4 G* / E*)
   double kt8 = 0;        // 8 G*
   double mu = 0;         // particle-particle sliding friction
+  double kn = 0;         // hooke: normal stiffness / N m-1
+  double gn = 0;         // hooke: gamma_n / sqrt(m*) = 2 |beta| sqrt(kn) / sqrt(N m-1)
+  double mu_r = 0;       // epsd: rolling friction coefficient (dimensionless; torque mu_r R* Fn)
 
+  /// Hertz-Mindlin of one material (no rolling resistance).
   static ContactLaw from_material(double young, double poisson, double restitution,
                                   double friction);
+  /// Parts by name ("hertz" | "hooke", "mindlin" | "none", "none" | "epsd"); hooke_kn = 0
+  /// derives kn from two spheres of radius r_ref and mass m_ref at impact speed hooke_v.
+  /// Throws vc::Error (one line) for an unknown name, a parameter out of range or a
+  /// combination the engine cannot run.
+  static ContactLaw from_parts(const std::string& normal, const std::string& tangential,
+                               const std::string& rolling, double young, double poisson,
+                               double restitution, double friction, double mu_r,
+                               double hooke_kn, double hooke_v, double r_ref, double m_ref);
+
+  /// "hertz+mindlin", "hooke+none+epsd", ...
+  std::string name() const;
+  /// Collision time of a pair of effective mass m*, radius R* meeting at normal speed v: the
+  /// Hertz time 2.87 (m*^2 / (R* E*^2 v))^(1/5), or Hooke's damped t_c (independent of v).
+  double collision_time(double mstar, double Rstar, double v) const;
+  /// The time scale the time step is a fraction of (run.dt_fraction): the Rayleigh time of
+  /// the smallest sphere for hertz; the Hooke collision time of two smallest spheres for hooke.
+  double time_scale(double r_min, double rho, double young, double poisson) const;
 };
 
-/// Result of one contact evaluation: force on particle i (from its partner or the wall).
-struct ContactOut {
-  double fx, fy, fz;     // total force on i
-  double ftx, fty, ftz;  // its tangential part (for torques)
-  double fn;             // normal force magnitude (>= 0)
+// --- the parts -------------------------------------------------------------------------
+
+struct HertzNormal {
+  double kn43, sqrt_2E, c_damp;
+  explicit HertzNormal(const ContactLaw& L) : kn43(L.kn43), sqrt_2E(L.sqrt_2E), c_damp(L.c_damp) {}
+  /// Fn (clamped >= 0) at normal velocity vn; k_el = elastic Fn / delta.
+  inline double force(const ContactIn& c, double vn, double& k_el) const {
+    const double sq_sn_m = sqrt_2E * c.q;   // sqrt(Sn m*) = sqrt(2 E*) sqrt(a m*), Sn = 2 E* a
+    k_el = kn43 * c.a;
+    const double fn = k_el * c.delta - c_damp * sq_sn_m * vn;
+    return fn > 0 ? fn : 0.0;
+  }
 };
 
-/// One contact. n: unit normal from the partner towards i; delta > 0: overlap; v*: relative
-/// velocity of i's surface with respect to the partner's at the contact point; xi: the
-/// tangential spring (updated in place) when Friction. s_rd = sqrt(R* delta) is passed in
-/// because callers already have it.
-template <bool Friction>
-inline ContactOut hertz_mindlin(const ContactLaw& L, double mu, double delta, double s_rd,
-                                double sqrt_m, double nx, double ny, double nz, double vrx,
-                                double vry, double vrz, double* xi, double dt) {
-  ContactOut o;
-  const double vn = vrx * nx + vry * ny + vrz * nz;           // < 0: approaching
-  // sqrt(Sn m*) = sqrt(2 E* sqrt(R* delta)) sqrt(m*)
-  const double sq_sn_m = L.sqrt_2E * std::sqrt(s_rd) * sqrt_m;
-  double fn = L.kn43 * s_rd * delta - L.c_damp * sq_sn_m * vn;
-  fn = fn > 0 ? fn : 0;                                         // never attractive
-  o.fn = fn;
-  o.fx = fn * nx; o.fy = fn * ny; o.fz = fn * nz;
-  o.ftx = o.fty = o.ftz = 0;
-  if constexpr (Friction) {
-    const double vtx = vrx - vn * nx, vty = vry - vn * ny, vtz = vrz - vn * nz;
+struct HookeNormal {
+  double kn, gn;
+  explicit HookeNormal(const ContactLaw& L) : kn(L.kn), gn(L.gn) {}
+  inline double force(const ContactIn& c, double vn, double& k_el) const {
+    k_el = kn;
+    const double fn = kn * c.delta - gn * std::sqrt(c.ms) * vn;
+    return fn > 0 ? fn : 0.0;
+  }
+};
+
+struct MindlinTangential {
+  static constexpr int kHist = 3;
+  double kt8, gt8;
+  explicit MindlinTangential(const ContactLaw& L) : kt8(L.kt8), gt8(L.c_damp * std::sqrt(L.kt8)) {}
+  /// Adds Ft to o (and o.ft*); xi: the spring, updated in place.
+  inline void force(const ContactIn& c, double vn, double fn, double mu, double* xi, double dt,
+                    ContactOut& o) const {
+    const double vtx = c.vx - vn * c.nx, vty = c.vy - vn * c.ny, vtz = c.vz - vn * c.nz;
     // integrate the spring, then keep it in the current tangent plane
     double sx = xi[0] + vtx * dt, sy = xi[1] + vty * dt, sz = xi[2] + vtz * dt;
-    const double sn = sx * nx + sy * ny + sz * nz;
-    sx -= sn * nx; sy -= sn * ny; sz -= sn * nz;
-    const double kt = L.kt8 * s_rd;
-    const double gt = L.c_damp * L.t_ratio * sq_sn_m;          // 2 sqrt(5/6)|beta| sqrt(St m*)
+    const double sn = sx * c.nx + sy * c.ny + sz * c.nz;
+    sx -= sn * c.nx; sy -= sn * c.ny; sz -= sn * c.nz;
+    const double kt = kt8 * c.a;              // St = 8 G* a
+    const double gt = gt8 * c.q;              // 2 sqrt(5/6)|beta| sqrt(St m*) = c sqrt(8 G*) sqrt(a m*)
     const double fmax = mu * fn;
-    double ftx, fty, ftz;
     const double s2 = sx * sx + sy * sy + sz * sz;
-    if (kt * kt * s2 > fmax * fmax) {
-      // sliding: the spring alone exceeds the Coulomb limit; rescale it to mu Fn and drop
-      // the dashpot (LIGGGHTS tangential history)
-      const double sc = s2 > 0 ? fmax / (kt * std::sqrt(s2)) : 0.0;
-      sx *= sc; sy *= sc; sz *= sc;
-      ftx = -kt * sx; fty = -kt * sy; ftz = -kt * sz;
-    } else {
-      ftx = -kt * sx - gt * vtx; fty = -kt * sy - gt * vty; ftz = -kt * sz - gt * vtz;
-      // spring inside the cone but spring + dashpot beyond it: cap the force, keep the spring
-      const double ft2 = ftx * ftx + fty * fty + ftz * ftz;
-      if (ft2 > fmax * fmax) {
-        const double sc = fmax / std::sqrt(ft2);
-        ftx *= sc; fty *= sc; ftz *= sc;
-      }
-    }
+    // sliding: the spring alone is beyond the Coulomb limit; it is rescaled onto it and the
+    // dashpot dropped. Otherwise spring + dashpot, capped at mu Fn with the spring kept.
+    // Either way one norm decides the scale (one square root for both branches).
+    const bool slide = kt * kt * s2 > fmax * fmax;
+    const double g = slide ? 0.0 : gt;
+    double ftx = -kt * sx - g * vtx, fty = -kt * sy - g * vty, ftz = -kt * sz - g * vtz;
+    const double ft2 = ftx * ftx + fty * fty + ftz * ftz;   // = kt^2 s2 when sliding
+    const bool capped = slide || ft2 > fmax * fmax;
+    const double sc = capped && ft2 > 0 ? fmax / std::sqrt(ft2) : 1.0;
+    ftx *= sc; fty *= sc; ftz *= sc;
+    const double ss = slide ? sc : 1.0;      // the spring follows only when sliding
+    sx *= ss; sy *= ss; sz *= ss;
     xi[0] = sx; xi[1] = sy; xi[2] = sz;
     o.ftx = ftx; o.fty = fty; o.ftz = ftz;
     o.fx += ftx; o.fy += fty; o.fz += ftz;
-  } else {
-    (void)mu; (void)xi; (void)dt;
   }
-  return o;
-}
+};
+
+struct NoTangential {
+  static constexpr int kHist = 0;
+  explicit NoTangential(const ContactLaw&) {}
+  inline void force(const ContactIn&, double, double, double, double*, double, ContactOut&) const {}
+};
+
+struct NoRolling {
+  static constexpr int kHist = 0;
+  explicit NoRolling(const ContactLaw&) {}
+  inline void torque(const ContactIn&, double, double, double*, double, ContactOut&) const {}
+};
+
+struct EpsdRolling {
+  static constexpr int kHist = 3;
+  double mu_r;
+  explicit EpsdRolling(const ContactLaw& L) : mu_r(L.mu_r) {}
+  inline void torque(const ContactIn& c, double fn, double k_el, double* m, double dt, ContactOut& o) const {
+    // rolling part of the relative angular velocity (twisting about n removed)
+    const double wn = c.wx * c.nx + c.wy * c.ny + c.wz * c.nz;
+    const double rx = c.wx - wn * c.nx, ry = c.wy - wn * c.ny, rz = c.wz - wn * c.nz;
+    const double kr = 2.25 * k_el * mu_r * mu_r * c.Rs * c.Rs;
+    double mx = m[0] - kr * rx * dt, my = m[1] - kr * ry * dt, mz = m[2] - kr * rz * dt;
+    const double mn = mx * c.nx + my * c.ny + mz * c.nz;          // keep it a rolling torque
+    mx -= mn * c.nx; my -= mn * c.ny; mz -= mn * c.nz;
+    const double mmax = mu_r * c.Rs * fn, m2 = mx * mx + my * my + mz * mz;
+    const double sc = m2 > mmax * mmax ? mmax / std::sqrt(m2) : 1.0;   // plastic: capped
+    mx *= sc; my *= sc; mz *= sc;
+    m[0] = mx; m[1] = my; m[2] = mz;
+    o.mx = mx; o.my = my; o.mz = mz;
+  }
+};
+
+/// A law assembled from its parts. History per contact: [tangential | rolling].
+template <class N, class T, class R>
+struct ContactModel {
+  static constexpr int kHist = T::kHist + R::kHist;
+  static constexpr bool kTangential = T::kHist > 0;
+  static constexpr bool kRolling = R::kHist > 0;
+  N normal;
+  T tangential;
+  R rolling;
+  explicit ContactModel(const ContactLaw& L) : normal(L), tangential(L), rolling(L) {}
+  /// One contact: mu is the sliding friction of this pair (particle or wall); h its history.
+  inline ContactOut eval(const ContactIn& c, double mu, double* h, double dt) const {
+    ContactOut o;
+    o.vn = c.vx * c.nx + c.vy * c.ny + c.vz * c.nz;
+    double k_el;
+    const double fn = normal.force(c, o.vn, k_el);
+    o.fn = fn;
+    o.fx = fn * c.nx; o.fy = fn * c.ny; o.fz = fn * c.nz;
+    o.ftx = o.fty = o.ftz = 0;
+    o.mx = o.my = o.mz = 0;
+    tangential.force(c, o.vn, fn, mu, h, dt, o);
+    rolling.torque(c, fn, k_el, h + T::kHist, dt, o);
+    return o;
+  }
+};
 
 /// Rayleigh time of a sphere of radius R: pi R sqrt(rho/G) / (0.1631 nu + 0.8766),
 /// G = Y / (2 (1 + nu)).
@@ -109,6 +245,12 @@ inline double hertz_time(double mstar, double Rstar, double E_star, double v) {
 /// Peak overlap of an elastic Hertz impact: (15 m* v^2 / (16 E* sqrt(R*)))^(2/5).
 inline double hertz_peak_overlap(double mstar, double Rstar, double E_star, double v) {
   return std::pow(15.0 * mstar * v * v / (16.0 * E_star * std::sqrt(Rstar)), 0.4);
+}
+
+/// Damped contact time of the Hooke law: pi / sqrt(kn/m* - (gamma_n / 2 m*)^2).
+inline double hooke_time(const ContactLaw& L, double mstar) {
+  const double g = L.gn * std::sqrt(mstar);
+  return 3.14159265358979323846 / std::sqrt(L.kn / mstar - g * g / (4 * mstar * mstar));
 }
 
 }  // namespace vc::sim

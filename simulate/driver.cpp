@@ -74,6 +74,7 @@ class Progress {
 
 void check_scene(const Scene& s) {
   validate(s);
+  (void)contact_law(s);   // unknown part names, parameters out of range, impossible combinations
   if (s.geometry.kind == "vane") check_vane_scene(s);
   if (s.run.dt_fraction > kMaxDtFraction)
     throw Error("run.dt_fraction = " + fmt("%g", s.run.dt_fraction) +
@@ -81,11 +82,17 @@ void check_scene(const Scene& s) {
                 fmt("%g", kMaxDtFraction) + "; 0.2 is the default)");
 }
 
+ContactLaw contact_law(const Scene& s) {
+  const auto& m = s.material;
+  const double r = 0.5 * s.particles.d_mean, mass = s.particles.density * 4.0 / 3.0 * kPi * r * r * r;
+  return ContactLaw::from_parts(m.normal, m.tangential, m.rolling, m.young, m.poisson, m.restitution, m.friction,
+                                m.rolling_friction, m.hooke_kn, m.hooke_velocity, r, mass);
+}
+
 double time_step(const Scene& s, double r_min_present) {
   const double r_nominal = 0.5 * s.particles.d_mean * (1.0 - s.particles.polydispersity);
   const double r = std::min(r_nominal, r_min_present);
-  return s.run.dt_fraction *
-         rayleigh_time(r, s.particles.density, s.material.young, s.material.poisson);
+  return s.run.dt_fraction * contact_law(s).time_scale(r, s.particles.density, s.material.young, s.material.poisson);
 }
 
 void add_scene_walls(Engine& e, const Scene& s, double speed) {
@@ -114,8 +121,7 @@ std::unique_ptr<Engine> build_engine(const Scene& s, const InitState& init, doub
   double rmin = init.radius[0];
   for (double r : init.radius) rmin = std::min(rmin, r);
   EngineParams prm;
-  prm.law = ContactLaw::from_material(s.material.young, s.material.poisson,
-                                      s.material.restitution, s.material.friction);
+  prm.law = contact_law(s);
   prm.dt = time_step(s, rmin);
   prm.skin = s.run.skin * s.particles.d_mean;
   prm.gravity = s.run.gravity;
@@ -222,9 +228,9 @@ void check_stability(const Engine& e, const Scene& s, bool* warned) {
     double rsum = 0, msum = 0;
     for (size_t i = 0; i < p.n_real; ++i) { rsum += p.radius[i]; msum += p.mass[i]; }
     const double rm = rsum / p.n_real, mm = msum / p.n_real;
-    const double tc = hertz_time(0.5 * mm, 0.5 * rm, e.params().law.E_star, v);
+    const double tc = e.params().law.collision_time(0.5 * mm, 0.5 * rm, v);
     if (tc < kMinStepsPerCollision * e.dt()) {
-      warn("simulate", "Hertz collision time at the fastest impact seen (" + fmt("%.3g", v) +
+      warn("simulate", "collision time of the " + e.params().law.name() + " law at the fastest impact seen (" + fmt("%.3g", v) +
                            " m/s) is only " + fmt("%.1f", tc / e.dt()) +
                            " time steps (< " + fmt("%g", kMinStepsPerCollision) +
                            "): contacts are poorly resolved; reduce run.dt_fraction");

@@ -56,8 +56,13 @@ inline constexpr double kMinStepsPerCollision = 15;
 
 /// Validates the scene for simulate (vane cell checks of vane.hpp; dt_fraction limit).
 void check_scene(const Scene& s);
-/// Time step: dt_fraction * Rayleigh time of the smallest particle (the smaller of the
-/// scene's nominal smallest radius and the smallest radius present).
+/// The scene's contact law (material.normal / tangential / rolling and their parameters);
+/// throws a one-line vc::Error for an unknown part, a parameter out of range or a combination
+/// the engine cannot run.
+ContactLaw contact_law(const Scene& s);
+/// Time step: dt_fraction * the law's time scale (hertz: Rayleigh time of the smallest
+/// particle; hooke: collision time of two of them), the smallest particle being the smaller
+/// of the scene's nominal smallest radius and the smallest radius present.
 double time_step(const Scene& s, double r_min_present);
 /// An engine with the scene's physics, walls and the given particles (not yet set up).
 /// speed: dimensionless vane speed V (Eq. 2) for kind vane. A particle file's state must

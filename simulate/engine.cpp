@@ -10,22 +10,6 @@
 
 namespace vc::sim {
 
-ContactLaw ContactLaw::from_material(double young, double poisson, double restitution,
-                                     double friction) {
-  ContactLaw L;
-  L.E_star = young / (2.0 * (1.0 - poisson * poisson));
-  L.G_star = young / (4.0 * (2.0 - poisson) * (1.0 + poisson));
-  const double le = std::log(restitution);
-  L.beta = le / std::sqrt(le * le + 3.14159265358979323846 * 3.14159265358979323846);
-  L.c_damp = -2.0 * std::sqrt(5.0 / 6.0) * L.beta;
-  L.kn43 = 4.0 / 3.0 * L.E_star;
-  L.sqrt_2E = std::sqrt(2.0 * L.E_star);
-  L.t_ratio = std::sqrt(4.0 * L.G_star / L.E_star);
-  L.kt8 = 8.0 * L.G_star;
-  L.mu = friction;
-  return L;
-}
-
 Engine::Engine(const EngineParams& prm) : prm_(prm) {
   if (!(prm_.dt > 0)) throw Error("engine: time step must be > 0");
   if (!(prm_.skin > 0)) throw Error("engine: skin must be > 0");
@@ -53,9 +37,11 @@ void Engine::reset_stats() {
 }
 
 std::string Engine::variant() const {
-  std::string v = friction_ ? "friction" : "frictionless";
+  // the law actually run (a tangential part without any friction is switched off)
+  ContactLaw L = prm_.law;
+  if (!friction_) L.tangential = TangentialKind::None;
+  std::string v = L.name();
   v += gravity_ ? "+gravity" : "";
-  v += mono_ ? "+monodisperse" : "";
   v += walls_on_ ? "+walls" : "";
   return v;
 }
@@ -71,15 +57,15 @@ void Engine::configure() {
   if (n == 0) throw Error("engine: no particles");
   if (n >= (size_t(1) << 32)) throw Error("engine: too many particles");
   p_.resize(n);
-  friction_ = prm_.law.mu > 0;
-  for (const auto& w : walls_) friction_ = friction_ || w.friction > 0;
+  // a tangential part with zero friction everywhere exerts no force: the scene does not pay
+  // for its history
+  friction_ = prm_.law.tangential != TangentialKind::None && prm_.law.mu > 0;
+  if (prm_.law.tangential != TangentialKind::None)
+    for (const auto& w : walls_) friction_ = friction_ || w.friction > 0;
+  rolling_ = prm_.law.rolling != RollingKind::None;
+  H_ = (friction_ ? 3 : 0) + (rolling_ ? 3 : 0);
   gravity_ = prm_.gravity != 0;
   walls_on_ = !walls_.empty();
-  mono_ = true;
-  for (size_t i = 1; i < n; ++i)
-    if (p_.radius[i] != p_.radius[0] || p_.mass[i] != p_.mass[0]) { mono_ = false; break; }
-  mono_R_ = p_.radius[0];
-  mono_m_ = p_.mass[0];
   loads_.assign(walls_.size(), WallLoad{});
   poses_.assign(walls_.size(), WallPose{});
   ready_ = true;
@@ -123,7 +109,7 @@ void Engine::restore_state(const EngineState& s) {
   pairs_ = s.pairs;
   ghost_pairs_ = s.ghost_pairs;
   wall_list_ = s.walls;
-  const size_t hist_entries = friction_ ? 3 : 0;
+  const size_t hist_entries = static_cast<size_t>(H_);
   for (const PairList* L : {&pairs_, &ghost_pairs_, &wall_list_})
     if (L->hist.size() != hist_entries * L->j.size()) bad("springs");
   x0_ = s.x0; y0_ = s.y0; z0_ = s.z0;
@@ -286,7 +272,7 @@ Grid make_grid(const Particles& P, size_t nrows, double cut) {
 // particle's id; a ghost's key; a wall k: kWallKey | k.
 struct Active {
   uint64_t owner, partner;
-  double xi[3];
+  double xi[kMaxHist];
 };
 constexpr uint64_t kWallKey = uint64_t(1) << 63;
 
@@ -329,7 +315,7 @@ bool axisymmetric(const Wall& w) {
 // midway between the seams, so a particle touching one does not cross a seam).
 void remap_springs(std::vector<Active>& act, const std::vector<int>& shift, uint64_t nid,
                    const Particles& p_, const std::vector<Wall>& walls_, const GhostLayer& g,
-                   StepStats& stats_) {
+                   StepStats& stats_, int H) {
   const size_t n = p_.n_real;
   std::vector<int> w(nid, 0);
   long nw = 0;
@@ -357,7 +343,8 @@ void remap_springs(std::vector<Active>& act, const std::vector<int>& shift, uint
       }
     }
     if (!keep) { ++stats_.lost_springs; continue; }
-    if (wa != 0) g.transform_vector(mod(wa), a.xi);
+    if (wa != 0)   // every history block is a lab-frame vector (spring, rolling torque)
+      for (int c = 0; c + 3 <= H; c += 3) g.transform_vector(mod(wa), a.xi + c);
     act[out++] = a;
   }
   act.resize(out);
@@ -371,25 +358,30 @@ void Engine::rebuild() {
   std::vector<Active> act;
   uint64_t nid = 0;
   for (size_t i = 0; i < n; ++i) nid = std::max<uint64_t>(nid, p_.id[i] + 1);
-  if (friction_ && !pairs_.start.empty()) {
+  const int H = H_;
+  auto hist_of = [H](const double* h, double sign, uint64_t a, uint64_t b) {
+    Active x{a, b, {}};
+    for (int c = 0; c < H; ++c) x.xi[c] = sign * h[c];
+    return x;
+  };
+  if (H > 0 && !pairs_.start.empty()) {
     for (size_t i = 0; i < n; ++i) {
       for (uint32_t k = pairs_.start[i]; k < pairs_.start[i + 1]; ++k) {
         if (!pairs_.touch[k]) continue;
-        const double* h = &pairs_.hist[3 * k];
+        const double* h = &pairs_.hist[H * k];
         const uint64_t a = p_.id[i], b = p_.id[pairs_.j[k]];
-        act.push_back({a, b, {h[0], h[1], h[2]}});
-        act.push_back({b, a, {-h[0], -h[1], -h[2]}});   // seen from the other side
+        // seen from the other side, the tangential spring and the rolling torque change sign
+        act.push_back(hist_of(h, 1.0, a, b));
+        act.push_back(hist_of(h, -1.0, b, a));
       }
       for (uint32_t k = ghost_pairs_.start.empty() ? 0 : ghost_pairs_.start[i];
            !ghost_pairs_.start.empty() && k < ghost_pairs_.start[i + 1]; ++k) {
         if (!ghost_pairs_.touch[k]) continue;
-        const double* h = &ghost_pairs_.hist[3 * k];
-        act.push_back({p_.id[i], ghost_keys_[ghost_pairs_.j[k] - n], {h[0], h[1], h[2]}});
+        act.push_back(hist_of(&ghost_pairs_.hist[H * k], 1.0, p_.id[i], ghost_keys_[ghost_pairs_.j[k] - n]));
       }
       for (uint32_t k = wall_list_.start[i]; k < wall_list_.start[i + 1]; ++k) {
         if (!wall_list_.touch[k]) continue;
-        const double* h = &wall_list_.hist[3 * k];
-        act.push_back({p_.id[i], kWallKey | wall_list_.j[k], {h[0], h[1], h[2]}});
+        act.push_back(hist_of(&wall_list_.hist[H * k], 1.0, p_.id[i], kWallKey | wall_list_.j[k]));
       }
     }
   }
@@ -398,7 +390,7 @@ void Engine::rebuild() {
   if (ghosts_) {
     std::vector<int> shift;
     ghosts_->wrap(p_, time_, shift);
-    remap_springs(act, shift, nid, p_, walls_, *ghosts_, stats_);
+    remap_springs(act, shift, nid, p_, walls_, *ghosts_, stats_, H);
   }
   // 2. spatial sort of the real particles by linked cell (z-major, x fastest): partners are
   //    near in memory, and the partners j > i of a thread's rows stay close to its block.
@@ -429,7 +421,7 @@ void Engine::rebuild() {
       for (size_t i = 0; i < n; ++i)
         for (uint32_t k = L.start[i]; k < L.start[i + 1]; ++k)
           if (const Active* a = idx.find(p_.id[i], key_of(L.j[k]))) {
-            L.hist[3 * k] = a->xi[0]; L.hist[3 * k + 1] = a->xi[1]; L.hist[3 * k + 2] = a->xi[2];
+            for (int c = 0; c < H; ++c) L.hist[size_t(H) * k + c] = a->xi[c];
             L.touch[k] = 1;
           }
     };
@@ -521,7 +513,7 @@ void Engine::build_lists() {
     L.j.clear();
     L.j.reserve(L.start[n]);
     for (auto& v : parts) L.j.insert(L.j.end(), v.begin(), v.end());
-    L.hist.assign(friction_ ? 3 * L.j.size() : 0, 0.0);
+    L.hist.assign(size_t(H_) * L.j.size(), 0.0);
     L.touch.assign(L.j.size(), 0);
   };
   assemble(pairs_, tj, cnt);
@@ -541,7 +533,7 @@ void Engine::build_lists() {
     }
     wall_list_.start[i + 1] = static_cast<uint32_t>(wall_list_.j.size());
   }
-  wall_list_.hist.assign(friction_ ? 3 * wall_list_.j.size() : 0, 0.0);
+  wall_list_.hist.assign(size_t(H_) * wall_list_.j.size(), 0.0);
   wall_list_.touch.assign(wall_list_.j.size(), 0);
 
   // per-thread force buffers over rows [chunk_t, hi_t]
@@ -554,27 +546,28 @@ void Engine::build_lists() {
 }
 
 // --- forces -----------------------------------------------------------------------------
+//
+// One contact kernel for every partner (particle, seam ghost, wall): contact geometry ->
+// the law (ContactModel::eval) -> accumulation of forces, torques, wall loads, statistics
+// and contact records. Pairs go through it in three passes per thread, so that the law runs
+// over a contiguous batch of touching pairs without branches (vectorised, `omp simd`):
+//   1. touching(): the neighbour-list entries of the thread's rows whose spheres overlap,
+//      compacted to (i, j, list entry); a pair that was apart at the last evaluation starts
+//      with a zero history (its spring and rolling torque are born at first contact);
+//   2. eval_pairs(): sphere-sphere geometry and the law for the whole batch, forces and
+//      torques into the batch's arrays;
+//   3. accumulate: force on i and -force on j (Newton's third law; a ghost partner is the
+//      image of a real particle that gets its share from its own image pair across the
+//      other seam, so only i is accumulated), torques, records.
+// Walls are few contacts (a closest-point query per kind of wall): the same law, one by one.
 
-void Engine::compute_forces() {
-  // one instantiation per combination of switched-on physics (SPEC section 3: a scene pays
-  // only for what it uses)
-  const int key = (friction_ ? 8 : 0) | (mono_ ? 4 : 0) | (gravity_ ? 2 : 0) | (walls_on_ ? 1 : 0);
-  switch (key) {
-#define VC_CASE(k, F, M, G, W) case k: forces<F, M, G, W>(); break;
-    VC_CASE(0, false, false, false, false) VC_CASE(1, false, false, false, true)
-    VC_CASE(2, false, false, true, false) VC_CASE(3, false, false, true, true)
-    VC_CASE(4, false, true, false, false) VC_CASE(5, false, true, false, true)
-    VC_CASE(6, false, true, true, false) VC_CASE(7, false, true, true, true)
-    VC_CASE(8, true, false, false, false) VC_CASE(9, true, false, false, true)
-    VC_CASE(10, true, false, true, false) VC_CASE(11, true, false, true, true)
-    VC_CASE(12, true, true, false, false) VC_CASE(13, true, true, false, true)
-    VC_CASE(14, true, true, true, false) VC_CASE(15, true, true, true, true)
-#undef VC_CASE
-  }
-  record_ = false;
+void ContactBatch::reserve(size_t n) {
+  i.resize(n); j.resize(n); k.resize(n);
+  for (auto& v : f) v.resize(n);
 }
 
 namespace {
+
 struct ThreadAcc {
   double max_overlap = 0, max_approach = 0;
   long pair_contacts = 0, wall_contacts = 0, ghost_contacts = 0;
@@ -582,18 +575,84 @@ struct ThreadAcc {
   std::vector<WallLoad> loads;
   char pad[64];
 };
-}  // namespace
 
-template <bool Friction, bool Mono, bool Gravity, bool Walls>
-void Engine::forces() {
-  const size_t n = p_.n_real;
-  const int T = nthreads_;
-  const double dt = prm_.dt;
-  const ContactLaw L = prm_.law;
-  const double mu_pp = L.mu;
-  const double mg = prm_.gravity;
-  const bool record = record_;
-  Particles& P = p_;
+// Pass 1: the touching entries of rows [a, b) of list L, into B (returns their number).
+template <int H>
+size_t touching(PairList& L, size_t a, size_t b, const double* __restrict X, const double* __restrict Y,
+                const double* __restrict Z, const double* __restrict R, ContactBatch& B) {
+  const size_t cap = L.start[b] - L.start[a];
+  if (B.i.size() < cap) B.reserve(cap + cap / 4 + 64);
+  uint32_t* __restrict BI = B.i.data();
+  uint32_t* __restrict BJ = B.j.data();
+  uint32_t* __restrict BK = B.k.data();
+  const uint32_t* __restrict nbr = L.j.data();
+  uint8_t* __restrict touch = L.touch.data();
+  double* __restrict hist = L.hist.data();
+  size_t m = 0;
+  for (size_t i = a; i < b; ++i) {
+    const double xi = X[i], yi = Y[i], zi = Z[i], ri = R[i];
+    for (uint32_t k = L.start[i]; k < L.start[i + 1]; ++k) {
+      const uint32_t j = nbr[k];
+      const double dx = xi - X[j], dy = yi - Y[j], dz = zi - Z[j], rs = ri + R[j];
+      const unsigned c = dx * dx + dy * dy + dz * dz < rs * rs;
+      // (bitwise, not &&: whether a listed pair touches is a coin toss for the branch
+      // predictor; a fresh contact is rare)
+      if (H > 0 && (c & ~unsigned(touch[k]) & 1u))
+        for (int q = 0; q < H; ++q) hist[size_t(H) * k + q] = 0.0;
+      touch[k] = static_cast<uint8_t>(c);
+      // branch-free compaction: the entry is written always, kept only if touching
+      BI[m] = static_cast<uint32_t>(i); BJ[m] = j; BK[m] = k;
+      m += c;
+    }
+  }
+  return m;
+}
+
+// Sphere-sphere geometry of pair (i, j) for the law: n from j to i, overlap, R*, m*, arms
+// a = R - delta/2 from each centre to the contact point, and the relative surface velocity
+// v_i - v_j - (a_i w_i + a_j w_j) x n there.
+struct PairGeom {
+  ContactIn c;
+  double ai, aj, rmin;
+};
+template <bool Rolling>
+inline PairGeom pair_geometry(uint32_t i, uint32_t j, const double* __restrict X, const double* __restrict Y,
+                              const double* __restrict Z, const double* __restrict VX, const double* __restrict VY,
+                              const double* __restrict VZ, const double* __restrict WX, const double* __restrict WY,
+                              const double* __restrict WZ, const double* __restrict R, const double* __restrict MASS) {
+  PairGeom g;
+  ContactIn& c = g.c;
+  const double dx = X[i] - X[j], dy = Y[i] - Y[j], dz = Z[i] - Z[j];
+  const double r = std::sqrt(dx * dx + dy * dy + dz * dz), ir = 1.0 / r;
+  c.nx = dx * ir; c.ny = dy * ir; c.nz = dz * ir;
+  const double ri = R[i], rj = R[j], rs = ri + rj;
+  c.delta = rs - r;
+  // R* = ri rj / (ri + rj) and m* = mi mj / (mi + mj) with one division
+  const double mi = MASS[i], mj = MASS[j], ms = mi + mj, inv = 1.0 / (rs * ms);
+  c.Rs = ri * rj * ms * inv;
+  c.ms = mi * mj * rs * inv;
+  c.a = std::sqrt(c.Rs * c.delta);
+  c.q = std::sqrt(c.a * c.ms);
+  g.ai = ri - 0.5 * c.delta;
+  g.aj = rj - 0.5 * c.delta;
+  g.rmin = ri < rj ? ri : rj;
+  const double sx = g.ai * WX[i] + g.aj * WX[j], sy = g.ai * WY[i] + g.aj * WY[j], sz = g.ai * WZ[i] + g.aj * WZ[j];
+  c.vx = VX[i] - VX[j] - (sy * c.nz - sz * c.ny);
+  c.vy = VY[i] - VY[j] - (sz * c.nx - sx * c.nz);
+  c.vz = VZ[i] - VZ[j] - (sx * c.ny - sy * c.nx);
+  if (Rolling) { c.wx = WX[i] - WX[j]; c.wy = WY[i] - WY[j]; c.wz = WZ[i] - WZ[j]; }
+  else c.wx = c.wy = c.wz = 0;
+  return g;
+}
+
+// Pass 2: the law over the batch. Torques: the tangential force acts at the contact point,
+// -a_i n from i's centre and +a_j n from j's, where j feels -Ft: both (-a n) x Ft; the
+// rolling torque M acts on i and -M on j.
+template <class Model>
+void eval_pairs(const Model& M, ContactBatch& B, size_t nb, double* hist, double mu, double dt, const Particles& P,
+                double& max_ov, double& max_app) {
+  constexpr int H = Model::kHist;
+  const uint32_t* __restrict BK = B.k.data();
   const double* __restrict X = P.x.data();
   const double* __restrict Y = P.y.data();
   const double* __restrict Z = P.z.data();
@@ -603,27 +662,98 @@ void Engine::forces() {
   const double* __restrict WX = P.wx.data();
   const double* __restrict WY = P.wy.data();
   const double* __restrict WZ = P.wz.data();
+  const double* __restrict R = P.radius.data();
+  const double* __restrict MASS = P.mass.data();
+  const uint32_t* __restrict BI = B.i.data();
+  const uint32_t* __restrict BJ = B.j.data();
+  double* __restrict o0 = B.f[0].data(); double* __restrict o1 = B.f[1].data(); double* __restrict o2 = B.f[2].data();
+  double* __restrict o3 = B.f[3].data(); double* __restrict o4 = B.f[4].data(); double* __restrict o5 = B.f[5].data();
+  double* __restrict o6 = B.f[6].data(); double* __restrict o7 = B.f[7].data(); double* __restrict o8 = B.f[8].data();
+  double mo = max_ov, ma = max_app;
+#pragma omp simd reduction(max : mo, ma)
+  for (size_t m = 0; m < nb; ++m) {
+    const PairGeom g = pair_geometry<Model::kRolling>(BI[m], BJ[m], X, Y, Z, VX, VY, VZ, WX, WY, WZ, R, MASS);
+    const ContactIn& c = g.c;
+    const ContactOut o = M.eval(c, mu, hist + size_t(H) * BK[m], dt);
+    o0[m] = o.fx; o1[m] = o.fy; o2[m] = o.fz;
+    const double cx = c.ny * o.ftz - c.nz * o.fty, cy = c.nz * o.ftx - c.nx * o.ftz, cz = c.nx * o.fty - c.ny * o.ftx;
+    o3[m] = o.mx - g.ai * cx; o4[m] = o.my - g.ai * cy; o5[m] = o.mz - g.ai * cz;
+    o6[m] = -o.mx - g.aj * cx; o7[m] = -o.my - g.aj * cy; o8[m] = -o.mz - g.aj * cz;
+    const double ov = c.delta / g.rmin;
+    mo = ov > mo ? ov : mo;
+    ma = -o.vn > ma ? -o.vn : ma;
+  }
+  max_ov = mo;
+  max_app = ma;
+}
+
+ContactRecord pair_record(const Particles& P, uint32_t i, uint32_t j, double fx, double fy, double fz) {
+  const double dx = P.x[i] - P.x[j], dy = P.y[i] - P.y[j], dz = P.z[i] - P.z[j];
+  const double r = std::sqrt(dx * dx + dy * dy + dz * dz);
+  const double ai = P.radius[i] - 0.5 * (P.radius[i] + P.radius[j] - r);
+  ContactRecord c;
+  c.i = static_cast<int64_t>(P.id[i]); c.j = static_cast<int64_t>(P.id[j]);
+  c.f[0] = fx; c.f[1] = fy; c.f[2] = fz;
+  c.branch[0] = -dx; c.branch[1] = -dy; c.branch[2] = -dz;
+  c.point[0] = P.x[i] - ai * dx / r; c.point[1] = P.y[i] - ai * dy / r; c.point[2] = P.z[i] - ai * dz / r;
+  return c;
+}
+
+}  // namespace
+
+void Engine::compute_forces() {
+  // one instantiation per combination of the law's parts (a scene pays only for what it
+  // switches on); gravity and walls are whole loops that run or not
+  using HN = HertzNormal;
+  using KN = HookeNormal;
+  using MT = MindlinTangential;
+  using NT = NoTangential;
+  using NR = NoRolling;
+  using ER = EpsdRolling;
+  const int key = (prm_.law.normal == NormalKind::Hooke ? 4 : 0) | (friction_ ? 2 : 0) | (rolling_ ? 1 : 0);
+  switch (key) {
+    case 0: forces<ContactModel<HN, NT, NR>>(); break;
+    case 1: forces<ContactModel<HN, NT, ER>>(); break;
+    case 2: forces<ContactModel<HN, MT, NR>>(); break;
+    case 3: forces<ContactModel<HN, MT, ER>>(); break;
+    case 4: forces<ContactModel<KN, NT, NR>>(); break;
+    case 5: forces<ContactModel<KN, NT, ER>>(); break;
+    case 6: forces<ContactModel<KN, MT, NR>>(); break;
+    case 7: forces<ContactModel<KN, MT, ER>>(); break;
+  }
+  record_ = false;
+}
+
+template <class Model>
+void Engine::forces() {
+  constexpr int H = Model::kHist;
+  const size_t n = p_.n_real;
+  const int T = nthreads_;
+  const double dt = prm_.dt;
+  const Model model(prm_.law);
+  const double mu_pp = prm_.law.mu;
+  const double mg = prm_.gravity;
+  const bool record = record_;
+  const bool ghosts = !ghost_pairs_.j.empty();
+  Particles& P = p_;
+  const double* __restrict X = P.x.data();
+  const double* __restrict Y = P.y.data();
+  const double* __restrict Z = P.z.data();
   const double* __restrict RAD = P.radius.data();
   const double* __restrict MASS = P.mass.data();
-  const uint32_t* __restrict start = pairs_.start.data();
-  const uint32_t* __restrict nbr = pairs_.j.data();
-  double* __restrict hist = pairs_.hist.data();
-  uint8_t* __restrict touch = pairs_.touch.data();
-  // monodisperse: per-pair constants once
-  const double mR = mono_R_, mRs = 0.5 * mono_R_, mms = std::sqrt(0.5 * mono_m_);
-  const double mRsum = 2 * mono_R_;
 
   for (size_t k = 0; k < walls_.size(); ++k) {
     const double th = walls_[k].theta0 + walls_[k].omega * time_;
     poses_[k] = {std::cos(th), std::sin(th), walls_[k].omega};
   }
   std::vector<ThreadAcc> acc(T);
+  if (batch_.size() != size_t(T)) { batch_.resize(T); gbatch_.resize(T); }
 
 #pragma omp parallel num_threads(T)
   {
     const int t = omp_get_thread_num();
     ThreadAcc& A = acc[t];
-    if (Walls) A.loads.assign(walls_.size(), WallLoad{});
+    if (walls_on_) A.loads.assign(walls_.size(), WallLoad{});
     const size_t a = chunk_[t], b = chunk_[t + 1];
     double *Fx, *Fy, *Fz, *Tx, *Ty, *Tz;
     if (T == 1) {
@@ -634,125 +764,55 @@ void Engine::forces() {
       std::fill(P.ty.begin(), P.ty.begin() + n, 0.0); std::fill(P.tz.begin(), P.tz.begin() + n, 0.0);
     } else {
       // thread buffer covering rows [a, hi_t]; base pointers shifted so that F[j] is row j
-      auto& B = buf_[t].f;
-      std::fill(B.begin(), B.end(), 0.0);
-      const size_t len = B.size() / 6;
-      double* base = B.data();
+      auto& Bf = buf_[t].f;
+      std::fill(Bf.begin(), Bf.end(), 0.0);
+      const size_t len = Bf.size() / 6;
+      double* base = Bf.data();
       Fx = base - a; Fy = base + len - a; Fz = base + 2 * len - a;
       Tx = base + 3 * len - a; Ty = base + 4 * len - a; Tz = base + 5 * len - a;
     }
     double max_ov = 0, max_app = 0;
-    long ncont = 0, ngh = 0;
 
-    for (size_t i = a; i < b; ++i) {
-      const double xi = X[i], yi = Y[i], zi = Z[i], ri = RAD[i];
-      const double vxi = VX[i], vyi = VY[i], vzi = VZ[i], wxi = WX[i], wyi = WY[i], wzi = WZ[i];
-      const double mi = Mono ? 0.0 : MASS[i];
-      double fxi = 0, fyi = 0, fzi = 0, txi = 0, tyi = 0, tzi = 0;
-      for (uint32_t k = start[i]; k < start[i + 1]; ++k) {
-        const uint32_t j = nbr[k];
-        const double dx = xi - X[j], dy = yi - Y[j], dz = zi - Z[j];
-        const double rsq = dx * dx + dy * dy + dz * dz;
-        const double rj = Mono ? mR : RAD[j];
-        const double rsum = Mono ? mRsum : ri + rj;
-        if (rsq >= rsum * rsum) {
-          if (Friction && touch[k]) {
-            touch[k] = 0;
-            hist[3 * k] = hist[3 * k + 1] = hist[3 * k + 2] = 0;
-          }
-          continue;
-        }
-        // contact: n from j towards i, delta > 0
-        const double r = std::sqrt(rsq), ir = 1.0 / r;
-        const double nx = dx * ir, ny = dy * ir, nz = dz * ir;
-        const double delta = rsum - r;
-        double Rs, sqm;
-        if (Mono) { Rs = mRs; sqm = mms; }
-        else {
-          const double mj = MASS[j];
-          Rs = ri * rj / rsum;
-          sqm = std::sqrt(mi * mj / (mi + mj));
-        }
-        // surface velocity of i relative to j at the contact point (arms a = R - delta/2)
-        const double ai = ri - 0.5 * delta, aj = rj - 0.5 * delta;
-        const double sx = ai * wxi + aj * WX[j], sy = ai * wyi + aj * WY[j], sz = ai * wzi + aj * WZ[j];
-        const double vrx = vxi - VX[j] - (sy * nz - sz * ny);
-        const double vry = vyi - VY[j] - (sz * nx - sx * nz);
-        const double vrz = vzi - VZ[j] - (sx * ny - sy * nx);
-        const double s_rd = std::sqrt(Rs * delta);
-        if (Friction) touch[k] = 1;
-        const ContactOut o = hertz_mindlin<Friction>(L, mu_pp, delta, s_rd, sqm, nx, ny, nz,
-                                                     vrx, vry, vrz, &hist[3 * k], dt);
-        fxi += o.fx; fyi += o.fy; fzi += o.fz;
-        Fx[j] -= o.fx; Fy[j] -= o.fy; Fz[j] -= o.fz;
-        if (Friction) {
-          // torque on i: (-ai n) x Ft; on j: arm +aj n, force -Ft -> (-aj n) x Ft as well
-          const double cx = ny * o.ftz - nz * o.fty, cy = nz * o.ftx - nx * o.ftz, cz = nx * o.fty - ny * o.ftx;
-          txi -= ai * cx; tyi -= ai * cy; tzi -= ai * cz;
-          Tx[j] -= aj * cx; Ty[j] -= aj * cy; Tz[j] -= aj * cz;
-        }
-        ++ncont;
-        const double ov = delta / (Mono ? mR : std::min(ri, rj));
-        max_ov = ov > max_ov ? ov : max_ov;
-        const double vn = -(vrx * nx + vry * ny + vrz * nz);
-        max_app = vn > max_app ? vn : max_app;
-        if (record) {
-          ContactRecord c;
-          c.i = static_cast<int64_t>(P.id[i]); c.j = static_cast<int64_t>(P.id[j]);
-          c.f[0] = o.fx; c.f[1] = o.fy; c.f[2] = o.fz;
-          c.branch[0] = -dx; c.branch[1] = -dy; c.branch[2] = -dz;
-          c.point[0] = xi - ai * nx; c.point[1] = yi - ai * ny; c.point[2] = zi - ai * nz;
-          A.rec.push_back(c);
+    // particle pairs: touching entries, the law over the batch, Newton's third law
+    ContactBatch& B = batch_[t];
+    const size_t nb = touching<H>(pairs_, a, b, X, Y, Z, RAD, B);
+    eval_pairs(model, B, nb, pairs_.hist.data(), mu_pp, dt, P, max_ov, max_app);
+    {
+      const uint32_t* BI = B.i.data();
+      const uint32_t* BJ = B.j.data();
+      const double *o0 = B.f[0].data(), *o1 = B.f[1].data(), *o2 = B.f[2].data();
+      const double *o3 = B.f[3].data(), *o4 = B.f[4].data(), *o5 = B.f[5].data();
+      const double *o6 = B.f[6].data(), *o7 = B.f[7].data(), *o8 = B.f[8].data();
+      for (size_t m = 0; m < nb; ++m) {
+        const uint32_t i = BI[m], j = BJ[m];
+        Fx[i] += o0[m]; Fy[i] += o1[m]; Fz[i] += o2[m];
+        Fx[j] -= o0[m]; Fy[j] -= o1[m]; Fz[j] -= o2[m];
+        if (Model::kTangential || Model::kRolling) {
+          Tx[i] += o3[m]; Ty[i] += o4[m]; Tz[i] += o5[m];
+          Tx[j] += o6[m]; Ty[j] += o7[m]; Tz[j] += o8[m];
         }
       }
-      // ghost partners (issue 3): full style, force on i only
-      if (!ghost_pairs_.j.empty()) {
-        for (uint32_t k = ghost_pairs_.start[i]; k < ghost_pairs_.start[i + 1]; ++k) {
-          const uint32_t j = ghost_pairs_.j[k];
-          const double dx = xi - X[j], dy = yi - Y[j], dz = zi - Z[j];
-          const double rsq = dx * dx + dy * dy + dz * dz;
-          const double rj = RAD[j], rsum = ri + rj;
-          double* gh = Friction ? &ghost_pairs_.hist[3 * k] : nullptr;
-          if (rsq >= rsum * rsum) {
-            if (Friction && ghost_pairs_.touch[k]) { ghost_pairs_.touch[k] = 0; gh[0] = gh[1] = gh[2] = 0; }
-            continue;
-          }
-          const double r = std::sqrt(rsq), ir = 1.0 / r;
-          const double nx = dx * ir, ny = dy * ir, nz = dz * ir, delta = rsum - r;
-          const double mj = MASS[j], mii = MASS[i];
-          const double Rs = ri * rj / rsum, sqm = std::sqrt(mii * mj / (mii + mj));
-          const double ai = ri - 0.5 * delta, aj = rj - 0.5 * delta;
-          const double sx = ai * wxi + aj * WX[j], sy = ai * wyi + aj * WY[j], sz = ai * wzi + aj * WZ[j];
-          const double vrx = vxi - VX[j] - (sy * nz - sz * ny);
-          const double vry = vyi - VY[j] - (sz * nx - sx * nz);
-          const double vrz = vzi - VZ[j] - (sx * ny - sy * nx);
-          if (Friction) ghost_pairs_.touch[k] = 1;
-          const ContactOut o = hertz_mindlin<Friction>(L, mu_pp, delta, std::sqrt(Rs * delta), sqm,
-                                                       nx, ny, nz, vrx, vry, vrz, gh, dt);
-          fxi += o.fx; fyi += o.fy; fzi += o.fz;
-          if (Friction) {
-            const double cx = ny * o.ftz - nz * o.fty, cy = nz * o.ftx - nx * o.ftz, cz = nx * o.fty - ny * o.ftx;
-            txi -= ai * cx; tyi -= ai * cy; tzi -= ai * cz;
-          }
-          max_ov = std::max(max_ov, delta / std::min(ri, rj));
-          max_app = std::max(max_app, -(vrx * nx + vry * ny + vrz * nz));
-          ++ngh;
-          // each seam pair is evaluated from both sides; write it once (from the smaller id;
-          // a particle touching its own image: from the image of shift 1), the branch vector
-          // pointing to the image, as the contact is seen by i
-          const uint64_t gid = P.id[j];
-          if (record && (P.id[i] < gid || (P.id[i] == gid && (ghost_keys_[j - n] >> 32) == 1))) {
-            ContactRecord c;
-            c.i = static_cast<int64_t>(P.id[i]); c.j = static_cast<int64_t>(gid);
-            c.f[0] = o.fx; c.f[1] = o.fy; c.f[2] = o.fz;
-            c.branch[0] = -dx; c.branch[1] = -dy; c.branch[2] = -dz;
-            c.point[0] = xi - ai * nx; c.point[1] = yi - ai * ny; c.point[2] = zi - ai * nz;
-            A.rec.push_back(c);
-          }
-        }
+      if (record)
+        for (size_t m = 0; m < nb; ++m) A.rec.push_back(pair_record(P, BI[m], BJ[m], o0[m], o1[m], o2[m]));
+    }
+    // seam ghosts (full style): the same kernel, force on i only
+    size_t ng = 0;
+    if (ghosts) {
+      ContactBatch& G = gbatch_[t];
+      ng = touching<H>(ghost_pairs_, a, b, X, Y, Z, RAD, G);
+      eval_pairs(model, G, ng, ghost_pairs_.hist.data(), mu_pp, dt, P, max_ov, max_app);
+      for (size_t m = 0; m < ng; ++m) {
+        const uint32_t i = G.i[m];
+        Fx[i] += G.f[0][m]; Fy[i] += G.f[1][m]; Fz[i] += G.f[2][m];
+        if (Model::kTangential || Model::kRolling) { Tx[i] += G.f[3][m]; Ty[i] += G.f[4][m]; Tz[i] += G.f[5][m]; }
+        // each seam pair is evaluated from both sides; write it once (from the smaller id;
+        // a particle touching its own image: from the image of shift 1), the branch vector
+        // pointing to the image, as the contact is seen by i
+        const uint32_t j = G.j[m];
+        const uint64_t gid = P.id[j];
+        if (record && (P.id[i] < gid || (P.id[i] == gid && (ghost_keys_[j - n] >> 32) == 1)))
+          A.rec.push_back(pair_record(P, i, j, G.f[0][m], G.f[1][m], G.f[2][m]));
       }
-      Fx[i] += fxi; Fy[i] += fyi; Fz[i] += fzi;
-      Tx[i] += txi; Ty[i] += tyi; Tz[i] += tzi;
     }
 
 #pragma omp barrier
@@ -763,17 +823,20 @@ void Engine::forces() {
         double s6[6] = {0, 0, 0, 0, 0, 0};
         for (int s = 0; s <= t; ++s) {
           if (i < chunk_[s] || i > hi_[s] || chunk_[s + 1] == chunk_[s]) continue;
-          const auto& B = buf_[s].f;
-          const size_t len = B.size() / 6, o = i - chunk_[s];
-          for (int c = 0; c < 6; ++c) s6[c] += B[c * len + o];
+          const auto& Bf = buf_[s].f;
+          const size_t len = Bf.size() / 6, o = i - chunk_[s];
+          for (int c = 0; c < 6; ++c) s6[c] += Bf[c * len + o];
         }
         P.fx[i] = s6[0]; P.fy[i] = s6[1]; P.fz[i] = s6[2];
         P.tx[i] = s6[3]; P.ty[i] = s6[4]; P.tz[i] = s6[5];
       }
     }
     long nwall = 0;
-    if (Walls) {
+    if (walls_on_) {
+      // walls: closest point of the wall's surface, the same law with R* = R_i, m* = m_i;
+      // the wall's surface moves at Omega z x q and spins at Omega z (rolling)
       const uint32_t* ws = wall_list_.start.data();
+      double* whist = wall_list_.hist.data();
       for (size_t i = a; i < b; ++i) {
         for (uint32_t k = ws[i]; k < ws[i + 1]; ++k) {
           const uint32_t wk = wall_list_.j[k];
@@ -782,66 +845,70 @@ void Engine::forces() {
           const WallHit hh = wall_query(w, ps, X[i], Y[i], Z[i]);
           const double ri = RAD[i];
           const double delta = ri - hh.D;
-          double* wh = Friction ? &wall_list_.hist[3 * k] : nullptr;
-          if (delta <= 0) {
-            if (Friction && wall_list_.touch[k]) { wall_list_.touch[k] = 0; wh[0] = wh[1] = wh[2] = 0; }
-            continue;
-          }
-          const double nx = hh.nx, ny = hh.ny, nz = hh.nz;
+          if (delta <= 0) { wall_list_.touch[k] = 0; continue; }
+          double* wh = whist + size_t(H) * k;
+          if (H > 0 && !wall_list_.touch[k])
+            for (int q = 0; q < H; ++q) wh[q] = 0.0;
+          wall_list_.touch[k] = 1;
+          ContactIn c;
+          c.nx = hh.nx; c.ny = hh.ny; c.nz = hh.nz;
+          c.delta = delta;
+          c.Rs = ri;
+          c.ms = MASS[i];
+          c.a = std::sqrt(ri * delta);
+          c.q = std::sqrt(c.a * c.ms);
           const double arm = hh.D;   // centre to contact point: -D n
-          // wall surface velocity at q: omega z x q
           const double vwx = -ps.omega * hh.qy, vwy = ps.omega * hh.qx;
-          const double vrx = VX[i] - arm * (WY[i] * nz - WZ[i] * ny) - vwx;
-          const double vry = VY[i] - arm * (WZ[i] * nx - WX[i] * nz) - vwy;
-          const double vrz = VZ[i] - arm * (WX[i] * ny - WY[i] * nx);
-          const double mi = Mono ? mono_m_ : MASS[i];
-          if (Friction) wall_list_.touch[k] = 1;
-          const ContactOut o = hertz_mindlin<Friction>(L, w.friction, delta, std::sqrt(ri * delta),
-                                                       std::sqrt(mi), nx, ny, nz, vrx, vry, vrz, wh, dt);
+          c.vx = P.vx[i] - arm * (P.wy[i] * c.nz - P.wz[i] * c.ny) - vwx;
+          c.vy = P.vy[i] - arm * (P.wz[i] * c.nx - P.wx[i] * c.nz) - vwy;
+          c.vz = P.vz[i] - arm * (P.wx[i] * c.ny - P.wy[i] * c.nx);
+          c.wx = P.wx[i]; c.wy = P.wy[i]; c.wz = P.wz[i] - ps.omega;
+          const ContactOut o = model.eval(c, w.friction, wh, dt);
           P.fx[i] += o.fx; P.fy[i] += o.fy; P.fz[i] += o.fz;
-          if (Friction) {
-            const double cx = ny * o.ftz - nz * o.fty, cy = nz * o.ftx - nx * o.ftz, cz = nx * o.fty - ny * o.ftx;
-            P.tx[i] -= arm * cx; P.ty[i] -= arm * cy; P.tz[i] -= arm * cz;
+          if (Model::kTangential || Model::kRolling) {
+            const double cx = c.ny * o.ftz - c.nz * o.fty, cy = c.nz * o.ftx - c.nx * o.ftz, cz = c.nx * o.fty - c.ny * o.ftx;
+            P.tx[i] += o.mx - arm * cx; P.ty[i] += o.my - arm * cy; P.tz[i] += o.mz - arm * cz;
           }
+          // the reaction on the wall: -F at q, and the rolling torque -M
           WallLoad& wl = A.loads[wk];
           wl.f[0] -= o.fx; wl.f[1] -= o.fy; wl.f[2] -= o.fz;
-          wl.torque_z -= hh.qx * o.fy - hh.qy * o.fx;
+          wl.torque_z -= hh.qx * o.fy - hh.qy * o.fx + o.mz;
           ++nwall;
           max_ov = std::max(max_ov, delta / ri);
-          max_app = std::max(max_app, -(vrx * nx + vry * ny + vrz * nz));
+          max_app = std::max(max_app, -o.vn);
           if (record) {
-            ContactRecord c;
-            c.i = static_cast<int64_t>(P.id[i]); c.j = -static_cast<int64_t>(wk) - 1;
-            c.f[0] = o.fx; c.f[1] = o.fy; c.f[2] = o.fz;
-            c.branch[0] = hh.qx - X[i]; c.branch[1] = hh.qy - Y[i]; c.branch[2] = hh.qz - Z[i];
-            c.point[0] = hh.qx; c.point[1] = hh.qy; c.point[2] = hh.qz;
-            A.rec.push_back(c);
+            ContactRecord cr;
+            cr.i = static_cast<int64_t>(P.id[i]); cr.j = -static_cast<int64_t>(wk) - 1;
+            cr.f[0] = o.fx; cr.f[1] = o.fy; cr.f[2] = o.fz;
+            cr.branch[0] = hh.qx - X[i]; cr.branch[1] = hh.qy - Y[i]; cr.branch[2] = hh.qz - Z[i];
+            cr.point[0] = hh.qx; cr.point[1] = hh.qy; cr.point[2] = hh.qz;
+            A.rec.push_back(cr);
           }
         }
       }
     }
-    if (Gravity)
+    if (gravity_)
       for (size_t i = a; i < b; ++i) P.fz[i] -= MASS[i] * mg;
     A.max_overlap = max_ov;
     A.max_approach = max_app;
-    A.pair_contacts = ncont;
-    A.ghost_contacts = ngh;
+    A.pair_contacts = static_cast<long>(nb);
+    A.ghost_contacts = static_cast<long>(ng);
     A.wall_contacts = nwall;
   }
 
   // merge the per-thread results in thread order (deterministic)
   if (record) records_.clear();
   for (auto& l : loads_) l = WallLoad{};
-  long np = 0, nw = 0, ng = 0;
+  long np = 0, nw = 0, ngh = 0;
   for (int t = 0; t < T; ++t) {
     ThreadAcc& A = acc[t];
     stats_.max_overlap = std::max(stats_.max_overlap, A.max_overlap);
     stats_.max_approach = std::max(stats_.max_approach, A.max_approach);
     np += A.pair_contacts;
     nw += A.wall_contacts;
-    ng += A.ghost_contacts;
+    ngh += A.ghost_contacts;
     if (record) records_.insert(records_.end(), A.rec.begin(), A.rec.end());
-    if (Walls)
+    if (walls_on_)
       for (size_t k = 0; k < walls_.size(); ++k) {
         for (int c = 0; c < 3; ++c) loads_[k].f[c] += A.loads[k].f[c];
         loads_[k].torque_z += A.loads[k].torque_z;
@@ -849,7 +916,7 @@ void Engine::forces() {
   }
   stats_.pair_contacts = np;
   stats_.wall_contacts = nw;
-  stats_.ghost_contacts = ng;
+  stats_.ghost_contacts = ngh;
 }
 
 double Engine::kinetic_energy() const {

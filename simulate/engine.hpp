@@ -81,11 +81,22 @@ class GhostLayer {
   virtual void transform_vector(int s, double* v) const = 0;
 };
 
+/// Largest contact history of any law: tangential spring + rolling torque.
+inline constexpr int kMaxHist = 6;
+
 struct PairList {
   std::vector<uint32_t> start;   // CSR offsets per particle i (size n_real + 1)
   std::vector<uint32_t> j;       // partner rows
-  std::vector<double> hist;      // 3 per entry: xi of i relative to j (friction only)
+  std::vector<double> hist;      // Model::kHist per entry: [xi of i relative to j | rolling torque on i]
   std::vector<uint8_t> touch;    // 1 if the pair was in contact at the last evaluation
+};
+
+/// The touching pairs of one thread's rows, compacted from a neighbour list, and the force
+/// and torques of each, evaluated in one contiguous, vectorisable batch (engine.cpp).
+struct ContactBatch {
+  std::vector<uint32_t> i, j, k;          // rows and list entry of each touching pair
+  std::vector<double> f[9];               // force on i, torque on i, torque on j
+  void reserve(size_t n);
 };
 
 /// Statistics gathered during force evaluations since the last reset_stats().
@@ -158,8 +169,10 @@ class Engine {
   double potential_energy() const;
   /// True if every position, velocity and angular velocity is finite.
   bool state_finite() const;
-  /// Name of the compile-time variant in use (e.g. "friction+gravity+walls").
+  /// The law and loops in use (e.g. "hertz+mindlin+gravity+walls").
   std::string variant() const;
+  /// History doubles per contact of the law in use.
+  int history_size() const { return H_; }
   /// Particle-pair list (for tests and diagnostics).
   const PairList& pair_list() const { return pairs_; }
   /// Real-ghost pair list (full style) and wall list (j = wall index), for tests.
@@ -175,7 +188,7 @@ class Engine {
   void restore_state(const EngineState& s);
 
  private:
-  template <bool Friction, bool Mono, bool Gravity, bool Walls>
+  template <class Model>
   void forces();
   void compute_forces();
   void drift_kick();
@@ -200,9 +213,10 @@ class Engine {
   double max_disp2_ = 0;         // max squared displacement since the last rebuild
   double rho_max_build_ = 0;     // max distance from the z axis at the last rebuild
 
-  // compile-time variant flags (chosen in setup)
-  bool friction_ = false, mono_ = false, gravity_ = false, walls_on_ = false;
-  double mono_R_ = 0, mono_m_ = 0;
+  // what the scene switches on (chosen in setup): the contact model is a compile-time
+  // variant (ContactModel of its parts), gravity and walls are loops that run or not
+  bool friction_ = false, rolling_ = false, gravity_ = false, walls_on_ = false;
+  int H_ = 0;                    // history doubles per contact: [tangential | rolling]
 
   // threading: thread t owns rows [chunk_[t], chunk_[t+1]) and a force buffer covering
   // rows [chunk_[t], hi_[t]] (its pairs' partners j > i)
@@ -210,6 +224,8 @@ class Engine {
   std::vector<size_t> chunk_, hi_;
   struct Buffer { std::vector<double> f; };  // 6 components x rows
   std::vector<Buffer> buf_;
+  // per thread: the touching pairs of its rows (pairs and seam ghosts)
+  std::vector<ContactBatch> batch_, gbatch_;
 
   bool record_ = false;
   std::vector<ContactRecord> records_;

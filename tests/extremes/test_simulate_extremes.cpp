@@ -166,27 +166,33 @@ TEST_CASE("dt beyond the limit (engine API): over-stepped contacts gain energy, 
 }
 
 TEST_CASE("a packed bed stays settled at dt_fraction 1.0 (the largest accepted)", "[extremes][simulate][dt][blackbox]") {
-  // pour 120 spheres into a 6 x 6 x 14 d box at f = 0.2 and f = 1.0: both settle, to the same
-  // packing fraction within 0.02, without the guard firing
+  // pour 120 spheres into a 6 x 6 x 14 d box at f = 0.2 and f = 1.0, six seeds each: all
+  // settle, without the guard firing, to the same mean packing fraction. One pour of 120
+  // spheres scatters by ~0.016 from seed to seed (measured), so the means of six differ by
+  // 0.009 (1 sd) when nothing is wrong: 0.03 is 3.3 sd.
   double phi[2] = {0, 0};
+  const int seeds = 6;
   int k = 0;
   for (double f : {0.2, 1.0}) {
-    const std::string out = tmp("pack_f" + std::to_string(k) + ".h5");
-    const auto scene = vc::extremes::write_file("pack.toml",
-        "[geometry]\nkind = \"box\"\nbox = [6.0, 6.0, 14.0]\n[particles]\ncount = 120\n[run]\nthreads = 1\n");
-    auto r = vc::extremes::run_tool("simulate", "pack --scene " + scene + " --run.dt_fraction " +
-                                                    std::to_string(f) + " --out " + out);
-    INFO("f = " << f << " stderr: " << r.err);
-    REQUIRE(r.code == 0);
-    auto h = vc::h5::File::open(out);
-    phi[k] = h.attr_double("/", "packing_fraction");
-    auto x = h.read<double>(vc::layout::samples::position);
-    CHECK(vc::extremes::all_finite(x));
-    VERBOSE("pack f=%g phi=%.4f warnings=%ld\n", f, phi[k], vc::extremes::lines_with(r.err, "warning"));
-    std::remove(out.c_str());
+    for (int seed = 1; seed <= seeds; ++seed) {
+      const std::string out = tmp("pack_f" + std::to_string(k) + ".h5");
+      const auto scene = vc::extremes::write_file("pack.toml",
+          "[geometry]\nkind = \"box\"\nbox = [6.0, 6.0, 14.0]\n[particles]\ncount = 120\n[run]\nthreads = 1\n");
+      auto r = vc::extremes::run_tool("simulate", "pack --scene " + scene + " --run.dt_fraction " + std::to_string(f) +
+                                                      " --run.seed " + std::to_string(seed) + " --out " + out);
+      INFO("f = " << f << " seed " << seed << " stderr: " << r.err);
+      REQUIRE(r.code == 0);
+      auto h = vc::h5::File::open(out);
+      phi[k] += h.attr_double("/", "packing_fraction") / seeds;
+      auto x = h.read<double>(vc::layout::samples::position);
+      CHECK(vc::extremes::all_finite(x));
+      std::remove(out.c_str());
+    }
+    VERBOSE("pack f=%g mean phi=%.4f\n", f, phi[k]);
     ++k;
   }
-  CHECK(std::fabs(phi[0] - phi[1]) < 0.02);
+  INFO("mean packing fraction f = 0.2: " << phi[0] << ", f = 1.0: " << phi[1]);
+  CHECK(std::fabs(phi[0] - phi[1]) < 0.03);
 }
 
 TEST_CASE("restitution 0.05..1: pair restitution equals the non-attractive contact ODE; contacts end", "[extremes][simulate][restitution]") {
@@ -277,8 +283,8 @@ TEST_CASE("polydispersity 0..0.5: dt from the smallest particle; equal radii tak
     CHECK(time_step(s, 0.1 * kR) == Approx(dt0 * 0.1).epsilon(1e-12));
   }
   CHECK_THROWS_WITH(vc::validate(pair_scene(0.8, 0.2, 0.2, 2e7, 1.0)), Catch::Contains("polydispersity"));
-  // A 3x3x3 gas in a box, monodisperse (compile-time variant "monodisperse") against the same
-  // gas with one radius 1 ulp larger (general path): trajectories agree to rounding.
+  // A 3x3x3 gas in a box, monodisperse, against the same gas with one radius 1 ulp larger:
+  // trajectories agree to rounding (no special case for equal radii hides a discontinuity).
   auto gas = [&](bool perturb) {
     vc::Scene s = pair_scene(0.8, 0.3, 0.2);
     s.geometry.kind = "box";
@@ -298,8 +304,7 @@ TEST_CASE("polydispersity 0..0.5: dt from the smallest particle; equal radii tak
   };
   auto [va, xa] = gas(false);
   auto [vb, xb] = gas(true);
-  CHECK(va.find("monodisperse") != std::string::npos);
-  CHECK(vb.find("monodisperse") == std::string::npos);
+  CHECK(va == vb);
   std::sort(xa.begin(), xa.end());
   std::sort(xb.begin(), xb.end());
   double worst = 0;
