@@ -12,6 +12,7 @@
 #include "error.hpp"
 #include "format.hpp"
 #include "run.hpp"
+#include "cell.hpp"
 #include "vane.hpp"
 
 namespace vc::sim {
@@ -37,7 +38,7 @@ SampleAttrs attrs_of(const Scene& s, const Engine& e, double speed) {
   a.Ro = 0;
   a.blades = 0;
   a.wedge_angle = 2 * kPi;
-  if (s.geometry.kind == "vane") vane_attrs(a, s, speed);
+  make_cell(s)->attrs(a, s, speed);
   a.dt = e.dt();
   return a;
 }
@@ -75,7 +76,7 @@ class Progress {
 void check_scene(const Scene& s) {
   validate(s);
   (void)contact_law(s);   // unknown part names, parameters out of range, impossible combinations
-  if (s.geometry.kind == "vane") check_vane_scene(s);
+  make_cell(s)->check_scene(s);
   if (s.run.dt_fraction > kMaxDtFraction)
     throw Error("run.dt_fraction = " + fmt("%g", s.run.dt_fraction) +
                 " is beyond the stability limit of the integrator (must be <= " +
@@ -96,18 +97,7 @@ double time_step(const Scene& s, double r_min_present) {
 }
 
 void add_scene_walls(Engine& e, const Scene& s, double speed) {
-  if (s.geometry.kind == "vane") add_vane_walls(e, s, omega_from_speed(s, speed));
-  if (s.geometry.kind != "box") return;
-  const double d = s.particles.d_mean;
-  const double Lx = s.geometry.box[0] * d, Ly = s.geometry.box[1] * d, Lz = s.geometry.box[2] * d;
-  const double mu = s.material.wall_friction;
-  Wall w[6] = {Wall::plane("x0", 0, 0, 0, 1, 0, 0), Wall::plane("x1", Lx, 0, 0, -1, 0, 0),
-               Wall::plane("y0", 0, 0, 0, 0, 1, 0), Wall::plane("y1", 0, Ly, 0, 0, -1, 0),
-               Wall::plane("bottom", 0, 0, 0, 0, 0, 1), Wall::plane("top", 0, 0, Lz, 0, 0, -1)};
-  for (auto& x : w) {
-    x.friction = mu;
-    e.add_wall(x);
-  }
+  make_cell(s)->add_walls(e, s, speed, 0.5 * s.particles.d_mean * (1 + s.particles.polydispersity));
 }
 
 namespace {
@@ -133,12 +123,9 @@ std::unique_ptr<Engine> build_engine(const Scene& s, const InitState& init, doub
     p.vx[i] = init.vx[i]; p.vy[i] = init.vy[i]; p.vz[i] = init.vz[i];
     p.wx[i] = init.wx[i]; p.wy[i] = init.wy[i]; p.wz[i] = init.wz[i];
   }
-  add_scene_walls(*e, s, speed);
-  if (s.geometry.kind == "vane") {
-    double rmax = 0.5 * s.particles.d_mean * (1 + s.particles.polydispersity);
-    for (double r : init.radius) rmax = std::max(rmax, r);
-    add_vane_wedge(*e, s, omega_from_speed(s, speed), rmax);
-  }
+  double rmax = 0.5 * s.particles.d_mean * (1 + s.particles.polydispersity);
+  for (double r : init.radius) rmax = std::max(rmax, r);
+  make_cell(s)->add_walls(*e, s, speed, rmax);
   if (s.run.dt_fraction > kWarnDtFraction)
     warn("simulate", "run.dt_fraction = " + fmt("%g", s.run.dt_fraction) +
                          " is large; results may be inaccurate (0.2 is the default)");
@@ -151,26 +138,9 @@ std::unique_ptr<Engine> make_engine(const Scene& s, const InitState& init_in, do
   check_scene(s);
   if (!std::isfinite(speed)) throw Error("--speed must be a finite number");
   check_init_scene(s, init_in.scene_toml, "init file");
-  InitState vane_init;
-  if (s.geometry.kind == "vane") {
-    vane_init = init_in;
-    place_vane_init(vane_init, s, init_in.vane_angle);
-  }
-  const InitState& init = s.geometry.kind == "vane" ? vane_init : init_in;
-  const size_t n = init.size();
-  if (n == 0) throw Error("no particles to simulate");
-  if (s.geometry.kind == "box") {
-    const double d = s.particles.d_mean;
-    const double L[3] = {s.geometry.box[0] * d, s.geometry.box[1] * d, s.geometry.box[2] * d};
-    for (size_t i = 0; i < n; ++i) {
-      const double p[3] = {init.x[i], init.y[i], init.z[i]};
-      for (int c = 0; c < 3; ++c)
-        if (!(p[c] > 0 && p[c] < L[c]))
-          throw Error("particle " + std::to_string(i) + " lies outside the box of the scene (" +
-                      "geometry.box = " + fmt("%g", s.geometry.box[0]) + " x " +
-                      fmt("%g", s.geometry.box[1]) + " x " + fmt("%g", s.geometry.box[2]) + " d)");
-    }
-  }
+  InitState init = init_in;
+  make_cell(s)->place_initial(init, s);   // the cell at t = 0 (vane: turned back by its angle)
+  if (init.size() == 0) throw Error("no particles to simulate");
   return build_engine(s, init, speed);
 }
 
@@ -249,14 +219,16 @@ long run_stage(const Scene& s, const std::string& scene_toml, const RunOptions& 
     return resume_engine(s, st, o.speed, source);
   };
   h.attrs = [&](const Engine& e) { return attrs_of(s, e, o.speed); };
+  h.automatic_schedule = make_cell(s)->has_vane();
   return run_loop(s, scene_toml, o, h);
 }
 
 void pack_stage(const Scene& s, const std::string& scene_toml, const PackOptions& o) {
   check_scene(s);
-  if (s.geometry.kind == "vane") return pack_vane(s, scene_toml, o);
-  if (s.geometry.kind != "box")
-    throw Error("simulate pack supports geometry.kind = box or vane (got " + s.geometry.kind + ")");
+  make_cell(s)->pack(s, scene_toml, o);
+}
+
+void pack_box(const Scene& s, const std::string& scene_toml, const PackOptions& o) {
   if (!(s.run.gravity > 0)) throw Error("simulate pack needs run.gravity > 0 to pour a bed");
   const double d = s.particles.d_mean, p = s.particles.polydispersity;
   const double Lx = s.geometry.box[0] * d, Ly = s.geometry.box[1] * d, Lz = s.geometry.box[2] * d;

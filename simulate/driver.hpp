@@ -93,6 +93,10 @@ long run_stage(const Scene& s, const std::string& scene_toml, const RunOptions& 
 /// them; kind vane fills the cell, settles, cuts at height, settles again (vane.hpp).
 void pack_stage(const Scene& s, const std::string& scene_toml, const PackOptions& o);
 
+/// `simulate pack` for kind box: pours particles.count spheres from a loose lattice and
+/// settles them (the box cell's pack, cell.hpp).
+void pack_box(const Scene& s, const std::string& scene_toml, const PackOptions& o);
+
 /// Deterministic uniform [0,1) from a 64-bit generator (portable across standard libraries).
 struct Rng {
   uint64_t s;

@@ -69,7 +69,7 @@ long run_loop(const Scene& s, const std::string& scene_toml, const RunOptions& o
   if (o.sample_every < 0) throw Error("--sample-every must be > 0");
   if (fixed && o.sample_every > o.steps) throw Error("--sample-every must not exceed --steps");
   if (o.snapshots < 1) throw Error("--snapshots must be >= 1");
-  if (!fixed && s.geometry.kind != "vane")
+  if (!fixed && !h.automatic_schedule)
     throw Error("--steps is required for geometry.kind = " + s.geometry.kind +
                 " (the automatic schedule sizes its window from the shear next to a vane)");
   if (!fixed && !(o.speed > 0)) throw Error("--speed must be > 0 for the automatic schedule");

@@ -16,6 +16,7 @@ struct RunHooks {
   // resume: an engine restored from a checkpoint's state (argument 2 names the file)
   std::function<std::unique_ptr<Engine>(const EngineState&, const std::string&)> resume_engine;
   std::function<SampleAttrs(const Engine&)> attrs;
+  bool automatic_schedule = false;   // the cell has a vane (the window is sized from its shear)
 };
 
 /// Runs the schedule; returns the number of snapshots written.

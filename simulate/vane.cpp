@@ -8,6 +8,7 @@
 #include "atomic.hpp"
 #include "error.hpp"
 #include "format.hpp"
+#include "cell.hpp"
 #include "wedge.hpp"
 
 namespace vc::sim {
@@ -118,26 +119,15 @@ void check_init_scene(const Scene& s, const std::string& stored, const std::stri
   } catch (const std::exception& e) {
     throw Error(source + ": stored scene is unreadable: " + e.what());
   }
-  auto differ = [&](const std::string& key, const std::string& here, const std::string& there) {
-    throw Error(source + " was made for another scene: " + key + " = " + there + " there, " + here +
-                " here (run simulate pack for this scene)");
-  };
+  if (s.geometry.kind != o.geometry.kind)
+    throw Error(source + " was made for another scene: geometry.kind = " + o.geometry.kind + " there, " +
+                s.geometry.kind + " here (run simulate pack for this scene)");
+  make_cell(s)->same_cell(s, o, source);
   auto num = [&](const char* key, double a, double b) {
-    if (a != b) differ(key, fmt("%.10g", a), fmt("%.10g", b));
+    if (a != b)
+      throw Error(source + " was made for another scene: " + key + " = " + fmt("%.10g", b) + " there, " +
+                  fmt("%.10g", a) + " here (run simulate pack for this scene)");
   };
-  const auto &g = s.geometry, &h = o.geometry;
-  if (g.kind != h.kind) differ("geometry.kind", g.kind, h.kind);
-  if (g.kind == "vane") {
-    num("geometry.Ri", g.Ri, h.Ri);
-    num("geometry.Ro", g.Ro, h.Ro);
-    num("geometry.height", g.height, h.height);
-    num("geometry.blades", g.blades, h.blades);
-    num("geometry.blade_thickness", g.blade_thickness, h.blade_thickness);
-    num("geometry.shaft_radius", g.shaft_radius, h.shaft_radius);
-    num("geometry.wedge_blades", g.wedge_blades, h.wedge_blades);
-  } else if (g.kind == "box") {
-    for (int c = 0; c < 3; ++c) num("geometry.box", g.box.at(c), h.box.at(c));
-  }
   num("particles.d_mean", s.particles.d_mean, o.particles.d_mean);
   num("particles.polydispersity", s.particles.polydispersity, o.particles.polydispersity);
 }

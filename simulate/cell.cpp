@@ -1,0 +1,104 @@
+#include "cell.hpp"
+
+#include <cmath>
+
+#include "error.hpp"
+#include "format.hpp"
+#include "vane.hpp"
+
+namespace vc::sim {
+
+void CellGeometry::same_cell(const Scene&, const Scene&, const std::string&) const {}
+
+void CellGeometry::pack(const Scene&, const std::string&, const PackOptions&) const {
+  throw Error(std::string("simulate pack supports geometry.kind = box or vane (got ") + kind() + ")");
+}
+
+namespace {
+
+void differ(const std::string& source, const std::string& key, double here, double there) {
+  if (here != there)
+    throw Error(source + " was made for another scene: " + key + " = " + fmt("%.10g", there) + " there, " +
+                fmt("%.10g", here) + " here (run simulate pack for this scene)");
+}
+
+// A box of six planes, walls at 0 and at geometry.box (in d) along x, y, z.
+class BoxCell final : public CellGeometry {
+ public:
+  const char* kind() const override { return "box"; }
+  void place_initial(InitState& in, const Scene& s) const override {
+    const double d = s.particles.d_mean;
+    const double L[3] = {s.geometry.box[0] * d, s.geometry.box[1] * d, s.geometry.box[2] * d};
+    for (size_t i = 0; i < in.size(); ++i) {
+      const double p[3] = {in.x[i], in.y[i], in.z[i]};
+      for (int c = 0; c < 3; ++c)
+        if (!(p[c] > 0 && p[c] < L[c]))
+          throw Error("particle " + std::to_string(i) + " lies outside the box of the scene (" +
+                      "geometry.box = " + fmt("%g", s.geometry.box[0]) + " x " + fmt("%g", s.geometry.box[1]) +
+                      " x " + fmt("%g", s.geometry.box[2]) + " d)");
+    }
+  }
+  void add_walls(Engine& e, const Scene& s, double, double) const override {
+    const double d = s.particles.d_mean;
+    const double Lx = s.geometry.box[0] * d, Ly = s.geometry.box[1] * d, Lz = s.geometry.box[2] * d;
+    Wall w[6] = {Wall::plane("x0", 0, 0, 0, 1, 0, 0), Wall::plane("x1", Lx, 0, 0, -1, 0, 0),
+                 Wall::plane("y0", 0, 0, 0, 0, 1, 0), Wall::plane("y1", 0, Ly, 0, 0, -1, 0),
+                 Wall::plane("bottom", 0, 0, 0, 0, 0, 1), Wall::plane("top", 0, 0, Lz, 0, 0, -1)};
+    for (auto& x : w) {
+      x.friction = s.material.wall_friction;
+      e.add_wall(x);
+    }
+  }
+  void same_cell(const Scene& here, const Scene& there, const std::string& source) const override {
+    for (int c = 0; c < 3; ++c) differ(source, "geometry.box", here.geometry.box.at(c), there.geometry.box.at(c));
+  }
+  void pack(const Scene& s, const std::string& scene_toml, const PackOptions& o) const override {
+    pack_box(s, scene_toml, o);
+  }
+};
+
+// The vane cell (vane.hpp): bottom, outer cylinder, shaft and blades turning at Omega, and
+// the periodic wedge's ghost layer when wedge_blades < blades.
+class VaneCell final : public CellGeometry {
+ public:
+  const char* kind() const override { return "vane"; }
+  void check_scene(const Scene& s) const override { check_vane_scene(s); }
+  void place_initial(InitState& in, const Scene& s) const override { place_vane_init(in, s, in.vane_angle); }
+  void add_walls(Engine& e, const Scene& s, double speed, double r_max) const override {
+    add_vane_walls(e, s, omega_from_speed(s, speed));
+    add_vane_wedge(e, s, omega_from_speed(s, speed), r_max);
+  }
+  void attrs(SampleAttrs& a, const Scene& s, double speed) const override { vane_attrs(a, s, speed); }
+  void same_cell(const Scene& here, const Scene& there, const std::string& source) const override {
+    const auto &g = here.geometry, &h = there.geometry;
+    differ(source, "geometry.Ri", g.Ri, h.Ri);
+    differ(source, "geometry.Ro", g.Ro, h.Ro);
+    differ(source, "geometry.height", g.height, h.height);
+    differ(source, "geometry.blades", g.blades, h.blades);
+    differ(source, "geometry.blade_thickness", g.blade_thickness, h.blade_thickness);
+    differ(source, "geometry.shaft_radius", g.shaft_radius, h.shaft_radius);
+    differ(source, "geometry.wedge_blades", g.wedge_blades, h.wedge_blades);
+  }
+  void pack(const Scene& s, const std::string& scene_toml, const PackOptions& o) const override {
+    pack_vane(s, scene_toml, o);
+  }
+  bool has_vane() const override { return true; }
+};
+
+// No walls: particles in free space (tests, clusters).
+class FreeCell final : public CellGeometry {
+ public:
+  const char* kind() const override { return "none"; }
+};
+
+}  // namespace
+
+std::unique_ptr<CellGeometry> make_cell(const Scene& s) {
+  const std::string& k = s.geometry.kind;
+  if (k == "vane") return std::make_unique<VaneCell>();
+  if (k == "box") return std::make_unique<BoxCell>();
+  if (k == "none") return std::make_unique<FreeCell>();
+  throw Error("geometry.kind = '" + k + "' is not a cell (vane | box | none)");
+}
+
+}  // namespace vc::sim

@@ -1,0 +1,40 @@
+// The cell a scene simulates, behind one interface: what walls (and periodic images) it has,
+// how an initial state is placed and checked at a fresh start, what it writes as file
+// attributes, how `simulate pack` fills it, and whether the automatic schedule (shear next to
+// a vane) applies. make_cell() is the one place that reads geometry.kind; everything else
+// asks the cell.
+#pragma once
+#include <memory>
+#include <string>
+
+#include "driver.hpp"
+
+namespace vc::sim {
+
+class CellGeometry {
+ public:
+  virtual ~CellGeometry() = default;
+  /// geometry.kind of the scene ("box", "vane", "none").
+  virtual const char* kind() const = 0;
+  /// Checks beyond validate() for this kind (one-line vc::Error).
+  virtual void check_scene(const Scene&) const {}
+  /// Fresh start: brings an initial state into the cell's pose of t = 0 and refuses particles
+  /// outside the cell (a resume is checked by check_state_in_cell at its own time instead).
+  virtual void place_initial(InitState&, const Scene&) const {}
+  /// Walls and periodic images of a run at dimensionless speed V; r_max: largest radius.
+  virtual void add_walls(Engine&, const Scene&, double speed, double r_max) const { (void)speed; (void)r_max; }
+  /// The cell's fields of a particle file's root attributes.
+  virtual void attrs(SampleAttrs&, const Scene&, double speed) const { (void)speed; }
+  /// Whether a stored scene describes the same cell: throws naming the first key that differs.
+  virtual void same_cell(const Scene& here, const Scene& there, const std::string& source) const;
+  /// `simulate pack`.
+  virtual void pack(const Scene&, const std::string& scene_toml, const PackOptions&) const;
+  /// Whether the automatic schedule (spin-up to steady state, a window sized from the shear
+  /// next to the vane) applies.
+  virtual bool has_vane() const { return false; }
+};
+
+/// The cell of the scene's geometry.kind.
+std::unique_ptr<CellGeometry> make_cell(const Scene& s);
+
+}  // namespace vc::sim
