@@ -60,6 +60,8 @@ namespace vc::average {
 
 namespace L = vc::layout::samples;
 namespace LF = vc::layout::fields;
+namespace LS = vc::layout::fields::scalar;
+namespace LT = vc::layout::fields::tensor;
 
 const std::vector<std::string>& scalar_field_names() {
   static const std::vector<std::string> names = [] {
@@ -474,12 +476,12 @@ Finalized finalize(const Ctx& cx, const std::vector<Acc>& acc, long nsnap, doubl
     const size_t ir = b / g.nz, iz = b % g.nz;
     const double V = g.volume(ir, iz) * nsnap;
     const double phi = a.w / V;  // Eq. 3
-    F.s["phi"][b] = phi;
+    F.s[LS::phi][b] = phi;
     rbar[b] = a.rsum / a.w;
     // Eq. 4: volume-weighted mean velocity.
-    F.s["v_r"][b] = a.v[0] / a.w;
-    F.s["v_theta"][b] = a.v[1] / a.w;
-    F.s["v_z"][b] = a.v[2] / a.w;
+    F.s[LS::v_r][b] = a.v[0] / a.w;
+    F.s[LS::v_theta][b] = a.v[1] / a.w;
+    F.s[LS::v_z][b] = a.v[2] / a.w;
     // Local plane fit v = c0 + c1 dr + c2 dz; residual second moments = <v'v'> (per unit volume).
     Eigen::Matrix3d M;
     M << a.w, a.x[0], a.x[1], a.x[0], a.xx[0], a.xx[1], a.x[1], a.xx[1], a.xx[2];
@@ -494,7 +496,7 @@ Finalized finalize(const Ctx& cx, const std::vector<Acc>& acc, long nsnap, doubl
     Eigen::Matrix3d cov = vv - Y.transpose() * Bc;
     cov = 0.5 * (cov + cov.transpose());
     for (int u = 0; u < 3; ++u) cov(u, u) = std::max(cov(u, u), 0.0);  // round-off only
-    F.s["T"][b] = cov.trace() / 3.0;  // Eq. 11
+    F.s[LS::T][b] = cov.trace() / 3.0;  // Eq. 11
     // Eq. 6, compression positive: kinetic rho_p phi <v'v'>, contact -sum F (x) l / V.
     Eigen::Matrix3d sk = rho * phi * cov, sc, sig;
     for (int u = 0; u < 3; ++u)
@@ -505,15 +507,15 @@ Finalized finalize(const Ctx& cx, const std::vector<Acc>& acc, long nsnap, doubl
     const bool P_pos = P > 1e-9 * sig.norm();
     Eigen::Matrix3d dev = sig - P * Eigen::Matrix3d::Identity();
     const double tau = std::sqrt(0.5 * (dev.array() * dev.array()).sum());
-    F.s["P"][b] = P;
-    F.s["tau"][b] = tau;
-    F.s["sigma_rr"][b] = sig(0, 0);
-    F.s["sigma_thetatheta"][b] = sig(1, 1);
-    F.s["sigma_zz"][b] = sig(2, 2);
+    F.s[LS::P][b] = P;
+    F.s[LS::tau][b] = tau;
+    F.s[LS::sigma_rr][b] = sig(0, 0);
+    F.s[LS::sigma_thetatheta][b] = sig(1, 1);
+    F.s[LS::sigma_zz][b] = sig(2, 2);
     for (int u = 0; u < 9; ++u) {
-      F.t["sigma"][9 * b + u] = sig(u / 3, u % 3);
-      F.t["sigma_kinetic"][9 * b + u] = sk(u / 3, u % 3);
-      F.t["sigma_contact"][9 * b + u] = sc(u / 3, u % 3);
+      F.t[LT::sigma][9 * b + u] = sig(u / 3, u % 3);
+      F.t[LT::sigma_kinetic][9 * b + u] = sk(u / 3, u % 3);
+      F.t[LT::sigma_contact][9 * b + u] = sc(u / 3, u % 3);
     }
     // Eq. 8 with the least-squares pair gradient.
     if (a.np >= 3) {
@@ -526,18 +528,18 @@ Finalized finalize(const Ctx& cx, const std::vector<Acc>& acc, long nsnap, doubl
         Eigen::Matrix3d S = 0.5 * (G + G.transpose());
         Eigen::Matrix3d Dd = S - S.trace() / 3.0 * Eigen::Matrix3d::Identity();
         const double gd = std::sqrt(2.0 * (Dd.array() * Dd.array()).sum());
-        F.s["gamma_dot"][b] = gd;
-        for (int u = 0; u < 9; ++u) F.t["D"][9 * b + u] = Dd(u / 3, u % 3);
-        F.s["strain"][b] = gd * window;
-        if (gd > 0) F.s["eta"][b] = tau / gd;  // Eq. 13
-        if (P_pos) F.s["I"][b] = gd * cx.d / std::sqrt(P / rho);
+        F.s[LS::gamma_dot][b] = gd;
+        for (int u = 0; u < 9; ++u) F.t[LT::D][9 * b + u] = Dd(u / 3, u % 3);
+        F.s[LS::strain][b] = gd * window;
+        if (gd > 0) F.s[LS::eta][b] = tau / gd;  // Eq. 13
+        if (P_pos) F.s[LS::I][b] = gd * cx.d / std::sqrt(P / rho);
       }
     }
-    if (P_pos) F.s["mu"][b] = tau / P;
+    if (P_pos) F.s[LS::mu][b] = tau / P;
   }
   // gamma_dot_v = -r d(v_theta/r)/dr, three-point differences on the bins' mean radii.
-  auto& vt = F.s["v_theta"];
-  auto& gv = F.s["gamma_dot_v"];
+  auto& vt = F.s[LS::v_theta];
+  auto& gv = F.s[LS::gamma_dot_v];
   for (size_t iz = 0; iz < g.nz; ++iz)
     for (size_t ir = 0; ir < g.nr; ++ir) {
       const size_t b = ir * g.nz + iz;
@@ -631,9 +633,9 @@ Input open_input(const std::string& path) {
 }
 
 Scene scene_of(const h5::File& f) {
-  if (!f.has_attr("/", "scene")) throw Error(f.path() + ": /: no scene attribute");
+  if (!f.has_attr("/", layout::attr_scene)) throw Error(f.path() + ": /: no scene attribute");
   try {
-    return parse_scene(f.attr_string("/", "scene"));
+    return parse_scene(f.attr_string("/", layout::attr_scene));
   } catch (const Error& e) {
     throw Error(f.path() + ": /: scene attribute: " + e.what());
   }
@@ -801,14 +803,14 @@ Fields compute_fields(const Params& p) {
   out.valid.assign(nb, 0);
   out.n_particles.resize(nb);
   out.n_pairs.resize(nb);
-  const char* need_se[] = {"phi", "v_theta", "T", "P", "tau", "gamma_dot"};
+  const char* need_se[] = {LS::phi, LS::v_theta, LS::T, LS::P, LS::tau, LS::gamma_dot};
   for (size_t q = 0; q < nb; ++q) {
     out.n_particles[q] = total[q].n;
     out.n_pairs[q] = total[q].np;
     const size_t iz = q % g.nz;
     bool ok = total[q].n >= p.min_samples && total[q].np >= p.min_samples &&
               g.ze[iz] >= out.zmin * d * (1 - 1e-12) - 1e-15;
-    const double strain = out.scalar["strain"][q];
+    const double strain = out.scalar[LS::strain][q];
     ok = ok && (out.strain_min <= 0 ? std::isfinite(strain) : strain > out.strain_min);
     for (const auto& n : scalar_field_names()) ok = ok && std::isfinite(out.scalar[n][q]);
     // (with one block every /stderr is NaN, so nothing is valid: NaN only where valid = 0)

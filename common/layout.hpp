@@ -4,6 +4,11 @@
 
 namespace vc::layout {
 
+// Root attributes of every file the pipeline writes (common/provenance).
+inline constexpr const char* attr_schema = "schema";
+inline constexpr const char* attr_writer = "writer";
+inline constexpr const char* attr_scene = "scene";  // the resolved scene, TOML text
+
 namespace samples {
 inline constexpr const char* schema = "vanecell.samples/1";
 inline constexpr const char* radius = "/particles/radius";
@@ -50,13 +55,43 @@ inline constexpr const char* grid_z = "/grid/z";
 inline constexpr const char* fields_group = "/fields/";   // + scalar or tensor name
 inline constexpr const char* stderr_group = "/stderr/";   // + scalar name
 inline constexpr const char* valid = "/fields/valid";
-inline constexpr const char* scalar_names[] = {"phi", "v_r", "v_theta", "v_z", "T", "P", "tau",
-                                               "gamma_dot", "gamma_dot_v", "eta", "mu", "I",
-                                               "strain"};
-inline constexpr const char* tensor_names[] = {"sigma", "sigma_kinetic", "sigma_contact", "D"};
+// The scalar fields, one name each (dataset fields_group + name, its error stderr_group + name).
+namespace scalar {
+inline constexpr const char* phi = "phi";
+inline constexpr const char* v_r = "v_r";
+inline constexpr const char* v_theta = "v_theta";
+inline constexpr const char* v_z = "v_z";
+inline constexpr const char* T = "T";
+inline constexpr const char* P = "P";
+inline constexpr const char* tau = "tau";
+inline constexpr const char* gamma_dot = "gamma_dot";
+inline constexpr const char* gamma_dot_v = "gamma_dot_v";
+inline constexpr const char* eta = "eta";
+inline constexpr const char* mu = "mu";
+inline constexpr const char* I = "I";
+inline constexpr const char* strain = "strain";
+}  // namespace scalar
+inline constexpr const char* scalar_names[] = {
+    scalar::phi, scalar::v_r, scalar::v_theta, scalar::v_z, scalar::T, scalar::P, scalar::tau,
+    scalar::gamma_dot, scalar::gamma_dot_v, scalar::eta, scalar::mu, scalar::I, scalar::strain};
+// The [nr, nz, 3, 3] tensor fields (cylindrical components r, theta, z).
+namespace tensor {
+inline constexpr const char* sigma = "sigma";
+inline constexpr const char* sigma_kinetic = "sigma_kinetic";
+inline constexpr const char* sigma_contact = "sigma_contact";
+inline constexpr const char* D = "D";
+}  // namespace tensor
+inline constexpr const char* tensor_names[] = {tensor::sigma, tensor::sigma_kinetic,
+                                               tensor::sigma_contact, tensor::D};
 // Additions of the average stage (beyond Appendix A, additive): the normal stresses as
 // scalars (with standard errors), bin edges and sample counts per bin.
-inline constexpr const char* normal_stress_names[] = {"sigma_rr", "sigma_thetatheta", "sigma_zz"};
+namespace scalar {
+inline constexpr const char* sigma_rr = "sigma_rr";
+inline constexpr const char* sigma_thetatheta = "sigma_thetatheta";
+inline constexpr const char* sigma_zz = "sigma_zz";
+}  // namespace scalar
+inline constexpr const char* normal_stress_names[] = {scalar::sigma_rr, scalar::sigma_thetatheta,
+                                                      scalar::sigma_zz};
 inline constexpr const char* grid_r_edges = "/grid/r_edges";
 inline constexpr const char* grid_z_edges = "/grid/z_edges";
 inline constexpr const char* n_particles = "/samples/n_particles";  // particle centres, all snapshots
@@ -79,6 +114,12 @@ inline constexpr const char* attr_stderr = "stderr";          // [p] f64
 inline constexpr const char* attr_covariance = "covariance";  // [p*p] f64, row-major
 inline constexpr const char* attr_n_points = "n_points";
 inline constexpr const char* attr_residual = "residual";      // reduced chi-square
+// the fit groups other tools read: the temperature fit's L~ and the viscosity law's a, b
+inline constexpr const char* temperature = "/temperature";
+inline constexpr const char* attr_L_tilde = "L_tilde";
+inline constexpr const char* viscosity = "/viscosity";
+inline constexpr const char* attr_viscosity_a = "a";
+inline constexpr const char* attr_viscosity_b = "b";
 }  // namespace closures
 
 namespace profile {

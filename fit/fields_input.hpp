@@ -1,4 +1,5 @@
-// Reading a fields file (SPEC Appendix A, schema vanecell.fields/1) for the fits.
+// The fields of a fields file the fits use (read with common/fields_file), and the rows and
+// columns the fits select in them.
 #pragma once
 #include <string>
 #include <vector>

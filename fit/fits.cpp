@@ -12,6 +12,7 @@
 #include <sstream>
 
 #include "error.hpp"
+#include "layout.hpp"
 #include "nls.hpp"
 #include "temperature.hpp"
 
@@ -226,7 +227,11 @@ FitResult fit_viscosity(const std::vector<double>& phi, const std::vector<double
   for (size_t i = 0; i < phi.size(); ++i) w[i] = 1.0 - phi[i] / phi_c;
   require_positive(fit, w, "1 - phi/phi_c");
   auto [a0, k0] = power_start(w, y, sigma);
-  NlsProblem pr{fit, {"a", "b"}, {a0, -k0}, y, sigma,
+  NlsProblem pr{fit,
+                {layout::closures::attr_viscosity_a, layout::closures::attr_viscosity_b},
+                {a0, -k0},
+                y,
+                sigma,
                 [&](size_t i, const double* p) { return p[0] * std::pow(w[i], -p[1]); }};
   FitResult f = from_nls(fit, pr, solve_nls(pr));
   f.attrs.push_back({"phi_c", phi_c});
@@ -525,7 +530,7 @@ std::vector<FitResult> fits_from_fields(const std::vector<FieldsData>& fields,
   });
 
   // (4) scaled viscosity a, b in the dense region, and Eq. 15 checked against the DEM eta.
-  run("viscosity", "/viscosity", "", "", [&] {
+  run("viscosity", layout::closures::viscosity, "", "", [&] {
     std::vector<double> x, y, s;
     int excluded = 0;
     const double phimin = opt.visc_phi_min_frac * cp.phi_c;

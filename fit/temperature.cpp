@@ -6,6 +6,7 @@
 
 #include "error.hpp"
 #include "format.hpp"
+#include "layout.hpp"
 #include "profile_solver.hpp"
 
 namespace vc::fit {
@@ -22,7 +23,8 @@ void fit_temperature(const std::vector<FieldsData>& fields, const FitOptions& op
   for (const FieldsData& F : fields) {
     const double Hm = F.scene.geometry.Hm;
     std::string suffix = "[V=" + tag(F.speed) + ",depth=" + tag(Hm) + "]";
-    std::string group = "/temperature/V" + tag(F.speed) + "_depth" + tag(Hm);
+    std::string group =
+        std::string(layout::closures::temperature) + "/V" + tag(F.speed) + "_depth" + tag(Hm);
     size_t before = out.size();
     run("temperature", group, suffix, F.path + ", depth " + tag(Hm) + " d", [&] {
       const size_t j = F.row_at_depth(Hm);
@@ -87,7 +89,7 @@ void fit_temperature(const std::vector<FieldsData>& fields, const FitOptions& op
         for (int b = 0; b < 3; ++b) var_prop += gk[a] * vel.cov[a * 3 + b] * gk[b];
       const double se_tot = std::sqrt(lf.L_stderr * lf.L_stderr + std::max(0.0, var_prop));
       FitResult r;
-      r.names = {"L_tilde"};
+      r.names = {layout::closures::attr_L_tilde};
       r.value = {lf.L};
       r.se = {se_tot};
       r.cov = {se_tot * se_tot};
@@ -111,7 +113,7 @@ void fit_temperature(const std::vector<FieldsData>& fields, const FitOptions& op
     }
   }
   // Combined L~ of all speeds.
-  run("temperature", "/temperature", "", "", [&] {
+  run("temperature", layout::closures::temperature, "", "", [&] {
     if (Ls.empty()) throw Error("temperature: no speed gave an L~ fit");
     double sw = 0, swx = 0;
     for (size_t k = 0; k < Ls.size(); ++k) {
@@ -126,7 +128,7 @@ void fit_temperature(const std::vector<FieldsData>& fields, const FitOptions& op
     double chi2_red = dof > 0 ? chi2 / dof : 0.0;
     if (chi2_red > 1) se *= std::sqrt(chi2_red);
     FitResult r;
-    r.names = {"L_tilde"};
+    r.names = {layout::closures::attr_L_tilde};
     r.value = {mean};
     r.se = {se};
     r.cov = {se * se};

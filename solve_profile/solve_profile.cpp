@@ -11,6 +11,7 @@
 #include "atomic.hpp"
 #include "closures.hpp"
 #include "error.hpp"
+#include "fields_file.hpp"
 #include "h5.hpp"
 #include "layout.hpp"
 #include "provenance.hpp"
@@ -29,18 +30,6 @@ std::string num(double v) {
   return s.str();
 }
 
-void require(const h5::File& f, const std::string& obj, const char* why) {
-  if (!f.exists(obj))
-    throw Error(f.path() + ": " + obj + ": missing dataset (needed " + why + ")");
-}
-
-double need_attr(const h5::File& f, const char* name) {
-  if (!f.has_attr("/", name)) throw Error(f.path() + ": /: missing root attribute '" + name + "'");
-  const double v = f.attr_double("/", name);
-  if (!std::isfinite(v)) throw Error(f.path() + ": /: attribute '" + name + "' is not finite");
-  return v;
-}
-
 /// Linear interpolation in a table sorted by x, constant beyond its ends.
 double interp(const std::vector<double>& x, const std::vector<double>& y, double at) {
   if (at <= x.front()) return y.front();
@@ -54,49 +43,46 @@ double interp(const std::vector<double>& x, const std::vector<double>& y, double
 
 DemProfile read_dem_profile(const std::string& path, double depth, double zmin, double zmax,
                             bool need_phi) {
-  h5::File f = h5::File::open(path);
-  require_schema(f, L::fields::schema);
+  const FieldsFile f = FieldsFile::open(path);
+  namespace S = L::fields::scalar;
   DemProfile p;
-  p.d = need_attr(f, L::samples::attr_d_mean);
+  p.d = f.attr(L::samples::attr_d_mean);
   if (!(p.d > 0)) throw Error(path + ": /: d_mean must be positive");
-  p.Ri = need_attr(f, L::samples::attr_Ri) / p.d;
-  p.Ro = need_attr(f, L::samples::attr_Ro) / p.d;
-  p.omega = need_attr(f, L::samples::attr_omega);
-  p.bed_height = need_attr(f, L::samples::attr_bed_height) / p.d;
-  if (f.has_attr("/", "scene")) {
-    p.scene = f.attr_string("/", "scene");
+  p.Ri = f.attr(L::samples::attr_Ri) / p.d;
+  p.Ro = f.attr(L::samples::attr_Ro) / p.d;
+  p.omega = f.attr(L::samples::attr_omega);
+  p.bed_height = f.attr(L::samples::attr_bed_height) / p.d;
+  if (f.has_scene()) {
+    p.scene = f.scene_toml();
     try {
       const Scene s = parse_scene(p.scene);
       p.e = s.material.restitution;
       p.mu_p = s.material.friction;
       p.Hm = s.geometry.Hm;
     } catch (const std::exception&) {
-      // keep the SPEC defaults; the scene text is still copied as provenance
+      // keep the defaults of the paper's glass beads (DemProfile); the scene text is still
+      // copied as provenance
     }
   }
-  const std::string fr = std::string(L::fields::fields_group);
-  const std::string se = std::string(L::fields::stderr_group);
-  require(f, L::fields::grid_r, "for the radial bins");
-  require(f, L::fields::grid_z, "for the analysis depth");
-  require(f, fr + "v_theta", "for the shear rate of Eq. 45");
-  require(f, fr + "T", "for the DEM temperature and T_inner");
-  require(f, L::fields::valid, "to select valid bins");
-  if (need_phi) require(f, fr + "phi", "by --model full");
-  const std::vector<double> r = f.read<double>(L::fields::grid_r);
-  const std::vector<double> z = f.read<double>(L::fields::grid_z);
+  f.require(L::fields::grid_r, "for the radial bins");
+  f.require(L::fields::grid_z, "for the analysis depth");
+  f.require_scalar(S::v_theta, "for the shear rate of Eq. 45");
+  f.require_scalar(S::T, "for the DEM temperature and T_inner");
+  f.require(L::fields::valid, "to select valid bins");
+  if (need_phi) f.require_scalar(S::phi, "by --model full");
+  const std::vector<double>& r = f.r();
+  const std::vector<double>& z = f.z();
   const size_t nr = r.size(), nz = z.size();
-  if (nr == 0 || nz == 0) throw Error(path + ": empty /grid/r or /grid/z");
-  const h5::Shape sh{hsize_t(nr), hsize_t(nz)};
-  const std::vector<uint8_t> valid = f.read<uint8_t>(L::fields::valid, sh);
-  const std::vector<double> v = f.read<double>(fr + "v_theta", sh);
-  const std::vector<double> T = f.read<double>(fr + "T", sh);
+  const std::vector<uint8_t> valid = f.valid();
+  const std::vector<double> v = f.scalar(S::v_theta);
+  const std::vector<double> T = f.scalar(S::T);
   std::vector<double> phi;
-  if (need_phi) phi = f.read<double>(fr + "phi", sh);
+  if (need_phi) phi = f.scalar(S::phi);
   std::vector<double> v_se, T_se;
-  const bool have_se = f.exists(se + "v_theta") && f.exists(se + "T");
+  const bool have_se = f.has_stderr(S::v_theta) && f.has_stderr(S::T);
   if (have_se) {
-    v_se = f.read<double>(se + "v_theta", sh);
-    T_se = f.read<double>(se + "T", sh);
+    v_se = f.scalar_stderr(S::v_theta);
+    T_se = f.scalar_stderr(S::T);
   }
   p.have_err = have_se;
 
@@ -189,15 +175,18 @@ int run(const Params& a) {
   if (!a.closures.empty()) {
     h5::File c = h5::File::open(a.closures);
     require_schema(c, L::closures::schema);
-    if (!a.L_given && c.exists("/temperature") && c.has_attr("/temperature", "L_tilde")) {
-      pr.L = c.attr_double("/temperature", "L_tilde");
+    const char* Tg = L::closures::temperature;
+    const char* Vg = L::closures::viscosity;
+    if (!a.L_given && c.exists(Tg) && c.has_attr(Tg, L::closures::attr_L_tilde)) {
+      pr.L = c.attr_double(Tg, L::closures::attr_L_tilde);
       L_source = a.closures;
       if (!(pr.L > 0) || !std::isfinite(pr.L))
-        throw Error(a.closures + ": /temperature: L_tilde is not positive");
+        throw Error(a.closures + ": " + Tg + ": " + L::closures::attr_L_tilde + " is not positive");
     }
-    if (c.exists("/viscosity") && c.has_attr("/viscosity", "a") && c.has_attr("/viscosity", "b")) {
-      cl_a = c.attr_double("/viscosity", "a");
-      cl_b = c.attr_double("/viscosity", "b");
+    if (c.exists(Vg) && c.has_attr(Vg, L::closures::attr_viscosity_a) &&
+        c.has_attr(Vg, L::closures::attr_viscosity_b)) {
+      cl_a = c.attr_double(Vg, L::closures::attr_viscosity_a);
+      cl_b = c.attr_double(Vg, L::closures::attr_viscosity_b);
     }
   }
 
