@@ -5,13 +5,13 @@
 #include <gsl/gsl_errno.h>
 #include <gsl/gsl_min.h>
 
-#include <Eigen/Dense>
 #include <algorithm>
 #include <cmath>
 #include <sstream>
 
 #include "error.hpp"
 #include "format.hpp"
+#include "velocity_profile.hpp"
 
 namespace vc::profile {
 
@@ -554,78 +554,25 @@ LFit fit_L(const ProfileProblem& p, const SolverOptions& o, double L_min, double
   return r;
 }
 
-VelocityCoeffs fit_velocity(const std::vector<double>& r, const std::vector<double>& v,
-                            const std::vector<double>& err, double Ri, double Ro, double vref) {
+VelocityCoeffs velocity_coeffs_from_dem(const std::vector<double>& r, const std::vector<double>& v,
+                                        const std::vector<double>& err, double Ri, double Ro,
+                                        double vref) {
   if (r.size() != v.size() || (!err.empty() && err.size() != v.size()))
     throw Error("velocity fit: inconsistent input lengths");
   if (!(Ro > Ri) || !(vref > 0)) throw Error("velocity fit: need Ro > Ri and vref > 0");
   const double W = Ro - Ri;
-  // log-linear start on the points with v > 0
-  Eigen::Matrix3d A = Eigen::Matrix3d::Zero();
-  Eigen::Vector3d bvec = Eigen::Vector3d::Zero();
-  int npos = 0;
+  // A bin whose mean v_theta is not positive lies beyond the shear band, where the noise is
+  // larger than the flow: the model is positive everywhere and cannot use it.
+  std::vector<double> x, u, s;
   for (size_t k = 0; k < r.size(); ++k) {
     if (!(v[k] > 0) || !finite(v[k])) continue;
-    const double x = (r[k] - Ri) / W;
-    const double sig = err.empty() ? 1.0 : err[k] / v[k];  // error of ln v
-    if (!(sig > 0) || !finite(sig)) continue;
-    const Eigen::Vector3d phi(1.0, x, x * x);
-    const double wt = err.empty() ? v[k] * v[k] : 1.0 / (sig * sig);  // equal weights in v
-    A += wt * phi * phi.transpose();
-    bvec += wt * phi * std::log(v[k] / vref);
-    ++npos;
+    x.push_back((r[k] - Ri) / W);
+    u.push_back(v[k] / vref);
+    s.push_back(err.empty() ? 1.0 : err[k] / vref);  // no errors: equal weights in v
   }
-  if (npos < 3)
-    throw Error("velocity fit: need at least 3 points with v_theta > 0 (got " +
-                std::to_string(npos) + ")");
-  Eigen::Vector3d c = A.ldlt().solve(bvec);
-  auto cost = [&](const Eigen::Vector3d& cc) {
-    double s = 0;
-    for (size_t k = 0; k < r.size(); ++k) {
-      const double x = (r[k] - Ri) / W;
-      const double sg = err.empty() ? 1.0 : err[k];
-      if (!(sg > 0) || !finite(v[k])) continue;
-      const double m = vref * std::exp(cc[0] + cc[1] * x + cc[2] * x * x);
-      s += (m - v[k]) * (m - v[k]) / (sg * sg);
-    }
-    return s;
-  };
-  double f = cost(c);
-  double lambda = 1e-3;
-  for (int it = 0; it < 100; ++it) {
-    Eigen::Matrix3d H = Eigen::Matrix3d::Zero();
-    Eigen::Vector3d g = Eigen::Vector3d::Zero();
-    for (size_t k = 0; k < r.size(); ++k) {
-      const double x = (r[k] - Ri) / W;
-      const double sg = err.empty() ? 1.0 : err[k];
-      if (!(sg > 0) || !finite(v[k])) continue;
-      const double m = vref * std::exp(c[0] + c[1] * x + c[2] * x * x);
-      const Eigen::Vector3d jac = Eigen::Vector3d(1.0, x, x * x) * (m / sg);
-      H += jac * jac.transpose();
-      g += jac * ((m - v[k]) / sg);
-    }
-    bool improved = false;
-    for (int ls = 0; ls < 30; ++ls) {
-      Eigen::Matrix3d Hd = H;
-      for (int j = 0; j < 3; ++j) Hd(j, j) *= 1.0 + lambda;
-      const Eigen::Vector3d step = -Hd.ldlt().solve(g);
-      const Eigen::Vector3d cn = c + step;
-      const double fn = cost(cn);
-      if (finite(fn) && fn <= f) {
-        const double rel = (f - fn) / std::max(f, 1e-300);
-        c = cn;
-        f = fn;
-        lambda = std::max(lambda * 0.3, 1e-12);
-        improved = rel > 1e-14;
-        break;
-      }
-      lambda *= 10;
-    }
-    if (!improved) break;
-  }
-  if (!(finite(c[0]) && finite(c[1]) && finite(c[2])))
-    throw Error("velocity fit: non-finite coefficients");
-  return VelocityCoeffs{c[0], c[1], c[2], vref};
+  // A smooth shear source through as few as 3 bins (the small cell's band) is still usable.
+  const NlsResult f = fit_velocity_profile(x, u, s, true, "velocity fit");
+  return VelocityCoeffs{f.p[0], f.p[1], f.p[2], vref};
 }
 
 }  // namespace vc::profile

@@ -128,10 +128,13 @@ struct LFit {
 LFit fit_L(const ProfileProblem& p, const SolverOptions& o = {}, double L_min = 1e-4,
            double L_max = 1e4);
 
-/// Least-squares fit of v = vref exp(c0 + c1 x + c2 x^2) to tabulated (r~, v_theta [, err]):
-/// log-linear start, then Gauss-Newton on v itself (weights 1/err^2 when given). Needs >= 3
-/// points with v > 0. Returns coefficients with the given vref.
-VelocityCoeffs fit_velocity(const std::vector<double>& r_over_d, const std::vector<double>& v,
-                            const std::vector<double>& err, double Ri, double Ro, double vref);
+/// The velocity profile of DEM bins (r~, v_theta m/s [, err m/s]) as Eq. 45's shear source:
+/// the one fit of common/velocity_profile on x = (r~ - Ri)/(Ro - Ri), u = v_theta/vref
+/// (weights 1/err^2 when given, equal otherwise). Bins with v_theta <= 0 are left out; needs
+/// >= 3 bins with v_theta > 0. Returns coefficients with the given vref.
+VelocityCoeffs velocity_coeffs_from_dem(const std::vector<double>& r_over_d,
+                                        const std::vector<double>& v,
+                                        const std::vector<double>& err, double Ri, double Ro,
+                                        double vref);
 
 }  // namespace vc::profile

@@ -15,6 +15,7 @@
 #include "layout.hpp"
 #include "nls.hpp"
 #include "temperature.hpp"
+#include "velocity_profile.hpp"
 
 namespace vc::fit {
 
@@ -93,28 +94,22 @@ FitResult fit_stress(const std::vector<double>& r_over_Ri, const std::vector<dou
 FitResult fit_velocity(const std::vector<double>& x, const std::vector<double>& u,
                        const std::vector<double>& sigma) {
   const std::string fit = "velocity";
-  require_points(fit, x, 3, "x = (r - Ri)/(Ro - Ri)");
-  require_data(fit, u, sigma, "v_theta/(Omega Ri)");
-  require_positive(fit, u, "v_theta/(Omega Ri)");
+  // The Gaussian profile: the one fit every tool uses (common/velocity_profile).
+  const NlsResult rg = fit_velocity_profile(x, u, sigma, false, fit);
+  // The pure exponential (c2 = 0), for the model comparison below.
   const size_t n = x.size();
   auto ls = log_sigma(u, sigma);
-  std::vector<double> lu(n), X3(3 * n), X2(2 * n);
+  std::vector<double> lu(n), X2(2 * n);
   for (size_t i = 0; i < n; ++i) {
     lu[i] = std::log(u[i]);
-    X3[3 * i] = 1;
-    X3[3 * i + 1] = x[i];
-    X3[3 * i + 2] = x[i] * x[i];
     X2[2 * i] = 1;
     X2[2 * i + 1] = x[i];
   }
-  auto b3 = linear_lsq(X3, 3, lu, ls);
   auto b2 = linear_lsq(X2, 2, lu, ls);
-  NlsProblem pg{fit, {"c0", "c1", "c2"}, b3, u, sigma, [&](size_t i, const double* p) {
-                  return std::exp(p[0] + x[i] * (p[1] + x[i] * p[2]));
-                }};
   NlsProblem pe{fit + " (exponential)", {"c0", "c1"}, b2, u, sigma,
                 [&](size_t i, const double* p) { return std::exp(p[0] + p[1] * x[i]); }};
-  NlsResult rg = solve_nls(pg), re = solve_nls(pe);
+  const NlsResult re = solve_nls(pe);
+  const NlsProblem pg{fit, {"c0", "c1", "c2"}, {}, u, sigma, nullptr};  // names for from_nls
   FitResult f = from_nls(fit, pg, rg);
   // Model comparison: nested models, so the F statistic of the extra x^2 term and the AIC
   // difference (AIC = chi2 + 2 k for Gaussian errors of known size).

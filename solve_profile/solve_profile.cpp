@@ -219,8 +219,9 @@ int run(const Params& a) {
     pr.d = dem.d;
     if (!(dem.omega > 0)) throw Error(a.fields + ": /: omega must be positive for a shear profile");
     // Smooth shear rate: the exp-quadratic velocity fit of SPEC 5.1 with vref = Omega Ri.
-    pr.vel = pf::fit_velocity(dem.r, dem.v, dem.have_err ? dem.v_err : std::vector<double>{},
-                              dem.Ri, dem.Ro, dem.omega * dem.Ri * dem.d);
+    pr.vel = pf::velocity_coeffs_from_dem(dem.r, dem.v,
+                                          dem.have_err ? dem.v_err : std::vector<double>{},
+                                          dem.Ri, dem.Ro, dem.omega * dem.Ri * dem.d);
     pr.r_dem = dem.r;
     pr.T_dem = dem.T;
     if (dem.have_err) pr.T_dem_err = dem.T_err;

@@ -14,8 +14,8 @@
 
 #include "error.hpp"
 #include "fit/fits.hpp"
-#include "fit/nls.hpp"
 #include "helpers.hpp"
+#include "nls.hpp"
 
 using namespace vc::fit;
 
@@ -254,7 +254,7 @@ TEST_CASE("stress and velocity fits on degenerate profiles", "[extremes][fit]") 
   }
 }
 
-// Regression of a fixed bug (fit/nls.cpp, solve_nls): data that the model fits EXACTLY
+// Regression of a fixed bug (common/nls.cpp, solve_nls): data that the model fits EXACTLY
 // (noise-free synthetic data, e.g. v = 0.66 exp(-7 x)) were refused, either as "no
 // convergence after 1 iterations" (the log-linear start already is the solution, GSL takes no
 // step, and the cosine stationarity test fails on rounding-level residuals) or as "singular

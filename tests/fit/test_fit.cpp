@@ -20,11 +20,14 @@
 #include "fit/fields_input.hpp"
 #include "fit/fits.hpp"
 #include "h5.hpp"
-#include "fit/nls.hpp"
+#include "nls.hpp"
+#include "profile_solver.hpp"
 #include "synthetic.hpp"
 #include "tests/support/tool_run.hpp"
 
 using namespace vc::fit;
+using vc::NlsProblem;  // the least-squares core (common/nls.hpp)
+using vc::solve_nls;
 using Catch::Matchers::Contains;
 namespace C = vc::closures;
 
@@ -152,6 +155,51 @@ TEST_CASE("recovery: velocity profile and model comparison", "[physics][fit][rec
   for (auto& row : re.derived) d[row.parameter] = row.value;
   CHECK(d["F_test_p"] > 0.001);
   CHECK(std::fabs(re.value[2]) < 3 * re.se[2]);
+}
+
+TEST_CASE("fit and solve_profile get the same velocity coefficients for the same bins",
+          "[fit][velocity]") {
+  // fit reports v_theta/(Omega Ri) = exp(c0 + c1 x + c2 x^2) (closures.h5 /velocity) and
+  // solve_profile takes the same profile from DEM bins (r/d, v_theta in m/s) as Eq. 45's
+  // shear source: one fit (common/velocity_profile) behind both. vref is a power of two and
+  // x is formed as solve_profile forms it, so both see the very same numbers and must agree
+  // to the last bit.
+  const double Ri = 8.0, Ro = 18.0, vref = 0.125;  // / d, / d, m/s
+  const double c0 = std::log(0.66), c1 = -7.4, c2 = -21.0;
+  std::mt19937 rng(11);
+  for (int n : {3, 5, 15}) {
+    std::vector<double> r, x, t;
+    for (int k = 0; k < n; ++k) {
+      r.push_back(Ri + (k + 0.5) * (Ro - Ri) / n);
+      x.push_back((r.back() - Ri) / (Ro - Ri));
+      t.push_back(std::exp(c0 + c1 * x.back() + c2 * x.back() * x.back()));
+    }
+    std::vector<double> u, s;
+    noisy(rng, t, 0.03, u, s);
+    std::vector<double> v(n), err(n);
+    for (int k = 0; k < n; ++k) {
+      v[k] = u[k] * vref;
+      err[k] = s[k] * vref;
+    }
+    INFO(n << " bins");
+    const vc::profile::VelocityCoeffs sp =
+        vc::profile::velocity_coeffs_from_dem(r, v, err, Ri, Ro, vref);
+    CHECK(sp.vref == vref);
+    if (n == 3) {
+      // 3 bins: a shear source for solve_profile (the curve through them), too few for a
+      // reported fit with error bars.
+      CHECK_THROWS_WITH(fit_velocity(x, u, s), Contains("velocity") && Contains("too few"));
+      for (int k = 0; k < n; ++k)
+        CHECK(vref * std::exp(sp.c0 + x[k] * (sp.c1 + x[k] * sp.c2)) ==
+              Approx(v[k]).epsilon(1e-9));
+      continue;
+    }
+    const FitResult f = fit_velocity(x, u, s);
+    REQUIRE(f.value.size() == 3);
+    CHECK(f.value[0] == sp.c0);
+    CHECK(f.value[1] == sp.c1);
+    CHECK(f.value[2] == sp.c2);
+  }
 }
 
 TEST_CASE("recovery and the paper's numbers: mu(I) (Eq. 1)", "[physics][fit][recovery][paper]") {

@@ -14,7 +14,7 @@
 
 #include "error.hpp"
 
-namespace vc::fit {
+namespace vc {
 
 namespace {
 
@@ -120,8 +120,9 @@ std::vector<double> linear_lsq(const std::vector<double>& X, size_t m,
 NlsResult solve_nls(const NlsProblem& pr) {
   const size_t n = pr.y.size(), p = pr.p0.size();
   if (p == 0 || pr.names.size() != p) fail(pr.fit, "internal: parameter list mismatch");
-  if (n <= p) fail(pr.fit, "too few points (" + std::to_string(n) + " for " +
-                               std::to_string(p) + " parameters)");
+  if (n < p || (n == p && !pr.allow_exact))
+    fail(pr.fit, "too few points (" + std::to_string(n) + " for " + std::to_string(p) +
+                     " parameters)");
   require_data(pr.fit, pr.y, pr.sigma, "y");
   for (double v : pr.p0)
     if (!std::isfinite(v)) fail(pr.fit, "non-finite starting value");
@@ -199,7 +200,7 @@ NlsResult solve_nls(const NlsProblem& pr) {
     chi2 += z * z;
   }
   r.chi2 = chi2;
-  r.chi2_red = chi2 / r.dof;
+  r.chi2_red = r.dof > 0 ? chi2 / r.dof : 0.0;
 
   // Covariance from the weighted Jacobian evaluated afresh at the solution (central
   // differences): the workspace's Jacobian belongs to the last trial step, which for a start
@@ -237,4 +238,4 @@ NlsResult solve_nls(const NlsProblem& pr) {
   return r;
 }
 
-}  // namespace vc::fit
+}  // namespace vc

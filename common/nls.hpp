@@ -1,5 +1,5 @@
 // Weighted nonlinear least squares (GSL gsl_multifit_nlinear, Levenberg-Marquardt with a
-// finite-difference Jacobian), with the checks every fit of SPEC section 5 needs: enough
+// finite-difference Jacobian), with the checks every fit of the closures needs: enough
 // points, spread in x, finite data, positive standard errors, convergence, finite results.
 // Every failure is a vc::Error whose message starts with the fit's name.
 #pragma once
@@ -7,7 +7,7 @@
 #include <string>
 #include <vector>
 
-namespace vc::fit {
+namespace vc {
 
 struct NlsProblem {
   std::string fit;                       // name used in error messages ("mu_I", ...)
@@ -17,6 +17,10 @@ struct NlsProblem {
   /// Model value at point i for parameters p (p.size() == names.size()).
   std::function<double(size_t i, const double* p)> model;
   int max_iter = 500;
+  /// Accept n == p points: the model then interpolates them (dof 0, chi2_red reported as 0).
+  /// For a smooth curve through few points (solve_profile's shear source), not for a fit
+  /// whose goodness and standard errors are reported.
+  bool allow_exact = false;
 };
 
 struct NlsResult {
@@ -24,7 +28,7 @@ struct NlsResult {
   std::vector<double> cov;     // covariance (J^T W J)^-1, row-major p x p (absolute: the
                                // weights are the data's own standard errors)
   double chi2 = 0.0;           // sum ((model - y)/sigma)^2
-  double chi2_red = 0.0;       // chi2/(n - p)
+  double chi2_red = 0.0;       // chi2/(n - p); 0 when n == p (allow_exact)
   int n = 0, dof = 0, iterations = 0;
 };
 
@@ -45,4 +49,4 @@ void require_positive(const std::string& fit, const std::vector<double>& v, cons
 std::vector<double> linear_lsq(const std::vector<double>& X, size_t m,
                                const std::vector<double>& y, const std::vector<double>& sigma);
 
-}  // namespace vc::fit
+}  // namespace vc
