@@ -127,7 +127,7 @@ struct Grid {
   }
 };
 
-Grid make_grid(double Ri, double rmax, double zmax, double delta, double alpha) {
+Grid bin_grid(double Ri, double rmax, double zmax, double delta, double alpha) {
   Grid g;
   g.alpha = alpha;
   g.delta = delta;
@@ -709,7 +709,7 @@ Fields compute_fields(const Params& p) {
   }
   if (in.Ro > 0) rmax = in.Ro;
   Ctx cx;
-  cx.g = make_grid(in.Ri, rmax, ztop, delta, in.alpha);
+  cx.g = bin_grid(in.Ri, rmax, ztop, delta, in.alpha);
   cx.kernel = p.kernel;
   cx.sigma_k = p.width * delta;
   cx.d = d;

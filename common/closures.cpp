@@ -5,9 +5,9 @@
 
 #include <cmath>
 #include <cstring>
-#include <sstream>
 
 #include "error.hpp"
+#include "format.hpp"
 
 namespace vc::closures {
 
@@ -20,43 +20,36 @@ constexpr double kPhiMA = 0.64356;  // Ma & Ahmadi's own close-packing fraction
   throw Error(std::string("closure ") + closure + ": " + what);
 }
 
-std::string num(double v) {
-  std::ostringstream s;
-  s.precision(10);
-  s << v;
-  return s.str();
-}
-
 /// phi must be finite, >= lo (or > lo if strict) and < phi_c.
 void check_phi(const char* closure, double phi, const ClosureParams& p, bool strictly_positive) {
-  if (!std::isfinite(phi)) domain_error(closure, "phi = " + num(phi) + " is not finite");
+  if (!std::isfinite(phi)) domain_error(closure, "phi = " + num(phi, 10) + " is not finite");
   if (strictly_positive ? !(phi > 0.0) : !(phi >= 0.0))
-    domain_error(closure, "phi = " + num(phi) + (strictly_positive ? " must be > 0" : " must be >= 0"));
+    domain_error(closure, "phi = " + num(phi, 10) + (strictly_positive ? " must be > 0" : " must be >= 0"));
   if (!(phi < p.phi_c))
-    domain_error(closure, "phi = " + num(phi) + " >= phi_c = " + num(p.phi_c) +
+    domain_error(closure, "phi = " + num(phi, 10) + " >= phi_c = " + num(p.phi_c, 10) +
                               " (divergence at close packing)");
 }
 
 void check_T(const char* closure, double T) {
   if (!(T > 0.0) || !std::isfinite(T))
-    domain_error(closure, "granular temperature T = " + num(T) + " must be > 0 and finite");
+    domain_error(closure, "granular temperature T = " + num(T, 10) + " must be > 0 and finite");
 }
 
 void check_positive(const char* closure, const char* name, double v) {
   if (!(v > 0.0) || !std::isfinite(v))
-    domain_error(closure, std::string(name) + " = " + num(v) + " must be > 0 and finite");
+    domain_error(closure, std::string(name) + " = " + num(v, 10) + " must be > 0 and finite");
 }
 
 void check_result(const char* closure, double phi, double v) {
   if (!std::isfinite(v))
-    domain_error(closure, "non-finite value at phi = " + num(phi) + " (outside its domain)");
+    domain_error(closure, "non-finite value at phi = " + num(phi, 10) + " (outside its domain)");
 }
 
 double g0_of(const char* closure, G0 g0, double phi, const ClosureParams& p) {
   if (!g0) domain_error(closure, "no radial distribution function given");
   double g = g0(phi, p);
   if (!(g > 0.0) || !std::isfinite(g))
-    domain_error(closure, "g0(" + num(phi) + ") = " + num(g) + " must be > 0 and finite");
+    domain_error(closure, "g0(" + num(phi, 10) + ") = " + num(g, 10) + " must be > 0 and finite");
   return g;
 }
 
@@ -74,7 +67,7 @@ const char* closure_set_name(ClosureSet s) {
 
 void validate(const ClosureParams& p) {
   auto bad = [](const char* n, double v, const char* rule) {
-    throw Error(std::string("closure parameter ") + n + " = " + num(v) + " " + rule);
+    throw Error(std::string("closure parameter ") + n + " = " + num(v, 10) + " " + rule);
   };
   if (!(p.e > 0.0 && p.e <= 1.0)) bad("e", p.e, "must be in (0, 1]");
   if (!(p.mu_p >= 0.0) || !std::isfinite(p.mu_p)) bad("mu_p", p.mu_p, "must be >= 0");
@@ -105,7 +98,7 @@ double g0_MA_literature(double phi, const ClosureParams& p) {
   check_phi("g0_MA (Ma-Ahmadi 1986)", phi, p, false);
   if (!(phi < kPhiMA))
     domain_error("g0_MA (Ma-Ahmadi 1986)",
-                 "phi = " + num(phi) + " >= 0.64356 (Ma-Ahmadi close packing)");
+                 "phi = " + num(phi, 10) + " >= 0.64356 (Ma-Ahmadi close packing)");
   double poly = 1.0 + phi * (2.5 + phi * (4.5904 + phi * 4.515439));
   double g = poly / std::pow(1.0 - std::pow(phi / kPhiMA, 3), 0.678021);
   check_result("g0_MA (Ma-Ahmadi 1986)", phi, g);
@@ -204,7 +197,7 @@ double viscosity_eq15(double phi, double T, double P, double rho_p, double d,
   const char* name = "viscosity (Eq. 15)";
   check_phi(name, phi, p, true);
   check_T(name, T);
-  if (!(P >= 0.0) || !std::isfinite(P)) domain_error(name, "pressure P = " + num(P) + " must be >= 0");
+  if (!(P >= 0.0) || !std::isfinite(P)) domain_error(name, "pressure P = " + num(P, 10) + " must be >= 0");
   check_positive(name, "rho_p", rho_p);
   check_positive(name, "d", d);
   double eta1 = p.a * P * d / std::sqrt(T) * std::pow(1.0 - phi / p.phi_c, -p.b);
@@ -236,8 +229,8 @@ double scaled_viscosity_dense(double phi, const ClosureParams& p) {
 // Eq. 1: mu(I) = mu_s + (mu_g - mu_s)/(I0/I + 1) = mu_s + dmu I/(I0 + I)
 double mu_I(double I, double mu_s, double dmu, double I0) {
   const char* name = "mu(I) (Eq. 1)";
-  if (!(I >= 0.0) || !std::isfinite(I)) domain_error(name, "inertial number I = " + num(I) + " must be >= 0");
-  if (!(I0 > 0.0) || !std::isfinite(I0)) domain_error(name, "I0 = " + num(I0) + " must be > 0");
+  if (!(I >= 0.0) || !std::isfinite(I)) domain_error(name, "inertial number I = " + num(I, 10) + " must be >= 0");
+  if (!(I0 > 0.0) || !std::isfinite(I0)) domain_error(name, "I0 = " + num(I0, 10) + " must be > 0");
   return mu_s + dmu * I / (I0 + I);
 }
 
@@ -247,8 +240,8 @@ double muKT_eq31(double phi, double gd_over_sqrtT, double I, const ClosureParams
   const char* name = "mu_KT (Eq. 31)";
   check_phi(name, phi, p, true);
   if (!(gd_over_sqrtT >= 0.0) || !std::isfinite(gd_over_sqrtT))
-    domain_error(name, "gamma_dot d/sqrt(T) = " + num(gd_over_sqrtT) + " must be >= 0");
-  if (!(I >= 0.0) || !std::isfinite(I)) domain_error(name, "I = " + num(I) + " must be >= 0");
+    domain_error(name, "gamma_dot d/sqrt(T) = " + num(gd_over_sqrtT, 10) + " must be >= 0");
+  if (!(I >= 0.0) || !std::isfinite(I)) domain_error(name, "I = " + num(I, 10) + " must be >= 0");
   return p.a * std::pow(1.0 - phi / p.phi_c, -p.b) * gd_over_sqrtT +
          muKT_slope(phi, p, g0_f, g0_H) * I;
 }
@@ -272,7 +265,7 @@ double muKT_slope(double phi, const ClosureParams& p, G0 g0_f, G0 g0_H) {
 // Eq. 33: mu_KT = alpha3 (phi_c - phi)^b2 + phi f/(sqrt(pi) H) I
 double muKT_eq33(double phi, double I, const ClosureParams& p, G0 g0_f, G0 g0_H) {
   const char* name = "mu_KT (Eq. 33)";
-  if (!(I >= 0.0) || !std::isfinite(I)) domain_error(name, "I = " + num(I) + " must be >= 0");
+  if (!(I >= 0.0) || !std::isfinite(I)) domain_error(name, "I = " + num(I, 10) + " must be >= 0");
   return muKT_dense(phi, p) + muKT_slope(phi, p, g0_f, g0_H) * I;
 }
 
@@ -297,14 +290,14 @@ double correlation_length(double phi, const ClosureParams& p) {
   const char* name = "correlation length (Eq. 43)";
   check_phi(name, phi, p, false);
   if (!(p.phi_c > 0.45))
-    domain_error(name, "phi_c = " + num(p.phi_c) + " must exceed 0.45 for Eq. 43");
+    domain_error(name, "phi_c = " + num(p.phi_c, 10) + " must exceed 0.45 for Eq. 43");
   return std::sqrt((p.phi_c - 0.45) / (p.phi_c - phi));
 }
 
 // Under Eq. 44 (Chialvo-Sundaresan): e_eff = e - (3/2) mu_p exp(-3 mu_p)
 double e_eff(const ClosureParams& p) {
-  if (!(p.e > 0.0 && p.e <= 1.0)) domain_error("e_eff (Eq. 44)", "e = " + num(p.e) + " must be in (0, 1]");
-  if (!(p.mu_p >= 0.0) || !std::isfinite(p.mu_p)) domain_error("e_eff (Eq. 44)", "mu_p = " + num(p.mu_p) + " must be >= 0");
+  if (!(p.e > 0.0 && p.e <= 1.0)) domain_error("e_eff (Eq. 44)", "e = " + num(p.e, 10) + " must be in (0, 1]");
+  if (!(p.mu_p >= 0.0) || !std::isfinite(p.mu_p)) domain_error("e_eff (Eq. 44)", "mu_p = " + num(p.mu_p, 10) + " must be >= 0");
   return p.e - 1.5 * p.mu_p * std::exp(-3.0 * p.mu_p);
 }
 
@@ -322,7 +315,7 @@ double dissipation_eq44(double phi, double T, double rho_p, double d, const Clos
 // chi/eta with Eq. 27: (rho_p J (1-e_eff) T^1.5 / L) / (rho_p d J sqrt(T)) = (1-e_eff) T/(L d)
 double dissipation_over_eta(double T, double d, double L_over_d, const ClosureParams& p) {
   const char* name = "dissipation/eta (Eq. 44 / Eq. 27)";
-  if (!(T >= 0.0) || !std::isfinite(T)) domain_error(name, "T = " + num(T) + " must be >= 0");
+  if (!(T >= 0.0) || !std::isfinite(T)) domain_error(name, "T = " + num(T, 10) + " must be >= 0");
   check_positive(name, "d", d);
   check_positive(name, "L/d", L_over_d);
   return (1.0 - e_eff(p)) * T / (L_over_d * d * d);

@@ -10,9 +10,9 @@
 #include <algorithm>
 #include <cmath>
 #include <memory>
-#include <sstream>
 
 #include "error.hpp"
+#include "format.hpp"
 
 namespace vc {
 
@@ -26,13 +26,6 @@ const GslOff gsl_off;
 
 [[noreturn]] void fail(const std::string& fit, const std::string& why) {
   throw Error(fit + ": " + why);
-}
-
-std::string num(double v) {
-  std::ostringstream s;
-  s.precision(6);
-  s << v;
-  return s.str();
 }
 
 struct Ctx {
@@ -71,7 +64,7 @@ void require_points(const std::string& fit, const std::vector<double>& x, size_t
   }
   double scale = std::max({std::fabs(lo), std::fabs(hi), 1e-300});
   if (!(hi - lo > 1e-9 * scale))
-    fail(fit, std::string("no spread in ") + xname + " (all points at " + num(lo) + ")");
+    fail(fit, std::string("no spread in ") + xname + " (all points at " + num(lo, 6) + ")");
 }
 
 void require_data(const std::string& fit, const std::vector<double>& y,
@@ -80,7 +73,7 @@ void require_data(const std::string& fit, const std::vector<double>& y,
   for (size_t i = 0; i < y.size(); ++i) {
     if (!std::isfinite(y[i])) fail(fit, std::string("non-finite ") + yname + " in the data");
     if (!std::isfinite(sigma[i]) || !(sigma[i] > 0.0))
-      fail(fit, std::string("standard error of ") + yname + " is " + num(sigma[i]) +
+      fail(fit, std::string("standard error of ") + yname + " is " + num(sigma[i], 6) +
                     " at a valid point (must be finite and > 0)");
   }
 }
@@ -88,7 +81,7 @@ void require_data(const std::string& fit, const std::vector<double>& y,
 void require_positive(const std::string& fit, const std::vector<double>& v, const char* what) {
   for (double x : v)
     if (!(x > 0.0))
-      fail(fit, std::string("non-positive value of ") + what + " (" + num(x) +
+      fail(fit, std::string("non-positive value of ") + what + " (" + num(x, 6) +
                     ") under a logarithm");
 }
 

@@ -17,12 +17,10 @@ namespace vc::profile {
 
 namespace {
 
-std::string fmt(double v) { return num(v, 4); }
-
 bool finite(double v) { return std::isfinite(v); }
 
 /// Node positions r~_i, i = 0..N, of the exponential map with parameter a (a = 0: uniform).
-std::vector<double> make_grid(double Ri, double Ro, double a, int N) {
+std::vector<double> stretched_nodes(double Ri, double Ro, double a, int N) {
   std::vector<double> r(N + 1);
   const double W = Ro - Ri;
   for (int i = 0; i <= N; ++i) {
@@ -162,8 +160,8 @@ GridResult solve_full_grid(const ProfileProblem& p, const SolverOptions& o,
     sk[i] = p.full.sink(r[i]);
     if (!(finite(J[i]) && J[i] > 0 && finite(K[i]) && K[i] > 0 && finite(sk[i]) && sk[i] > 0))
       throw Error("profile solver (full model): non-positive or non-finite closure at r/d = " +
-                  fmt(r[i]) + " (J = " + fmt(J[i]) + ", k/eta = " + fmt(K[i]) +
-                  ", (1-e_eff)/L = " + fmt(sk[i]) + ")");
+                  num(r[i]) + " (J = " + num(J[i]) + ", k/eta = " + num(K[i]) +
+                  ", (1-e_eff)/L = " + num(sk[i]) + ")");
   }
   GridResult g;
   g.r = r;
@@ -261,19 +259,19 @@ GridResult solve_full_grid(const ProfileProblem& p, const SolverOptions& o,
   }
   throw Error("profile solver (full model): Newton did not converge in " +
               std::to_string(o.newton_max_iter) + " iterations on " + std::to_string(N) +
-              " cells (scaled residual " + fmt(res) + ")");
+              " cells (scaled residual " + num(res) + ")");
 }
 
 GridResult solve_grid(const ProfileProblem& p, const SolverOptions& o, double a, int N) {
   GridResult g;
-  g.r = make_grid(p.Ri, p.Ro, a, N);
+  g.r = stretched_nodes(p.Ri, p.Ro, a, N);
   const CV cv = make_cv(g.r);
   std::vector<double> S(N + 1);
   for (int i = 0; i <= N; ++i) {
     S[i] = shear_source(p, g.r[i]);
     if (!finite(S[i]) || S[i] < 0)
-      throw Error("profile solver: the shear source (gamma_dot d)^2 is " + fmt(S[i]) +
-                  " at r/d = " + fmt(g.r[i]));
+      throw Error("profile solver: the shear source (gamma_dot d)^2 is " + num(S[i]) +
+                  " at r/d = " + num(g.r[i]));
   }
   if (p.model == Model::full) return solve_full_grid(p, o, g.r, cv, S);
   std::vector<double> D(N + 1, p.DT), c(N + 1, 1.0 / p.L);
@@ -292,16 +290,16 @@ double max_abs(const std::vector<double>& v) {
 void validate(const ProfileProblem& p) {
   auto bad = [](const std::string& m) { throw Error("Eq. 45: " + m); };
   if (!finite(p.Ri) || !finite(p.Ro) || !(p.Ri > 0)) bad("Ri must be a positive number (in d)");
-  if (!(p.Ro > p.Ri)) bad("need Ro > Ri (got Ri = " + fmt(p.Ri) + ", Ro = " + fmt(p.Ro) + ")");
+  if (!(p.Ro > p.Ri)) bad("need Ro > Ri (got Ri = " + num(p.Ri) + ", Ro = " + num(p.Ro) + ")");
   if (!(finite(p.d) && p.d > 0)) bad("the particle diameter d must be positive");
   if (p.model == Model::simple) {
-    if (!(finite(p.DT) && p.DT > 0)) bad("D_T must be positive (got " + fmt(p.DT) + ")");
-    if (!(finite(p.L) && p.L > 0)) bad("L~ must be positive (got " + fmt(p.L) + ")");
+    if (!(finite(p.DT) && p.DT > 0)) bad("D_T must be positive (got " + num(p.DT) + ")");
+    if (!(finite(p.L) && p.L > 0)) bad("L~ must be positive (got " + num(p.L) + ")");
   } else if (!p.full.J || !p.full.K_T || !p.full.sink) {
     bad("the full model needs its closure coefficients (J, k/eta, sink)");
   }
   if (!(finite(p.T_inner) && p.T_inner >= 0))
-    bad("T_inner must be >= 0 m^2/s^2 (got " + fmt(p.T_inner) + ")");
+    bad("T_inner must be >= 0 m^2/s^2 (got " + num(p.T_inner) + ")");
   if (!p.source) {
     const auto& v = p.vel;
     if (!(finite(v.c0) && finite(v.c1) && finite(v.c2) && finite(v.vref)))
@@ -328,7 +326,7 @@ ProfileSolution solve_eq45(const ProfileProblem& p, const SolverOptions& o) {
   if (o.n < 0 || (o.n > 0 && o.n < 2))
     throw Error("Eq. 45: the grid needs n >= 2 cells (got " + std::to_string(o.n) + ")");
   if (o.n == 0 && !(o.tol >= 1e-13 && o.tol < 1))
-    throw Error("Eq. 45: --tol must be in [1e-13, 1) (got " + fmt(o.tol) + ")");
+    throw Error("Eq. 45: --tol must be in [1e-13, 1) (got " + num(o.tol) + ")");
   const double W = p.Ro - p.Ri;
   const double delta = layer_thickness(p);
   if (!(finite(delta) && delta > 0))
@@ -370,9 +368,9 @@ ProfileSolution solve_eq45(const ProfileProblem& p, const SolverOptions& o) {
     GridResult coarse = solve_grid(p, o, a, N);
     for (;;) {
       if (2 * N > o.n_max)
-        throw Error("Eq. 45: --tol " + fmt(o.tol) + " not reached with " +
+        throw Error("Eq. 45: --tol " + num(o.tol) + " not reached with " +
                     std::to_string(N) + " cells (estimated relative error " +
-                    fmt(4.0 / 3.0 * diff / std::max(max_abs(coarse.T), 1e-300)) + ")");
+                    num(4.0 / 3.0 * diff / std::max(max_abs(coarse.T), 1e-300)) + ")");
       fine = solve_grid(p, o, a, 2 * N);
       diff = 0;
       for (int i = 0; i <= N; ++i) diff = std::max(diff, std::fabs(fine.T[2 * i] - coarse.T[i]));
@@ -390,7 +388,7 @@ ProfileSolution solve_eq45(const ProfileProblem& p, const SolverOptions& o) {
   }
   for (double t : s.T)
     if (!finite(t) || t < 0)
-      throw Error("Eq. 45: the solver produced T = " + fmt(t) +
+      throw Error("Eq. 45: the solver produced T = " + num(t) +
                   " (non-finite or negative); this is a bug, please report the parameters");
   const double Tm = max_abs(s.T);
   s.est_error_rel = Tm > 0 ? s.est_error / Tm : 0.0;
@@ -400,8 +398,8 @@ ProfileSolution solve_eq45(const ProfileProblem& p, const SolverOptions& o) {
   s.boundary_layer_resolved = s.first_cell <= 0.5 * delta;
   if (!s.boundary_layer_resolved) {
     const double need = 2.0 * first_cell(W, a, 1) / delta;  // h0(N) = h0(1)/N approximately
-    s.warnings.push_back("the boundary layer at Ri (thickness sqrt(D_T L~) = " + fmt(delta) +
-                         " d) is not resolved: first cell " + fmt(s.first_cell) +
+    s.warnings.push_back("the boundary layer at Ri (thickness sqrt(D_T L~) = " + num(delta) +
+                         " d) is not resolved: first cell " + num(s.first_cell) +
                          " d > half of it; use --n >= " + std::to_string(long(std::ceil(need))));
   }
   if (p.model == Model::full && p.T_inner == 0)
@@ -409,7 +407,7 @@ ProfileSolution solve_eq45(const ProfileProblem& p, const SolverOptions& o) {
                          "vanishes at Ri (degenerate diffusion), the grid convergence there is "
                          "below second order");
   if (s.est_error_rel > 1e-2)
-    s.warnings.push_back("estimated discretisation error is " + fmt(100 * s.est_error_rel) +
+    s.warnings.push_back("estimated discretisation error is " + num(100 * s.est_error_rel) +
                          "% of max T; refine the grid (--n or --tol)");
   return s;
 }
@@ -462,7 +460,7 @@ LFit fit_L(const ProfileProblem& p, const SolverOptions& o, double L_min, double
   const bool weighted = !p.T_dem_err.empty();
   for (size_t k = 0; k < n; ++k) {
     if (!finite(p.r_dem[k]) || !finite(p.T_dem[k]) || p.r_dem[k] < p.Ri || p.r_dem[k] > p.Ro)
-      throw Error("L~ fit: DEM point " + std::to_string(k) + " (r/d = " + fmt(p.r_dem[k]) +
+      throw Error("L~ fit: DEM point " + std::to_string(k) + " (r/d = " + num(p.r_dem[k]) +
                   ") is not finite or outside [Ri, Ro]");
     if (weighted) {
       if (!(finite(p.T_dem_err[k]) && p.T_dem_err[k] > 0))
@@ -500,9 +498,9 @@ LFit fit_L(const ProfileProblem& p, const SolverOptions& o, double L_min, double
   double fa = gsl_chi2(a, &c), fb = gsl_chi2(b, &c), fm = gsl_chi2(u0, &c);
   if (!(fm < fa && fm < fb)) {
     if (fa <= fm && a <= std::log(L_min) + 1e-12)
-      throw Error("L~ fit: the best L~ is at the lower end of the search range (" + fmt(L_min) + ")");
+      throw Error("L~ fit: the best L~ is at the lower end of the search range (" + num(L_min) + ")");
     if (fb <= fm && b >= std::log(L_max) - 1e-12)
-      throw Error("L~ fit: the best L~ is at the upper end of the search range (" + fmt(L_max) + ")");
+      throw Error("L~ fit: the best L~ is at the upper end of the search range (" + num(L_max) + ")");
     // flat neighbourhood: nudge the guess to the better interior point
     u0 = fa < fb ? 0.5 * (a + u0) : 0.5 * (u0 + b);
     fm = gsl_chi2(u0, &c);

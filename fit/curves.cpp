@@ -1,10 +1,10 @@
 #include "curves.hpp"
 
 #include <cmath>
-#include <cstdio>
 #include <sstream>
 
 #include "error.hpp"
+#include "format.hpp"
 
 namespace vc::fit {
 
@@ -40,11 +40,8 @@ std::string curves_table(double phi_min, double phi_max, int n, const C::Closure
                      C::k_over_eta(phi, p, gMA),
                      C::correlation_length(phi, p),
                      C::e_eff(p)};
-    char buf[40];
-    for (size_t c = 0; c < sizeof cols / sizeof cols[0]; ++c) {
-      std::snprintf(buf, sizeof buf, "%.12g", cols[c]);
-      o << (c ? "\t" : "") << buf;
-    }
+    for (size_t c = 0; c < sizeof cols / sizeof cols[0]; ++c)
+      o << (c ? "\t" : "") << fmt("%.12g", cols[c]);
     o << "\n";
   }
   return o.str();

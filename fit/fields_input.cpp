@@ -32,6 +32,19 @@ size_t FieldsData::tip_column() const {
   throw Error(path + ": " + L::fields::grid_r + ": no bin beyond the vane tip Ri");
 }
 
+double FieldsData::velocity_profile(size_t j, std::vector<double>& x, std::vector<double>& u,
+                                   std::vector<double>& su) const {
+  const double vt = omega * Ri;
+  for (size_t i = tip_column(); i < nr; ++i) {
+    size_t id = idx(i, j);
+    if (!valid[id]) continue;
+    x.push_back((r[i] - Ri) / (Ro - Ri));
+    u.push_back(v_theta[id] / vt);
+    su.push_back(se_v_theta[id] / vt);
+  }
+  return vt;
+}
+
 FieldsData read_fields(const std::string& path) {
   const FieldsFile f = FieldsFile::open(path);
   FieldsData F;

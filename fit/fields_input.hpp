@@ -30,6 +30,11 @@ struct FieldsData {
   size_t row_at_depth(double depth_d) const;
   /// First radial bin whose centre lies beyond the vane tip (the layer next to it).
   size_t tip_column() const;
+  /// The velocity profile of grid row j as the velocity fits take it: the valid bins from
+  /// tip_column() outwards, x = (r - Ri)/(Ro - Ri), u = v_theta/(Omega Ri) and its standard
+  /// error su. Returns the tip speed Omega Ri, m/s.
+  double velocity_profile(size_t j, std::vector<double>& x, std::vector<double>& u,
+                          std::vector<double>& su) const;
 };
 
 /// Reads and checks one fields file; every problem is a one-line vc::Error naming the file.

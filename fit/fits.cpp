@@ -9,9 +9,9 @@
 #include <cmath>
 #include <functional>
 #include <numeric>
-#include <sstream>
 
 #include "error.hpp"
+#include "format.hpp"
 #include "layout.hpp"
 #include "nls.hpp"
 #include "temperature.hpp"
@@ -24,13 +24,6 @@ namespace C = vc::closures;
 namespace {
 
 constexpr double kPi = 3.14159265358979323846;
-
-std::string fmt(double v) {
-  std::ostringstream s;
-  s.precision(6);
-  s << v;
-  return s.str();
-}
 
 FitResult from_nls(const std::string& fit, const NlsProblem& pr, const NlsResult& r) {
   FitResult f;
@@ -148,7 +141,7 @@ FitResult fit_mu_I(const std::vector<double>& I, const std::vector<double>& mu,
   require_points(fit, I, 3, "I");
   require_data(fit, mu, sigma, "mu");
   for (double v : I)
-    if (!(v > 0)) throw Error(fit + ": inertial number I = " + fmt(v) + " must be > 0");
+    if (!(v > 0)) throw Error(fit + ": inertial number I = " + num(v, 6) + " must be > 0");
   // Start: for fixed I0 the model is linear in (mu_s, dmu); scan I0 on a log grid.
   double Imin = *std::min_element(I.begin(), I.end()), Imax = *std::max_element(I.begin(), I.end());
   double best = INFINITY;
@@ -175,13 +168,13 @@ FitResult fit_mu_I(const std::vector<double>& I, const std::vector<double>& mu,
                   return p[0] + p[1] * I[i] / (p[2] + I[i]);
                 }};
   NlsResult r = solve_nls(pr);
-  if (!(r.p[2] > 0)) throw Error(fit + ": fitted I0 = " + fmt(r.p[2]) + " is not positive");
+  if (!(r.p[2] > 0)) throw Error(fit + ": fitted I0 = " + num(r.p[2], 6) + " is not positive");
   // Eq. 1 is a friction law rising from mu_s >= 0 by dmu >= 0: a least-squares optimum outside
   // that (e.g. mu_s = -128 +- 1e6 on points that span a too narrow range of I) is no fit
   if (r.p[0] < 0 || r.p[1] < 0)
-    throw Error(fit + ": fitted mu_s = " + fmt(r.p[0]) + ", dmu = " + fmt(r.p[1]) +
-                " lie outside the physical domain of Eq. 1 (mu_s, dmu >= 0): the points (I = " + fmt(Imin) + " .. " +
-                fmt(Imax) + ") do not determine it; add speeds that widen the range of I");
+    throw Error(fit + ": fitted mu_s = " + num(r.p[0], 6) + ", dmu = " + num(r.p[1], 6) +
+                " lie outside the physical domain of Eq. 1 (mu_s, dmu >= 0): the points (I = " + num(Imin, 6) + " .. " +
+                num(Imax, 6) + ") do not determine it; add speeds that widen the range of I");
   FitResult f = from_nls(fit, pr, r);
   const double deg = 180.0 / kPi;
   double phi_s = std::atan(r.p[0]) * deg;
@@ -247,7 +240,7 @@ FitResult fit_muKT(const std::vector<double>& phi, const std::vector<double>& I,
   for (size_t i = 0; i < n; ++i) {
     w[i] = cp.phi_c - phi[i];
     if (!(I[i] >= 0) || !std::isfinite(I[i]))
-      throw Error(fit + ": inertial number I = " + fmt(I[i]) + " must be >= 0");
+      throw Error(fit + ": inertial number I = " + num(I[i], 6) + " must be >= 0");
   }
   require_positive(fit, w, "phi_c - phi");
   try {
@@ -399,13 +392,6 @@ struct Runner {
   }
 };
 
-std::string speed_tag(double V) {
-  std::ostringstream s;
-  s.precision(6);
-  s << V;
-  return s.str();
-}
-
 double rel2(double se, double v) { return v != 0 ? (se / v) * (se / v) : INFINITY; }
 
 }  // namespace
@@ -436,9 +422,9 @@ std::vector<FitResult> fits_from_fields(const std::vector<FieldsData>& fields,
     size_t i0 = F.tip_column();
     for (size_t q = 0; q < depths.size(); ++q) {
       size_t j = rows[k][q];
-      std::string tag = "V" + speed_tag(F.speed) + "_depth" + speed_tag(depths[q]);
-      std::string suffix = "[V=" + speed_tag(F.speed) + ",depth=" + speed_tag(depths[q]) + "]";
-      std::string ctx = F.path + ", depth " + speed_tag(depths[q]) + " d";
+      std::string tag = "V" + num(F.speed, 6) + "_depth" + num(depths[q], 6);
+      std::string suffix = "[V=" + num(F.speed, 6) + ",depth=" + num(depths[q], 6) + "]";
+      std::string ctx = F.path + ", depth " + num(depths[q], 6) + " d";
       run("stress", "/stress/" + tag, suffix, ctx, [&] {
         std::vector<double> x, y, s;
         double Pm = F.Pm();
@@ -456,16 +442,9 @@ std::vector<FitResult> fits_from_fields(const std::vector<FieldsData>& fields,
         return r;
       });
       run("velocity", "/velocity/" + tag, suffix, ctx, [&] {
-        if (!(F.omega > 0)) throw Error("velocity: omega = " + fmt(F.omega) + " must be > 0");
+        if (!(F.omega > 0)) throw Error("velocity: omega = " + num(F.omega, 6) + " must be > 0");
         std::vector<double> x, y, s;
-        double vt = F.omega * F.Ri;
-        for (size_t i = i0; i < F.nr; ++i) {
-          size_t id = F.idx(i, j);
-          if (!F.valid[id]) continue;
-          x.push_back((F.r[i] - F.Ri) / (F.Ro - F.Ri));
-          y.push_back(F.v_theta[id] / vt);
-          s.push_back(F.se_v_theta[id] / vt);
-        }
+        const double vt = F.velocity_profile(j, x, y, s);
         FitResult r = fit_velocity(x, y, s);
         r.attrs.push_back({"speed", F.speed});
         r.attrs.push_back({"depth", depths[q]});

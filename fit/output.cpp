@@ -1,24 +1,16 @@
 #include "output.hpp"
 
-#include <cstdio>
 #include <fstream>
 #include <sstream>
 
 #include "atomic.hpp"
 #include "error.hpp"
+#include "format.hpp"
 #include "h5.hpp"
 #include "layout.hpp"
 #include "provenance.hpp"
 
 namespace vc::fit {
-
-namespace {
-std::string g(double v) {
-  char buf[64];
-  std::snprintf(buf, sizeof buf, "%.10g", v);
-  return buf;
-}
-}  // namespace
 
 std::string tsv_text(const std::vector<FitResult>& results) {
   std::ostringstream o;
@@ -30,11 +22,11 @@ std::string tsv_text(const std::vector<FitResult>& results) {
       continue;
     }
     auto row = [&](const std::string& p, double v, const std::string& se) {
-      o << r.fit << "\t" << p << r.suffix << "\t" << g(v) << "\t" << se << "\t" << r.n_points
+      o << r.fit << "\t" << p << r.suffix << "\t" << fmt("%.10g", v) << "\t" << se << "\t" << r.n_points
         << "\n";
     };
-    for (size_t k = 0; k < r.names.size(); ++k) row(r.names[k], r.value[k], g(r.se[k]));
-    for (const Row& d : r.derived) row(d.parameter, d.value, d.has_stderr ? g(d.stderr_) : "");
+    for (size_t k = 0; k < r.names.size(); ++k) row(r.names[k], r.value[k], fmt("%.10g", r.se[k]));
+    for (const Row& d : r.derived) row(d.parameter, d.value, d.has_stderr ? fmt("%.10g", d.stderr_) : "");
     if (r.dof > 0) row("chi2_red", r.chi2_red, "");
   }
   return o.str();

@@ -2,7 +2,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <sstream>
 
 #include "error.hpp"
 #include "format.hpp"
@@ -11,35 +10,24 @@
 
 namespace vc::fit {
 
-namespace {
-std::string tag(double v) { return num(v, 6); }
-}  // namespace
-
 void fit_temperature(const std::vector<FieldsData>& fields, const FitOptions& opt,
                      const RunFn& run, std::vector<FitResult>& out) {
   if (!(opt.DT > 0) || !std::isfinite(opt.DT))
-    throw Error("temperature: D_T = " + tag(opt.DT) + " must be > 0");
+    throw Error("temperature: D_T = " + num(opt.DT, 6) + " must be > 0");
   std::vector<double> Ls, Lse, Vs;
   for (const FieldsData& F : fields) {
     const double Hm = F.scene.geometry.Hm;
-    std::string suffix = "[V=" + tag(F.speed) + ",depth=" + tag(Hm) + "]";
+    std::string suffix = "[V=" + num(F.speed, 6) + ",depth=" + num(Hm, 6) + "]";
     std::string group =
-        std::string(layout::closures::temperature) + "/V" + tag(F.speed) + "_depth" + tag(Hm);
+        std::string(layout::closures::temperature) + "/V" + num(F.speed, 6) + "_depth" + num(Hm, 6);
     size_t before = out.size();
-    run("temperature", group, suffix, F.path + ", depth " + tag(Hm) + " d", [&] {
+    run("temperature", group, suffix, F.path + ", depth " + num(Hm, 6) + " d", [&] {
       const size_t j = F.row_at_depth(Hm);
       const size_t i0 = F.tip_column();
       if (!(F.omega > 0)) throw Error("temperature: omega must be > 0");
       // Shear source: the Gaussian velocity profile of fit 1 at this depth.
       std::vector<double> x, u, su;
-      const double vt = F.omega * F.Ri;
-      for (size_t i = i0; i < F.nr; ++i) {
-        size_t id = F.idx(i, j);
-        if (!F.valid[id]) continue;
-        x.push_back((F.r[i] - F.Ri) / (F.Ro - F.Ri));
-        u.push_back(F.v_theta[id] / vt);
-        su.push_back(F.se_v_theta[id] / vt);
-      }
+      const double vt = F.velocity_profile(j, x, u, su);
       FitResult vel;
       try {
         vel = fit_velocity(x, u, su);

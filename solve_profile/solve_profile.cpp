@@ -6,12 +6,12 @@
 #include <fstream>
 #include <iostream>
 #include <iomanip>
-#include <sstream>
 
 #include "atomic.hpp"
 #include "closures.hpp"
 #include "error.hpp"
 #include "fields_file.hpp"
+#include "format.hpp"
 #include "h5.hpp"
 #include "layout.hpp"
 #include "provenance.hpp"
@@ -23,12 +23,6 @@ namespace L = vc::layout;
 namespace pf = vc::profile;
 
 namespace {
-
-std::string num(double v) {
-  std::ostringstream s;
-  s << std::setprecision(6) << v;
-  return s.str();
-}
 
 /// Linear interpolation in a table sorted by x, constant beyond its ends.
 double interp(const std::vector<double>& x, const std::vector<double>& y, double at) {
@@ -94,20 +88,20 @@ DemProfile read_dem_profile(const std::string& path, double depth, double zmin, 
     for (size_t j = 0; j < nz; ++j)
       if (z[j] / p.d >= zmin - 1e-9 && z[j] / p.d <= zmax + 1e-9) rows.push_back(j);
     if (rows.empty())
-      throw Error(path + ": no bin row between z = " + num(zmin) + " d and " + num(zmax) + " d");
+      throw Error(path + ": no bin row between z = " + num(zmin, 6) + " d and " + num(zmax, 6) + " d");
   } else {
     if (depth < 0) depth = p.Hm;
     const double zt = p.bed_height - depth;  // / d, height of the requested depth
     if (zt < 0 || depth < 0)
-      throw Error(path + ": depth " + num(depth) + " d lies below the bottom (bed height " +
-                  num(p.bed_height) + " d)");
+      throw Error(path + ": depth " + num(depth, 6) + " d lies below the bottom (bed height " +
+                  num(p.bed_height, 6) + " d)");
     double best = INFINITY;
     for (size_t j = 0; j < nz; ++j) best = std::min(best, std::fabs(z[j] / p.d - zt));
     for (size_t j = 0; j < nz; ++j)
       if (std::fabs(z[j] / p.d - zt) <= best + 1e-9) rows.push_back(j);
     double dz = nz > 1 ? std::fabs(z[1] - z[0]) / p.d : 2.0;
     if (best > dz)
-      throw Error(path + ": no bin row near depth " + num(depth) + " d (z = " + num(zt) + " d)");
+      throw Error(path + ": no bin row near depth " + num(depth, 6) + " d (z = " + num(zt, 6) + " d)");
   }
   for (size_t j : rows) p.z_rows.push_back(z[j] / p.d);
 
@@ -158,8 +152,8 @@ int run(const Params& a) {
   if (no_dem && a.fit_L) throw Error("--fit-L needs DEM data (--fields)");
   if (!no_dem && !a.velocity_coeffs.empty())
     throw Error("give either --fields or --velocity-coeffs, not both");
-  if (a.DT <= 0 || !std::isfinite(a.DT)) throw Error("--DT must be positive (got " + num(a.DT) + ")");
-  if (a.L <= 0 || !std::isfinite(a.L)) throw Error("--L must be positive (got " + num(a.L) + ")");
+  if (a.DT <= 0 || !std::isfinite(a.DT)) throw Error("--DT must be positive (got " + num(a.DT, 6) + ")");
+  if (a.L <= 0 || !std::isfinite(a.L)) throw Error("--L must be positive (got " + num(a.L, 6) + ")");
   if (a.n < 0 || a.n == 1) throw Error("--n must be >= 2");
 
   pf::ProfileProblem pr;
@@ -234,7 +228,7 @@ int run(const Params& a) {
       const double bin = dem.r.size() > 1 ? dem.r[1] - dem.r[0] : 2.0;
       if (at < dem.r.front() - bin)
         throw Error(a.fields + ": no valid DEM bin near Ri + d (first at r = " +
-                    num(dem.r.front()) + " d); give --T-inner");
+                    num(dem.r.front(), 6) + " d); give --T-inner");
       pr.T_inner = interp(dem.r, dem.T, at);
       if (!(pr.T_inner >= 0)) throw Error(a.fields + ": DEM T at Ri + d is negative");
     }
@@ -285,8 +279,8 @@ int run(const Params& a) {
     pr.L = lf.L;
     L_source = "fit";
     s = lf.solution;
-    std::cerr << tool << ": L~ = " << num(lf.L) << " +- " << num(lf.L_stderr)
-              << " (chi2_red " << num(lf.chi2_red) << ", " << lf.n_points << " points)\n";
+    std::cerr << tool << ": L~ = " << num(lf.L, 6) << " +- " << num(lf.L_stderr, 6)
+              << " (chi2_red " << num(lf.chi2_red, 6) << ", " << lf.n_points << " points)\n";
   } else {
     s = pf::solve_eq45(pr, o);
   }
@@ -371,7 +365,7 @@ int run(const Params& a) {
     out.commit();
   }
   std::cerr << tool << ": " << s.n << " cells, estimated discretisation error "
-            << num(s.est_error) << " m^2/s^2 (" << num(100 * s.est_error_rel) << "% of max T)\n";
+            << num(s.est_error, 6) << " m^2/s^2 (" << num(100 * s.est_error_rel, 6) << "% of max T)\n";
   return 0;
 }
 
