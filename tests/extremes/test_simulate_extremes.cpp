@@ -5,7 +5,9 @@
 // check_stability) or bin/simulate, so the numbers are the tool's. Each case ends in a sound
 // answer with a stated accuracy or a one-line vc::Error; never a NaN. Measured limits: see
 // docs/LIMITS.md. (Pair/wall contact physics at the default parameters, energy-drift order
-// and rejected inputs are in tests/simulate; not repeated here.)
+// and rejected inputs are in tests/simulate; not repeated here. tests/simulate/test_extremes.cpp
+// holds the vane-speed cases V = 0.0005 and 0.4 of bin/simulate and the time step at and beyond
+// the stability edge for a bed, including the refusal of dt_fraction > 1; each is checked once.)
 #include <catch2/catch.hpp>
 
 #include <algorithm>
@@ -116,9 +118,8 @@ TEST_CASE("dt_fraction up to the refusal limit: elastic pair energy error, worst
     if (f <= 0.5) CHECK(err < 3e-2);
     CHECK(err < 0.2);             // still a bounce, even at the limit
   }
-  // beyond the limit the driver refuses the scene before anything runs
-  CHECK_THROWS_WITH(head_on(pair_scene(1.0, 0.0, 1.01), v), Catch::Contains("dt_fraction") && Catch::Contains("stability limit"));
-  CHECK_THROWS_WITH(head_on(pair_scene(1.0, 0.0, 2.0), v), Catch::Contains("dt_fraction"));
+  // (f > 1 is refused before anything runs: tests/simulate/test_extremes.cpp, "time step at
+  // the stability edge")
 }
 
 // Beyond the refusal limit, through the engine directly (what f > 1 would do if the driver
@@ -330,11 +331,11 @@ TEST_CASE("Young's modulus 1e5..1e10: dt ~ Y^-1/2, collisions resolved, soft lim
   CHECK_THROWS_WITH(head_on(pair_scene(1.0, 0.0, 0.2, 1e5), 0.5), Catch::Contains("overlap") && Catch::Contains("limit"));
 }
 
-TEST_CASE("the overlap guard at the paper's fastest vane speed (V = 0.4): tip-speed wall impact", "[extremes][simulate][speed]") {
+TEST_CASE("the paper's fastest vane speed (V = 0.4) with a stiffer material: the tip-speed wall impact stays under the overlap guard", "[extremes][simulate][speed]") {
   // V = 0.4 in the paper cell: Omega = V sqrt(g Hm)/d = 198 rad/s, tip speed Omega Ri = 5.45 m/s.
-  // A sphere meeting the blade head-on at that speed (a plane wall; R* = R, m* = m):
-  // Y = 2e7 would overlap by ~23 % of R: the guard stops the run as it passes 10 %; Y = 2e8
-  // peaks at 8.5 % and runs.
+  // A sphere meeting the blade head-on at that speed (a plane wall; R* = R, m* = m): Y = 2e8
+  // peaks at 8.5 % of R and runs. (With the default Y = 2e7 the overlap passes 10 % and the
+  // guard stops the run: tests/simulate/test_extremes.cpp drives that through bin/simulate.)
   vc::Scene sc;
   sc.geometry.Hm = 25;
   const double vtip = vc::omega_from_speed(sc, 0.4) * 27.5 * kD;
@@ -355,7 +356,6 @@ TEST_CASE("the overlap guard at the paper's fastest vane speed (V = 0.4): tip-sp
     }
     return peak;
   };
-  CHECK_THROWS_WITH(wall_hit(2e7), Catch::Contains("overlap of") && Catch::Contains("10% limit"));
   const double peak = wall_hit(2e8);
   VERBOSE("V=0.4 tip impact Y=2e8 peak overlap %.4f R\n", peak);
   CHECK(peak < 0.10);
