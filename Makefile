@@ -75,7 +75,7 @@ $(B)/%.o: %.cpp
 	$(CXX) $(CPPFLAGS) $(CXXFLAGS) -c -o $@ $<
 
 # ---------------------------------------------------------------------------------------------
-# The pipeline (SPEC sections 1 and 7): pack -> per speed samples -> fields -> closures ->
+# The pipeline (docs/DESIGN.md §1, §2): pack -> per speed samples -> fields -> closures ->
 # profiles -> figures. SCENE selects data/scenes/$(SCENE).toml, SPEEDS defaults to the scene's
 # [pipeline] speeds. Every file depends on the tool that makes it, its inputs and the scene,
 # so `make -j` reruns exactly what is stale; each rule echoes the tool command it runs.

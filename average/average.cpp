@@ -1,4 +1,4 @@
-// Axisymmetric coarse graining (paper section 2.3, Appendix C; SPEC section 4).
+// Axisymmetric coarse graining (paper section 2.3, Appendix C; docs/DESIGN.md §6).
 //
 // Choices where the paper is silent (each one is tested in tests/average):
 // * Grid. r bins of width Delta = bin*d with edges aligned on the vane tip Ri (so the first

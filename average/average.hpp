@@ -1,5 +1,5 @@
 // average: axisymmetric time-volume coarse graining of a particle file into the continuum
-// fields of SPEC section 4 (paper section 2.3, Eqs. 3-8, 11, 13; Appendix C).
+// fields of docs/DESIGN.md §6 (paper section 2.3, Eqs. 3-8, 11, 13; Appendix C).
 #pragma once
 #include <cmath>
 #include <cstdint>

@@ -1,5 +1,5 @@
 // average: coarse-grains a particle file (vanecell.samples/1) into a fields file
-// (vanecell.fields/1): SPEC section 4, paper section 2.3. Thin front end over average.cpp.
+// (vanecell.fields/1): docs/DESIGN.md §6, paper section 2.3. Thin front end over average.cpp.
 #include <CLI/CLI.hpp>
 
 #include "average.hpp"

@@ -1,4 +1,4 @@
-// Writer of particle files (SPEC Appendix A, schema vanecell.samples/1) from plain arrays.
+// Writer of particle files (docs/DESIGN.md §2, schema vanecell.samples/1) from plain arrays.
 // Used by the tests and the benchmark generator of `average` to build synthetic inputs whose
 // fields are known exactly; any stage may use it to make a valid particle file. Streams one
 // snapshot at a time (extendable datasets), so a file far larger than memory can be written.
@@ -12,7 +12,7 @@
 
 namespace vc::average {
 
-/// Root attributes of a particle file (SI units, SPEC Appendix A).
+/// Root attributes of a particle file (SI units, docs/DESIGN.md §2).
 struct SamplesHeader {
   double speed = 0.0;          // dimensionless vane speed V (Eq. 2)
   double omega = 0.0;          // vane angular speed / rad s-1

@@ -1,5 +1,5 @@
 // Atomic outputs: a stage writes "out.h5.tmp" and renames it at the end, so an interrupted
-// stage never leaves a file that looks finished (SPEC section 7).
+// stage never leaves a file that looks finished (docs/DESIGN.md §2).
 #pragma once
 #include <string>
 

@@ -1,10 +1,10 @@
 // The closure laws of the paper (sections 3-6), one implementation used by `fit` and by
 // `solve_profile`. Every law takes its radial distribution function g0 as an argument, so it
-// can be evaluated with any g0 (SPEC section 5). Inputs outside a law's domain (phi < 0,
+// can be evaluated with any g0 (docs/DESIGN.md §9). Inputs outside a law's domain (phi < 0,
 // phi >= phi_c, T <= 0, e outside (0, 1], ...) throw vc::Error naming the closure and the
 // offending value; no function here returns NaN or infinity for finite in-domain input.
 //
-// Two closure sets (SPEC section 5, errata):
+// Two closure sets (docs/DESIGN.md §9, the errata):
 //  * paper (default): the formulas as printed in the paper (they produced its fitted numbers):
 //      - "Ma-Ahmadi g0" printed under Eq. 14, which is really Ma-Ahmadi's compressibility
 //        factor Z = 1 + 4 phi g0;
@@ -27,7 +27,7 @@ enum class ClosureSet { paper, literature };
 ClosureSet parse_closure_set(const char* name);
 const char* closure_set_name(ClosureSet s);
 
-/// Material and model constants of the closures (SPEC section 5 defaults). All dimensionless.
+/// Material and model constants of the closures (the paper's values). All dimensionless.
 struct ClosureParams {
   double e = 0.8;        // normal coefficient of restitution, (0, 1]
   double mu_p = 0.2;     // particle sliding friction coefficient, >= 0
@@ -60,7 +60,7 @@ double g0_CS(double phi, const ClosureParams& p);
 /// Eq. 26 as printed: (1 - phi/2)/(1 - phi^3) + alpha1 phi^2/(phi_c - phi)^(3/2).
 double g0_CS_printed(double phi, const ClosureParams& p);
 /// Eq. 26 corrected: (1 - phi/2)/(1 - phi)^3 + alpha1 phi^2/(phi_c - phi)^(3/2)
-/// (this is the `fit curves` column g0_CS, SPEC section 5).
+/// (this is the `fit curves` column g0_CS).
 double g0_CS_corrected(double phi, const ClosureParams& p);
 /// Eq. 34 (refitted): (1 - phi/2)/(1 - phi)^3 + alpha1 phi^2/(phi_c - phi)^3 (both sets).
 double g0_CSM(double phi, const ClosureParams& p);
@@ -101,7 +101,7 @@ double muKT_eq31(double phi, double gd_over_sqrtT, double I, const ClosureParams
 /// First term of Eq. 33: alpha3 (phi_c - phi)^b2.
 double muKT_dense(double phi, const ClosureParams& p);
 /// Coefficient of I in Eq. 33: collisional_factor(g0_f)/(sqrt(pi) H(g0_H))
-/// (paper set: phi f/(sqrt(pi) H); the SPEC column muKT_slope uses g0_f = g0_MA,
+/// (paper set: phi f/(sqrt(pi) H); the `fit curves` column muKT_slope uses g0_f = g0_MA,
 /// g0_H = g0_CSM).
 double muKT_slope(double phi, const ClosureParams& p, G0 g0_f = g0_MA, G0 g0_H = g0_CSM);
 /// Eq. 33: mu_KT = alpha3 (phi_c - phi)^b2 + muKT_slope I.

@@ -1,4 +1,4 @@
-// User-facing errors and the one-line-error contract of every tool (SPEC section 9).
+// User-facing errors and the one-line-error contract of every tool (docs/DESIGN.md §10).
 #pragma once
 #include <functional>
 #include <stdexcept>

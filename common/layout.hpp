@@ -1,4 +1,4 @@
-// Dataset paths and schema names of the files of SPEC Appendix A (version 1). Every reader
+// Dataset paths and schema names of the files of docs/DESIGN.md §2 (version 1). Every reader
 // and writer uses these constants; no dataset name is spelled anywhere else.
 #pragma once
 

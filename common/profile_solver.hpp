@@ -1,6 +1,6 @@
 // The granular-temperature equation of the paper's section 6.3 (Eq. 45) and its "full"
 // phi-dependent extension (Eqs. 21-23, 27, 42-44): solver and L~ fit. It lives in common/ so
-// that `fit` (SPEC 5 item 7) and `solve_profile` (SPEC 6) share one implementation.
+// that `fit` (the L~ fit, docs/DESIGN.md §7) and `solve_profile` (§8) share one implementation.
 //
 // Eq. 45, reconstructed from the paper's text (r~ = r/d_p, L~ = L_DEM/d_p):
 //
@@ -35,7 +35,7 @@
 
 namespace vc::profile {
 
-/// Velocity as SPEC 6 defines it: v_theta = vref exp(c0 + c1 x + c2 x^2) m/s,
+/// Velocity as docs/DESIGN.md §4 defines it: v_theta = vref exp(c0 + c1 x + c2 x^2) m/s,
 /// x = (r - Ri)/(Ro - Ri). (fit uses vref = Omega Ri, the tip speed.)
 struct VelocityCoeffs {
   double c0 = 0.0, c1 = 0.0, c2 = 0.0;  // -

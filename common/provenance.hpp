@@ -1,4 +1,4 @@
-// Provenance and schema of every file the pipeline writes (SPEC section 7, Appendix A).
+// Provenance and schema of every file the pipeline writes (docs/DESIGN.md §2).
 #pragma once
 #include <string>
 

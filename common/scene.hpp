@@ -1,5 +1,5 @@
 // The scene: one plain parameter struct, the single source of truth for a simulation's
-// physics (SPEC Appendix A "Scene keys"). It is read from a TOML file by CLI11, every key is
+// physics (docs/DESIGN.md §3). It is read from a TOML file by CLI11, every key is
 // also a command-line option (--geometry.Ri 30), and the resolved scene is stored in every
 // output file as provenance. Lengths of the cell are in units of the mean diameter d; all
 // other values are SI.
@@ -110,7 +110,7 @@ void visit_scene(S& s, F&& f) {
 /// Unknown keys in the file are an error. Call validate() after parsing.
 void add_scene_options(CLI::App& app, Scene& scene, bool scene_required = true);
 
-/// Throws vc::Error with a one-line message for an invalid scene (SPEC section 9).
+/// Throws vc::Error with a one-line message for an invalid scene (docs/DESIGN.md §10).
 void validate(const Scene& scene);
 
 /// The resolved scene as TOML text (every key, with its section); parse_scene() reads it back.
@@ -129,7 +129,7 @@ inline double omega_from_speed(const Scene& s, double V) {
   const double d = s.particles.d_mean, g = s.run.gravity, Hm = s.geometry.Hm * d;
   return V * std::sqrt(g * Hm) / d;
 }
-/// Characteristic pressure Pm = 0.6 rho_p g Hm (SPEC section 2).
+/// Characteristic pressure Pm = 0.6 rho_p g Hm (docs/DESIGN.md §4).
 inline double characteristic_pressure(const Scene& s) {
   return 0.6 * s.particles.density * s.run.gravity * s.geometry.Hm * s.particles.d_mean;
 }

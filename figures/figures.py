@@ -1,5 +1,5 @@
 #!/usr/bin/python3
-"""Draws the paper's figures from our own pipeline output (SPEC section 7, issue 7).
+"""Draws the paper's figures from our own pipeline output (docs/DESIGN.md §1).
 
 usage: figures.py FIG --data out/SCENE --out out/SCENE/figures [--scene data/scenes/S.toml]
 
@@ -32,7 +32,7 @@ DEPTH_COLORS = ("tab:blue", "tab:red", "tab:green", "tab:purple", "tab:orange")
 
 
 class Fields:
-    """One fields.h5 (SPEC Appendix A), with helpers to pick the row at a depth."""
+    """One fields.h5 (docs/DESIGN.md §2 "Fields file"), with helpers to pick the row at a depth."""
 
     def __init__(self, path):
         self.path = path

@@ -1,4 +1,4 @@
-# Figures of the paper from our own data (issue 7). `make fig5 SCENE=small`, `make figures`.
+# Figures of the paper from our own data. `make fig5 SCENE=small`, `make figures`.
 FIGDIR   := $(O)/figures
 FIG_DEPS := figures/figures.py bin/fit $(O)/closures.h5 $(PROFILES)
 FAST_V   := $(lastword $(SPEEDS))

@@ -1,5 +1,5 @@
-// `fit curves`: the closures of SPEC section 5 tabulated on a grid of phi, columns exactly as
-// the SPEC's table defines them.
+// `fit curves`: the closures of common/closures.hpp (docs/DESIGN.md §7, §9) tabulated on a
+// grid of phi, one column per function as listed below.
 #pragma once
 #include <string>
 

@@ -1,4 +1,4 @@
-// The fits of SPEC section 5. Each fit is weighted nonlinear least squares on the quantity
+// The fits of docs/DESIGN.md §7. Each fit is weighted nonlinear least squares on the quantity
 // itself (not its logarithm), weights 1/SE^2 from the fields' standard errors; log-linear
 // regressions only provide starting values.
 #include "fits.hpp"

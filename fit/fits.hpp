@@ -1,4 +1,4 @@
-// The fits of SPEC section 5 (paper sections 3-6). Each point-level fit takes plain arrays
+// The fits of docs/DESIGN.md §7 (paper sections 3-6). Each point-level fit takes plain arrays
 // (x, y, standard error) and returns a FitResult; fits_from_fields() selects the points of
 // every fit from the fields files of all speeds (valid = 1 only) and runs them.
 #pragma once

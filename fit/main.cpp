@@ -1,5 +1,5 @@
-// fit: the closure laws of the paper's sections 3-6 from the fields of all speeds (SPEC
-// section 5), and `fit curves` to tabulate the closures.
+// fit: the closure laws of the paper's sections 3-6 from the fields of all speeds
+// (docs/DESIGN.md §7), and `fit curves` to tabulate the closures.
 #include <CLI/CLI.hpp>
 #include <cmath>
 #include <iostream>
@@ -26,7 +26,7 @@ struct FitCli {
   bool fit_alpha1 = false;
   double DT = 4.0;                      // D_T of Eq. 45 for the L~ fit, -
   double zmin = -1.0;                   // lowest height / d (< 0: scene's analysis.zmin)
-  // closure constants (SPEC section 5 defaults); e, mu_p: NaN = from the scene's material
+  // closure constants (the paper's values, docs/DESIGN.md §7); e, mu_p: NaN = from the scene's material
   double e = NAN, mu_p = NAN, phi_c = 0.64, a = 0.0085, b = 1.367, alpha1 = 0.58,
          alpha3 = 0.68, b2 = 0.233;
   // curves
@@ -67,7 +67,7 @@ vc::closures::ClosureParams closure_params(const FitCli& c, double e_def, double
 int main(int argc, char** argv) {
   return vc::run_tool("fit", [&] {
     FitCli c;
-    CLI::App app{"vanecell fit: closure laws with standard errors from fields files (SPEC 5)"};
+    CLI::App app{"vanecell fit: closure laws with standard errors from fields files"};
     app.add_option("--fields", c.fields, "fields files (one per speed)")->check(CLI::ExistingFile);
     app.add_option("--out", c.out, "output closures.h5");
     app.add_option("--tsv", c.tsv, "also write the table of parameters");

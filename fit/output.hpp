@@ -1,5 +1,5 @@
 // Writing the results of the fit stage: closures.h5 (schema vanecell.closures/1) and the
-// --tsv table (SPEC Appendix A).
+// --tsv table (docs/DESIGN.md §2 "Closures file").
 #pragma once
 #include <string>
 #include <vector>

@@ -1,4 +1,4 @@
-# fit: benchmark (SPEC 5: fitting 7 speeds of the paper's grid takes < 10 s).
+# fit: benchmark (target: fitting 7 speeds of the paper's grid takes < 10 s).
 .PHONY: bench-fit
 bench-fit: bin/test_fit bin/fit
 	bin/test_fit "[.bench]"

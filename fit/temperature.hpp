@@ -1,4 +1,4 @@
-// Fit 7 of SPEC section 5: the best L~ of Eq. 45 for a given D_T, through the profile solver
+// Fit 7 of docs/DESIGN.md §7: the best L~ of Eq. 45 for a given D_T, through the profile solver
 // of common/profile_solver.hpp (the one solve_profile uses).
 #pragma once
 #include <functional>

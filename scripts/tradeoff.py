@@ -1,5 +1,5 @@
 #!/usr/bin/python3
-"""Speed against accuracy (SPEC section 8, issue 8): reads the runs of `make tradeoff` and
+"""Speed against accuracy (docs/DESIGN.md §11): reads the runs of `make tradeoff` and
 writes a TSV, a Markdown table and a Pareto plot (cost against error).
 
 usage: tradeoff.py OUTDIR SCENE   (OUTDIR = out/tradeoff; runs in OUTDIR/<knob>/<value>/V<speed>/s<seed>/)

@@ -1,4 +1,4 @@
-// solve_profile: the granular-temperature equation (Eq. 45, SPEC section 6). Thin front end:
+// solve_profile: the granular-temperature equation (Eq. 45, docs/DESIGN.md §8). Thin front end:
 // options -> vc::solve_profile::Params -> run().
 #include <CLI/CLI.hpp>
 

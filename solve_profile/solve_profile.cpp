@@ -212,7 +212,7 @@ int run(const Params& a) {
     pr.Ro = dem.Ro;
     pr.d = dem.d;
     if (!(dem.omega > 0)) throw Error(a.fields + ": /: omega must be positive for a shear profile");
-    // Smooth shear rate: the exp-quadratic velocity fit of SPEC 5.1 with vref = Omega Ri.
+    // Smooth shear rate: the exp-quadratic velocity fit of docs/DESIGN.md §7 with vref = Omega Ri.
     pr.vel = pf::velocity_coeffs_from_dem(dem.r, dem.v,
                                           dem.have_err ? dem.v_err : std::vector<double>{},
                                           dem.Ri, dem.Ro, dem.omega * dem.Ri * dem.d);

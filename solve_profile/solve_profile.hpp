@@ -1,4 +1,4 @@
-// solve_profile stage (SPEC section 6): reads the DEM profile from a fields file (or takes
+// solve_profile stage (docs/DESIGN.md §8): reads the DEM profile from a fields file (or takes
 // fitted velocity coefficients), solves Eq. 45 or the full model with common/profile_solver,
 // optionally fits L~, writes profile.h5 (vanecell.profile/1) and a TSV table.
 #pragma once
@@ -35,7 +35,7 @@ struct Params {
   double Ri = -1.0, Ro = -1.0;          // / d
   double d = -1.0;                      // m
   double phi = -1.0;                    // full model without fields: uniform solid fraction
-  // full-model closures (defaults: SPEC 5; e and mu_p from the fields file's scene)
+  // full-model closures (defaults: the paper's values; e and mu_p from the fields file's scene)
   std::string closure_set = "paper";
   double e = -1.0, mu_p = -1.0;         // < 0: from the scene (or 0.8, 0.2)
   double phi_c = 0.64, a = 0.0085, b = 1.367;

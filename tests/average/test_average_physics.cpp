@@ -1,4 +1,4 @@
-// Physics tests of average on synthetic particle files with known fields (issue 4).
+// Physics tests of average on synthetic particle files with known fields.
 #include <catch2/catch.hpp>
 
 #include <map>

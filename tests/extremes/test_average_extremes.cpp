@@ -1,4 +1,4 @@
-// average on degenerate inputs (SPEC sections 4, 9 and Appendix A "NaN only where valid = 0"):
+// average on degenerate inputs (docs/DESIGN.md §6, §10 and §2 "NaN only where valid = 0"):
 // one particle, all particles at one point (and on the axis), snapshots without contacts, a
 // single snapshot, bins from 0.05 d to 100 d, zmin above the bed. Every case is checked
 // against the file contract: NaN may appear only in bins with valid = 0, in /fields and in

@@ -1,5 +1,5 @@
 // Every closure of common/closures.hpp at the edges of its domain, both closure sets
-// (SPEC sections 5 and 9): phi -> phi_c from below (finite and monotone up to phi_c - 1e-12,
+// (docs/DESIGN.md §9, §10): phi -> phi_c from below (finite and monotone up to phi_c - 1e-12,
 // a vc::Error at phi_c and beyond), phi -> 0, e from 0.05 to 1, mu_p 0 and 1, and `fit curves`
 // up to phi_c - 1e-12. (Hand values, divergence exponents and the domain-error messages at
 // the defaults are in tests/common/test_closures.cpp.)

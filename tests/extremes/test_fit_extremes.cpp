@@ -1,4 +1,4 @@
-// The fits of SPEC section 5 on nearly degenerate data: two distinct x values, all points
+// The fits of docs/DESIGN.md §7 on nearly degenerate data: two distinct x values, all points
 // equal, one outlier with a tiny error bar, only I << I0, noise 100 times the signal, phi
 // crowding phi_c, NaN standard errors at valid points. The contract: a clear vc::Error whose
 // message starts with the fit's name, or a finite result whose standard errors honestly cover

@@ -1,4 +1,4 @@
-// The Eq. 45 solver (common/profile_solver) and bin/solve_profile at the edges (SPEC section 6):
+// The Eq. 45 solver (common/profile_solver) and bin/solve_profile at the edges (docs/DESIGN.md §8):
 // L~ over six decades (1e-3..1e3) times D_T over six decades (1e-2..1e4), grids of 8 to
 // 100,000 cells, T_inner = 0 and huge, a velocity profile steep enough to put the whole shear
 // into a sliver at the tip, and the automatic refinement at the corners. Always: no NaN,

@@ -1,4 +1,4 @@
-// simulate at the edges of its parameters (SPEC sections 3 and 9, issue 8): time-step fraction
+// simulate at the edges of its parameters (docs/DESIGN.md §5, §10): time-step fraction
 // up to and beyond the blow-up point, restitution 0.05..1, friction 0..1, polydispersity
 // 0..0.5, Young's modulus 1e5..1e10, one particle, no particle, heavy initial overlap.
 // Everything goes through the scene -> engine path of the driver (make_engine, time_step,

@@ -1,4 +1,4 @@
-// Golden regression of the small cell (issue 7): the whole chain simulate pack -> run ->
+// Golden regression of the small cell: the whole chain simulate pack -> run ->
 // average -> fit on data/scenes/small.toml with a short schedule and a fixed seed, reduced to
 // a few observables that users care about, compared with data/regression/small.tsv.
 //

@@ -1,4 +1,4 @@
-// Black-box runs of bin/solve_profile on synthetic fields files (SPEC Appendix A layout) and on
+// Black-box runs of bin/solve_profile on synthetic fields files (docs/DESIGN.md §2 layout) and on
 // the no-DEM form; bad input must give one clean error line and no output file.
 #include <unistd.h>
 
