@@ -5,24 +5,22 @@
 #include <gsl/gsl_errno.h>
 #include <gsl/gsl_min.h>
 
-#include <Eigen/Dense>
 #include <algorithm>
 #include <cmath>
 #include <sstream>
 
 #include "error.hpp"
 #include "format.hpp"
+#include "velocity_profile.hpp"
 
 namespace vc::profile {
 
 namespace {
 
-std::string fmt(double v) { return num(v, 4); }
-
 bool finite(double v) { return std::isfinite(v); }
 
 /// Node positions r~_i, i = 0..N, of the exponential map with parameter a (a = 0: uniform).
-std::vector<double> make_grid(double Ri, double Ro, double a, int N) {
+std::vector<double> stretched_nodes(double Ri, double Ro, double a, int N) {
   std::vector<double> r(N + 1);
   const double W = Ro - Ri;
   for (int i = 0; i <= N; ++i) {
@@ -162,8 +160,8 @@ GridResult solve_full_grid(const ProfileProblem& p, const SolverOptions& o,
     sk[i] = p.full.sink(r[i]);
     if (!(finite(J[i]) && J[i] > 0 && finite(K[i]) && K[i] > 0 && finite(sk[i]) && sk[i] > 0))
       throw Error("profile solver (full model): non-positive or non-finite closure at r/d = " +
-                  fmt(r[i]) + " (J = " + fmt(J[i]) + ", k/eta = " + fmt(K[i]) +
-                  ", (1-e_eff)/L = " + fmt(sk[i]) + ")");
+                  num(r[i]) + " (J = " + num(J[i]) + ", k/eta = " + num(K[i]) +
+                  ", (1-e_eff)/L = " + num(sk[i]) + ")");
   }
   GridResult g;
   g.r = r;
@@ -261,19 +259,19 @@ GridResult solve_full_grid(const ProfileProblem& p, const SolverOptions& o,
   }
   throw Error("profile solver (full model): Newton did not converge in " +
               std::to_string(o.newton_max_iter) + " iterations on " + std::to_string(N) +
-              " cells (scaled residual " + fmt(res) + ")");
+              " cells (scaled residual " + num(res) + ")");
 }
 
 GridResult solve_grid(const ProfileProblem& p, const SolverOptions& o, double a, int N) {
   GridResult g;
-  g.r = make_grid(p.Ri, p.Ro, a, N);
+  g.r = stretched_nodes(p.Ri, p.Ro, a, N);
   const CV cv = make_cv(g.r);
   std::vector<double> S(N + 1);
   for (int i = 0; i <= N; ++i) {
     S[i] = shear_source(p, g.r[i]);
     if (!finite(S[i]) || S[i] < 0)
-      throw Error("profile solver: the shear source (gamma_dot d)^2 is " + fmt(S[i]) +
-                  " at r/d = " + fmt(g.r[i]));
+      throw Error("profile solver: the shear source (gamma_dot d)^2 is " + num(S[i]) +
+                  " at r/d = " + num(g.r[i]));
   }
   if (p.model == Model::full) return solve_full_grid(p, o, g.r, cv, S);
   std::vector<double> D(N + 1, p.DT), c(N + 1, 1.0 / p.L);
@@ -292,16 +290,16 @@ double max_abs(const std::vector<double>& v) {
 void validate(const ProfileProblem& p) {
   auto bad = [](const std::string& m) { throw Error("Eq. 45: " + m); };
   if (!finite(p.Ri) || !finite(p.Ro) || !(p.Ri > 0)) bad("Ri must be a positive number (in d)");
-  if (!(p.Ro > p.Ri)) bad("need Ro > Ri (got Ri = " + fmt(p.Ri) + ", Ro = " + fmt(p.Ro) + ")");
+  if (!(p.Ro > p.Ri)) bad("need Ro > Ri (got Ri = " + num(p.Ri) + ", Ro = " + num(p.Ro) + ")");
   if (!(finite(p.d) && p.d > 0)) bad("the particle diameter d must be positive");
   if (p.model == Model::simple) {
-    if (!(finite(p.DT) && p.DT > 0)) bad("D_T must be positive (got " + fmt(p.DT) + ")");
-    if (!(finite(p.L) && p.L > 0)) bad("L~ must be positive (got " + fmt(p.L) + ")");
+    if (!(finite(p.DT) && p.DT > 0)) bad("D_T must be positive (got " + num(p.DT) + ")");
+    if (!(finite(p.L) && p.L > 0)) bad("L~ must be positive (got " + num(p.L) + ")");
   } else if (!p.full.J || !p.full.K_T || !p.full.sink) {
     bad("the full model needs its closure coefficients (J, k/eta, sink)");
   }
   if (!(finite(p.T_inner) && p.T_inner >= 0))
-    bad("T_inner must be >= 0 m^2/s^2 (got " + fmt(p.T_inner) + ")");
+    bad("T_inner must be >= 0 m^2/s^2 (got " + num(p.T_inner) + ")");
   if (!p.source) {
     const auto& v = p.vel;
     if (!(finite(v.c0) && finite(v.c1) && finite(v.c2) && finite(v.vref)))
@@ -328,7 +326,7 @@ ProfileSolution solve_eq45(const ProfileProblem& p, const SolverOptions& o) {
   if (o.n < 0 || (o.n > 0 && o.n < 2))
     throw Error("Eq. 45: the grid needs n >= 2 cells (got " + std::to_string(o.n) + ")");
   if (o.n == 0 && !(o.tol >= 1e-13 && o.tol < 1))
-    throw Error("Eq. 45: --tol must be in [1e-13, 1) (got " + fmt(o.tol) + ")");
+    throw Error("Eq. 45: --tol must be in [1e-13, 1) (got " + num(o.tol) + ")");
   const double W = p.Ro - p.Ri;
   const double delta = layer_thickness(p);
   if (!(finite(delta) && delta > 0))
@@ -370,9 +368,9 @@ ProfileSolution solve_eq45(const ProfileProblem& p, const SolverOptions& o) {
     GridResult coarse = solve_grid(p, o, a, N);
     for (;;) {
       if (2 * N > o.n_max)
-        throw Error("Eq. 45: --tol " + fmt(o.tol) + " not reached with " +
+        throw Error("Eq. 45: --tol " + num(o.tol) + " not reached with " +
                     std::to_string(N) + " cells (estimated relative error " +
-                    fmt(4.0 / 3.0 * diff / std::max(max_abs(coarse.T), 1e-300)) + ")");
+                    num(4.0 / 3.0 * diff / std::max(max_abs(coarse.T), 1e-300)) + ")");
       fine = solve_grid(p, o, a, 2 * N);
       diff = 0;
       for (int i = 0; i <= N; ++i) diff = std::max(diff, std::fabs(fine.T[2 * i] - coarse.T[i]));
@@ -390,7 +388,7 @@ ProfileSolution solve_eq45(const ProfileProblem& p, const SolverOptions& o) {
   }
   for (double t : s.T)
     if (!finite(t) || t < 0)
-      throw Error("Eq. 45: the solver produced T = " + fmt(t) +
+      throw Error("Eq. 45: the solver produced T = " + num(t) +
                   " (non-finite or negative); this is a bug, please report the parameters");
   const double Tm = max_abs(s.T);
   s.est_error_rel = Tm > 0 ? s.est_error / Tm : 0.0;
@@ -400,8 +398,8 @@ ProfileSolution solve_eq45(const ProfileProblem& p, const SolverOptions& o) {
   s.boundary_layer_resolved = s.first_cell <= 0.5 * delta;
   if (!s.boundary_layer_resolved) {
     const double need = 2.0 * first_cell(W, a, 1) / delta;  // h0(N) = h0(1)/N approximately
-    s.warnings.push_back("the boundary layer at Ri (thickness sqrt(D_T L~) = " + fmt(delta) +
-                         " d) is not resolved: first cell " + fmt(s.first_cell) +
+    s.warnings.push_back("the boundary layer at Ri (thickness sqrt(D_T L~) = " + num(delta) +
+                         " d) is not resolved: first cell " + num(s.first_cell) +
                          " d > half of it; use --n >= " + std::to_string(long(std::ceil(need))));
   }
   if (p.model == Model::full && p.T_inner == 0)
@@ -409,7 +407,7 @@ ProfileSolution solve_eq45(const ProfileProblem& p, const SolverOptions& o) {
                          "vanishes at Ri (degenerate diffusion), the grid convergence there is "
                          "below second order");
   if (s.est_error_rel > 1e-2)
-    s.warnings.push_back("estimated discretisation error is " + fmt(100 * s.est_error_rel) +
+    s.warnings.push_back("estimated discretisation error is " + num(100 * s.est_error_rel) +
                          "% of max T; refine the grid (--n or --tol)");
   return s;
 }
@@ -462,7 +460,7 @@ LFit fit_L(const ProfileProblem& p, const SolverOptions& o, double L_min, double
   const bool weighted = !p.T_dem_err.empty();
   for (size_t k = 0; k < n; ++k) {
     if (!finite(p.r_dem[k]) || !finite(p.T_dem[k]) || p.r_dem[k] < p.Ri || p.r_dem[k] > p.Ro)
-      throw Error("L~ fit: DEM point " + std::to_string(k) + " (r/d = " + fmt(p.r_dem[k]) +
+      throw Error("L~ fit: DEM point " + std::to_string(k) + " (r/d = " + num(p.r_dem[k]) +
                   ") is not finite or outside [Ri, Ro]");
     if (weighted) {
       if (!(finite(p.T_dem_err[k]) && p.T_dem_err[k] > 0))
@@ -500,9 +498,9 @@ LFit fit_L(const ProfileProblem& p, const SolverOptions& o, double L_min, double
   double fa = gsl_chi2(a, &c), fb = gsl_chi2(b, &c), fm = gsl_chi2(u0, &c);
   if (!(fm < fa && fm < fb)) {
     if (fa <= fm && a <= std::log(L_min) + 1e-12)
-      throw Error("L~ fit: the best L~ is at the lower end of the search range (" + fmt(L_min) + ")");
+      throw Error("L~ fit: the best L~ is at the lower end of the search range (" + num(L_min) + ")");
     if (fb <= fm && b >= std::log(L_max) - 1e-12)
-      throw Error("L~ fit: the best L~ is at the upper end of the search range (" + fmt(L_max) + ")");
+      throw Error("L~ fit: the best L~ is at the upper end of the search range (" + num(L_max) + ")");
     // flat neighbourhood: nudge the guess to the better interior point
     u0 = fa < fb ? 0.5 * (a + u0) : 0.5 * (u0 + b);
     fm = gsl_chi2(u0, &c);
@@ -554,78 +552,25 @@ LFit fit_L(const ProfileProblem& p, const SolverOptions& o, double L_min, double
   return r;
 }
 
-VelocityCoeffs fit_velocity(const std::vector<double>& r, const std::vector<double>& v,
-                            const std::vector<double>& err, double Ri, double Ro, double vref) {
+VelocityCoeffs velocity_coeffs_from_dem(const std::vector<double>& r, const std::vector<double>& v,
+                                        const std::vector<double>& err, double Ri, double Ro,
+                                        double vref) {
   if (r.size() != v.size() || (!err.empty() && err.size() != v.size()))
     throw Error("velocity fit: inconsistent input lengths");
   if (!(Ro > Ri) || !(vref > 0)) throw Error("velocity fit: need Ro > Ri and vref > 0");
   const double W = Ro - Ri;
-  // log-linear start on the points with v > 0
-  Eigen::Matrix3d A = Eigen::Matrix3d::Zero();
-  Eigen::Vector3d bvec = Eigen::Vector3d::Zero();
-  int npos = 0;
+  // A bin whose mean v_theta is not positive lies beyond the shear band, where the noise is
+  // larger than the flow: the model is positive everywhere and cannot use it.
+  std::vector<double> x, u, s;
   for (size_t k = 0; k < r.size(); ++k) {
     if (!(v[k] > 0) || !finite(v[k])) continue;
-    const double x = (r[k] - Ri) / W;
-    const double sig = err.empty() ? 1.0 : err[k] / v[k];  // error of ln v
-    if (!(sig > 0) || !finite(sig)) continue;
-    const Eigen::Vector3d phi(1.0, x, x * x);
-    const double wt = err.empty() ? v[k] * v[k] : 1.0 / (sig * sig);  // equal weights in v
-    A += wt * phi * phi.transpose();
-    bvec += wt * phi * std::log(v[k] / vref);
-    ++npos;
+    x.push_back((r[k] - Ri) / W);
+    u.push_back(v[k] / vref);
+    s.push_back(err.empty() ? 1.0 : err[k] / vref);  // no errors: equal weights in v
   }
-  if (npos < 3)
-    throw Error("velocity fit: need at least 3 points with v_theta > 0 (got " +
-                std::to_string(npos) + ")");
-  Eigen::Vector3d c = A.ldlt().solve(bvec);
-  auto cost = [&](const Eigen::Vector3d& cc) {
-    double s = 0;
-    for (size_t k = 0; k < r.size(); ++k) {
-      const double x = (r[k] - Ri) / W;
-      const double sg = err.empty() ? 1.0 : err[k];
-      if (!(sg > 0) || !finite(v[k])) continue;
-      const double m = vref * std::exp(cc[0] + cc[1] * x + cc[2] * x * x);
-      s += (m - v[k]) * (m - v[k]) / (sg * sg);
-    }
-    return s;
-  };
-  double f = cost(c);
-  double lambda = 1e-3;
-  for (int it = 0; it < 100; ++it) {
-    Eigen::Matrix3d H = Eigen::Matrix3d::Zero();
-    Eigen::Vector3d g = Eigen::Vector3d::Zero();
-    for (size_t k = 0; k < r.size(); ++k) {
-      const double x = (r[k] - Ri) / W;
-      const double sg = err.empty() ? 1.0 : err[k];
-      if (!(sg > 0) || !finite(v[k])) continue;
-      const double m = vref * std::exp(c[0] + c[1] * x + c[2] * x * x);
-      const Eigen::Vector3d jac = Eigen::Vector3d(1.0, x, x * x) * (m / sg);
-      H += jac * jac.transpose();
-      g += jac * ((m - v[k]) / sg);
-    }
-    bool improved = false;
-    for (int ls = 0; ls < 30; ++ls) {
-      Eigen::Matrix3d Hd = H;
-      for (int j = 0; j < 3; ++j) Hd(j, j) *= 1.0 + lambda;
-      const Eigen::Vector3d step = -Hd.ldlt().solve(g);
-      const Eigen::Vector3d cn = c + step;
-      const double fn = cost(cn);
-      if (finite(fn) && fn <= f) {
-        const double rel = (f - fn) / std::max(f, 1e-300);
-        c = cn;
-        f = fn;
-        lambda = std::max(lambda * 0.3, 1e-12);
-        improved = rel > 1e-14;
-        break;
-      }
-      lambda *= 10;
-    }
-    if (!improved) break;
-  }
-  if (!(finite(c[0]) && finite(c[1]) && finite(c[2])))
-    throw Error("velocity fit: non-finite coefficients");
-  return VelocityCoeffs{c[0], c[1], c[2], vref};
+  // A smooth shear source through as few as 3 bins (the small cell's band) is still usable.
+  const NlsResult f = fit_velocity_profile(x, u, s, true, "velocity fit");
+  return VelocityCoeffs{f.p[0], f.p[1], f.p[2], vref};
 }
 
 }  // namespace vc::profile

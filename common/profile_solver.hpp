@@ -1,6 +1,6 @@
 // The granular-temperature equation of the paper's section 6.3 (Eq. 45) and its "full"
 // phi-dependent extension (Eqs. 21-23, 27, 42-44): solver and L~ fit. It lives in common/ so
-// that `fit` (SPEC 5 item 7) and `solve_profile` (SPEC 6) share one implementation.
+// that `fit` (the L~ fit, docs/DESIGN.md §7) and `solve_profile` (§8) share one implementation.
 //
 // Eq. 45, reconstructed from the paper's text (r~ = r/d_p, L~ = L_DEM/d_p):
 //
@@ -35,7 +35,7 @@
 
 namespace vc::profile {
 
-/// Velocity as SPEC 6 defines it: v_theta = vref exp(c0 + c1 x + c2 x^2) m/s,
+/// Velocity as docs/DESIGN.md §4 defines it: v_theta = vref exp(c0 + c1 x + c2 x^2) m/s,
 /// x = (r - Ri)/(Ro - Ri). (fit uses vref = Omega Ri, the tip speed.)
 struct VelocityCoeffs {
   double c0 = 0.0, c1 = 0.0, c2 = 0.0;  // -
@@ -128,10 +128,13 @@ struct LFit {
 LFit fit_L(const ProfileProblem& p, const SolverOptions& o = {}, double L_min = 1e-4,
            double L_max = 1e4);
 
-/// Least-squares fit of v = vref exp(c0 + c1 x + c2 x^2) to tabulated (r~, v_theta [, err]):
-/// log-linear start, then Gauss-Newton on v itself (weights 1/err^2 when given). Needs >= 3
-/// points with v > 0. Returns coefficients with the given vref.
-VelocityCoeffs fit_velocity(const std::vector<double>& r_over_d, const std::vector<double>& v,
-                            const std::vector<double>& err, double Ri, double Ro, double vref);
+/// The velocity profile of DEM bins (r~, v_theta m/s [, err m/s]) as Eq. 45's shear source:
+/// the one fit of common/velocity_profile on x = (r~ - Ri)/(Ro - Ri), u = v_theta/vref
+/// (weights 1/err^2 when given, equal otherwise). Bins with v_theta <= 0 are left out; needs
+/// >= 3 bins with v_theta > 0. Returns coefficients with the given vref.
+VelocityCoeffs velocity_coeffs_from_dem(const std::vector<double>& r_over_d,
+                                        const std::vector<double>& v,
+                                        const std::vector<double>& err, double Ri, double Ro,
+                                        double vref);
 
 }  // namespace vc::profile

@@ -2,42 +2,32 @@
 
 #include <algorithm>
 #include <cmath>
-#include <sstream>
 
 #include "error.hpp"
 #include "format.hpp"
+#include "layout.hpp"
 #include "profile_solver.hpp"
 
 namespace vc::fit {
 
-namespace {
-std::string tag(double v) { return num(v, 6); }
-}  // namespace
-
 void fit_temperature(const std::vector<FieldsData>& fields, const FitOptions& opt,
                      const RunFn& run, std::vector<FitResult>& out) {
   if (!(opt.DT > 0) || !std::isfinite(opt.DT))
-    throw Error("temperature: D_T = " + tag(opt.DT) + " must be > 0");
+    throw Error("temperature: D_T = " + num(opt.DT, 6) + " must be > 0");
   std::vector<double> Ls, Lse, Vs;
   for (const FieldsData& F : fields) {
     const double Hm = F.scene.geometry.Hm;
-    std::string suffix = "[V=" + tag(F.speed) + ",depth=" + tag(Hm) + "]";
-    std::string group = "/temperature/V" + tag(F.speed) + "_depth" + tag(Hm);
+    std::string suffix = "[V=" + num(F.speed, 6) + ",depth=" + num(Hm, 6) + "]";
+    std::string group =
+        std::string(layout::closures::temperature) + "/V" + num(F.speed, 6) + "_depth" + num(Hm, 6);
     size_t before = out.size();
-    run("temperature", group, suffix, F.path + ", depth " + tag(Hm) + " d", [&] {
+    run("temperature", group, suffix, F.path + ", depth " + num(Hm, 6) + " d", [&] {
       const size_t j = F.row_at_depth(Hm);
       const size_t i0 = F.tip_column();
       if (!(F.omega > 0)) throw Error("temperature: omega must be > 0");
       // Shear source: the Gaussian velocity profile of fit 1 at this depth.
       std::vector<double> x, u, su;
-      const double vt = F.omega * F.Ri;
-      for (size_t i = i0; i < F.nr; ++i) {
-        size_t id = F.idx(i, j);
-        if (!F.valid[id]) continue;
-        x.push_back((F.r[i] - F.Ri) / (F.Ro - F.Ri));
-        u.push_back(F.v_theta[id] / vt);
-        su.push_back(F.se_v_theta[id] / vt);
-      }
+      const double vt = F.velocity_profile(j, x, u, su);
       FitResult vel;
       try {
         vel = fit_velocity(x, u, su);
@@ -87,7 +77,7 @@ void fit_temperature(const std::vector<FieldsData>& fields, const FitOptions& op
         for (int b = 0; b < 3; ++b) var_prop += gk[a] * vel.cov[a * 3 + b] * gk[b];
       const double se_tot = std::sqrt(lf.L_stderr * lf.L_stderr + std::max(0.0, var_prop));
       FitResult r;
-      r.names = {"L_tilde"};
+      r.names = {layout::closures::attr_L_tilde};
       r.value = {lf.L};
       r.se = {se_tot};
       r.cov = {se_tot * se_tot};
@@ -111,7 +101,7 @@ void fit_temperature(const std::vector<FieldsData>& fields, const FitOptions& op
     }
   }
   // Combined L~ of all speeds.
-  run("temperature", "/temperature", "", "", [&] {
+  run("temperature", layout::closures::temperature, "", "", [&] {
     if (Ls.empty()) throw Error("temperature: no speed gave an L~ fit");
     double sw = 0, swx = 0;
     for (size_t k = 0; k < Ls.size(); ++k) {
@@ -126,7 +116,7 @@ void fit_temperature(const std::vector<FieldsData>& fields, const FitOptions& op
     double chi2_red = dof > 0 ? chi2 / dof : 0.0;
     if (chi2_red > 1) se *= std::sqrt(chi2_red);
     FitResult r;
-    r.names = {"L_tilde"};
+    r.names = {layout::closures::attr_L_tilde};
     r.value = {mean};
     r.se = {se};
     r.cov = {se * se};

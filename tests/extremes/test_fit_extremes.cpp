@@ -1,4 +1,4 @@
-// The fits of SPEC section 5 on nearly degenerate data: two distinct x values, all points
+// The fits of docs/DESIGN.md §7 on nearly degenerate data: two distinct x values, all points
 // equal, one outlier with a tiny error bar, only I << I0, noise 100 times the signal, phi
 // crowding phi_c, NaN standard errors at valid points. The contract: a clear vc::Error whose
 // message starts with the fit's name, or a finite result whose standard errors honestly cover
@@ -14,8 +14,8 @@
 
 #include "error.hpp"
 #include "fit/fits.hpp"
-#include "fit/nls.hpp"
 #include "helpers.hpp"
+#include "nls.hpp"
 
 using namespace vc::fit;
 
@@ -254,7 +254,7 @@ TEST_CASE("stress and velocity fits on degenerate profiles", "[extremes][fit]") 
   }
 }
 
-// Regression of a fixed bug (fit/nls.cpp, solve_nls): data that the model fits EXACTLY
+// Regression of a fixed bug (common/nls.cpp, solve_nls): data that the model fits EXACTLY
 // (noise-free synthetic data, e.g. v = 0.66 exp(-7 x)) were refused, either as "no
 // convergence after 1 iterations" (the log-linear start already is the solution, GSL takes no
 // step, and the cosine stationarity test fails on rounding-level residuals) or as "singular

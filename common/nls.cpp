@@ -10,11 +10,11 @@
 #include <algorithm>
 #include <cmath>
 #include <memory>
-#include <sstream>
 
 #include "error.hpp"
+#include "format.hpp"
 
-namespace vc::fit {
+namespace vc {
 
 namespace {
 
@@ -26,13 +26,6 @@ const GslOff gsl_off;
 
 [[noreturn]] void fail(const std::string& fit, const std::string& why) {
   throw Error(fit + ": " + why);
-}
-
-std::string num(double v) {
-  std::ostringstream s;
-  s.precision(6);
-  s << v;
-  return s.str();
 }
 
 struct Ctx {
@@ -71,7 +64,7 @@ void require_points(const std::string& fit, const std::vector<double>& x, size_t
   }
   double scale = std::max({std::fabs(lo), std::fabs(hi), 1e-300});
   if (!(hi - lo > 1e-9 * scale))
-    fail(fit, std::string("no spread in ") + xname + " (all points at " + num(lo) + ")");
+    fail(fit, std::string("no spread in ") + xname + " (all points at " + num(lo, 6) + ")");
 }
 
 void require_data(const std::string& fit, const std::vector<double>& y,
@@ -80,7 +73,7 @@ void require_data(const std::string& fit, const std::vector<double>& y,
   for (size_t i = 0; i < y.size(); ++i) {
     if (!std::isfinite(y[i])) fail(fit, std::string("non-finite ") + yname + " in the data");
     if (!std::isfinite(sigma[i]) || !(sigma[i] > 0.0))
-      fail(fit, std::string("standard error of ") + yname + " is " + num(sigma[i]) +
+      fail(fit, std::string("standard error of ") + yname + " is " + num(sigma[i], 6) +
                     " at a valid point (must be finite and > 0)");
   }
 }
@@ -88,7 +81,7 @@ void require_data(const std::string& fit, const std::vector<double>& y,
 void require_positive(const std::string& fit, const std::vector<double>& v, const char* what) {
   for (double x : v)
     if (!(x > 0.0))
-      fail(fit, std::string("non-positive value of ") + what + " (" + num(x) +
+      fail(fit, std::string("non-positive value of ") + what + " (" + num(x, 6) +
                     ") under a logarithm");
 }
 
@@ -120,8 +113,9 @@ std::vector<double> linear_lsq(const std::vector<double>& X, size_t m,
 NlsResult solve_nls(const NlsProblem& pr) {
   const size_t n = pr.y.size(), p = pr.p0.size();
   if (p == 0 || pr.names.size() != p) fail(pr.fit, "internal: parameter list mismatch");
-  if (n <= p) fail(pr.fit, "too few points (" + std::to_string(n) + " for " +
-                               std::to_string(p) + " parameters)");
+  if (n < p || (n == p && !pr.allow_exact))
+    fail(pr.fit, "too few points (" + std::to_string(n) + " for " + std::to_string(p) +
+                     " parameters)");
   require_data(pr.fit, pr.y, pr.sigma, "y");
   for (double v : pr.p0)
     if (!std::isfinite(v)) fail(pr.fit, "non-finite starting value");
@@ -199,7 +193,7 @@ NlsResult solve_nls(const NlsProblem& pr) {
     chi2 += z * z;
   }
   r.chi2 = chi2;
-  r.chi2_red = chi2 / r.dof;
+  r.chi2_red = r.dof > 0 ? chi2 / r.dof : 0.0;
 
   // Covariance from the weighted Jacobian evaluated afresh at the solution (central
   // differences): the workspace's Jacobian belongs to the last trial step, which for a start
@@ -237,4 +231,4 @@ NlsResult solve_nls(const NlsProblem& pr) {
   return r;
 }
 
-}  // namespace vc::fit
+}  // namespace vc
