@@ -50,6 +50,11 @@ $(call sim_knob, skin,         0.05,  --run.skin 0.05)
 $(call sim_knob, skin,         0.1,   --run.skin 0.1)
 $(call sim_knob, skin,         0.4,   --run.skin 0.4)
 # preset: the README's recommended "quick look" (1) and "production" (2) settings together,
+# the contact law: Hooke at the LIGGGHTS stiffness of two mean spheres at 0.1 m/s (its peak
+# overlap equals Hertz's there); dt = 0.045 of its collision time gives the 22 steps per
+# collision that f = 0.2 of the Rayleigh time gives Hertz at 0.1 m/s
+# (value 1 = hooke; the default run is 0 = hertz)
+$(call sim_knob, contact_law,  1,     --material.normal hooke --run.dt_fraction 0.045)
 # against Y = 3.4e8 (the knobs' joint effect)
 $(call sim_knob, preset,       1,     --geometry.wedge_blades 1 --run.dt_fraction 0.4)
 $(call sim_knob, preset,       2,     --run.dt_fraction 0.4 --material.young 1.5e8)
@@ -64,7 +69,7 @@ $(call avg_knob, snapshots,    98,    --stride 2)
 $(call avg_knob, snapshots,    196,   --stride 1)
 # knobs that do not change the packing start from the default's pack of the same seed (so the
 # soft Y = 2.7e6 is not refused while being poured: docs/LIMITS.md)
-TRADE_SHARED := young dt_fraction skin
+TRADE_SHARED := young dt_fraction skin contact_law
 
 # ---- rules ---------------------------------------------------------------------------------
 # $(1) is a setting knob/value of the table, $(2) a seed.

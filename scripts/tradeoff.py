@@ -52,14 +52,15 @@ KNOBS = {
     "snapshots": "snapshots averaged",
     "bin": "averaging bin / d",
     "skin": "Verlet skin / d",
+    "contact_law": "normal contact law: 0 hertz (default), 1 hooke (LIGGGHTS stiffness at 0.1 m/s, dt 0.045 t_c)",
     "preset": "recommended settings together: 1 quick look, 2 production (0 = Y 3.4e8, the reference)",
 }
 # the value of each knob in the default run ($(TRADE)/default/0), shared by every knob
 DEFAULTS = {"young": 2e7, "dt_fraction": 0.2, "wedge_blades": 2, "gap": 10, "snapshots": 40,
-            "bin": 2, "skin": 0.2, "preset": None}
+            "bin": 2, "skin": 0.2, "contact_law": 0, "preset": None}
 # which end of each knob is the most accurate (skin changes nothing physical: the default)
 MOST_ACCURATE = {"young": max, "dt_fraction": min, "wedge_blades": max, "gap": max,
-                 "snapshots": max, "bin": min, "skin": None, "preset": min}
+                 "snapshots": max, "bin": min, "skin": None, "contact_law": None, "preset": min}
 BAND = 6.0     # columns within BAND d of the vane tip
 FIELDS = ("mu", "tau", "P", "v_theta", "T", "phi")
 SCALARS = ("mu_tip", "A_stress", "phi_gap")
