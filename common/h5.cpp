@@ -349,4 +349,17 @@ std::vector<std::string> File::attr_names(const std::string& obj) const {
   return names;
 }
 
+std::vector<std::string> File::children(const std::string& group) const {
+  Handle g = open_object(group);
+  H5G_info_t info;
+  if (H5Gget_info(g.get(), &info) < 0) fail(group, "is not a group");
+  std::vector<std::string> names;
+  for (hsize_t k = 0; k < info.nlinks; ++k) {
+    char buf[256];
+    const ssize_t len = H5Lget_name_by_idx(g.get(), ".", H5_INDEX_NAME, H5_ITER_INC, k, buf, sizeof buf, H5P_DEFAULT);
+    if (len > 0) names.emplace_back(buf);
+  }
+  return names;
+}
+
 }  // namespace vc::h5

@@ -94,6 +94,8 @@ class File {
   std::string attr_string(const std::string& obj, const std::string& name) const;
   std::vector<double> attr_doubles(const std::string& obj, const std::string& name) const;
   std::vector<std::string> attr_names(const std::string& obj) const;
+  /// Names of the members (datasets and groups) of a group, in name order.
+  std::vector<std::string> children(const std::string& group) const;
 
   [[noreturn]] void fail(const std::string& obj, const std::string& what) const;
 

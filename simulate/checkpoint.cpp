@@ -90,6 +90,7 @@ void write_checkpoint(const std::string& path, const Checkpoint& c) {
     write_pod(f, "/engine/stats", &e.stats, 1);
     write_pod(f, "/engine/loads", e.loads.data(), e.loads.size());
     for (const auto& [k, v] : c.schedule) f.write("/schedule/" + k, v);
+    for (const auto& [k, v] : c.loop) f.write("/loop/" + k, std::vector<double>{v});
     // monitor rows: time ke torque bed overlap coordination | K torques | 3K forces
     const size_t m = c.monitor.size(), K = m ? c.monitor[0].wall_torque.size() : 0;
     std::vector<double> rows;
@@ -143,6 +144,8 @@ Checkpoint read_checkpoint(const std::string& path) {
   if (f.exists("/schedule"))
     for (const char* k : {"run", "detector", "shear"})
       if (f.exists(std::string("/schedule/") + k)) c.schedule[k] = f.read<double>(std::string("/schedule/") + k);
+  if (f.exists("/loop"))
+    for (const auto& k : f.children("/loop")) c.loop[k] = f.read<double>("/loop/" + k, {1})[0];
   const size_t m = static_cast<size_t>(f.attr_int("/monitor/rows", "rows"));
   const size_t K = static_cast<size_t>(f.attr_int("/monitor/rows", "walls"));
   const auto rows = f.read<double>("/monitor/rows", {m * (6 + 4 * K)});

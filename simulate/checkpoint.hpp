@@ -34,7 +34,8 @@ struct Checkpoint {
   std::string fingerprint;            // run options that must match on resume
   double dt = 0;
   EngineState engine;
-  std::map<std::string, std::vector<double>> schedule;   // named records of the run loop
+  std::map<std::string, std::vector<double>> schedule;   // records of the steady detector and shear estimator
+  std::map<std::string, double> loop;                    // the run loop's state, one named value each
   std::vector<MonitorRow> monitor;
   long segments = 0;                  // sealed segment files F.seg0 .. F.seg<segments-1>
   double wall_seconds = 0;            // wall time of the run so far

@@ -5,7 +5,9 @@
 #include <cmath>
 #include <cstdio>
 #include <fstream>
+#include <map>
 #include <sstream>
+#include <type_traits>
 
 #include "atomic.hpp"
 #include "checkpoint.hpp"
@@ -23,7 +25,7 @@ double since(Clock::time_point t) { return std::chrono::duration<double>(Clock::
 
 bool file_exists(const std::string& p) { return std::ifstream(p).good(); }
 
-// Loop state beyond the engine, saved in checkpoints as one record ("run").
+// Loop state beyond the engine, saved in checkpoints as one named value each (/loop/<name>).
 struct LoopState {
   int phase = 0;             // 0 spin-up, 1 sampling, 2 done
   long s_first = 0;          // step of the first snapshot
@@ -34,19 +36,29 @@ struct LoopState {
   int steady_reached = 0;
   double steady_time = 0, gamma = 0, gamma_samples = 0, window = 0, strain = 0;
   double t_start = 0;        // simulated time at the start of the run
-  int warned = 0;
-  long threads = 0;
+  int warned = 0;            // the collision-resolution warning was given
+  long threads = 0;          // threads of the run that wrote the checkpoint
   long nseg = 0;             // sealed segments (checkpointed runs)
-  std::vector<double> save() const {
-    return {double(phase), double(s_first), double(every), double(S), double(snaps), double(total),
-            double(steady_reached), steady_time, gamma, gamma_samples, window, strain, t_start,
-            double(warned), double(threads), double(nseg)};
+
+  template <class F>
+  void visit(F&& f) {
+    f("phase", phase); f("first_snapshot_step", s_first); f("sample_every", every);
+    f("snapshots_planned", S); f("snapshots_written", snaps); f("last_step", total);
+    f("steady_reached", steady_reached); f("steady_time", steady_time); f("gamma_dot", gamma);
+    f("gamma_dot_samples", gamma_samples); f("window", window); f("strain", strain);
+    f("t_start", t_start); f("warned", warned); f("threads", threads); f("segments", nseg);
   }
-  void restore(const std::vector<double>& v) {
-    if (v.size() != 16) throw Error("checkpoint: corrupt run record");
-    phase = int(v[0]); s_first = long(v[1]); every = long(v[2]); S = long(v[3]); snaps = long(v[4]);
-    total = long(v[5]); steady_reached = int(v[6]); steady_time = v[7]; gamma = v[8]; gamma_samples = v[9];
-    window = v[10]; strain = v[11]; t_start = v[12]; warned = int(v[13]); threads = long(v[14]); nseg = long(v[15]);
+  std::map<std::string, double> save() {
+    std::map<std::string, double> m;
+    visit([&](const char* k, auto& v) { m[k] = static_cast<double>(v); });
+    return m;
+  }
+  void restore(const std::map<std::string, double>& m) {
+    visit([&](const char* k, auto& v) {
+      const auto it = m.find(k);
+      if (it == m.end()) throw Error(std::string("checkpoint: no run-loop value '") + k + "' (a checkpoint of another version?)");
+      v = static_cast<std::decay_t<decltype(v)>>(it->second);
+    });
   }
 };
 
@@ -61,15 +73,14 @@ std::string fingerprint(const RunOptions& o) {
   return f.str();
 }
 
-}  // namespace
-
-long run_loop(const Scene& s, const std::string& scene_toml, const RunOptions& o, const RunHooks& h) {
+// Every option of the run checked before anything is computed.
+void check_options(const RunOptions& o, const Scene& s, bool automatic_ok) {
   const bool fixed = o.steps > 0;
   if (o.steps < 0) throw Error("--steps must be > 0");
   if (o.sample_every < 0) throw Error("--sample-every must be > 0");
   if (fixed && o.sample_every > o.steps) throw Error("--sample-every must not exceed --steps");
   if (o.snapshots < 1) throw Error("--snapshots must be >= 1");
-  if (!fixed && !h.automatic_schedule)
+  if (!fixed && !automatic_ok)
     throw Error("--steps is required for geometry.kind = " + s.geometry.kind +
                 " (the automatic schedule sizes its window from the shear next to a vane)");
   if (!fixed && !(o.speed > 0)) throw Error("--speed must be > 0 for the automatic schedule");
@@ -87,243 +98,307 @@ long run_loop(const Scene& s, const std::string& scene_toml, const RunOptions& o
     throw Error("--spinup-blocks and --window belong to the automatic schedule; they cannot be combined with --steps");
   if (o.resume && o.checkpoint.empty()) throw Error("--resume needs --checkpoint FILE");
   if (!(o.checkpoint_wall > 0) || o.checkpoint_every < 0) throw Error("--checkpoint-every and --checkpoint-wall must be > 0");
-  const bool ckpt = !o.checkpoint.empty();
-  const std::string fp = fingerprint(o);
+}
 
-  // --- engine: fresh or from the checkpoint
-  std::unique_ptr<Engine> e;
-  LoopState ls;
-  std::vector<MonitorRow> mon;
-  std::vector<double> det_rec, shear_rec;
-  double wall_before = 0;
-  if (o.resume && file_exists(o.checkpoint)) {
-    Checkpoint c = read_checkpoint(o.checkpoint);
-    if (c.scene != scene_toml)
-      throw Error("checkpoint " + o.checkpoint + " belongs to another scene (resume with the same scene and options)");
-    if (c.fingerprint != fp)
-      throw Error("checkpoint " + o.checkpoint + " was written with other run options (" + c.fingerprint + ")");
+// One run of the schedule: start (fresh or from a checkpoint), the steps with their monitor,
+// snapshots and spin-up decisions, checkpoints, and the output file.
+class RunLoop {
+ public:
+  RunLoop(const Scene& s, const std::string& toml, const RunOptions& o, const RunHooks& h)
+      : s_(s), toml_(toml), o_(o), h_(h), fixed_(o.steps > 0), ckpt_(!o.checkpoint.empty()), fp_(fingerprint(o)) {}
+
+  long run() {
+    if (o_.resume && file_exists(o_.checkpoint)) resume();
+    else start_fresh();
+    plan_schedule();
+    open_output();
+    t_wall0_ = last_ck_ = last_prog_ = Clock::now();
+    step0_ = e_->steps_done();
+    while (ls_.phase < 2) {
+      if (ls_.phase == 1 && e_->steps_done() >= ls_.total) { ls_.phase = 2; break; }
+      advance();
+    }
+    return finish();
+  }
+
+ private:
+  // --- start -------------------------------------------------------------------------------
+  void resume() {
+    Checkpoint c = read_checkpoint(o_.checkpoint);
+    if (c.scene != toml_)
+      throw Error("checkpoint " + o_.checkpoint + " belongs to another scene (resume with the same scene and options)");
+    if (c.fingerprint != fp_)
+      throw Error("checkpoint " + o_.checkpoint + " was written with other run options (" + c.fingerprint + ")");
     // the checkpoint's state as it is: no fresh-start check against the cell at t = 0 (the
     // vane has turned since; resume_engine checks the state against the cell at its time)
-    e = h.resume_engine(c.engine, "checkpoint " + o.checkpoint);
-    if (e->dt() != c.dt) throw Error("checkpoint " + o.checkpoint + ": time step differs from the scene's");
-    ls.restore(c.schedule.at("run"));
-    if (ls.threads != e->params().threads)
-      warn("simulate", "resuming with " + std::to_string(e->params().threads) + " threads instead of " +
-                           std::to_string(ls.threads) + ": the result will not be bit-identical to an uninterrupted run");
-    det_rec = c.schedule.count("detector") ? c.schedule.at("detector") : std::vector<double>{};
-    shear_rec = c.schedule.count("shear") ? c.schedule.at("shear") : std::vector<double>{};
-    mon = std::move(c.monitor);
-    wall_before = c.wall_seconds;
-    if (!o.quiet) std::fprintf(stderr, "simulate: resuming from %s at step %ld, t = %.6g s\n", o.checkpoint.c_str(),
-                               e->steps_done(), e->time());
-  } else {
-    if (o.resume) warn("simulate", "no checkpoint " + o.checkpoint + " yet: starting from the beginning");
-    InitState init = read_init(o.init);
-    e = h.make_engine(init);
-    e->setup();
-    ls.t_start = e->time();
-    ls.threads = e->params().threads;
-    if (fixed) {
-      ls.phase = 1;
-      ls.every = o.sample_every > 0 ? o.sample_every : std::max(1L, o.steps / o.snapshots);
-      ls.S = o.steps / ls.every;
-      ls.s_first = ls.every;
-      ls.total = o.steps;
-    }
-  }
-  const size_t n = e->particles().n_real;
-  const double d = s.particles.d_mean;
-
-  // --- the automatic schedule's ingredients
-  double omega = 0;
-  for (const auto& w : e->walls())
-    if (w.vane) omega = std::max(omega, std::fabs(w.omega));
-  if (!(omega > 0)) omega = omega_of_speed(o.speed, s.run.gravity, s.geometry.Hm * d, d);
-  const double Ri = s.geometry.Ri * d;
-  SteadyParams sp;
-  sp.block = o.steady_block * d / (omega * Ri);
-  sp.agree = o.steady_agree;
-  sp.tol = o.steady_tol;
-  SteadyDetector det(sp, {"vane_torque", "kinetic_energy", "bed_height"}, ls.t_start);
-  ShearEstimator shear(Ri, d, s.analysis.zmin * d);
-  if (!det_rec.empty()) det.restore(det_rec);
-  if (!shear_rec.empty()) shear.restore(shear_rec);
-
-  const long mon_every = o.monitor_every > 0 ? o.monitor_every : (fixed ? std::min(ls.every, 100L) : 100L);
-  bool warned = ls.warned != 0;
-  if (e->steps_done() == 0) {
-    check_stability(*e, s, &warned);
+    e_ = h_.resume_engine(c.engine, "checkpoint " + o_.checkpoint);
+    if (e_->dt() != c.dt) throw Error("checkpoint " + o_.checkpoint + ": time step differs from the scene's");
+    ls_.restore(c.loop);
+    if (ls_.threads != e_->params().threads)
+      warn("simulate", "resuming with " + std::to_string(e_->params().threads) + " threads instead of " +
+                           std::to_string(ls_.threads) + ": the result will not be bit-identical to an uninterrupted run");
+    det_rec_ = c.schedule.count("detector") ? c.schedule.at("detector") : std::vector<double>{};
+    shear_rec_ = c.schedule.count("shear") ? c.schedule.at("shear") : std::vector<double>{};
+    mon_ = std::move(c.monitor);
+    wall_before_ = c.wall_seconds;
+    if (!o_.quiet)
+      std::fprintf(stderr, "simulate: resuming from %s at step %ld, t = %.6g s\n", o_.checkpoint.c_str(), e_->steps_done(),
+                   e_->time());
   }
 
-  // --- outputs: direct (no checkpoint) or segments
-  std::unique_ptr<AtomicOutput> out;
-  std::unique_ptr<SampleWriter> writer;
-  if (!ckpt) {
-    out = std::make_unique<AtomicOutput>(o.out);
-    writer = std::make_unique<SampleWriter>(out->tmp_path(), scene_toml, *e, h.attrs(*e));
+  void start_fresh() {
+    if (o_.resume) warn("simulate", "no checkpoint " + o_.checkpoint + " yet: starting from the beginning");
+    InitState init = read_init(o_.init);
+    e_ = h_.make_engine(init);
+    e_->setup();
+    ls_.t_start = e_->time();
+    ls_.threads = e_->params().threads;
+    if (fixed_) {
+      ls_.phase = 1;
+      ls_.every = o_.sample_every > 0 ? o_.sample_every : std::max(1L, o_.steps / o_.snapshots);
+      ls_.S = o_.steps / ls_.every;
+      ls_.s_first = ls_.every;
+      ls_.total = o_.steps;
+    }
   }
-  std::unique_ptr<SegmentWriter> seg;
-  const auto t_wall0 = Clock::now();
-  auto last_ck = Clock::now();
-  auto take_checkpoint = [&] {
-    if (seg) { seg->seal(); seg.reset(); ++ls.nseg; }
-    Checkpoint c;
-    c.scene = scene_toml;
-    c.fingerprint = fp;
-    c.dt = e->dt();
-    c.engine = e->save_state();
-    ls.warned = warned;
-    c.schedule["run"] = ls.save();
-    if (!fixed) { c.schedule["detector"] = det.save(); c.schedule["shear"] = shear.save(); }
-    c.monitor = mon;
-    c.segments = ls.nseg;
-    c.wall_seconds = wall_before + since(t_wall0);
-    write_checkpoint(o.checkpoint, c);
-    last_ck = Clock::now();
-  };
 
-  // the switch from spin-up to sampling
-  auto start_sampling = [&](long st) {
-    ls.steady_reached = det.steady();
-    ls.steady_time = det.steady() ? det.steady_time() : e->time();
-    const long nb = det.blocks();
-    // shear rate over the steady blocks (the last K + 1 completed ones)
-    ls.gamma = shear.gamma_dot(nb - o.steady_agree - 1, nb - 1, &ls.gamma_samples);
-    if (!(ls.gamma > 0)) {
-      // no usable profile (no particles next to the tip?): a conservative rate, Omega Ri over
-      // a 10 d wide shear band, gives a longer window than the real one
-      ls.gamma = 0.1 * omega * Ri / d;
-      warn("simulate", "could not estimate the shear rate next to the vane tip (no particles in r = Ri .. Ri + 2 d "
-                       "above analysis.zmin?); using the conservative gamma_dot = 0.1 Omega Ri / d = " + fmt("%.4g", ls.gamma) + " 1/s");
-    }
-    if (!det.steady())
-      warn("simulate", "no steady state after " + std::to_string(nb) + " blocks (" + fmt("%.4g", e->time() - ls.t_start) +
-                           " s): sampling anyway (steady_reached = 0); " + det.describe());
-    SamplePlan plan = o.window > 0 ? plan_window(o.window * d / (omega * Ri), ls.gamma, o.snapshots, e->dt())
-                                   : plan_sampling(ls.gamma, o.strain, o.snapshots, e->dt());
-    if (o.sample_every > 0) {
-      plan.sample_every = o.sample_every;
-      plan.window = (o.snapshots - 1) * o.sample_every * e->dt();
-      plan.strain = ls.gamma * plan.window;
-    }
-    ls.every = plan.sample_every;
-    ls.S = plan.snapshots;
-    ls.window = plan.window;
-    ls.strain = plan.strain;
-    ls.s_first = st + ls.every;
-    ls.total = ls.s_first + (ls.S - 1) * ls.every;
-    ls.phase = 1;
-    if (!o.quiet)
-      std::fprintf(stderr, "simulate: %s at t = %.6g s; gamma_dot next to the tip = %.4g 1/s; sampling %ld snapshots every %ld steps "
-                           "(window %.4g s, strain %.3g)\n",
-                   det.steady() ? "steady" : "NOT steady", ls.steady_time, ls.gamma, ls.S, ls.every, ls.window, ls.strain);
-  };
+  // The automatic schedule's ingredients: block length from Omega, the detector and the
+  // shear estimator (restored on resume), the monitor interval.
+  void plan_schedule() {
+    n_ = e_->particles().n_real;
+    const double d = s_.particles.d_mean;
+    omega_ = 0;
+    for (const auto& w : e_->walls())
+      if (w.vane) omega_ = std::max(omega_, std::fabs(w.omega));
+    if (!(omega_ > 0)) omega_ = omega_of_speed(o_.speed, s_.run.gravity, s_.geometry.Hm * d, d);
+    Ri_ = s_.geometry.Ri * d;
+    sp_.block = o_.steady_block * d / (omega_ * Ri_);
+    sp_.agree = o_.steady_agree;
+    sp_.tol = o_.steady_tol;
+    det_ = std::make_unique<SteadyDetector>(sp_, std::vector<std::string>{"vane_torque", "kinetic_energy", "bed_height"},
+                                            ls_.t_start);
+    shear_ = std::make_unique<ShearEstimator>(Ri_, d, s_.analysis.zmin * d);
+    if (!det_rec_.empty()) det_->restore(det_rec_);
+    if (!shear_rec_.empty()) shear_->restore(shear_rec_);
+    mon_every_ = o_.monitor_every > 0 ? o_.monitor_every : (fixed_ ? std::min(ls_.every, 100L) : 100L);
+    warned_ = ls_.warned != 0;
+    if (e_->steps_done() == 0) check_stability(*e_, s_, &warned_);
+  }
 
-  // --- the loop
-  auto last_prog = Clock::now();
-  const long step0 = e->steps_done();
-  while (ls.phase < 2) {
-    const long st = e->steps_done();
-    if (ls.phase == 1 && st >= ls.total) { ls.phase = 2; break; }
-    const long next = st + 1;
-    const bool snap = ls.phase == 1 && ls.snaps < ls.S && next >= ls.s_first && (next - ls.s_first) % ls.every == 0;
-    if (snap) e->record_next();
-    e->step(1);
-    if (snap || next % mon_every == 0) {
-      check_stability(*e, s, &warned);
-      MonitorRow row = monitor_row(*e);
-      e->reset_stats();
-      if (ls.phase == 0) {
-        const long b = det.block_of(row.time);
-        shear.add(b, e->particles());
-        det.add(row.time, {row.vane_torque, row.kinetic_energy, row.bed_height});
-        // automatic: until steady (or the cap); fixed: exactly spinup_blocks whatever the test says
-        const bool done = o.spinup_blocks > 0 ? det.blocks() >= o.spinup_blocks
-                                              : det.steady() || det.blocks() >= o.max_spinup_blocks;
-        if (done) start_sampling(next);
-      }
-      mon.push_back(std::move(row));
-    }
-    if (snap) {
-      if (writer) writer->snapshot(*e);
-      else {
-        if (!seg) seg = std::make_unique<SegmentWriter>(segment_path(o.checkpoint, ls.nseg), n);
-        seg->append(gather_snapshot(*e));
-      }
-      ++ls.snaps;
-    }
-    if (!o.quiet && since(last_prog) >= 2.0) {
-      last_prog = Clock::now();
-      const double el = since(t_wall0);
-      const double rate = el > 0 ? double(next - step0) * n / el : 0;
-      if (ls.phase == 0) {
-        const auto m = det.last_means();
-        std::fprintf(stderr, "simulate: spin-up  t = %.6g s  block %ld (max %ld): torque %.4g N m, KE %.4g J, bed %.4g m  %.3g particle-steps/s\n",
-                     e->time(), det.blocks(), o.max_spinup_blocks, m[0], m[1], m[2], rate);
-      } else {
-        const double left = double(ls.total - next), eta = rate > 0 ? left * n / rate : 0;
-        std::fprintf(stderr, "simulate: %5.1f%%  t = %.6g s  %.3g particle-steps/s  ETA %.0f s\n",
-                     100.0 * next / std::max(1L, ls.total), e->time(), rate, eta);
-      }
-    }
-    if (ckpt && (o.checkpoint_every > 0 ? next % o.checkpoint_every == 0 : since(last_ck) >= o.checkpoint_wall))
+  // Output: written directly without a checkpoint, else snapshots go to sealed segments
+  // that finish() assembles.
+  void open_output() {
+    if (ckpt_) return;
+    out_ = std::make_unique<AtomicOutput>(o_.out);
+    writer_ = std::make_unique<SampleWriter>(out_->tmp_path(), toml_, *e_, h_.attrs(*e_));
+  }
+
+  // --- the steps ---------------------------------------------------------------------------
+  void advance() {
+    const long next = e_->steps_done() + 1;
+    const bool snap = ls_.phase == 1 && ls_.snaps < ls_.S && next >= ls_.s_first && (next - ls_.s_first) % ls_.every == 0;
+    if (snap) e_->record_next();
+    e_->step(1);
+    if (snap || next % mon_every_ == 0) monitor(next);
+    if (snap) snapshot();
+    progress(next);
+    if (ckpt_ && (o_.checkpoint_every > 0 ? next % o_.checkpoint_every == 0 : since(last_ck_) >= o_.checkpoint_wall))
       take_checkpoint();
   }
-  const double wall = wall_before + since(t_wall0);
-  const long steps_here = e->steps_done() - step0;
-  const double rate = since(t_wall0) > 0 ? double(steps_here) * n / since(t_wall0) : 0;
-  if (!o.quiet)
-    std::fprintf(stderr, "simulate: %ld steps of %zu particles (dt = %.4g s, %d threads, %s) in %.2f s: %.4g particle-steps/s\n",
-                 steps_here, n, e->dt(), e->params().threads, e->variant().c_str(), since(t_wall0), rate);
 
-  // --- the output file
-  if (ckpt) {
-    take_checkpoint();   // phase 2: a resume from here only assembles the file
-    out = std::make_unique<AtomicOutput>(o.out);
-    writer = std::make_unique<SampleWriter>(out->tmp_path(), scene_toml, *e, h.attrs(*e));
-    for (long k = 0; k < ls.nseg; ++k) append_segment(*writer, segment_path(o.checkpoint, k), n);
+  // A monitor row; in spin-up it feeds the steady-state test and the shear estimate, and
+  // ends the spin-up (automatic: when steady or at the cap; fixed: after spinup_blocks).
+  void monitor(long next) {
+    check_stability(*e_, s_, &warned_);
+    MonitorRow row = monitor_row(*e_);
+    e_->reset_stats();
+    if (ls_.phase == 0) {
+      const long b = det_->block_of(row.time);
+      shear_->add(b, e_->particles());
+      det_->add(row.time, {row.vane_torque, row.kinetic_energy, row.bed_height});
+      const bool done = o_.spinup_blocks > 0 ? det_->blocks() >= o_.spinup_blocks
+                                             : det_->steady() || det_->blocks() >= o_.max_spinup_blocks;
+      if (done) start_sampling(next);
+    }
+    mon_.push_back(std::move(row));
   }
-  if (writer->snapshots() != ls.snaps)
-    throw Error("internal: " + std::to_string(writer->snapshots()) + " snapshots assembled, " + std::to_string(ls.snaps) + " taken");
-  for (const auto& r : mon) writer->monitor(r);
-  h5::File& f = writer->file();
-  f.set_attr("/", "schedule", std::string(fixed ? "fixed" : "automatic"));
-  f.set_attr("/", "sample_every", static_cast<int64_t>(ls.every));
-  f.set_attr("/", "monitor_every", static_cast<int64_t>(mon_every));
-  if (!fixed) {
-    f.set_attr("/", "steady_reached", static_cast<int64_t>(ls.steady_reached));
-    f.set_attr("/", "steady_time", ls.steady_time);
-    // a fixed spin-up ends at its block count, not when the criterion first fired
-    f.set_attr("/", "spinup_time", o.spinup_blocks > 0 && ls.every > 0 ? double(ls.s_first - ls.every) * e->dt()
-                                                                       : ls.steady_time - ls.t_start);
-    f.set_attr("/", "spinup_blocks_fixed", static_cast<int64_t>(o.spinup_blocks));
-    f.set_attr("/", "steady_criterion", det.describe());
-    f.set_attr("/", "steady_block", sp.block);
-    f.set_attr("/", "steady_deviation", det.deviation());
-    f.set_attr("/", "steady_means", det.last_means());
-    f.set_attr("/", "sample_window", ls.window);
-    f.set_attr("/", "gamma_dot_estimate", ls.gamma);
-    f.set_attr("/", "strain_estimate", ls.strain);
-    f.set_attr("/", "strain_requested", o.strain);
+
+  void snapshot() {
+    if (writer_) writer_->snapshot(*e_);
+    else {
+      if (!seg_) seg_ = std::make_unique<SegmentWriter>(segment_path(o_.checkpoint, ls_.nseg), n_);
+      seg_->append(gather_snapshot(*e_));
+    }
+    ++ls_.snaps;
   }
-  const long ns = writer->snapshots();
-  writer->finish(bed_height(e->particles()),
-                 {{"steps", double(e->steps_done())}, {"wall_seconds", wall}, {"particle_steps_per_second", rate},
-                  {"threads", double(e->params().threads)}, {"rebuilds", double(e->stats().rebuilds)}});
-  writer.reset();
-  out->commit();
-  write_xdmf(o.out);
-  if (ckpt) {
+
+  // The switch from spin-up to sampling: the shear rate over the steady blocks sizes the
+  // window (or --window / --sample-every fix it).
+  void start_sampling(long st) {
+    const double d = s_.particles.d_mean;
+    ls_.steady_reached = det_->steady();
+    ls_.steady_time = det_->steady() ? det_->steady_time() : e_->time();
+    const long nb = det_->blocks();
+    // shear rate over the steady blocks (the last K + 1 completed ones)
+    ls_.gamma = shear_->gamma_dot(nb - o_.steady_agree - 1, nb - 1, &ls_.gamma_samples);
+    if (!(ls_.gamma > 0)) {
+      // no usable profile (no particles next to the tip?): a conservative rate, Omega Ri over
+      // a 10 d wide shear band, gives a longer window than the real one
+      ls_.gamma = 0.1 * omega_ * Ri_ / d;
+      warn("simulate", "could not estimate the shear rate next to the vane tip (no particles in r = Ri .. Ri + 2 d "
+                       "above analysis.zmin?); using the conservative gamma_dot = 0.1 Omega Ri / d = " +
+                           fmt("%.4g", ls_.gamma) + " 1/s");
+    }
+    if (!det_->steady())
+      warn("simulate", "no steady state after " + std::to_string(nb) + " blocks (" + fmt("%.4g", e_->time() - ls_.t_start) +
+                           " s): sampling anyway (steady_reached = 0); " + det_->describe());
+    SamplePlan plan = o_.window > 0 ? plan_window(o_.window * d / (omega_ * Ri_), ls_.gamma, o_.snapshots, e_->dt())
+                                    : plan_sampling(ls_.gamma, o_.strain, o_.snapshots, e_->dt());
+    if (o_.sample_every > 0) {
+      plan.sample_every = o_.sample_every;
+      plan.window = (o_.snapshots - 1) * o_.sample_every * e_->dt();
+      plan.strain = ls_.gamma * plan.window;
+    }
+    ls_.every = plan.sample_every;
+    ls_.S = plan.snapshots;
+    ls_.window = plan.window;
+    ls_.strain = plan.strain;
+    ls_.s_first = st + ls_.every;
+    ls_.total = ls_.s_first + (ls_.S - 1) * ls_.every;
+    ls_.phase = 1;
+    if (!o_.quiet)
+      std::fprintf(stderr,
+                   "simulate: %s at t = %.6g s; gamma_dot next to the tip = %.4g 1/s; sampling %ld snapshots every %ld steps "
+                   "(window %.4g s, strain %.3g)\n",
+                   det_->steady() ? "steady" : "NOT steady", ls_.steady_time, ls_.gamma, ls_.S, ls_.every, ls_.window,
+                   ls_.strain);
+  }
+
+  void progress(long next) {
+    if (o_.quiet || since(last_prog_) < 2.0) return;
+    last_prog_ = Clock::now();
+    const double el = since(t_wall0_);
+    const double rate = el > 0 ? double(next - step0_) * n_ / el : 0;
+    if (ls_.phase == 0) {
+      const auto m = det_->last_means();
+      std::fprintf(stderr,
+                   "simulate: spin-up  t = %.6g s  block %ld (max %ld): torque %.4g N m, KE %.4g J, bed %.4g m  %.3g "
+                   "particle-steps/s\n",
+                   e_->time(), det_->blocks(), o_.max_spinup_blocks, m[0], m[1], m[2], rate);
+    } else {
+      const double left = double(ls_.total - next), eta = rate > 0 ? left * n_ / rate : 0;
+      std::fprintf(stderr, "simulate: %5.1f%%  t = %.6g s  %.3g particle-steps/s  ETA %.0f s\n",
+                   100.0 * next / std::max(1L, ls_.total), e_->time(), rate, eta);
+    }
+  }
+
+  void take_checkpoint() {
+    if (seg_) { seg_->seal(); seg_.reset(); ++ls_.nseg; }
+    Checkpoint c;
+    c.scene = toml_;
+    c.fingerprint = fp_;
+    c.dt = e_->dt();
+    c.engine = e_->save_state();
+    ls_.warned = warned_;
+    c.loop = ls_.save();
+    if (!fixed_) { c.schedule["detector"] = det_->save(); c.schedule["shear"] = shear_->save(); }
+    c.monitor = mon_;
+    c.segments = ls_.nseg;
+    c.wall_seconds = wall_before_ + since(t_wall0_);
+    write_checkpoint(o_.checkpoint, c);
+    last_ck_ = Clock::now();
+  }
+
+  // --- the output file ---------------------------------------------------------------------
+  long finish() {
+    const double wall = wall_before_ + since(t_wall0_);
+    const long steps_here = e_->steps_done() - step0_;
+    const double rate = since(t_wall0_) > 0 ? double(steps_here) * n_ / since(t_wall0_) : 0;
+    if (!o_.quiet)
+      std::fprintf(stderr, "simulate: %ld steps of %zu particles (dt = %.4g s, %d threads, %s) in %.2f s: %.4g particle-steps/s\n",
+                   steps_here, n_, e_->dt(), e_->params().threads, e_->variant().c_str(), since(t_wall0_), rate);
+    if (ckpt_) {
+      take_checkpoint();   // phase 2: a resume from here only assembles the file
+      out_ = std::make_unique<AtomicOutput>(o_.out);
+      writer_ = std::make_unique<SampleWriter>(out_->tmp_path(), toml_, *e_, h_.attrs(*e_));
+      for (long k = 0; k < ls_.nseg; ++k) append_segment(*writer_, segment_path(o_.checkpoint, k), n_);
+    }
+    if (writer_->snapshots() != ls_.snaps)
+      throw Error("internal: " + std::to_string(writer_->snapshots()) + " snapshots assembled, " + std::to_string(ls_.snaps) +
+                  " taken");
+    for (const auto& r : mon_) writer_->monitor(r);
+    h5::File& f = writer_->file();
+    f.set_attr("/", "schedule", std::string(fixed_ ? "fixed" : "automatic"));
+    f.set_attr("/", "sample_every", static_cast<int64_t>(ls_.every));
+    f.set_attr("/", "monitor_every", static_cast<int64_t>(mon_every_));
+    if (!fixed_) {
+      f.set_attr("/", "steady_reached", static_cast<int64_t>(ls_.steady_reached));
+      f.set_attr("/", "steady_time", ls_.steady_time);
+      // a fixed spin-up ends at its block count, not when the criterion first fired
+      f.set_attr("/", "spinup_time", o_.spinup_blocks > 0 && ls_.every > 0 ? double(ls_.s_first - ls_.every) * e_->dt()
+                                                                          : ls_.steady_time - ls_.t_start);
+      f.set_attr("/", "spinup_blocks_fixed", static_cast<int64_t>(o_.spinup_blocks));
+      f.set_attr("/", "steady_criterion", det_->describe());
+      f.set_attr("/", "steady_block", sp_.block);
+      f.set_attr("/", "steady_deviation", det_->deviation());
+      f.set_attr("/", "steady_means", det_->last_means());
+      f.set_attr("/", "sample_window", ls_.window);
+      f.set_attr("/", "gamma_dot_estimate", ls_.gamma);
+      f.set_attr("/", "strain_estimate", ls_.strain);
+      f.set_attr("/", "strain_requested", o_.strain);
+    }
+    const long ns = writer_->snapshots();
+    writer_->finish(bed_height(e_->particles()),
+                    {{"steps", double(e_->steps_done())}, {"wall_seconds", wall}, {"particle_steps_per_second", rate},
+                     {"threads", double(e_->params().threads)}, {"rebuilds", double(e_->stats().rebuilds)}});
+    writer_.reset();
+    out_->commit();
+    write_xdmf(o_.out);
+    if (ckpt_) remove_checkpoint();
+    return ns;
+  }
+
+  void remove_checkpoint() {
     for (long k = 0;; ++k) {   // sealed segments, and any stale ones of a killed interval
-      const std::string p = segment_path(o.checkpoint, k);
+      const std::string p = segment_path(o_.checkpoint, k);
       const bool had = file_exists(p) || file_exists(p + ".tmp");
       std::remove(p.c_str());
       std::remove((p + ".tmp").c_str());
-      if (!had && k >= ls.nseg) break;
+      if (!had && k >= ls_.nseg) break;
     }
-    std::remove(o.checkpoint.c_str());
+    std::remove(o_.checkpoint.c_str());
   }
-  return ns;
+
+  const Scene& s_;
+  const std::string& toml_;
+  const RunOptions& o_;
+  const RunHooks& h_;
+  const bool fixed_, ckpt_;
+  const std::string fp_;
+  std::unique_ptr<Engine> e_;
+  LoopState ls_;
+  std::vector<MonitorRow> mon_;
+  std::vector<double> det_rec_, shear_rec_;
+  double wall_before_ = 0;
+  size_t n_ = 0;
+  double omega_ = 0, Ri_ = 0;
+  SteadyParams sp_;
+  std::unique_ptr<SteadyDetector> det_;
+  std::unique_ptr<ShearEstimator> shear_;
+  long mon_every_ = 100;
+  bool warned_ = false;
+  std::unique_ptr<AtomicOutput> out_;
+  std::unique_ptr<SampleWriter> writer_;
+  std::unique_ptr<SegmentWriter> seg_;
+  Clock::time_point t_wall0_, last_ck_, last_prog_;
+  long step0_ = 0;
+};
+
+}  // namespace
+
+long run_loop(const Scene& s, const std::string& scene_toml, const RunOptions& o, const RunHooks& h) {
+  check_options(o, s, h.automatic_schedule);
+  return RunLoop(s, scene_toml, o, h).run();
 }
 
 }  // namespace vc::sim
