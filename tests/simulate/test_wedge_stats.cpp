@@ -43,6 +43,7 @@ std::string scene(int wedge_blades) {
 
 struct Profile {
   std::vector<double> v, v_se, phi, phi_se;
+  std::vector<double> phi_drift;   // |mean of the later half of the blocks - earlier half|
   // the same profiles per 120-degree sector (the full cell has three: nearly independent
   // realisations of the wedge once chaos has separated the copies)
   std::vector<std::vector<double>> v_sector, phi_sector;
@@ -119,6 +120,10 @@ Profile profiles(const std::string& path, double angle, size_t s0, int nblocks) 
     p.v_se.push_back(std::sqrt(vv / nblocks));
     p.phi.push_back(mp);
     p.phi_se.push_back(std::sqrt(vp / nblocks));
+    double early = 0, late = 0;
+    for (int b = 0; b < nblocks / 2; ++b) early += bp[b][k] / (nblocks / 2);
+    for (int b = nblocks / 2; b < nblocks; ++b) late += bp[b][k] / (nblocks - nblocks / 2);
+    p.phi_drift.push_back(std::fabs(late - early));
   }
   return p;
 }
@@ -177,13 +182,22 @@ TEST_CASE("wedge and full cell give the same v_theta(r) and phi(r) within statis
     const double sv2 = scatter(pf.v_sector), sp2 = scatter(pf.phi_sector);
     const double zv = (pw.v[k] - pf.v[k]) /
                       std::sqrt(pw.v_se[k] * pw.v_se[k] + pf.v_se[k] * pf.v_se[k] + sv2 * 4 / 3 + 1e-12);
+    // Non-stationarity: the packing starts looser than the sheared bed and the outer annuli
+    // are still compacting while they are sampled (annulus 7 of one run: phi 0.534 in the
+    // first tenth, 0.556 at the start of the window, 0.563 at its end). When that slow
+    // transient runs in one realization a little ahead of the other, the window means differ
+    // by about the drift within the window, which neither the block errors (fluctuations
+    // about a drifting mean) nor the sector scatter (sectors that compact together) see: half
+    // the drift between the window's halves is added for each run.
+    const double dw = 0.5 * pw.phi_drift[k], df = 0.5 * pf.phi_drift[k];
     const double zp = (pw.phi[k] - pf.phi[k]) /
-                      std::sqrt(pw.phi_se[k] * pw.phi_se[k] + pf.phi_se[k] * pf.phi_se[k] + sp2 * 4 / 3 + 1e-12);
+                      std::sqrt(pw.phi_se[k] * pw.phi_se[k] + pf.phi_se[k] * pf.phi_se[k] + sp2 * 4 / 3 +
+                                dw * dw + df * df + 1e-12);
     INFO("sector scatter of phi " << std::sqrt(sp2) << ", of v " << std::sqrt(sv2));
     INFO("annulus " << k << ": v/(Omega Ri) wedge " << pw.v[k] << " +- " << pw.v_se[k] << ", full "
                     << pf.v[k] << " +- " << pf.v_se[k] << " (z = " << zv << "); phi wedge " << pw.phi[k]
-                    << " +- " << pw.phi_se[k] << ", full " << pf.phi[k] << " +- " << pf.phi_se[k]
-                    << " (z = " << zp << ")");
+                    << " +- " << pw.phi_se[k] << " (drift " << pw.phi_drift[k] << "), full " << pf.phi[k]
+                    << " +- " << pf.phi_se[k] << " (drift " << pf.phi_drift[k] << ") (z = " << zp << ")");
     CHECK(std::fabs(zv) < 4.0);
     CHECK(std::fabs(zp) < 4.0);
     chi2_v += zv * zv;
