@@ -773,45 +773,52 @@ void Engine::forces() {
     }
     double max_ov = 0, max_app = 0;
 
-    // particle pairs: touching entries, the law over the batch, Newton's third law
-    ContactBatch& B = batch_[t];
-    const size_t nb = touching<H>(pairs_, a, b, X, Y, Z, RAD, B);
-    eval_pairs(model, B, nb, pairs_.hist.data(), mu_pp, dt, P, max_ov, max_app);
-    {
-      const uint32_t* BI = B.i.data();
-      const uint32_t* BJ = B.j.data();
-      const double *o0 = B.f[0].data(), *o1 = B.f[1].data(), *o2 = B.f[2].data();
-      const double *o3 = B.f[3].data(), *o4 = B.f[4].data(), *o5 = B.f[5].data();
-      const double *o6 = B.f[6].data(), *o7 = B.f[7].data(), *o8 = B.f[8].data();
-      for (size_t m = 0; m < nb; ++m) {
-        const uint32_t i = BI[m], j = BJ[m];
-        Fx[i] += o0[m]; Fy[i] += o1[m]; Fz[i] += o2[m];
-        Fx[j] -= o0[m]; Fy[j] -= o1[m]; Fz[j] -= o2[m];
-        if (Model::kTangential || Model::kRolling) {
-          Tx[i] += o3[m]; Ty[i] += o4[m]; Tz[i] += o5[m];
-          Tx[j] += o6[m]; Ty[j] += o7[m]; Tz[j] += o8[m];
+    // Particle pairs, then seam ghosts (full style: force on i only), in tiles of rows so
+    // that a tile's batch stays in cache between its three passes (a whole thread's batch of
+    // a 40,000-particle bed is ~8 MB and made the cost per particle-step grow with N).
+    constexpr size_t kTile = 256;
+    size_t nb = 0, ng = 0;
+    for (int pass = 0; pass < (ghosts ? 2 : 1); ++pass) {
+      const bool gh = pass == 1;
+      PairList& L = gh ? ghost_pairs_ : pairs_;
+      ContactBatch& B = gh ? gbatch_[t] : batch_[t];
+      for (size_t ta = a; ta < b; ta += kTile) {
+        const size_t tb = std::min(b, ta + kTile);
+        const size_t m_n = touching<H>(L, ta, tb, X, Y, Z, RAD, B);
+        eval_pairs(model, B, m_n, L.hist.data(), mu_pp, dt, P, max_ov, max_app);
+        const uint32_t* BI = B.i.data();
+        const uint32_t* BJ = B.j.data();
+        const double *o0 = B.f[0].data(), *o1 = B.f[1].data(), *o2 = B.f[2].data();
+        const double *o3 = B.f[3].data(), *o4 = B.f[4].data(), *o5 = B.f[5].data();
+        const double *o6 = B.f[6].data(), *o7 = B.f[7].data(), *o8 = B.f[8].data();
+        if (!gh) {
+          nb += m_n;
+          for (size_t m = 0; m < m_n; ++m) {
+            const uint32_t i = BI[m], j = BJ[m];
+            Fx[i] += o0[m]; Fy[i] += o1[m]; Fz[i] += o2[m];
+            Fx[j] -= o0[m]; Fy[j] -= o1[m]; Fz[j] -= o2[m];
+            if (Model::kTangential || Model::kRolling) {
+              Tx[i] += o3[m]; Ty[i] += o4[m]; Tz[i] += o5[m];
+              Tx[j] += o6[m]; Ty[j] += o7[m]; Tz[j] += o8[m];
+            }
+          }
+          if (record)
+            for (size_t m = 0; m < m_n; ++m) A.rec.push_back(pair_record(P, BI[m], BJ[m], o0[m], o1[m], o2[m]));
+        } else {
+          ng += m_n;
+          for (size_t m = 0; m < m_n; ++m) {
+            const uint32_t i = BI[m];
+            Fx[i] += o0[m]; Fy[i] += o1[m]; Fz[i] += o2[m];
+            if (Model::kTangential || Model::kRolling) { Tx[i] += o3[m]; Ty[i] += o4[m]; Tz[i] += o5[m]; }
+            // each seam pair is evaluated from both sides; write it once (from the smaller
+            // id; a particle touching its own image: from the image of shift 1), the branch
+            // vector pointing to the image, as the contact is seen by i
+            const uint32_t j = BJ[m];
+            const uint64_t gid = P.id[j];
+            if (record && (P.id[i] < gid || (P.id[i] == gid && (ghost_keys_[j - n] >> 32) == 1)))
+              A.rec.push_back(pair_record(P, i, j, o0[m], o1[m], o2[m]));
+          }
         }
-      }
-      if (record)
-        for (size_t m = 0; m < nb; ++m) A.rec.push_back(pair_record(P, BI[m], BJ[m], o0[m], o1[m], o2[m]));
-    }
-    // seam ghosts (full style): the same kernel, force on i only
-    size_t ng = 0;
-    if (ghosts) {
-      ContactBatch& G = gbatch_[t];
-      ng = touching<H>(ghost_pairs_, a, b, X, Y, Z, RAD, G);
-      eval_pairs(model, G, ng, ghost_pairs_.hist.data(), mu_pp, dt, P, max_ov, max_app);
-      for (size_t m = 0; m < ng; ++m) {
-        const uint32_t i = G.i[m];
-        Fx[i] += G.f[0][m]; Fy[i] += G.f[1][m]; Fz[i] += G.f[2][m];
-        if (Model::kTangential || Model::kRolling) { Tx[i] += G.f[3][m]; Ty[i] += G.f[4][m]; Tz[i] += G.f[5][m]; }
-        // each seam pair is evaluated from both sides; write it once (from the smaller id;
-        // a particle touching its own image: from the image of shift 1), the branch vector
-        // pointing to the image, as the contact is seen by i
-        const uint32_t j = G.j[m];
-        const uint64_t gid = P.id[j];
-        if (record && (P.id[i] < gid || (P.id[i] == gid && (ghost_keys_[j - n] >> 32) == 1)))
-          A.rec.push_back(pair_record(P, i, j, G.f[0][m], G.f[1][m], G.f[2][m]));
       }
     }
 
