@@ -1,16 +1,26 @@
+#!/usr/bin/env bash
+# One benchmark sitting of the engine against a previous build and LIGGGHTS (README,
+# "Engine v2"): the pour bench, box10k and the sheared small vane wedge alternately with the
+# previous engine (best of 3), hooke and frictionless variants, then the LIGGGHTS peer.
+# usage: BASE=/path/to/previous/bin/simulate SHEARED=sheared.h5 simulate/bench/sitting.sh
+#   SHEARED: a particle file of the small scene sheared at V = 0.02, written by the previous
+#   build (bin/simulate run --scene data/scenes/small.toml --init pack.h5 --speed 0.02
+#   --steps 60000 --sample-every 60000), so that both builds can read it.
 set -u
-B=/work/shared/bench; SC=/work/main/data/scenes/small.toml
+root=$(cd "$(dirname "$0")/../.." && pwd)
+B=$root/../shared/bench; SC=$root/data/scenes/small.toml
+BASE=${BASE:?set BASE to the previous build's bin/simulate}; SHEARED=${SHEARED:?set SHEARED}
 echo "# sitting $(date -u +%FT%TZ), $(nproc) cores, $(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2 | xargs)"
-cd /work/main && OMP_WAIT_POLICY=active simulate/bench/bench.sh "2500 10000 40000" 2000 2>&1 | grep -v liggghts
+cd "$root" && OMP_WAIT_POLICY=active simulate/bench/bench.sh "2500 10000 40000" 2000 2>&1 | grep -v liggghts
 rate() { OMP_WAIT_POLICY=active "$@" 2>&1 | tail -1 | awk '{print $(NF-1)}'; }
 for t in 1 2; do for r in 1 2 3; do
-  echo "box10k t=$t base $(rate /work/base/bin/simulate run --scene $B/box10k.toml --run.threads $t --init $B/box10k.tsv --steps 5000 --sample-every 5000 --out /tmp/s.h5) new $(rate /work/main/bin/simulate run --scene $B/box10k.toml --run.threads $t --init $B/box10k.tsv --steps 5000 --sample-every 5000 --out /tmp/s.h5)"
+  echo "box10k t=$t base $(rate $BASE run --scene $B/box10k.toml --run.threads $t --init $B/box10k.tsv --steps 5000 --sample-every 5000 --out /tmp/s.h5) new $(rate $root/bin/simulate run --scene $B/box10k.toml --run.threads $t --init $B/box10k.tsv --steps 5000 --sample-every 5000 --out /tmp/s.h5)"
 done; done
 for t in 1 2; do for r in 1 2 3; do
-  echo "vane small V=0.02 t=$t base $(rate /work/base/bin/simulate run --scene $SC --init /tmp/vb/bsheared.h5 --speed 0.02 --steps 6000 --sample-every 6000 --run.threads $t --out /tmp/o.h5) new $(rate /work/main/bin/simulate run --scene $SC --init /tmp/vb/bsheared.h5 --speed 0.02 --steps 6000 --sample-every 6000 --run.threads $t --out /tmp/o.h5)"
+  echo "vane small V=0.02 t=$t base $(rate $BASE run --scene $SC --init $SHEARED --speed 0.02 --steps 6000 --sample-every 6000 --run.threads $t --out /tmp/o.h5) new $(rate $root/bin/simulate run --scene $SC --init $SHEARED --speed 0.02 --steps 6000 --sample-every 6000 --run.threads $t --out /tmp/o.h5)"
 done; done
 for t in 1 2; do
-  echo "box10k hooke t=$t $(rate /work/main/bin/simulate run --scene $B/box10k.toml --run.threads $t --init $B/box10k.tsv --steps 5000 --sample-every 5000 --material.normal hooke --run.dt_fraction 0.045 --out /tmp/s.h5) frictionless hertz $(rate /work/main/bin/simulate run --scene $B/box10k.toml --run.threads $t --init $B/box10k.tsv --steps 5000 --sample-every 5000 --material.tangential none --out /tmp/s.h5) frictionless hooke $(rate /work/main/bin/simulate run --scene $B/box10k.toml --run.threads $t --init $B/box10k.tsv --steps 5000 --sample-every 5000 --material.tangential none --material.normal hooke --run.dt_fraction 0.045 --out /tmp/s.h5)"
+  echo "box10k hooke t=$t $(rate $root/bin/simulate run --scene $B/box10k.toml --run.threads $t --init $B/box10k.tsv --steps 5000 --sample-every 5000 --material.normal hooke --run.dt_fraction 0.045 --out /tmp/s.h5) frictionless hertz $(rate $root/bin/simulate run --scene $B/box10k.toml --run.threads $t --init $B/box10k.tsv --steps 5000 --sample-every 5000 --material.tangential none --out /tmp/s.h5) frictionless hooke $(rate $root/bin/simulate run --scene $B/box10k.toml --run.threads $t --init $B/box10k.tsv --steps 5000 --sample-every 5000 --material.tangential none --material.normal hooke --run.dt_fraction 0.045 --out /tmp/s.h5)"
 done
 $B/peer-box.sh 5000 3 liggghts
 echo "# end $(date -u +%FT%TZ)"
