@@ -9,7 +9,7 @@
 set -u
 root=$(cd "$(dirname "$0")/../.." && pwd)
 B=$root/../shared/bench; SC=$root/data/scenes/small.toml
-BASE=${BASE:?set BASE to the previous build's bin/simulate}; SHEARED=${SHEARED:?set SHEARED}
+BASE=${BASE:?set BASE to the bin/simulate of the previous build}; SHEARED=${SHEARED:?set SHEARED}
 echo "# sitting $(date -u +%FT%TZ), $(nproc) cores, $(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2 | xargs)"
 cd "$root" && OMP_WAIT_POLICY=active simulate/bench/bench.sh "2500 10000 40000" 2000 2>&1 | grep -v liggghts
 rate() { OMP_WAIT_POLICY=active "$@" 2>&1 | tail -1 | awk '{print $(NF-1)}'; }
