@@ -228,11 +228,14 @@ TEST_CASE("same thread count, same result: bit-identical runs with 2 threads", "
 }
 
 TEST_CASE("the cheap variants are chosen when physics is switched off", "[unit][variants]") {
+  // a Mindlin part with zero friction everywhere runs as the frictionless law
   Engine a = gas(0.2, 1.0, 0.0, 0.0, 1, false);
-  CHECK(a.variant() == "frictionless+monodisperse+walls");
+  CHECK(a.variant() == "hertz+frictionless+walls");
   Engine b = gas(0.2, 0.8, 0.2, 9.81, 1, true);
-  CHECK(b.variant() == "friction+gravity+walls");
-  // no history storage without friction
+  CHECK(b.variant() == "hertz+mindlin+gravity+walls");
+  // no history storage without friction; the stride follows the law
+  CHECK(a.history_size() == 0);
   CHECK(a.pair_list().hist.empty());
+  CHECK(b.history_size() == 3);
   CHECK(b.pair_list().hist.size() == 3 * b.pair_list().j.size());
 }
