@@ -23,20 +23,11 @@ inline EngineParams params(double restitution, double mu, double dt_fraction, do
 
 inline double sphere_mass(double r) { return kRho * 4.0 / 3.0 * 3.14159265358979323846 * r * r * r; }
 
-/// Reference: the normal law as an ODE for the overlap, m* delta'' = -Fn(delta, delta'),
-/// Fn = max(0, (4/3) E* sqrt(R*) delta^1.5 + 2 sqrt(5/6)|beta| sqrt(Sn m*) delta') (the
-/// non-attractive clamp included), classical RK4 at 200,000 steps per Hertz time, independent
-/// of the engine. Returns separation speed / impact speed (NaN if it never separates) and,
-/// optionally, the contact duration.
-inline double reference_restitution(const ContactLaw& L, double Rs, double ms, double v0,
-                                    double* duration = nullptr) {
-  auto acc = [&](double d, double u) {
-    if (d <= 0) return 0.0;
-    const double s = std::sqrt(Rs * d);
-    const double fn = L.kn43 * s * d + L.c_damp * L.sqrt_2E * std::sqrt(s) * std::sqrt(ms) * u;
-    return -std::max(0.0, fn) / ms;
-  };
-  const double h = hertz_time(ms, Rs, L.E_star, v0) / 200000;
+/// Classical RK4 of an impact's overlap d'' = acc(d, d') from first touch at speed v0, step h,
+/// until the overlap returns to zero: separation speed / impact speed (NaN if it never
+/// separates) and, optionally, the contact duration (crossing interpolated linearly).
+template <class Acc>
+double rk4_impact(Acc acc, double h, double v0, double* duration = nullptr) {
   double d = 0, u = v0, t = 0;
   for (long k = 0; k < 100000000; ++k) {
     const double k1d = u, k1u = acc(d, u);
@@ -52,6 +43,37 @@ inline double reference_restitution(const ContactLaw& L, double Rs, double ms, d
     d = dn; u = un; t += h;
   }
   return std::nan("");
+}
+
+/// Reference: the normal law as an ODE for the overlap, m* delta'' = -Fn(delta, delta'),
+/// Fn = max(0, (4/3) E* sqrt(R*) delta^1.5 + 2 sqrt(5/6)|beta| sqrt(Sn m*) delta') (the
+/// non-attractive clamp included), classical RK4 at 200,000 steps per Hertz time, independent
+/// of the engine. Returns separation speed / impact speed (NaN if it never separates) and,
+/// optionally, the contact duration.
+inline double reference_restitution(const ContactLaw& L, double Rs, double ms, double v0,
+                                    double* duration = nullptr) {
+  auto acc = [&](double d, double u) {
+    if (d <= 0) return 0.0;
+    const double s = std::sqrt(Rs * d);
+    const double fn = L.kn43 * s * d + L.c_damp * L.sqrt_2E * std::sqrt(s) * std::sqrt(ms) * u;
+    return -std::max(0.0, fn) / ms;
+  };
+  return rk4_impact(acc, hertz_time(ms, Rs, L.E_star, v0) / 200000, v0, duration);
+}
+
+/// A sphere of radius R just above a floor with sliding friction mu, moving at (vt0, -vn0),
+/// set up (the oblique-impact tests of every law).
+inline Engine sphere_over_floor(const EngineParams& prm, double R, double vt0, double vn0, double mu) {
+  Engine e(prm);
+  Wall w = Wall::plane("floor", 0, 0, 0, 0, 0, 1);
+  w.friction = mu;
+  e.add_wall(w);
+  auto& p = e.particles();
+  p.add(0, 0, R + 1e-7, R, kRho);
+  p.vx[0] = vt0;
+  p.vz[0] = -vn0;
+  e.setup();
+  return e;
 }
 
 }  // namespace vc::sim::test

@@ -146,15 +146,8 @@ struct Oblique {
   double vx, vz, wy;
 };
 Oblique oblique_dem(double vt0, double vn0, double mu, double e_rest) {
-  Engine e(params(e_rest, 0.0, 0.01, R));
-  Wall w = Wall::plane("floor", 0, 0, 0, 0, 0, 1);
-  w.friction = mu;
-  e.add_wall(w);
+  Engine e = sphere_over_floor(params(e_rest, 0.0, 0.01, R), R, vt0, vn0, mu);
   auto& p = e.particles();
-  p.add(0, 0, R + 1e-7, R, kRho);
-  p.vx[0] = vt0;
-  p.vz[0] = -vn0;
-  e.setup();
   const Impact im = run_impact(e, [&] { return R - p.z[0]; }, [&] { return p.vz[0]; });
   REQUIRE(im.done);
   return {p.vx[0], p.vz[0], p.wy[0]};

@@ -62,23 +62,8 @@ double normal_force(const ContactLaw& L, double d, double u, double ms, double R
 
 // RK4 of m* d'' = -Fn(d, d') from first touch at speed v0: restitution and contact time.
 double ode_restitution(const ContactLaw& L, double Rs, double ms, double v0, double* duration) {
-  const double h = L.collision_time(ms, Rs, v0) / 200000;
-  double d = 0, u = v0, t = 0;
   auto acc = [&](double dd, double uu) { return -normal_force(L, dd, uu, ms, Rs) / ms; };
-  for (long k = 0; k < 100000000; ++k) {
-    const double k1d = u, k1u = acc(d, u);
-    const double k2d = u + 0.5 * h * k1u, k2u = acc(d + 0.5 * h * k1d, u + 0.5 * h * k1u);
-    const double k3d = u + 0.5 * h * k2u, k3u = acc(d + 0.5 * h * k2d, u + 0.5 * h * k2u);
-    const double k4d = u + h * k3u, k4u = acc(d + h * k3d, u + h * k3u);
-    const double dn = d + h / 6 * (k1d + 2 * k2d + 2 * k3d + k4d);
-    const double un = u + h / 6 * (k1u + 2 * k2u + 2 * k3u + k4u);
-    if (dn <= 0 && k > 0) {
-      *duration = t + h * d / (d - dn);
-      return -un / v0;
-    }
-    d = dn; u = un; t += h;
-  }
-  return std::nan("");
+  return rk4_impact(acc, L.collision_time(ms, Rs, v0) / 200000, v0, duration);
 }
 
 EngineParams params_of(const ContactLaw& L, double dt, double gravity = 0) {
@@ -123,15 +108,8 @@ Impact head_on(const ContactLaw& L, double v, double dt) {
 struct Oblique { double vx, vz, wy; };
 // Sphere hitting a frictional floor at (vt0, -vn0).
 Oblique oblique(const ContactLaw& L, double vt0, double vn0, double mu, double dt) {
-  Engine e(params_of(L, dt));
-  Wall w = Wall::plane("floor", 0, 0, 0, 0, 0, 1);
-  w.friction = mu;
-  e.add_wall(w);
+  Engine e = sphere_over_floor(params_of(L, dt), R, vt0, vn0, mu);
   auto& p = e.particles();
-  p.add(0, 0, R + 1e-7, R, kRho);
-  p.vx[0] = vt0;
-  p.vz[0] = -vn0;
-  e.setup();
   bool touched = false;
   for (long s = 0; s < 5000000; ++s) {
     e.step(1);
