@@ -16,10 +16,13 @@ void CellGeometry::pack(const Scene&, const std::string&, const PackOptions&) co
 
 namespace {
 
+[[noreturn]] void made_for_another(const std::string& source, const std::string& key, const std::string& here,
+                                   const std::string& there) {
+  throw Error(source + " was made for another scene: " + key + " = " + there + " there, " + here +
+              " here (run simulate pack for this scene)");
+}
 void differ(const std::string& source, const std::string& key, double here, double there) {
-  if (here != there)
-    throw Error(source + " was made for another scene: " + key + " = " + fmt("%.10g", there) + " there, " +
-                fmt("%.10g", here) + " here (run simulate pack for this scene)");
+  if (here != there) made_for_another(source, key, fmt("%.10g", here), fmt("%.10g", there));
 }
 
 // A box of six planes, walls at 0 and at geometry.box (in d) along x, y, z.
@@ -99,6 +102,20 @@ std::unique_ptr<CellGeometry> make_cell(const Scene& s) {
   if (k == "box") return std::make_unique<BoxCell>();
   if (k == "none") return std::make_unique<FreeCell>();
   throw Error("geometry.kind = '" + k + "' is not a cell (vane | box | none)");
+}
+
+void check_init_scene(const Scene& s, const std::string& stored, const std::string& source) {
+  if (stored.empty()) return;
+  Scene o;
+  try {
+    o = parse_scene(stored);
+  } catch (const std::exception& e) {
+    throw Error(source + ": stored scene is unreadable: " + e.what());
+  }
+  if (s.geometry.kind != o.geometry.kind) made_for_another(source, "geometry.kind", s.geometry.kind, o.geometry.kind);
+  make_cell(s)->same_cell(s, o, source);
+  differ(source, "particles.d_mean", s.particles.d_mean, o.particles.d_mean);
+  differ(source, "particles.polydispersity", s.particles.polydispersity, o.particles.polydispersity);
 }
 
 }  // namespace vc::sim

@@ -37,4 +37,9 @@ class CellGeometry {
 /// The cell of the scene's geometry.kind.
 std::unique_ptr<CellGeometry> make_cell(const Scene& s);
 
+/// The geometry and particle keys of a stored scene must equal the run's (a packing is only
+/// valid for the cell and particles it was made for); material and run keys may differ.
+/// Throws naming the first key that differs; an empty stored scene is accepted.
+void check_init_scene(const Scene& s, const std::string& stored_toml, const std::string& source);
+
 }  // namespace vc::sim

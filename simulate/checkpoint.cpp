@@ -142,8 +142,7 @@ Checkpoint read_checkpoint(const std::string& path) {
   e.stats = st[0];
   e.loads = read_pod<WallLoad>(f, "/engine/loads");
   if (f.exists("/schedule"))
-    for (const char* k : {"run", "detector", "shear"})
-      if (f.exists(std::string("/schedule/") + k)) c.schedule[k] = f.read<double>(std::string("/schedule/") + k);
+    for (const auto& k : f.children("/schedule")) c.schedule[k] = f.read<double>("/schedule/" + k);
   if (f.exists("/loop"))
     for (const auto& k : f.children("/loop")) c.loop[k] = f.read<double>("/loop/" + k, {1})[0];
   const size_t m = static_cast<size_t>(f.attr_int("/monitor/rows", "rows"));

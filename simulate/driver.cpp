@@ -140,7 +140,6 @@ std::unique_ptr<Engine> make_engine(const Scene& s, const InitState& init_in, do
   check_init_scene(s, init_in.scene_toml, "init file");
   InitState init = init_in;
   make_cell(s)->place_initial(init, s);   // the cell at t = 0 (vane: turned back by its angle)
-  if (init.size() == 0) throw Error("no particles to simulate");
   return build_engine(s, init, speed);
 }
 

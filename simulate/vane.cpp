@@ -8,7 +8,6 @@
 #include "atomic.hpp"
 #include "error.hpp"
 #include "format.hpp"
-#include "cell.hpp"
 #include "wedge.hpp"
 
 namespace vc::sim {
@@ -109,27 +108,6 @@ void place_vane_init(InitState& in, const Scene& s, double angle) {
       throw Error("particle " + std::to_string(i) + " of the initial state lies " + why +
                   " of the vane cell of the scene (a packing of another cell?)");
   }
-}
-
-void check_init_scene(const Scene& s, const std::string& stored, const std::string& source) {
-  if (stored.empty()) return;
-  Scene o;
-  try {
-    o = parse_scene(stored);
-  } catch (const std::exception& e) {
-    throw Error(source + ": stored scene is unreadable: " + e.what());
-  }
-  if (s.geometry.kind != o.geometry.kind)
-    throw Error(source + " was made for another scene: geometry.kind = " + o.geometry.kind + " there, " +
-                s.geometry.kind + " here (run simulate pack for this scene)");
-  make_cell(s)->same_cell(s, o, source);
-  auto num = [&](const char* key, double a, double b) {
-    if (a != b)
-      throw Error(source + " was made for another scene: " + key + " = " + fmt("%.10g", b) + " there, " +
-                  fmt("%.10g", a) + " here (run simulate pack for this scene)");
-  };
-  num("particles.d_mean", s.particles.d_mean, o.particles.d_mean);
-  num("particles.polydispersity", s.particles.polydispersity, o.particles.polydispersity);
 }
 
 void vane_attrs(SampleAttrs& a, const Scene& s, double speed) {

@@ -23,9 +23,6 @@ void add_vane_wedge(Engine& e, const Scene& s, double omega, double r_max);
 /// Rotates an initial state about z by -angle (a particle file written at vane angle `angle`
 /// is brought back to the pose of t = 0) and checks that every particle lies inside the cell.
 void place_vane_init(InitState& init, const Scene& s, double angle);
-/// The geometry and particle keys of a stored scene must equal the run's (a packing is only
-/// valid for the cell and particles it was made for); material and run keys may differ.
-void check_init_scene(const Scene& s, const std::string& stored_toml, const std::string& source);
 
 /// Fills the vane fields of a particle file's root attributes (Ri, Ro in m, blades,
 /// wedge_angle, speed, omega).

@@ -137,6 +137,7 @@ TEST_CASE("checkpoint file round trip keeps every field", "[unit][checkpoint]") 
   c.dt = e.dt();
   c.engine = e.save_state();
   c.schedule["run"] = {1, 2, 3};
+  c.loop = {{"phase", 1.0}, {"sample_every", 600.0}};
   MonitorRow r = monitor_row(e);
   c.monitor = {r, r};
   c.segments = 3;
@@ -155,6 +156,7 @@ TEST_CASE("checkpoint file round trip keeps every field", "[unit][checkpoint]") 
   CHECK(d.engine.x0 == c.engine.x0);
   CHECK(d.engine.stats.rebuilds == c.engine.stats.rebuilds);
   CHECK(d.schedule.at("run") == c.schedule.at("run"));
+  CHECK(d.loop == c.loop);
   REQUIRE(d.monitor.size() == 2);
   CHECK(d.monitor[1].wall_force == r.wall_force);
   std::remove(p.c_str());
