@@ -66,6 +66,14 @@ void Engine::configure() {
   H_ = (friction_ ? 3 : 0) + (rolling_ ? 3 : 0);
   gravity_ = prm_.gravity != 0;
   walls_on_ = !walls_.empty();
+  // the gap below which a listed pair is a contact candidate (build_candidates): a tenth of
+  // the smallest diameter, or the skin if that is smaller. Small enough that the candidates
+  // are little more than the contacts, large enough that they are rebuilt every few hundred
+  // steps in a sheared bed (a particle moving at 0.1 m/s crosses 0.1 mm in 1e-3 s)
+  double rmin = p_.radius[0];
+  for (size_t i = 0; i < n; ++i) rmin = std::min(rmin, p_.radius[i]);
+  inner_skin_ = std::min(prm_.skin, 0.2 * rmin);
+  cand_dirty_ = true;
   loads_.assign(walls_.size(), WallLoad{});
   poses_.assign(walls_.size(), WallPose{});
   ready_ = true;
@@ -430,6 +438,7 @@ void Engine::rebuild() {
       restore(ghost_pairs_, [&](uint32_t j) -> uint64_t { return ghost_keys_[j - n]; });
     restore(wall_list_, [&](uint32_t k) -> uint64_t { return kWallKey | k; });
   }
+  cand_dirty_ = true;   // rows and lists have changed
   // 6. reference state of the rebuild criterion
   x0_.assign(p_.x.begin(), p_.x.begin() + n);
   y0_.assign(p_.y.begin(), p_.y.begin() + n);
@@ -549,24 +558,34 @@ void Engine::build_lists() {
 //
 // One contact kernel for every partner (particle, seam ghost, wall): contact geometry ->
 // the law (ContactModel::eval) -> accumulation of forces, torques, wall loads, statistics
-// and contact records. Pairs go through it in three passes per thread, so that the law runs
-// over a contiguous batch of touching pairs without branches (vectorised, `omp simd`):
-//   1. touching(): the neighbour-list entries of the thread's rows whose spheres overlap,
-//      compacted to (i, j, list entry); a pair that was apart at the last evaluation starts
-//      with a zero history (its spring and rolling torque are born at first contact);
-//   2. eval_pairs(): sphere-sphere geometry and the law for the whole batch, forces and
-//      torques into the batch's arrays;
-//   3. accumulate: force on i and -force on j (Newton's third law; a ghost partner is the
+// and contact records. Pairs go through it in passes per thread and tile of rows, so that
+// the law runs over a contiguous batch of touching pairs without branches or gathers:
+//   0. build_candidates() (now and then): the list entries that may touch before any
+//      particle has moved by half the inner skin;
+//   1. touching(): the candidates whose spheres overlap, compacted; pack(): a copy of what
+//      the law reads of them (from the per-row records, kHot);
+//   2. eval_pairs(): sphere-sphere geometry and the law for the whole batch (vectorised),
+//      forces and torques into the batch's arrays; 3. the history back beside the list;
+//   4. accumulate: force on i and -force on j (Newton's third law; a ghost partner is the
 //      image of a real particle that gets its share from its own image pair across the
 //      other seam, so only i is accumulated), torques, records.
 // Walls are few contacts (a closest-point query per kind of wall): the same law, one by one.
 
 void ContactBatch::reserve(size_t n) {
   i.resize(n); j.resize(n); k.resize(n);
+  for (auto& v : in) v.resize(n);
+  for (auto& v : h) v.resize(n);
   for (auto& v : f) v.resize(n);
+  overlap.resize(n);
+  approach.resize(n);
 }
 
 namespace {
+
+// The per-row record the pair passes read (Engine::hot_): x y z r | vx vy vz m | wx wy wz -.
+// A list entry's partner is then one 32-byte block (touching) or three (pack), instead of
+// one cache line in each of up to eleven arrays.
+constexpr size_t kHot = 12;
 
 struct ThreadAcc {
   double max_overlap = 0, max_approach = 0;
@@ -576,112 +595,196 @@ struct ThreadAcc {
   char pad[64];
 };
 
-// Pass 1: the touching entries of rows [a, b) of list L, into B (returns their number).
+// Pass 0 (now and then): the contact candidates of rows [a, b) of list L, the entries whose
+// gap r_ij - r_i - r_j is below s_in now, in list order, with the start of each tile of
+// kTile rows. Between two builds no particle moves by s_in / 2 (Engine::forces checks it),
+// so no other entry of the list can come into contact: with the large skins that make
+// rebuilds of the list rare (0.5 d: ~8 entries per particle, ~3 touching), the pass that
+// finds the touching pairs at every step reads ~4 candidates per particle instead. The
+// excluded entries are apart now, so their touch flag is cleared, as pass 1 would clear it;
+// which entries are candidates does not change any force, only which entries are read.
+void build_candidates(PairList& L, size_t a, size_t b, size_t tile, const double* __restrict hot,
+                      double s_in, Candidates& C) {
+  C.i.clear(); C.j.clear(); C.k.clear(); C.tile.clear();
+  uint8_t* __restrict touch = L.touch.data();
+  for (size_t i = a; i < b; ++i) {
+    if ((i - a) % tile == 0) C.tile.push_back(C.i.size());
+    const double* pi = hot + kHot * i;
+    for (uint32_t k = L.start[i]; k < L.start[i + 1]; ++k) {
+      const uint32_t j = L.j[k];
+      const double* pj = hot + kHot * size_t(j);
+      const double dx = pi[0] - pj[0], dy = pi[1] - pj[1], dz = pi[2] - pj[2], rs = pi[3] + pj[3] + s_in;
+      if (dx * dx + dy * dy + dz * dz < rs * rs) {
+        C.i.push_back(static_cast<uint32_t>(i)); C.j.push_back(j); C.k.push_back(k);
+      } else {
+        touch[k] = 0;
+      }
+    }
+  }
+  C.tile.push_back(C.i.size());
+}
+
+// Pass 1: the touching candidates [e0, e1) of list L, compacted into B as (i, j, list
+// entry); returns their number. A candidate that was apart at the last evaluation starts
+// with a zero history: its spring and rolling torque are born at first contact.
 template <int H>
-size_t touching(PairList& L, size_t a, size_t b, const double* __restrict X, const double* __restrict Y,
-                const double* __restrict Z, const double* __restrict R, ContactBatch& B) {
-  const size_t cap = L.start[b] - L.start[a];
+size_t touching(PairList& L, const Candidates& C, size_t e0, size_t e1, const double* __restrict hot,
+                ContactBatch& B) {
+  const size_t cap = e1 - e0;
   if (B.i.size() < cap) B.reserve(cap + cap / 4 + 64);
   uint32_t* __restrict BI = B.i.data();
   uint32_t* __restrict BJ = B.j.data();
   uint32_t* __restrict BK = B.k.data();
-  const uint32_t* __restrict nbr = L.j.data();
+  const uint32_t* __restrict CI = C.i.data();
+  const uint32_t* __restrict CJ = C.j.data();
+  const uint32_t* __restrict CK = C.k.data();
   uint8_t* __restrict touch = L.touch.data();
   double* __restrict hist = L.hist.data();
   size_t m = 0;
-  for (size_t i = a; i < b; ++i) {
-    const double xi = X[i], yi = Y[i], zi = Z[i], ri = R[i];
-    for (uint32_t k = L.start[i]; k < L.start[i + 1]; ++k) {
-      const uint32_t j = nbr[k];
-      const double dx = xi - X[j], dy = yi - Y[j], dz = zi - Z[j], rs = ri + R[j];
-      const unsigned c = dx * dx + dy * dy + dz * dz < rs * rs;
-      // (bitwise, not &&: whether a listed pair touches is a coin toss for the branch
-      // predictor; a fresh contact is rare)
-      if (H > 0 && (c & ~unsigned(touch[k]) & 1u))
-        for (int q = 0; q < H; ++q) hist[size_t(H) * k + q] = 0.0;
-      touch[k] = static_cast<uint8_t>(c);
-      // branch-free compaction: the entry is written always, kept only if touching
-      BI[m] = static_cast<uint32_t>(i); BJ[m] = j; BK[m] = k;
-      m += c;
-    }
+  for (size_t e = e0; e < e1; ++e) {
+    const uint32_t i = CI[e], j = CJ[e], k = CK[e];
+    const double* pi = hot + kHot * size_t(i);
+    const double* pj = hot + kHot * size_t(j);   // one 32-byte block: x, y, z, r
+    const double dx = pi[0] - pj[0], dy = pi[1] - pj[1], dz = pi[2] - pj[2], rs = pi[3] + pj[3];
+    const unsigned c = dx * dx + dy * dy + dz * dz < rs * rs;
+    // (bitwise, not &&: whether a candidate touches is a coin toss for the branch
+    // predictor; a fresh contact is rare)
+    if (H > 0 && (c & ~unsigned(touch[k]) & 1u))
+      for (int q = 0; q < H; ++q) hist[size_t(H) * k + q] = 0.0;
+    touch[k] = static_cast<uint8_t>(c);
+    // branch-free compaction: the entry is written always, kept only if touching
+    BI[m] = i; BJ[m] = j; BK[m] = k;
+    m += c;
   }
   return m;
 }
 
-// Sphere-sphere geometry of pair (i, j) for the law: n from j to i, overlap, R*, m*, arms
-// a = R - delta/2 from each centre to the contact point, and the relative surface velocity
-// v_i - v_j - (a_i w_i + a_j w_j) x n there.
-struct PairGeom {
-  ContactIn c;
-  double ai, aj, rmin;
-};
-template <bool Rolling>
-inline PairGeom pair_geometry(uint32_t i, uint32_t j, const double* __restrict X, const double* __restrict Y,
-                              const double* __restrict Z, const double* __restrict VX, const double* __restrict VY,
-                              const double* __restrict VZ, const double* __restrict WX, const double* __restrict WY,
-                              const double* __restrict WZ, const double* __restrict R, const double* __restrict MASS) {
-  PairGeom g;
-  ContactIn& c = g.c;
-  const double dx = X[i] - X[j], dy = Y[i] - Y[j], dz = Z[i] - Z[j];
-  const double r = std::sqrt(dx * dx + dy * dy + dz * dz), ir = 1.0 / r;
-  c.nx = dx * ir; c.ny = dy * ir; c.nz = dz * ir;
-  const double ri = R[i], rj = R[j], rs = ri + rj;
-  c.delta = rs - r;
-  // R* = ri rj / (ri + rj) and m* = mi mj / (mi + mj) with one division
-  const double mi = MASS[i], mj = MASS[j], ms = mi + mj, inv = 1.0 / (rs * ms);
-  c.Rs = ri * rj * ms * inv;
-  c.ms = mi * mj * rs * inv;
-  c.a = std::sqrt(c.Rs * c.delta);
-  c.q = std::sqrt(c.a * c.ms);
-  g.ai = ri - 0.5 * c.delta;
-  g.aj = rj - 0.5 * c.delta;
-  g.rmin = ri < rj ? ri : rj;
-  const double sx = g.ai * WX[i] + g.aj * WX[j], sy = g.ai * WY[i] + g.aj * WY[j], sz = g.ai * WZ[i] + g.aj * WZ[j];
-  c.vx = VX[i] - VX[j] - (sy * c.nz - sz * c.ny);
-  c.vy = VY[i] - VY[j] - (sz * c.nx - sx * c.nz);
-  c.vz = VZ[i] - VZ[j] - (sx * c.ny - sy * c.nx);
-  if (Rolling) { c.wx = WX[i] - WX[j]; c.wy = WY[i] - WY[j]; c.wz = WZ[i] - WZ[j]; }
-  else c.wx = c.wy = c.wz = 0;
-  return g;
-}
+// Inputs of the law per touching pair, one contiguous array each (ContactBatch::in).
+enum In { DX, DY, DZ, RI, RJ, MI, MJ, DVX, DVY, DVZ, WIX, WIY, WIZ, WJX, WJY, WJZ };
+static_assert(WJZ + 1 == ContactBatch::kIn, "ContactBatch::kIn");
 
-// Pass 2: the law over the batch. Torques: the tangential force acts at the contact point,
-// -a_i n from i's centre and +a_j n from j's, where j feels -Ft: both (-a n) x Ft; the
-// rolling torque M acts on i and -M on j.
-template <class Model>
-void eval_pairs(const Model& M, ContactBatch& B, size_t nb, double* hist, double mu, double dt, const Particles& P,
-                double& max_ov, double& max_app) {
-  constexpr int H = Model::kHist;
-  const uint32_t* __restrict BK = B.k.data();
-  const double* __restrict X = P.x.data();
-  const double* __restrict Y = P.y.data();
-  const double* __restrict Z = P.z.data();
-  const double* __restrict VX = P.vx.data();
-  const double* __restrict VY = P.vy.data();
-  const double* __restrict VZ = P.vz.data();
-  const double* __restrict WX = P.wx.data();
-  const double* __restrict WY = P.wy.data();
-  const double* __restrict WZ = P.wz.data();
-  const double* __restrict R = P.radius.data();
-  const double* __restrict MASS = P.mass.data();
+// Pass 1b: copy what the law reads of each touching pair (x_i - x_j, radii, masses,
+// v_i - v_j, both spins, the history) from the per-row records into the batch. This copy is
+// the only place that follows the row indices: the law itself then reads contiguous arrays
+// and vectorises without gathers (GCC does not emit the 22 gathers per pair that evaluating
+// the law straight from the rows would need, and they are slow on some CPUs). (Copying
+// within pass 1, for every candidate, measured 5-10% slower: a third of the candidates do
+// not touch.)
+template <int H>
+void pack(ContactBatch& B, size_t nb, const double* hist, const double* __restrict hot) {
   const uint32_t* __restrict BI = B.i.data();
   const uint32_t* __restrict BJ = B.j.data();
+  const uint32_t* __restrict BK = B.k.data();
+  double* __restrict pdx = B.in[DX].data(); double* __restrict pdy = B.in[DY].data();
+  double* __restrict pdz = B.in[DZ].data(); double* __restrict pri = B.in[RI].data();
+  double* __restrict prj = B.in[RJ].data(); double* __restrict pmi = B.in[MI].data();
+  double* __restrict pmj = B.in[MJ].data(); double* __restrict pvx = B.in[DVX].data();
+  double* __restrict pvy = B.in[DVY].data(); double* __restrict pvz = B.in[DVZ].data();
+  double* __restrict pwix = B.in[WIX].data(); double* __restrict pwiy = B.in[WIY].data();
+  double* __restrict pwiz = B.in[WIZ].data(); double* __restrict pwjx = B.in[WJX].data();
+  double* __restrict pwjy = B.in[WJY].data(); double* __restrict pwjz = B.in[WJZ].data();
+  double* __restrict h0 = B.h[0].data(); double* __restrict h1 = B.h[1].data(); double* __restrict h2 = B.h[2].data();
+  double* __restrict h3 = B.h[3].data(); double* __restrict h4 = B.h[4].data(); double* __restrict h5 = B.h[5].data();
+  for (size_t m = 0; m < nb; ++m) {
+    const double* __restrict a = hot + kHot * size_t(BI[m]);
+    const double* __restrict b = hot + kHot * size_t(BJ[m]);
+    pdx[m] = a[0] - b[0]; pdy[m] = a[1] - b[1]; pdz[m] = a[2] - b[2];
+    pri[m] = a[3]; prj[m] = b[3];
+    pvx[m] = a[4] - b[4]; pvy[m] = a[5] - b[5]; pvz[m] = a[6] - b[6];
+    pmi[m] = a[7]; pmj[m] = b[7];
+    pwix[m] = a[8]; pwiy[m] = a[9]; pwiz[m] = a[10];
+    pwjx[m] = b[8]; pwjy[m] = b[9]; pwjz[m] = b[10];
+    const double* hk = hist + size_t(H) * BK[m];
+    if (H > 0) { h0[m] = hk[0]; h1[m] = hk[1]; h2[m] = hk[2]; }
+    if (H > 3) { h3[m] = hk[3]; h4[m] = hk[4]; h5[m] = hk[5]; }
+  }
+}
+
+// Pass 3: the updated history back beside the neighbour list.
+template <int H>
+void unpack_history(const ContactBatch& B, size_t nb, double* hist) {
+  const uint32_t* __restrict BK = B.k.data();
+  const double* __restrict h0 = B.h[0].data(); const double* __restrict h1 = B.h[1].data();
+  const double* __restrict h2 = B.h[2].data(); const double* __restrict h3 = B.h[3].data();
+  const double* __restrict h4 = B.h[4].data(); const double* __restrict h5 = B.h[5].data();
+  for (size_t m = 0; m < nb; ++m) {
+    double* hk = hist + size_t(H) * BK[m];
+    if (H > 0) { hk[0] = h0[m]; hk[1] = h1[m]; hk[2] = h2[m]; }
+    if (H > 3) { hk[3] = h3[m]; hk[4] = h4[m]; hk[5] = h5[m]; }
+  }
+}
+
+// Pass 2: sphere-sphere geometry and the law over the batch, contiguous (vectorised).
+// Geometry: n from j to i, overlap delta = r_i + r_j - |x_i - x_j|, R* and m*, the arms
+// a = R - delta/2 from each centre to the contact point, and the relative surface velocity
+// v_i - v_j - (a_i w_i + a_j w_j) x n there. Torques: the tangential force acts at the
+// contact point, -a_i n from i's centre and +a_j n from j's, where j feels -Ft: both
+// (-a n) x Ft; the rolling torque M acts on i and -M on j.
+template <class Model>
+void eval_pairs(const Model& M, ContactBatch& B, size_t nb, double mu, double dt, double& max_ov,
+                double& max_app) {
+  constexpr int H = Model::kHist;
+  static_assert(H % 3 == 0 && H <= kMaxHist, "history in blocks of 3-vectors");
+  // one named pointer per array (an array of pointers would be reloaded every iteration
+  // once the loop stores to the history, and the loop would not vectorise)
+  const double* __restrict pdx = B.in[DX].data(); const double* __restrict pdy = B.in[DY].data();
+  const double* __restrict pdz = B.in[DZ].data(); const double* __restrict pri = B.in[RI].data();
+  const double* __restrict prj = B.in[RJ].data(); const double* __restrict pmi = B.in[MI].data();
+  const double* __restrict pmj = B.in[MJ].data(); const double* __restrict pvx = B.in[DVX].data();
+  const double* __restrict pvy = B.in[DVY].data(); const double* __restrict pvz = B.in[DVZ].data();
+  const double* __restrict pwix = B.in[WIX].data(); const double* __restrict pwiy = B.in[WIY].data();
+  const double* __restrict pwiz = B.in[WIZ].data(); const double* __restrict pwjx = B.in[WJX].data();
+  const double* __restrict pwjy = B.in[WJY].data(); const double* __restrict pwjz = B.in[WJZ].data();
+  double* __restrict h0 = B.h[0].data(); double* __restrict h1 = B.h[1].data(); double* __restrict h2 = B.h[2].data();
+  double* __restrict h3 = B.h[3].data(); double* __restrict h4 = B.h[4].data(); double* __restrict h5 = B.h[5].data();
   double* __restrict o0 = B.f[0].data(); double* __restrict o1 = B.f[1].data(); double* __restrict o2 = B.f[2].data();
   double* __restrict o3 = B.f[3].data(); double* __restrict o4 = B.f[4].data(); double* __restrict o5 = B.f[5].data();
   double* __restrict o6 = B.f[6].data(); double* __restrict o7 = B.f[7].data(); double* __restrict o8 = B.f[8].data();
+  double* __restrict pov = B.overlap.data(); double* __restrict pap = B.approach.data();
+  // (`GCC ivdep`, not `omp simd`: GCC 12 does not vectorise an `omp simd` loop whose body
+  // keeps a local history array, and the max reductions are a loop of their own below,
+  // since a max reduction inside this loop keeps it scalar without -ffast-math)
+#pragma GCC ivdep
+  for (size_t m = 0; m < nb; ++m) {
+    ContactIn c;
+    const double dx = pdx[m], dy = pdy[m], dz = pdz[m];
+    const double r = std::sqrt(dx * dx + dy * dy + dz * dz), ir = 1.0 / r;
+    c.nx = dx * ir; c.ny = dy * ir; c.nz = dz * ir;
+    const double ri = pri[m], rj = prj[m], rs = ri + rj;
+    c.delta = rs - r;
+    // R* = ri rj / (ri + rj) and m* = mi mj / (mi + mj) with one division
+    const double mi = pmi[m], mj = pmj[m], msum = mi + mj, inv = 1.0 / (rs * msum);
+    c.Rs = ri * rj * msum * inv;
+    c.ms = mi * mj * rs * inv;
+    c.a = std::sqrt(c.Rs * c.delta);
+    c.q = std::sqrt(c.a * c.ms);
+    const double ai = ri - 0.5 * c.delta, aj = rj - 0.5 * c.delta;
+    const double wix = pwix[m], wiy = pwiy[m], wiz = pwiz[m];
+    const double wjx = pwjx[m], wjy = pwjy[m], wjz = pwjz[m];
+    const double sx = ai * wix + aj * wjx, sy = ai * wiy + aj * wjy, sz = ai * wiz + aj * wjz;
+    c.vx = pvx[m] - (sy * c.nz - sz * c.ny);
+    c.vy = pvy[m] - (sz * c.nx - sx * c.nz);
+    c.vz = pvz[m] - (sx * c.ny - sy * c.nx);
+    if (Model::kRolling) { c.wx = wix - wjx; c.wy = wiy - wjy; c.wz = wiz - wjz; }
+    else c.wx = c.wy = c.wz = 0;
+    double h[kMaxHist];
+    if (H > 0) { h[0] = h0[m]; h[1] = h1[m]; h[2] = h2[m]; }
+    if (H > 3) { h[3] = h3[m]; h[4] = h4[m]; h[5] = h5[m]; }
+    const ContactOut o = M.eval(c, mu, h, dt);
+    if (H > 0) { h0[m] = h[0]; h1[m] = h[1]; h2[m] = h[2]; }
+    if (H > 3) { h3[m] = h[3]; h4[m] = h[4]; h5[m] = h[5]; }
+    o0[m] = o.fx; o1[m] = o.fy; o2[m] = o.fz;
+    const double cx = c.ny * o.ftz - c.nz * o.fty, cy = c.nz * o.ftx - c.nx * o.ftz, cz = c.nx * o.fty - c.ny * o.ftx;
+    o3[m] = o.mx - ai * cx; o4[m] = o.my - ai * cy; o5[m] = o.mz - ai * cz;
+    o6[m] = -o.mx - aj * cx; o7[m] = -o.my - aj * cy; o8[m] = -o.mz - aj * cz;
+    pov[m] = c.delta / (ri < rj ? ri : rj);
+    pap[m] = -o.vn;
+  }
   double mo = max_ov, ma = max_app;
 #pragma omp simd reduction(max : mo, ma)
   for (size_t m = 0; m < nb; ++m) {
-    const PairGeom g = pair_geometry<Model::kRolling>(BI[m], BJ[m], X, Y, Z, VX, VY, VZ, WX, WY, WZ, R, MASS);
-    const ContactIn& c = g.c;
-    const ContactOut o = M.eval(c, mu, hist + size_t(H) * BK[m], dt);
-    o0[m] = o.fx; o1[m] = o.fy; o2[m] = o.fz;
-    const double cx = c.ny * o.ftz - c.nz * o.fty, cy = c.nz * o.ftx - c.nx * o.ftz, cz = c.nx * o.fty - c.ny * o.ftx;
-    o3[m] = o.mx - g.ai * cx; o4[m] = o.my - g.ai * cy; o5[m] = o.mz - g.ai * cz;
-    o6[m] = -o.mx - g.aj * cx; o7[m] = -o.my - g.aj * cy; o8[m] = -o.mz - g.aj * cz;
-    const double ov = c.delta / g.rmin;
-    mo = ov > mo ? ov : mo;
-    ma = -o.vn > ma ? -o.vn : ma;
+    mo = pov[m] > mo ? pov[m] : mo;
+    ma = pap[m] > ma ? pap[m] : ma;
   }
   max_ov = mo;
   max_app = ma;
@@ -748,10 +851,48 @@ void Engine::forces() {
   }
   std::vector<ThreadAcc> acc(T);
   if (batch_.size() != size_t(T)) { batch_.resize(T); gbatch_.resize(T); }
+  const size_t nall = P.size();
+  if (hot_.size() < kHot * nall + 8) hot_.resize(kHot * nall + 8);
+  constexpr size_t kTile = 256;
+  const double s_in = inner_skin_;
+  const bool cand_dirty = cand_dirty_ || x1_.size() != nall;
+  if (x1_.size() != nall) { x1_.resize(nall); y1_.resize(nall); z1_.resize(nall); }
+  if (cand_.size() != size_t(T)) { cand_.resize(T); gcand_.resize(T); }
+  double* const X1 = x1_.data();
+  double* const Y1 = y1_.data();
+  double* const Z1 = z1_.data();
+  double disp2 = 0;
+  // 64-byte aligned, so that no 32-byte block of a record straddles two cache lines
+  double* const hot = reinterpret_cast<double*>((reinterpret_cast<uintptr_t>(hot_.data()) + 63) & ~uintptr_t(63));
 
 #pragma omp parallel num_threads(T)
   {
     const int t = omp_get_thread_num();
+    // the records of every row (ghosts included) at this evaluation's positions and
+    // half-step velocities
+    // (and the largest displacement of any row since the last build of the candidates)
+#pragma omp for schedule(static) reduction(max : disp2)
+    for (size_t r = 0; r < nall; ++r) {
+      double* h = hot + kHot * r;
+      h[0] = P.x[r]; h[1] = P.y[r]; h[2] = P.z[r]; h[3] = P.radius[r];
+      h[4] = P.vx[r]; h[5] = P.vy[r]; h[6] = P.vz[r]; h[7] = P.mass[r];
+      h[8] = P.wx[r]; h[9] = P.wy[r]; h[10] = P.wz[r]; h[11] = 0.0;
+      if (!cand_dirty) {
+        const double dx = P.x[r] - X1[r], dy = P.y[r] - Y1[r], dz = P.z[r] - Z1[r];
+        const double d2 = dx * dx + dy * dy + dz * dz;
+        disp2 = d2 > disp2 ? d2 : disp2;
+      }
+    }
+    // the candidates of this thread's rows, again when two particles may together have
+    // closed a gap of s_in since the last build (every thread takes the same decision)
+    if (cand_dirty || 4.0 * disp2 >= s_in * s_in) {
+      build_candidates(pairs_, chunk_[t], chunk_[t + 1], kTile, hot, s_in, cand_[t]);
+      if (ghosts) build_candidates(ghost_pairs_, chunk_[t], chunk_[t + 1], kTile, hot, s_in, gcand_[t]);
+#pragma omp for schedule(static)
+      for (size_t r = 0; r < nall; ++r) { X1[r] = P.x[r]; Y1[r] = P.y[r]; Z1[r] = P.z[r]; }
+#pragma omp single nowait
+      ++cand_builds_;
+    }
     ThreadAcc& A = acc[t];
     if (walls_on_) A.loads.assign(walls_.size(), WallLoad{});
     const size_t a = chunk_[t], b = chunk_[t + 1];
@@ -776,16 +917,17 @@ void Engine::forces() {
     // Particle pairs, then seam ghosts (full style: force on i only), in tiles of rows so
     // that a tile's batch stays in cache between its three passes (a whole thread's batch of
     // a 40,000-particle bed is ~8 MB and made the cost per particle-step grow with N).
-    constexpr size_t kTile = 256;
     size_t nb = 0, ng = 0;
     for (int pass = 0; pass < (ghosts ? 2 : 1); ++pass) {
       const bool gh = pass == 1;
       PairList& L = gh ? ghost_pairs_ : pairs_;
       ContactBatch& B = gh ? gbatch_[t] : batch_[t];
-      for (size_t ta = a; ta < b; ta += kTile) {
-        const size_t tb = std::min(b, ta + kTile);
-        const size_t m_n = touching<H>(L, ta, tb, X, Y, Z, RAD, B);
-        eval_pairs(model, B, m_n, L.hist.data(), mu_pp, dt, P, max_ov, max_app);
+      const Candidates& C = gh ? gcand_[t] : cand_[t];
+      for (size_t q = 0; q + 1 < C.tile.size(); ++q) {
+        const size_t m_n = touching<H>(L, C, C.tile[q], C.tile[q + 1], hot, B);
+        pack<H>(B, m_n, L.hist.data(), hot);
+        eval_pairs(model, B, m_n, mu_pp, dt, max_ov, max_app);
+        if (H > 0) unpack_history<H>(B, m_n, L.hist.data());
         const uint32_t* BI = B.i.data();
         const uint32_t* BJ = B.j.data();
         const double *o0 = B.f[0].data(), *o1 = B.f[1].data(), *o2 = B.f[2].data();
@@ -793,14 +935,29 @@ void Engine::forces() {
         const double *o6 = B.f[6].data(), *o7 = B.f[7].data(), *o8 = B.f[8].data();
         if (!gh) {
           nb += m_n;
+          // the batch is in row order: i's share is summed in registers and added once
+          // per row (adding to F[i] pair by pair chains every pair of a row through one
+          // store-to-load round trip)
+          uint32_t cur = m_n ? BI[0] : 0;
+          double s0 = 0, s1 = 0, s2 = 0, s3 = 0, s4 = 0, s5 = 0;
           for (size_t m = 0; m < m_n; ++m) {
             const uint32_t i = BI[m], j = BJ[m];
-            Fx[i] += o0[m]; Fy[i] += o1[m]; Fz[i] += o2[m];
+            if (i != cur) {
+              Fx[cur] += s0; Fy[cur] += s1; Fz[cur] += s2;
+              if (Model::kTangential || Model::kRolling) { Tx[cur] += s3; Ty[cur] += s4; Tz[cur] += s5; }
+              cur = i;
+              s0 = s1 = s2 = s3 = s4 = s5 = 0;
+            }
+            s0 += o0[m]; s1 += o1[m]; s2 += o2[m];
             Fx[j] -= o0[m]; Fy[j] -= o1[m]; Fz[j] -= o2[m];
             if (Model::kTangential || Model::kRolling) {
-              Tx[i] += o3[m]; Ty[i] += o4[m]; Tz[i] += o5[m];
+              s3 += o3[m]; s4 += o4[m]; s5 += o5[m];
               Tx[j] += o6[m]; Ty[j] += o7[m]; Tz[j] += o8[m];
             }
+          }
+          if (m_n) {
+            Fx[cur] += s0; Fy[cur] += s1; Fz[cur] += s2;
+            if (Model::kTangential || Model::kRolling) { Tx[cur] += s3; Ty[cur] += s4; Tz[cur] += s5; }
           }
           if (record)
             for (size_t m = 0; m < m_n; ++m) A.rec.push_back(pair_record(P, BI[m], BJ[m], o0[m], o1[m], o2[m]));
@@ -924,6 +1081,7 @@ void Engine::forces() {
   stats_.pair_contacts = np;
   stats_.wall_contacts = nw;
   stats_.ghost_contacts = ngh;
+  cand_dirty_ = false;
 }
 
 double Engine::kinetic_energy() const {

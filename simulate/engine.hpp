@@ -91,12 +91,27 @@ struct PairList {
   std::vector<uint8_t> touch;    // 1 if the pair was in contact at the last evaluation
 };
 
-/// The touching pairs of one thread's rows, compacted from a neighbour list, and the force
-/// and torques of each, evaluated in one contiguous, vectorisable batch (engine.cpp).
+/// The touching pairs of one thread's rows, compacted from a neighbour list, their law
+/// inputs copied into one contiguous array per quantity, and the force and torques of each:
+/// the law then runs over contiguous memory, vectorised without gathers (engine.cpp).
 struct ContactBatch {
   std::vector<uint32_t> i, j, k;          // rows and list entry of each touching pair
+  // law inputs, by quantity (see the In enum in engine.cpp): x_i - x_j, radii, masses,
+  // v_i - v_j, omega_i, omega_j
+  static constexpr int kIn = 16;
+  std::vector<double> in[kIn];
+  std::vector<double> h[kMaxHist];        // contact history, by component
   std::vector<double> f[9];               // force on i, torque on i, torque on j
+  std::vector<double> overlap, approach;  // delta / min radius, -v_n (statistics)
   void reserve(size_t n);
+};
+
+/// The contact candidates of one thread's rows in a neighbour list: the entries (row i,
+/// partner j, entry k) whose gap was below the inner skin at their last build, in list
+/// order, and where each tile of rows starts (engine.cpp, build_candidates).
+struct Candidates {
+  std::vector<uint32_t> i, j, k;
+  std::vector<size_t> tile;
 };
 
 /// Statistics gathered during force evaluations since the last reset_stats().
@@ -226,6 +241,17 @@ class Engine {
   std::vector<Buffer> buf_;
   // per thread: the touching pairs of its rows (pairs and seam ghosts)
   std::vector<ContactBatch> batch_, gbatch_;
+  // per row, what the pair kernel reads of it in one record (engine.cpp, kHot), refreshed
+  // at every force evaluation; 8 doubles of slack for the 64-byte alignment
+  std::vector<double> hot_;
+  // contact candidates per thread (pairs, seam ghosts), derived state: rebuilt after every
+  // rebuild of the lists, on resume, and when a row has moved by inner_skin_ / 2 since
+  // x1_..z1_ (all rows)
+  std::vector<Candidates> cand_, gcand_;
+  std::vector<double> x1_, y1_, z1_;
+  double inner_skin_ = 0;        // m
+  bool cand_dirty_ = true;
+  long cand_builds_ = 0;
 
   bool record_ = false;
   std::vector<ContactRecord> records_;
