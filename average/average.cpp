@@ -40,6 +40,8 @@
 //   computed per block, SE = std(block values)/sqrt(B).
 #include "average.hpp"
 
+#include "field_sets.hpp"
+
 #include <omp.h>
 
 #include <Eigen/Dense>
@@ -65,44 +67,44 @@ namespace LT = vc::layout::fields::tensor;
 
 const std::vector<std::string>& scalar_field_names() {
   static const std::vector<std::string> names = [] {
-    std::vector<std::string> v(std::begin(LF::scalar_names), std::end(LF::scalar_names));
-    for (const char* s : LF::normal_stress_names) v.emplace_back(s);
+    std::vector<std::string> v;
+    for (const auto& f : sets::Standard::fields())
+      if (!f.tensor) v.emplace_back(f.name);
     return v;
   }();
   return names;
+}
+
+const std::vector<std::string>& tensor_field_names() {
+  static const std::vector<std::string> names = [] {
+    std::vector<std::string> v;
+    for (const auto& f : sets::Standard::fields())
+      if (f.tensor) v.emplace_back(f.name);
+    return v;
+  }();
+  return names;
+}
+
+const std::vector<std::string>& field_set_names() {
+  static const std::vector<std::string> names = [] {
+    const auto n = sets::Standard::names();
+    return std::vector<std::string>(n.begin(), n.end());
+  }();
+  return names;
+}
+
+const std::map<std::string, std::string>& field_set_of() {
+  static const std::map<std::string, std::string> m = sets::Standard::set_of();
+  return m;
 }
 
 namespace {
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
-// Running sums of one bin (one block of snapshots). All doubles, so blocks add as arrays.
-struct Acc {
-  double n;         // particle centres in the bin
-  double w;         // sum of volume weights V_p f_pb (m3)
-  double x[2];      // sum w (r - r_c)/Delta, w (z - z_c)/Delta
-  double xx[3];     // sum w dr dr, dr dz, dz dz
-  double v[3];      // sum w v_c (cylindrical components r, theta, z)
-  double xv[6];     // sum w dr v_c (0..2), w dz v_c (3..5)
-  double vv[6];     // sum w v_a v_b: rr rt rz tt tz zz
-  double c[9];      // sum -F_a l_b (local basis) over branch pieces (N m)
-  double nc;        // contacts (branch fractions) in the bin
-  double np;        // velocity pairs
-  double pxx[6];    // sum dx_a dx_b / d^2 over pairs (rr rt rz tt tz zz)
-  double pxv[9];    // sum dx_a dv_b / d over pairs (m/s)
-  double rsum;      // sum w r (m4), for the volume-weighted mean radius
-};
-constexpr size_t kAccN = sizeof(Acc) / sizeof(double);
-static_assert(sizeof(Acc) == kAccN * sizeof(double), "Acc must be plain doubles");
-
-void add_to(std::vector<Acc>& dst, const std::vector<Acc>& src) {
-  double* a = reinterpret_cast<double*>(dst.data());
-  const double* b = reinterpret_cast<const double*>(src.data());
-  const size_t n = dst.size() * kAccN;
-  for (size_t k = 0; k < n; ++k) a[k] += b[k];
-}
-
-const int kSym[3][3] = {{0, 1, 2}, {1, 3, 4}, {2, 4, 5}};
+// Running sums of one bin (one block of snapshots): those of every field set.
+using Std = sets::Standard;
+using Acc = Std::Sums;
 
 struct Grid {
   std::vector<double> re, ze;  // edges
@@ -325,33 +327,14 @@ void accumulate_snapshot(const Ctx& cx, const std::vector<double>& radius, const
       int ir = g.rbin(r), iz = g.zbin(z);
       P.bin = (ir < 0 || iz < 0) ? -1 : ir * static_cast<int>(g.nz) + iz;
       if (P.bin < 0) { ++out_count; continue; }
-      A[P.bin].n += 1;
+      Std::add_centre(A[P.bin]);
       const double Vp = 4.0 / 3.0 * kPi * P.R * P.R * P.R;
       particle_weights(cx, r, z, P.R, ws);
-      const double vc[3] = {P.vr, P.vt, P.vz};
       for (const auto& w : ws) {
-        Acc& a = A[w.bin];
         const size_t ib = w.bin / g.nz, kb = w.bin % g.nz;
-        const double wt = Vp * w.w;
-        const double dr = (r - g.rc(ib)) / D, dz = (z - g.zc(kb)) / D;
-        a.w += wt;
-        a.rsum += wt * r;
-        a.x[0] += wt * dr;
-        a.x[1] += wt * dz;
-        a.xx[0] += wt * dr * dr;
-        a.xx[1] += wt * dr * dz;
-        a.xx[2] += wt * dz * dz;
-        for (int c = 0; c < 3; ++c) {
-          a.v[c] += wt * vc[c];
-          a.xv[c] += wt * dr * vc[c];
-          a.xv[3 + c] += wt * dz * vc[c];
-        }
-        a.vv[0] += wt * vc[0] * vc[0];
-        a.vv[1] += wt * vc[0] * vc[1];
-        a.vv[2] += wt * vc[0] * vc[2];
-        a.vv[3] += wt * vc[1] * vc[1];
-        a.vv[4] += wt * vc[1] * vc[2];
-        a.vv[5] += wt * vc[2] * vc[2];
+        const sets::ParticleSample ps{Vp * w.w, r, (r - g.rc(ib)) / D, (z - g.zc(kb)) / D,
+                                      {P.vr, P.vt, P.vz}};
+        Std::add_particle(A[w.bin], ps);
       }
     }
     // Contacts: -F (x) l spread along the branch (see the header comment).
@@ -368,12 +351,10 @@ void accumulate_snapshot(const Ctx& cx, const std::vector<double>& radius, const
       const double* l = &Lb[3 * k];
       for (const auto& pc : pieces) {
         const double er0 = pc.er[0], er1 = pc.er[1];
-        const double fl[3] = {f[0] * er0 + f[1] * er1, -f[0] * er1 + f[1] * er0, f[2]};
-        const double ll[3] = {l[0] * er0 + l[1] * er1, -l[0] * er1 + l[1] * er0, l[2]};
-        Acc& a = A[pc.bin];
-        for (int u = 0; u < 3; ++u)
-          for (int v = 0; v < 3; ++v) a.c[3 * u + v] -= pc.w * fl[u] * ll[v];
-        a.nc += pc.w;
+        const sets::ContactPiece cp{pc.w,
+                                    {f[0] * er0 + f[1] * er1, -f[0] * er1 + f[1] * er0, f[2]},
+                                    {l[0] * er0 + l[1] * er1, -l[0] * er1 + l[1] * er0, l[2]}};
+        Std::add_contact(A[pc.bin], cp);
       }
     }
   }
@@ -411,17 +392,8 @@ void accumulate_snapshot(const Ctx& cx, const std::vector<double>& radius, const
       // Velocities in the midpoint frame: P sits at angle -h, Q at +h.
       const double vp[3] = {P.vr * ch + P.vt * sh, -P.vr * sh + P.vt * ch, P.vz};
       const double vq[3] = {Q.vr * ch - Q.vt * sh, Q.vr * sh + Q.vt * ch, Q.vz};
-      const double dv[3] = {vq[0] - vp[0], vq[1] - vp[1], vq[2] - vp[2]};
-      const double s[3] = {dx[0] / d, dx[1] / d, dx[2] / d};
-      a.np += 1;
-      a.pxx[0] += s[0] * s[0];
-      a.pxx[1] += s[0] * s[1];
-      a.pxx[2] += s[0] * s[2];
-      a.pxx[3] += s[1] * s[1];
-      a.pxx[4] += s[1] * s[2];
-      a.pxx[5] += s[2] * s[2];
-      for (int u = 0; u < 3; ++u)
-        for (int v = 0; v < 3; ++v) a.pxv[3 * u + v] += s[u] * dv[v];
+      const double dv0 = vq[0] - vp[0], dv1 = vq[1] - vp[1], dv2 = vq[2] - vp[2];
+      Std::add_pair(a, sets::PairSample{{dx[0] / d, dx[1] / d, dx[2] / d}, {dv0, dv1, dv2}});
     };
     if (brute) {
       for (int i = 0; i < n; ++i)
@@ -444,128 +416,18 @@ void accumulate_snapshot(const Ctx& cx, const std::vector<double>& radius, const
       }
     }
   }
-  for (auto& t : tacc) add_to(acc, t);
+  for (auto& t : tacc) Std::add(acc, t);
 }
 
-// Pseudo-inverse of a symmetric matrix (directions the data do not span are dropped).
-Eigen::Matrix3d pinv_sym(const Eigen::Matrix3d& M) {
-  Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es(M);
-  const auto& ev = es.eigenvalues();
-  const double tol = 1e-9 * std::max(std::fabs(ev.maxCoeff()), 1e-300);
-  Eigen::Vector3d inv;
-  for (int k = 0; k < 3; ++k) inv[k] = ev[k] > tol ? 1.0 / ev[k] : 0.0;
-  return es.eigenvectors() * inv.asDiagonal() * es.eigenvectors().transpose();
-}
-
-struct Finalized {
-  std::map<std::string, std::vector<double>> s, t;
-};
+using sets::Values;
 
 // Fields of one set of sums (all snapshots, or one block of nsnap snapshots).
-Finalized finalize(const Ctx& cx, const std::vector<Acc>& acc, long nsnap, double window,
-                   double rho) {
+Values finalize(const Ctx& cx, const std::vector<Acc>& acc, long nsnap, double window,
+                double rho) {
   const Grid& g = cx.g;
-  const size_t nb = g.nbins();
-  Finalized F;
-  for (const auto& n : scalar_field_names()) F.s[n].assign(nb, kNaN);
-  for (const char* n : LF::tensor_names) F.t[n].assign(9 * nb, kNaN);
-  std::vector<double> rbar(nb, kNaN);
-  for (size_t b = 0; b < nb; ++b) {
-    const Acc& a = acc[b];
-    if (!(a.w > 0)) continue;  // no data
-    const size_t ir = b / g.nz, iz = b % g.nz;
-    const double V = g.volume(ir, iz) * nsnap;
-    const double phi = a.w / V;  // Eq. 3
-    F.s[LS::phi][b] = phi;
-    rbar[b] = a.rsum / a.w;
-    // Eq. 4: volume-weighted mean velocity.
-    F.s[LS::v_r][b] = a.v[0] / a.w;
-    F.s[LS::v_theta][b] = a.v[1] / a.w;
-    F.s[LS::v_z][b] = a.v[2] / a.w;
-    // Local plane fit v = c0 + c1 dr + c2 dz; residual second moments = <v'v'> (per unit volume).
-    Eigen::Matrix3d M;
-    M << a.w, a.x[0], a.x[1], a.x[0], a.xx[0], a.xx[1], a.x[1], a.xx[1], a.xx[2];
-    Eigen::Matrix3d Y;  // rows: regressors 1, dr, dz; columns: components
-    for (int c = 0; c < 3; ++c) { Y(0, c) = a.v[c]; Y(1, c) = a.xv[c]; Y(2, c) = a.xv[3 + c]; }
-    M /= a.w;
-    Y /= a.w;
-    Eigen::Matrix3d Bc = pinv_sym(M) * Y;
-    Eigen::Matrix3d vv;
-    for (int u = 0; u < 3; ++u)
-      for (int v = 0; v < 3; ++v) vv(u, v) = a.vv[kSym[u][v]] / a.w;
-    Eigen::Matrix3d cov = vv - Y.transpose() * Bc;
-    cov = 0.5 * (cov + cov.transpose());
-    for (int u = 0; u < 3; ++u) cov(u, u) = std::max(cov(u, u), 0.0);  // round-off only
-    F.s[LS::T][b] = cov.trace() / 3.0;  // Eq. 11
-    // Eq. 6, compression positive: kinetic rho_p phi <v'v'>, contact -sum F (x) l / V.
-    Eigen::Matrix3d sk = rho * phi * cov, sc, sig;
-    for (int u = 0; u < 3; ++u)
-      for (int v = 0; v < 3; ++v) sc(u, v) = a.c[3 * u + v] / V;
-    sig = sk + sc;
-    const double P = sig.trace() / 3.0;
-    // mu and I need P > 0; a P at round-off level of the stresses counts as zero.
-    const bool P_pos = P > 1e-9 * sig.norm();
-    Eigen::Matrix3d dev = sig - P * Eigen::Matrix3d::Identity();
-    const double tau = std::sqrt(0.5 * (dev.array() * dev.array()).sum());
-    F.s[LS::P][b] = P;
-    F.s[LS::tau][b] = tau;
-    F.s[LS::sigma_rr][b] = sig(0, 0);
-    F.s[LS::sigma_thetatheta][b] = sig(1, 1);
-    F.s[LS::sigma_zz][b] = sig(2, 2);
-    for (int u = 0; u < 9; ++u) {
-      F.t[LT::sigma][9 * b + u] = sig(u / 3, u % 3);
-      F.t[LT::sigma_kinetic][9 * b + u] = sk(u / 3, u % 3);
-      F.t[LT::sigma_contact][9 * b + u] = sc(u / 3, u % 3);
-    }
-    // Eq. 8 with the least-squares pair gradient.
-    if (a.np >= 3) {
-      Eigen::Matrix3d Pxx, Pxv;
-      for (int u = 0; u < 3; ++u)
-        for (int v = 0; v < 3; ++v) { Pxx(u, v) = a.pxx[kSym[u][v]]; Pxv(u, v) = a.pxv[3 * u + v]; }
-      Eigen::FullPivLU<Eigen::Matrix3d> lu(Pxx);
-      if (lu.rank() == 3) {
-        Eigen::Matrix3d G = lu.solve(Pxv) / cx.d;  // G_ab = d v_b / d x_a
-        Eigen::Matrix3d S = 0.5 * (G + G.transpose());
-        Eigen::Matrix3d Dd = S - S.trace() / 3.0 * Eigen::Matrix3d::Identity();
-        const double gd = std::sqrt(2.0 * (Dd.array() * Dd.array()).sum());
-        F.s[LS::gamma_dot][b] = gd;
-        for (int u = 0; u < 9; ++u) F.t[LT::D][9 * b + u] = Dd(u / 3, u % 3);
-        F.s[LS::strain][b] = gd * window;
-        if (gd > 0) F.s[LS::eta][b] = tau / gd;  // Eq. 13
-        if (P_pos) F.s[LS::I][b] = gd * cx.d / std::sqrt(P / rho);
-      }
-    }
-    if (P_pos) F.s[LS::mu][b] = tau / P;
-  }
-  // gamma_dot_v = -r d(v_theta/r)/dr, three-point differences on the bins' mean radii.
-  auto& vt = F.s[LS::v_theta];
-  auto& gv = F.s[LS::gamma_dot_v];
-  for (size_t iz = 0; iz < g.nz; ++iz)
-    for (size_t ir = 0; ir < g.nr; ++ir) {
-      const size_t b = ir * g.nz + iz;
-      if (!std::isfinite(vt[b]) || !(rbar[b] > 0)) continue;
-      auto ok = [&](long k) {
-        if (k < 0 || k >= static_cast<long>(g.nr)) return false;
-        size_t q = k * g.nz + iz;
-        return std::isfinite(vt[q]) && rbar[q] > 0;
-      };
-      const bool lo = ok(static_cast<long>(ir) - 1), hi = ok(static_cast<long>(ir) + 1);
-      if (!lo && !hi) continue;
-      const double x0 = rbar[b], w0 = vt[b] / x0;
-      double dw;
-      if (lo && hi) {
-        const size_t bm = b - g.nz, bp = b + g.nz;
-        const double xm = rbar[bm], xp = rbar[bp], wm = vt[bm] / xm, wp = vt[bp] / xp;
-        const double hm = x0 - xm, hp = xp - x0;
-        dw = (-hp / (hm * (hm + hp))) * wm + ((hp - hm) / (hm * hp)) * w0 +
-             (hm / (hp * (hm + hp))) * wp;
-      } else {
-        const size_t q = lo ? b - g.nz : b + g.nz;
-        dw = (vt[q] / rbar[q] - w0) / (rbar[q] - x0);
-      }
-      gv[b] = std::isfinite(dw) ? -x0 * dw : kNaN;  // neighbours at the same mean radius
-    }
-  return F;
+  std::vector<double> V(g.nbins());
+  for (size_t b = 0; b < V.size(); ++b) V[b] = g.volume(b / g.nz, b % g.nz) * nsnap;
+  return Std::finalize({g.nr, g.nz}, acc, V, cx.d, rho, window);
 }
 
 struct Input {
@@ -764,9 +626,9 @@ Fields compute_fields(const Params& p) {
   std::vector<Acc> total(nb, Acc{});
   std::vector<long> bsnap(B, 0);
   for (size_t k = 0; k < sel.size(); ++k) ++bsnap[(k * B) / sel.size()];
-  for (auto& bl : block) add_to(total, bl);
-  Finalized all = finalize(cx, total, static_cast<long>(sel.size()), window, in.rho);
-  std::vector<Finalized> per;
+  for (auto& bl : block) Std::add(total, bl);
+  Values all = finalize(cx, total, static_cast<long>(sel.size()), window, in.rho);
+  std::vector<Values> per;
   if (B >= 2)
     for (int b = 0; b < B; ++b) per.push_back(finalize(cx, block[b], bsnap[b], window, in.rho));
   else
@@ -799,23 +661,20 @@ Fields compute_fields(const Params& p) {
       se[q] = std::sqrt(m2 / (cnt * (cnt - 1.0)));
     }
   }
-  // valid: enough samples, above Hmin, strain criterion, every field and error defined.
-  out.valid.assign(nb, 0);
+  // Validity per field set (each judges its own fields, field_sets.hpp); /fields/valid is
+  // their conjunction. With one block every /stderr is NaN, so nothing is valid.
+  Values se{out.stderr_, {}};
+  const double zlow = out.zmin * d * (1 - 1e-12) - 1e-15;
+  out.valid_set = Std::valid(nb, total, all, se, [&](size_t q) {
+    return sets::ValidCtx{g.ze[q % g.nz] >= zlow, p.min_samples, out.strain_min};
+  });
+  out.valid.assign(nb, 1);
   out.n_particles.resize(nb);
   out.n_pairs.resize(nb);
-  const char* need_se[] = {LS::phi, LS::v_theta, LS::T, LS::P, LS::tau, LS::gamma_dot};
   for (size_t q = 0; q < nb; ++q) {
-    out.n_particles[q] = total[q].n;
-    out.n_pairs[q] = total[q].np;
-    const size_t iz = q % g.nz;
-    bool ok = total[q].n >= p.min_samples && total[q].np >= p.min_samples &&
-              g.ze[iz] >= out.zmin * d * (1 - 1e-12) - 1e-15;
-    const double strain = out.scalar[LS::strain][q];
-    ok = ok && (out.strain_min <= 0 ? std::isfinite(strain) : strain > out.strain_min);
-    for (const auto& n : scalar_field_names()) ok = ok && std::isfinite(out.scalar[n][q]);
-    // (with one block every /stderr is NaN, so nothing is valid: NaN only where valid = 0)
-    for (const char* n : need_se) ok = ok && std::isfinite(out.stderr_[n][q]);
-    out.valid[q] = ok ? 1 : 0;
+    out.n_particles[q] = std::get<sets::Density::Sums>(total[q]).n;
+    out.n_pairs[q] = std::get<sets::StrainRate::Sums>(total[q]).np;
+    for (const auto& m : out.valid_set) out.valid[q] = out.valid[q] && m.second[q];
   }
   if (std::find(out.valid.begin(), out.valid.end(), 1) == out.valid.end())
     warn("average", "no bin is valid (check --zmin, --strain-min and --min-samples against the data)");
@@ -873,9 +732,11 @@ void write_fields(const Params& p, const Fields& fl) {
       f.write<double>(LF::fields_group + n, fl.scalar.at(n), {nr, nz});
       f.write<double>(LF::stderr_group + n, fl.stderr_.at(n), {nr, nz});
     }
-    for (const char* n : LF::tensor_names)
-      f.write<double>(std::string(LF::fields_group) + n, fl.tensor.at(n), {nr, nz, 3, 3});
+    for (const auto& n : tensor_field_names())
+      f.write<double>(LF::fields_group + n, fl.tensor.at(n), {nr, nz, 3, 3});
     f.write<uint8_t>(LF::valid, fl.valid, {nr, nz});
+    for (const auto& n : field_set_names())
+      f.write<uint8_t>(LF::valid_group + n, fl.valid_set.at(n), {nr, nz});
     f.write<double>(LF::n_particles, fl.n_particles, {nr, nz});
     f.write<double>(LF::n_pairs, fl.n_pairs, {nr, nz});
   }

@@ -16,7 +16,7 @@ enum class Kernel { box, gaussian };
 /// ([analysis] section)", so a scene's analysis defaults travel with its data.
 struct Params {
   std::string in;                 // particle file (vanecell.samples/1)
-  std::string out;                // fields file (vanecell.fields/1)
+  std::string out;                // fields file (vanecell.fields/2)
   double bin = NAN;               // bin size / d_mean (scene analysis.bin, paper 2)
   double zmin = NAN;              // Hmin / d_mean: bins whose bottom is lower are not valid
   double strain_min = NAN;        // accumulated strain gamma_dot*window needed for valid
@@ -38,8 +38,9 @@ struct Params {
 struct Fields {
   size_t nr = 0, nz = 0;
   std::vector<double> r_edges, z_edges, r, z;   // m
-  std::map<std::string, std::vector<double>> scalar, stderr_, tensor;
-  std::vector<uint8_t> valid;
+  std::map<std::string, std::vector<double>> scalar, stderr_, tensor;  // by field name
+  std::vector<uint8_t> valid;                                  // every field set valid
+  std::map<std::string, std::vector<uint8_t>> valid_set;       // by set (group) name
   std::vector<double> n_particles, n_pairs;     // samples per bin, all snapshots
   double bin = 0, window = 0, d_mean = 0, rho_p = 0;
   long n_snapshots = 0, first = 0, last = 0;
@@ -49,8 +50,13 @@ struct Fields {
   std::string scene;                            // resolved scene (analysis keys updated)
 };
 
-/// Scalar fields written (the names of layout::fields::scalar_names plus the normal stresses).
+/// Scalar and [3,3] tensor fields written, and the field sets (groups) that own them, all as
+/// listed by the sets of field_sets.hpp.
 const std::vector<std::string>& scalar_field_names();
+const std::vector<std::string>& tensor_field_names();
+const std::vector<std::string>& field_set_names();
+/// The field set (group) of each field, by field name.
+const std::map<std::string, std::string>& field_set_of();
 
 /// Reads and checks the particle file, streams the selected snapshots and returns the fields.
 Fields compute_fields(const Params& p);

@@ -1,5 +1,5 @@
 // average: coarse-grains a particle file (vanecell.samples/1) into a fields file
-// (vanecell.fields/1): docs/DESIGN.md §6, paper section 2.3. Thin front end over average.cpp.
+// (vanecell.fields/2): docs/DESIGN.md §6, paper section 2.3. Thin front end over average.cpp.
 #include <CLI/CLI.hpp>
 
 #include "average.hpp"
@@ -11,7 +11,7 @@ int main(int argc, char** argv) {
     std::string kernel = "box";
     CLI::App app{"vanecell average: axisymmetric (r, z) coarse graining of a particle file"};
     app.add_option("--in", p.in, "particle file (vanecell.samples/1)")->required();
-    app.add_option("--out", p.out, "fields file to write (vanecell.fields/1)")->required();
+    app.add_option("--out", p.out, "fields file to write (vanecell.fields/2)")->required();
     app.add_option("--bin", p.bin, "bin size / d_mean (default: scene analysis.bin)");
     app.add_option("--zmin", p.zmin, "Hmin / d_mean: lower bins are not valid (default: scene analysis.zmin)");
     app.add_option("--strain-min", p.strain_min,

@@ -12,8 +12,12 @@ namespace L = vc::layout;
 
 FieldsFile FieldsFile::open(const std::string& path) {
   h5::File f = h5::File::open(path);
-  require_schema(f, L::fields::schema);
-  return FieldsFile(std::move(f));
+  const bool v1 = f.has_attr("/", L::attr_schema) &&
+                  f.attr_string("/", L::attr_schema) == L::fields::schema_v1;
+  if (!v1) require_schema(f, L::fields::schema);
+  FieldsFile ff(std::move(f));
+  ff.v1_ = v1;
+  return ff;
 }
 
 bool FieldsFile::has_attr(const char* name) const { return f_.has_attr("/", name); }
@@ -81,6 +85,18 @@ std::vector<double> FieldsFile::scalar_stderr(const char* name) const {
 
 std::vector<uint8_t> FieldsFile::valid() const {
   return f_.read<uint8_t>(L::fields::valid, bins());
+}
+
+std::vector<uint8_t> FieldsFile::valid(std::initializer_list<const char*> groups) const {
+  if (v1_ || groups.size() == 0) return valid();
+  std::vector<uint8_t> m(nr() * nz(), 1);
+  for (const char* g : groups) {
+    const std::string ds = std::string(L::fields::valid_group) + g;
+    if (!f_.exists(ds)) throw Error(path() + ": " + ds + ": missing dataset (validity of the '" + g + "' fields)");
+    const auto v = f_.read<uint8_t>(ds, bins());
+    for (size_t q = 0; q < m.size(); ++q) m[q] = m[q] && v[q];
+  }
+  return m;
 }
 
 }  // namespace vc

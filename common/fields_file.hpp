@@ -1,9 +1,10 @@
-// The one reader of fields files (schema vanecell.fields/1, docs/DESIGN.md "fields.h5"): every
+// The one reader of fields files (schema vanecell.fields/2 or /1, docs/DESIGN.md §2): every
 // tool that reads averaged fields opens them here, by the names of layout.hpp. Each accessor
 // checks what it reads (presence, shape [nr, nz], finiteness of root attributes) and fails with
 // a one-line vc::Error naming the file and the dataset or attribute.
 #pragma once
 #include <cstdint>
+#include <initializer_list>
 #include <string>
 #include <vector>
 
@@ -41,8 +42,12 @@ class FieldsFile {
   void require(const char* dset, const char* why) const;
   std::vector<double> scalar(const char* name) const;
   std::vector<double> scalar_stderr(const char* name) const;
-  /// /fields/valid: 1 where the bin's fields are usable.
+  /// /fields/valid: 1 where every field group is usable.
   std::vector<uint8_t> valid() const;
+  /// 1 where every one of the groups (layout::fields::group) is usable: the conjunction of
+  /// their /valid/<group>. A version 1 file has only /fields/valid, which then stands for every
+  /// group (the bins the tools used before the groups existed).
+  std::vector<uint8_t> valid(std::initializer_list<const char*> groups) const;
 
  private:
   explicit FieldsFile(h5::File f) : f_(std::move(f)) {}
@@ -51,6 +56,7 @@ class FieldsFile {
   h5::File f_;
   mutable std::vector<double> r_, z_;
   mutable bool grid_read_ = false;
+  bool v1_ = false;  // schema vanecell.fields/1: no /valid/<group>
 };
 
 }  // namespace vc

@@ -1,4 +1,4 @@
-// Dataset paths and schema names of the files of docs/DESIGN.md §2 (version 1). Every reader
+// Dataset paths and schema names of the files of docs/DESIGN.md §2. Every reader
 // and writer uses these constants; no dataset name is spelled anywhere else.
 #pragma once
 
@@ -49,12 +49,29 @@ inline constexpr const char* attr_dt = "dt";
 }  // namespace samples
 
 namespace fields {
-inline constexpr const char* schema = "vanecell.fields/1";
+// Version 2 adds /valid/<group>; readers still accept version 1 files (their /fields/valid
+// then stands for every group, common/fields_file.cpp).
+inline constexpr const char* schema = "vanecell.fields/2";
+inline constexpr const char* schema_v1 = "vanecell.fields/1";
 inline constexpr const char* grid_r = "/grid/r";
 inline constexpr const char* grid_z = "/grid/z";
 inline constexpr const char* fields_group = "/fields/";   // + scalar or tensor name
 inline constexpr const char* stderr_group = "/stderr/";   // + scalar name
-inline constexpr const char* valid = "/fields/valid";
+inline constexpr const char* valid = "/fields/valid";     // every group valid
+inline constexpr const char* valid_group = "/valid/";     // + group name: that group valid
+// The field groups (average/field_sets.hpp), each with its own validity /valid/<group>.
+namespace group {
+inline constexpr const char* density = "density";          // phi, v_r, v_theta, v_z
+inline constexpr const char* mean_shear = "mean_shear";    // gamma_dot_v
+inline constexpr const char* kinetic = "kinetic";          // T, sigma_kinetic
+inline constexpr const char* contact = "contact";          // sigma_contact
+inline constexpr const char* stress = "stress";            // P, tau, sigma_rr.., sigma
+inline constexpr const char* strain_rate = "strain_rate";  // gamma_dot, strain, D
+inline constexpr const char* rheology = "rheology";        // eta, mu, I
+}  // namespace group
+inline constexpr const char* group_names[] = {group::density, group::mean_shear, group::kinetic,
+                                              group::contact, group::stress, group::strain_rate,
+                                              group::rheology};
 // The scalar fields, one name each (dataset fields_group + name, its error stderr_group + name).
 namespace scalar {
 inline constexpr const char* phi = "phi";
@@ -71,9 +88,6 @@ inline constexpr const char* mu = "mu";
 inline constexpr const char* I = "I";
 inline constexpr const char* strain = "strain";
 }  // namespace scalar
-inline constexpr const char* scalar_names[] = {
-    scalar::phi, scalar::v_r, scalar::v_theta, scalar::v_z, scalar::T, scalar::P, scalar::tau,
-    scalar::gamma_dot, scalar::gamma_dot_v, scalar::eta, scalar::mu, scalar::I, scalar::strain};
 // The [nr, nz, 3, 3] tensor fields (cylindrical components r, theta, z).
 namespace tensor {
 inline constexpr const char* sigma = "sigma";
@@ -81,17 +95,13 @@ inline constexpr const char* sigma_kinetic = "sigma_kinetic";
 inline constexpr const char* sigma_contact = "sigma_contact";
 inline constexpr const char* D = "D";
 }  // namespace tensor
-inline constexpr const char* tensor_names[] = {tensor::sigma, tensor::sigma_kinetic,
-                                               tensor::sigma_contact, tensor::D};
-// Additions of the average stage (beyond Appendix A, additive): the normal stresses as
+// Additions of the average stage (additive to the first field list): the normal stresses as
 // scalars (with standard errors), bin edges and sample counts per bin.
 namespace scalar {
 inline constexpr const char* sigma_rr = "sigma_rr";
 inline constexpr const char* sigma_thetatheta = "sigma_thetatheta";
 inline constexpr const char* sigma_zz = "sigma_zz";
 }  // namespace scalar
-inline constexpr const char* normal_stress_names[] = {scalar::sigma_rr, scalar::sigma_thetatheta,
-                                                      scalar::sigma_zz};
 inline constexpr const char* grid_r_edges = "/grid/r_edges";
 inline constexpr const char* grid_z_edges = "/grid/z_edges";
 inline constexpr const char* n_particles = "/samples/n_particles";  // particle centres, all snapshots

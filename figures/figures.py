@@ -37,8 +37,11 @@ class Fields:
     def __init__(self, path):
         self.path = path
         with h5py.File(path, "r") as f:
-            if f.attrs.get("schema") not in ("vanecell.fields/1", b"vanecell.fields/1"):
-                raise SystemExit(f"figures: error: {path}: not a vanecell.fields/1 file")
+            schema = f.attrs.get("schema")
+            schema = schema.decode() if isinstance(schema, bytes) else schema
+            # version 2 only adds /valid/<group>; /fields/valid (every group) means the same
+            if schema not in ("vanecell.fields/1", "vanecell.fields/2"):
+                raise SystemExit(f"figures: error: {path}: not a vanecell.fields/1 or /2 file")
             self.attrs = {k: f.attrs[k] for k in f.attrs}
             self.r = f["/grid/r"][()]
             self.z = f["/grid/z"][()]

@@ -10,6 +10,16 @@ namespace vc::fit {
 
 namespace L = vc::layout;
 
+std::vector<uint8_t> FieldsData::valid_in(std::initializer_list<const char*> groups) const {
+  std::vector<uint8_t> m(nr * nz, 1);
+  for (const char* g : groups) {
+    const auto it = valid_group.find(g);
+    if (it == valid_group.end()) throw Error(path + ": no validity of the field group '" + std::string(g) + "'");
+    for (size_t q = 0; q < m.size(); ++q) m[q] = m[q] && it->second[q];
+  }
+  return m;
+}
+
 double FieldsData::Pm() const {
   return 0.6 * rho_p * gravity * scene.geometry.Hm * d;
 }
@@ -35,6 +45,7 @@ size_t FieldsData::tip_column() const {
 double FieldsData::velocity_profile(size_t j, std::vector<double>& x, std::vector<double>& u,
                                    std::vector<double>& su) const {
   const double vt = omega * Ri;
+  const auto valid = valid_in({L::fields::group::density});
   for (size_t i = tip_column(); i < nr; ++i) {
     size_t id = idx(i, j);
     if (!valid[id]) continue;
@@ -85,7 +96,7 @@ FieldsData read_fields(const std::string& path) {
   field(S::eta, F.eta, F.se_eta);
   field(S::mu, F.mu, F.se_mu);
   field(S::I, F.I, F.se_I);
-  F.valid = f.valid();
+  for (const char* g : L::fields::group_names) F.valid_group[g] = f.valid({g});
   return F;
 }
 

@@ -416,10 +416,16 @@ std::vector<FitResult> fits_from_fields(const std::vector<FieldsData>& fields,
   for (size_t k = 0; k < fields.size(); ++k)
     for (double D : depths) rows[k].push_back(fields[k].row_at_depth(D));
 
+  // Each fit takes the bins where the field groups it reads are valid (docs/DESIGN.md §2,
+  // §7): the stress and velocity profiles span the gap, sheared or not; the rheology fits need
+  // a strain rate, which brings the strain criterion of steady shear.
+  namespace G = layout::fields::group;
+
   // (1) stress A/r^2 and velocity profiles, per speed and depth.
   for (size_t k = 0; k < fields.size(); ++k) {
     const FieldsData& F = fields[k];
     size_t i0 = F.tip_column();
+    const auto stress_ok = F.valid_in({G::stress});
     for (size_t q = 0; q < depths.size(); ++q) {
       size_t j = rows[k][q];
       std::string tag = "V" + num(F.speed, 6) + "_depth" + num(depths[q], 6);
@@ -430,7 +436,7 @@ std::vector<FitResult> fits_from_fields(const std::vector<FieldsData>& fields,
         double Pm = F.Pm();
         for (size_t i = i0; i < F.nr; ++i) {
           size_t id = F.idx(i, j);
-          if (!F.valid[id]) continue;
+          if (!stress_ok[id]) continue;
           x.push_back(F.r[i] / F.Ri);
           y.push_back(F.tau[id] / Pm);
           s.push_back(F.se_tau[id] / Pm);
@@ -459,9 +465,10 @@ std::vector<FitResult> fits_from_fields(const std::vector<FieldsData>& fields,
     std::vector<double> x, y, s;
     for (const FieldsData& F : fields) {
       size_t i = F.tip_column();
+      const auto ok = F.valid_in({G::rheology});
       for (size_t j = 0; j < F.nz; ++j) {
         size_t id = F.idx(i, j);
-        if (!F.valid[id] || F.z[j] < zmin * F.d) continue;
+        if (!ok[id] || F.z[j] < zmin * F.d) continue;
         x.push_back(F.I[id]);
         y.push_back(F.mu[id]);
         s.push_back(F.se_mu[id]);
@@ -470,15 +477,18 @@ std::vector<FitResult> fits_from_fields(const std::vector<FieldsData>& fields,
     return fit_mu_I(x, y, s);
   });
 
-  // Points of the depth rows, every column from the tip layer outwards.
-  auto depth_points = [&](bool skip_tip, const std::function<void(const FieldsData&, size_t)>& cb) {
+  // Points of the depth rows, every column from the tip layer outwards, where the groups
+  // `needs` are valid.
+  auto depth_points = [&](bool skip_tip, std::initializer_list<const char*> needs,
+                          const std::function<void(const FieldsData&, size_t)>& cb) {
     for (size_t k = 0; k < fields.size(); ++k) {
       const FieldsData& F = fields[k];
       size_t i0 = F.tip_column() + (skip_tip ? 1 : 0);
+      const auto ok = F.valid_in(needs);
       for (size_t j : rows[k])
         for (size_t i = i0; i < F.nr; ++i) {
           size_t id = F.idx(i, j);
-          if (F.valid[id]) cb(F, id);
+          if (ok[id]) cb(F, id);
         }
     }
   };
@@ -487,7 +497,7 @@ std::vector<FitResult> fits_from_fields(const std::vector<FieldsData>& fields,
   run("T_scaling", "/T_scaling", "", "", [&] {
     std::vector<double> x, y, s;
     int excluded = 0;
-    depth_points(false, [&](const FieldsData& F, size_t id) {
+    depth_points(false, {G::kinetic, G::strain_rate}, [&](const FieldsData& F, size_t id) {
       if (!(F.phi[id] > opt.T_phi_min)) return;
       if (!(F.phi[id] < cp.phi_c)) { ++excluded; return; }
       double gd = F.gamma_dot[id] * F.d;
@@ -508,7 +518,7 @@ std::vector<FitResult> fits_from_fields(const std::vector<FieldsData>& fields,
     std::vector<double> x, y, s;
     int excluded = 0;
     const double phimin = opt.visc_phi_min_frac * cp.phi_c;
-    depth_points(false, [&](const FieldsData& F, size_t id) {
+    depth_points(false, {G::kinetic, G::rheology}, [&](const FieldsData& F, size_t id) {
       if (!(F.phi[id] > phimin)) return;
       if (!(F.phi[id] < cp.phi_c)) { ++excluded; return; }
       double v = F.eta[id] * std::sqrt(F.T[id]) / (F.P[id] * F.d);
@@ -525,7 +535,7 @@ std::vector<FitResult> fits_from_fields(const std::vector<FieldsData>& fields,
     q.b = r.value[1];
     double s2 = 0;
     int m = 0;
-    depth_points(false, [&](const FieldsData& F, size_t id) {
+    depth_points(false, {G::kinetic, G::rheology}, [&](const FieldsData& F, size_t id) {
       double phi = F.phi[id];
       if (!(phi > 0 && phi < cp.phi_c && F.T[id] > 0 && F.P[id] >= 0 && F.eta[id] > 0)) return;
       double e15 = C::viscosity_eq15(phi, F.T[id], F.P[id], F.rho_p, F.d, q);
@@ -546,7 +556,7 @@ std::vector<FitResult> fits_from_fields(const std::vector<FieldsData>& fields,
   // (5) mu_KT of Eq. 33 away from the tip layer (where mu(I) holds instead).
   run("mu_KT", "/mu_KT", "", "", [&] {
     std::vector<double> x, xi, y, s;
-    depth_points(true, [&](const FieldsData& F, size_t id) {
+    depth_points(true, {G::rheology}, [&](const FieldsData& F, size_t id) {
       if (!(F.phi[id] > 0 && F.phi[id] < cp.phi_c)) return;
       x.push_back(F.phi[id]);
       xi.push_back(F.I[id]);
@@ -560,7 +570,7 @@ std::vector<FitResult> fits_from_fields(const std::vector<FieldsData>& fields,
   run("correlation_length", "/correlation_length", "", "", [&] {
     std::vector<double> x, y, s;
     const double one_m_e = 1.0 - C::e_eff(cp);
-    depth_points(false, [&](const FieldsData& F, size_t id) {
+    depth_points(false, {G::kinetic, G::strain_rate}, [&](const FieldsData& F, size_t id) {
       if (!(F.phi[id] > opt.T_phi_min && F.phi[id] < cp.phi_c)) return;
       double gd = F.gamma_dot[id] * F.d;
       double v = one_m_e * F.T[id] / (gd * gd);
@@ -575,8 +585,9 @@ std::vector<FitResult> fits_from_fields(const std::vector<FieldsData>& fields,
   // (7a) D_T from Savage's k/eta over the dense range.
   run("diffusion", "/diffusion", "", "", [&] {
     std::vector<double> x;
+    // the phi of the sheared bins, those the closures describe
     const double hi = std::min(opt.DT_phi_max, cp.phi_c);
-    depth_points(false, [&](const FieldsData& F, size_t id) {
+    depth_points(false, {G::strain_rate}, [&](const FieldsData& F, size_t id) {
       if (F.phi[id] >= opt.DT_phi_min && F.phi[id] < hi) x.push_back(F.phi[id]);
     });
     FitResult r = diffusion_DT(x, cp);

@@ -40,14 +40,16 @@ void fit_temperature(const std::vector<FieldsData>& fields, const FitOptions& op
       p.d = F.d;
       p.DT = opt.DT;
       p.vel = {vel.value[0], vel.value[1], vel.value[2], vt};
+      // The DEM T where the fluctuations are valid (the velocity profile above takes its own).
+      const auto T_ok = F.valid_in({layout::fields::group::kinetic});
       size_t id0 = F.idx(i0, j);
-      if (!F.valid[id0] || !(F.T[id0] > 0))
+      if (!T_ok[id0] || !(F.T[id0] > 0))
         throw Error("temperature: no valid positive T in the layer next to the vane tip");
       // Eq. 45's Dirichlet value: the DEM T of the layer next to the tip, placed at r = Ri.
       p.T_inner = F.T[id0];
       for (size_t i = i0 + 1; i < F.nr; ++i) {
         size_t id = F.idx(i, j);
-        if (!F.valid[id]) continue;
+        if (!T_ok[id]) continue;
         p.r_dem.push_back(F.r[i] / F.d);
         p.T_dem.push_back(F.T[id]);
         p.T_dem_err.push_back(F.se_T[id]);

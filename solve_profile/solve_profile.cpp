@@ -67,7 +67,9 @@ DemProfile read_dem_profile(const std::string& path, double depth, double zmin, 
   const std::vector<double>& r = f.r();
   const std::vector<double>& z = f.z();
   const size_t nr = r.size(), nz = z.size();
-  const std::vector<uint8_t> valid = f.valid();
+  // The bins where the mean velocity and phi (group density) and T (kinetic) are valid,
+  // sheared or not: Eq. 45 holds across the whole gap.
+  const std::vector<uint8_t> valid = f.valid({L::fields::group::density, L::fields::group::kinetic});
   const std::vector<double> v = f.scalar(S::v_theta);
   const std::vector<double> T = f.scalar(S::T);
   std::vector<double> phi;

@@ -11,7 +11,7 @@ namespace vc::solve_profile {
 
 /// Every option of the tool, with its default and unit.
 struct Params {
-  std::string fields;          // fields.h5 (vanecell.fields/1); empty: no-DEM form
+  std::string fields;          // fields.h5 (vanecell.fields/2 or /1); empty: no-DEM form
   std::string closures;        // closures.h5: L~ (/temperature L_tilde), a, b (/viscosity)
   std::string out;             // profile.h5
   std::string tsv;             // optional table r_over_d T T_dem
@@ -54,8 +54,8 @@ struct DemProfile {
 };
 
 /// Reads and depth-averages a fields file: rows at `depth` below the free surface (nearest
-/// row(s); depth < 0: the scene's Hm) or every row with zmin <= z <= zmax (in d). Only valid
-/// bins enter; vc::Error naming the file for a wrong schema, missing datasets or attributes, or
+/// row(s); depth < 0: the scene's Hm) or every row with zmin <= z <= zmax (in d). Only bins
+/// where the groups density (v_theta, phi) and kinetic (T) are valid enter; vc::Error naming the file for a wrong schema, missing datasets or attributes, or
 /// an empty selection. need_phi: /fields/phi is required (full model).
 DemProfile read_dem_profile(const std::string& path, double depth, double zmin, double zmax,
                             bool need_phi);

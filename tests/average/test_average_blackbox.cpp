@@ -1,8 +1,9 @@
-// Black-box tests of bin/average: a good run writes a complete fields file (Appendix A);
+// Black-box tests of bin/average: a good run writes a complete fields file (docs/DESIGN.md §2);
 // bad input gives one line "average: error: ...", a non-zero exit and no output file.
 #include <catch2/catch.hpp>
 #include <sys/wait.h>
 
+#include <algorithm>
 #include <fstream>
 #include <sstream>
 
@@ -93,7 +94,7 @@ TEST_CASE("average writes a complete fields file with provenance", "[blackbox][a
         CHECK(std::isfinite(e[q]));
       }
   }
-  for (const char* n : LF::tensor_names) CHECK(f.shape(std::string(LF::fields_group) + n) == vc::h5::Shape{nr, nz, 3, 3});
+  for (const auto& n : vc::average::tensor_field_names()) CHECK(f.shape(LF::fields_group + n) == vc::h5::Shape{nr, nz, 3, 3});
   for (auto v : valid) nvalid += v;
   CHECK(nvalid > 20);
   // Bins inside the vane (r < Ri) hold no particles: NaN and not valid.
@@ -102,6 +103,36 @@ TEST_CASE("average writes a complete fields file with provenance", "[blackbox][a
   CHECK(valid[0] == 0);
   // Below zmin = 2 d: not valid.
   for (size_t ir = 0; ir < nr; ++ir) CHECK(valid[ir * nz] == 0);
+  // One mask per field group; /fields/valid is their conjunction.
+  {
+    std::vector<uint8_t> all(nr * nz, 1);
+    for (const auto& g : vc::average::field_set_names()) {
+      const auto m = f.read<uint8_t>(LF::valid_group + g, {nr, nz});
+      for (size_t q = 0; q < m.size(); ++q) all[q] = all[q] && m[q];
+    }
+    CHECK(all == valid);
+  }
+
+  SECTION("a group without data leaves the other groups valid") {
+    // Bins of 1 d hold no strain-rate pair (Eq. 8 needs d..2d apart in each direction):
+    // no bin is valid as a whole, but the density and temperature groups are.
+    const std::string out1 = tmp("bb_out_bin1.h5");
+    Run r1 = run_average("--in " + in + " --out " + out1 + " --quiet --bin 1 --strain-min 1 --zmin 2 --blocks 4 --min-samples 5");
+    INFO(r1.err);
+    REQUIRE(r1.code == 0);
+    auto f1 = vc::h5::File::open(out1);
+    const auto n1 = f1.shape(LF::grid_r)[0] * f1.shape(LF::grid_z)[0];
+    auto count = [&](const std::string& ds) {
+      const auto m = f1.read<uint8_t>(ds);
+      REQUIRE(m.size() == n1);
+      return std::count(m.begin(), m.end(), 1);
+    };
+    CHECK(count(LF::valid) == 0);
+    CHECK(count(std::string(LF::valid_group) + vc::layout::fields::group::strain_rate) == 0);
+    CHECK(count(std::string(LF::valid_group) + vc::layout::fields::group::density) > 20);
+    CHECK(count(std::string(LF::valid_group) + vc::layout::fields::group::kinetic) > 20);
+    std::remove(out1.c_str());
+  }
 
   SECTION("a snapshot range selects snapshots") {
     const std::string out2 = tmp("bb_out2.h5");
@@ -163,7 +194,7 @@ TEST_CASE("average writes a complete fields file with provenance", "[blackbox][a
   }
   SECTION("bad input: clean one-line errors and no output") {
     const std::string bad = tmp("bb_bad.h5");
-    expect_clean_failure("--in " + out, bad, "vanecell.fields/1");  // fields file as input
+    expect_clean_failure("--in " + out, bad, vc::layout::fields::schema);  // fields file as input
     expect_clean_failure("--in " + tmp("missing.h5"), bad, "cannot open");
     {
       std::ofstream t(tmp("text.h5"));

@@ -51,7 +51,7 @@ TEST_CASE("h5 round trip of datasets, rows and attributes", "[unit][h5]") {
   CHECK_NOTHROW(require_schema(f, layout::samples::schema));
   CHECK(f.attr_string("/", "writer").rfind("test ", 0) == 0);
   CHECK_THROWS_WITH(require_schema(f, layout::fields::schema),
-                    Catch::Contains(path) && Catch::Contains("vanecell.fields/1"));
+                    Catch::Contains(path) && Catch::Contains(layout::fields::schema));
   CHECK_THROWS_WITH(f.read<double>("/nope"), Catch::Contains(path) && Catch::Contains("/nope"));
   CHECK_THROWS_WITH(f.read<double>("/a/b/x", {3, 2}), Catch::Contains("shape"));
   CHECK_THROWS_WITH(f.read_rows<double>("/t/rows", 2, 2), Catch::Contains("/t/rows"));

@@ -67,8 +67,9 @@ std::vector<SnapshotData> sheared(size_t S, std::vector<double>& radius, bool co
   return out;
 }
 
-// The contract of Appendix A on the written file: every NaN of /fields/<scalar> and
-// /stderr/<scalar> lies in a bin with valid = 0. Returns the number of valid bins.
+// The contract of the fields file (docs/DESIGN.md §2): every NaN of /fields/<scalar> and
+// /stderr/<scalar> lies in a bin with valid = 0, every NaN of a field in a bin where its
+// group is not valid. Returns the number of valid bins.
 size_t check_contract(const std::string& path) {
   auto f = vc::h5::File::open(path);
   namespace LF = vc::layout::fields;
@@ -86,6 +87,12 @@ size_t check_contract(const std::string& path) {
       CHECK(std::isfinite(se[q]));
       CHECK(!std::isinf(v[q]));
     }
+    const auto group = f.read<uint8_t>(std::string(LF::valid_group) + field_set_of().at(n));
+    for (size_t q = 0; q < valid.size(); ++q)
+      if (group[q]) {
+        INFO(path << ": field " << n << " bin " << q << " (its group valid)");
+        CHECK(std::isfinite(v[q]));
+      }
     for (size_t q = 0; q < valid.size(); ++q) {   // never an infinity, valid or not
       INFO(path << ": field " << n << " bin " << q << " (valid " << int(valid[q]) << ")");
       CHECK(!std::isinf(v[q]));
@@ -167,7 +174,7 @@ TEST_CASE("snapshots without contacts; a single snapshot; block errors and valid
     CHECK(nv > 10);
   }
   // a single snapshot: block errors need >= 2 blocks. average warns, /stderr holds NaN, and
-  // then (Appendix A: NaN only where valid = 0) no bin may be valid.
+  // then (NaN only where valid = 0) no bin may be valid.
   write_samples(path, header(), radius, sheared(1, radius, true));
   {
     auto p = params(path);

@@ -1,4 +1,4 @@
-// Synthetic fields files (schema vanecell.fields/1) for the fit tests: every field follows
+// Synthetic fields files (schema vanecell.fields/2) for the fit tests: every field follows
 // one of the paper's laws with known parameters, plus Gaussian noise of known relative size,
 // and the standard errors written are exactly that noise's size. Fields are independent
 // datasets, so each fit's inputs follow its own law (the set is not mutually consistent,
@@ -45,8 +45,12 @@ inline const std::vector<double>& paper_speeds() {
 /// `tweak` may edit the arrays before writing (failure-mode tests).
 using Tweak = std::function<void(std::vector<std::vector<double>>& f, std::vector<uint8_t>& valid,
                                  size_t nr, size_t nz)>;
+/// `groups` may edit each field group's mask /valid/<group> (initially /fields/valid);
+/// `version1` writes a vanecell.fields/1 file (no /valid/<group>).
+using GroupTweak = std::function<void(const std::string& group, std::vector<uint8_t>& mask)>;
 inline void write_fields(const std::string& path, size_t s, size_t ns, const Laws& L,
-                         unsigned seed, const Tweak& tweak = nullptr) {
+                         unsigned seed, const Tweak& tweak = nullptr,
+                         const GroupTweak& groups = nullptr, bool version1 = false) {
   vc::Scene sc;
   const double d = sc.particles.d_mean, rho = sc.particles.density, g = sc.run.gravity;
   const double Ri = sc.geometry.Ri * d, Ro = sc.geometry.Ro * d, bed = 39.0 * d;
@@ -124,7 +128,8 @@ inline void write_fields(const std::string& path, size_t s, size_t ns, const Law
   if (tweak) tweak(F, valid, nr, nz);
 
   auto f = vc::h5::File::create(path);
-  vc::write_provenance(f, vc::layout::fields::schema, "synthetic", vc::to_toml(sc));
+  vc::write_provenance(f, version1 ? vc::layout::fields::schema_v1 : vc::layout::fields::schema,
+                       "synthetic", vc::to_toml(sc));
   namespace A = vc::layout::samples;
   f.set_attr("/", A::attr_speed, V);
   f.set_attr("/", A::attr_omega, omega);
@@ -146,6 +151,12 @@ inline void write_fields(const std::string& path, size_t s, size_t ns, const Law
     f.write(std::string(vc::layout::fields::stderr_group) + names[q], S[q], {nr, nz});
   }
   f.write(vc::layout::fields::valid, valid, {nr, nz});
+  if (version1) return;
+  for (const char* g : vc::layout::fields::group_names) {  // every group valid where all are
+    std::vector<uint8_t> m = valid;
+    if (groups) groups(g, m);
+    f.write(std::string(vc::layout::fields::valid_group) + g, m, {nr, nz});
+  }
 }
 
 }  // namespace synth

@@ -294,6 +294,43 @@ TEST_CASE("D_T from Savage's k/eta over the dense range is about 4", "[physics][
 }
 
 // ---------------------------------------------------------------------------------------------
+TEST_CASE("each fit takes the bins of the field groups it reads; version 1 files",
+          "[fit][valid]") {
+  // B: no strain rate anywhere (as bins of 1 d give). The profile fits (stress, velocity, L~
+  // of Eq. 45) read no strain rate and must give A's numbers; the rheology fits have no
+  // point. C: the same data as a version 1 file: /fields/valid stands for every group.
+  synth::Laws L;
+  std::vector<FieldsData> A, B, C;
+  for (size_t s = 0; s < 3; ++s) {
+    const std::string a = tmpname("grp_a.h5"), b = tmpname("grp_b.h5"), c = tmpname("grp_c.h5");
+    synth::write_fields(a, s, 3, L, 40 + s);
+    synth::write_fields(b, s, 3, L, 40 + s, nullptr, [](const std::string& g, std::vector<uint8_t>& m) {
+      if (g == vc::layout::fields::group::strain_rate || g == vc::layout::fields::group::rheology)
+        std::fill(m.begin(), m.end(), 0);
+    });
+    synth::write_fields(c, s, 3, L, 40 + s, nullptr, nullptr, true);
+    A.push_back(read_fields(a));
+    B.push_back(read_fields(b));
+    C.push_back(read_fields(c));
+    for (auto p : {a, b, c}) std::remove(p.c_str());
+  }
+  FitOptions opt;
+  opt.skip_failed = true;
+  opt.depths = {20, 30};
+  const auto ra = fits_from_fields(A, opt), rb = fits_from_fields(B, opt), rc = fits_from_fields(C, opt);
+  REQUIRE(ra.size() == rb.size());
+  REQUIRE(ra.size() == rc.size());
+  for (size_t k = 0; k < ra.size(); ++k) {
+    INFO(ra[k].group);
+    CHECK(ra[k].state == "ok");
+    CHECK(rc[k].state == "ok");
+    CHECK(rc[k].value == ra[k].value);
+    const bool profile = ra[k].fit == "stress" || ra[k].fit == "velocity" || ra[k].fit == "temperature";
+    CHECK(rb[k].state == (profile ? "ok" : "failed"));
+    if (profile) CHECK(rb[k].value == ra[k].value);
+  }
+}
+
 TEST_CASE("failure modes give errors naming the fit", "[unit][fit][errors]") {
   std::vector<double> one{1.2}, y1{0.3}, s1{0.01};
   CHECK_THROWS_WITH(fit_stress(one, y1, s1), Contains("stress") && Contains("too few points"));
@@ -519,7 +556,7 @@ TEST_CASE("bad input files give one-line errors and no output", "[blackbox][fit]
   }
   r = run_fit("--fields " + wrong + " --out " + out);
   CHECK(r.code == 1);
-  CHECK_THAT(r.err, Contains("schema") && Contains("vanecell.fields/1"));
+  CHECK_THAT(r.err, Contains("schema") && Contains(vc::layout::fields::schema));
   // Missing dataset.
   const std::string miss = tmpname("miss.h5");
   synth::write_fields(miss, 0, 7, synth::Laws{}, 1);

@@ -97,6 +97,8 @@ struct Synthetic {
     if (skip != "T") f.write(std::string(L::fields::fields_group) + "T", T, sh);
     if (skip != "phi") f.write(std::string(L::fields::fields_group) + "phi", phi, sh);
     if (skip != "valid") f.write(L::fields::valid, valid, sh);
+    if (skip != "valid")
+      for (const char* g : L::fields::group_names) f.write(std::string(L::fields::valid_group) + g, valid, sh);
     f.write(std::string(L::fields::stderr_group) + "v_theta", vse, sh);
     f.write(std::string(L::fields::stderr_group) + "T", Tse, sh);
   }
@@ -107,7 +109,7 @@ const std::string kNoDem =
 
 }  // namespace
 
-TEST_CASE("no-DEM form: profile.h5 and TSV as in Appendix A", "[blackbox]") {
+TEST_CASE("no-DEM form: profile.h5 and TSV as in docs/DESIGN.md §2", "[blackbox]") {
   const std::string out = tmp("nodem.h5"), tsv = tmp("nodem.tsv");
   Run r = run(kNoDem + "--T-inner 1e-4 --n 400 --out " + out + " --tsv " + tsv);
   INFO(r.err);
