@@ -1,4 +1,4 @@
-// Checkpoint and resume of `simulate run` (SPEC sections 3 and 9).
+// Checkpoint and resume of `simulate run` (docs/DESIGN.md §5, §10).
 //
 // Design (exact by construction):
 // - The checkpoint file F (HDF5, schema vanecell.checkpoint/1) holds the raw engine state

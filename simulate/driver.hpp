@@ -46,7 +46,7 @@ struct PackOptions {
   bool quiet = false;
 };
 
-/// Stability limits (SPEC section 3 and 9).
+/// Stability limits (docs/DESIGN.md §5 "Guards", §10).
 inline constexpr double kMaxDtFraction = 1.0;      // dt_fraction above this is refused
 inline constexpr double kWarnDtFraction = 0.35;    // above this a warning
 inline constexpr double kMaxOverlap = 0.10;        // overlap / smaller radius: runaway

@@ -1,5 +1,5 @@
-// Particle input (plain tables, particle files) and the particle file writer of SPEC
-// Appendix A (schema vanecell.samples/1): /particles, /snapshots streamed one row per
+// Particle input (plain tables, particle files) and the particle file writer
+// (schema vanecell.samples/1, docs/DESIGN.md §2): /particles, /snapshots streamed one row per
 // snapshot, /contacts with offsets, /walls/name, /monitor series.
 #pragma once
 #include <memory>

@@ -1,4 +1,4 @@
-// simulate: thin front end of the DEM engine (SPEC section 3). Subcommands:
+// simulate: thin front end of the DEM engine (docs/DESIGN.md §5). Subcommands:
 //   simulate pack --scene S.toml --out pack.h5
 //   simulate run  --scene S.toml --init pack.h5|table.tsv --speed V --out samples.h5 [--steps N --sample-every K]
 //                 [--checkpoint F [--resume]]

@@ -9,7 +9,7 @@ namespace vc::sim {
 
 struct Particles {
   // State (SI). Rows [0, n_real) are real particles; rows [n_real, size()) are reserved for
-  // ghost images (rotational-periodic wedge, issue 3): they are read by the force loop but
+  // ghost images (rotational-periodic wedge, simulate/wedge.hpp): they are read by the force loop but
   // never integrated and never receive forces (see Engine, "ghost layer").
   std::vector<double> x, y, z;        // centre / m
   std::vector<double> vx, vy, vz;     // velocity / m s-1

@@ -1,10 +1,10 @@
-# simulate: benchmark (SPEC section 8): particle-steps/s and bytes per particle for the box
+# simulate: benchmark (README "Measured performance"): particle-steps/s and bytes per particle for the box
 # pour at growing N, 1 and 2 threads, the shared peer scene box10k and LIGGGHTS if present.
 .PHONY: bench-simulate
 bench-simulate: bin/simulate
 	simulate/bench/bench.sh
 BENCHES += bench-simulate
-# vane cell and paper wedge (issue 3): particle-steps/s at 1 and 2 threads, projected wall time
+# vane cell and paper wedge: particle-steps/s at 1 and 2 threads, projected wall time
 .PHONY: bench-vane
 bench-vane: bin/simulate
 	simulate/bench/vane_bench.sh

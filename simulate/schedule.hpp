@@ -1,4 +1,4 @@
-// The run schedule of `simulate run` (SPEC section 3): spin up until the monitor series are
+// The run schedule of `simulate run` (docs/DESIGN.md §5): spin up until the monitor series are
 // steady, estimate the shear rate next to the vane tip from the particles' v_theta profile,
 // then sample a window long enough for the requested strain.
 //

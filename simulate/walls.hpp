@@ -1,4 +1,4 @@
-// Analytic walls (SPEC section 3): planes, z-axis cylinders and finite plates (vane blades),
+// Analytic walls (docs/DESIGN.md §5): planes, z-axis cylinders and finite plates (vane blades),
 // each rigidly rotating about the z axis at a constant angular speed omega. A wall acts on
 // a sphere through the same Hertz-Mindlin law as a particle, with infinite radius and mass.
 // No virtual calls: the geometry is a switch on a small enum, evaluated only for the

@@ -1,4 +1,4 @@
-// Rotational-periodic wedge (SPEC section 2, issue 3): the axisymmetric vane cell simulated as
+// Rotational-periodic wedge (docs/DESIGN.md §5, scene key geometry.wedge_blades §3): the axisymmetric vane cell simulated as
 // a wedge of angle alpha = 2 pi m / B holding m of the B blades, with periodic seams.
 //
 // Design:

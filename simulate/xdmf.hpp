@@ -1,4 +1,4 @@
-// XDMF 3 sidecar of a particle file (SPEC section 7): samples.xdmf beside samples.h5 lets
+// XDMF 3 sidecar of a particle file (docs/DESIGN.md §2): samples.xdmf beside samples.h5 lets
 // ParaView (Xdmf3 reader) open the snapshots as a temporal collection of point clouds with
 // the attributes radius, id, velocity and angular_velocity. Every snapshot is a HyperSlab of
 // the [S,N,3] datasets; the HDF5 file is referenced by its base name, so the pair can move.

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Vane-cell benchmark (issue 3): particle count and particle-steps/s at 1 and 2 threads for
+# Vane-cell benchmark: particle count and particle-steps/s at 1 and 2 threads for
 # the small vane cell (data/scenes/small.toml, packed once by `simulate pack`, cached under
 # out/bench/) and the paper wedge (data/scenes/paper-wedge.toml, ~72,000 particles at the
 # paper's density). Packing the paper wedge takes hours on 2 cores, so the bench fills it

@@ -1,4 +1,5 @@
-// Small builders shared by the simulate tests (and tests/extremes): an engine with the glass of SPEC section 2.
+// Small builders shared by the simulate tests (and tests/extremes): an engine with the glass
+// beads of the default scene (docs/DESIGN.md §3).
 #pragma once
 #include <algorithm>
 #include <cmath>

@@ -1,5 +1,5 @@
 // bin/simulate from the outside: a working run and pack, the particle file layout, and every
-// rejected input of SPEC section 9 that applies here (one-line error, non-zero exit, no file).
+// rejected input of docs/DESIGN.md §10 that applies here (one-line error, non-zero exit, no file).
 #include <catch2/catch.hpp>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -33,7 +33,7 @@ const char* kPairTable =
     " 0.0006 0.0001 0 -0.02 0 0  0 0 0  0.0005  # comment\n";
 }  // namespace
 
-TEST_CASE("simulate run writes the particle file of Appendix A", "[blackbox]") {
+TEST_CASE("simulate run writes the particle file (docs/DESIGN.md §2)", "[blackbox]") {
   const auto scene = write("none.toml", kNoneScene);
   const auto table = write("pair.tsv", kPairTable);
   const auto out = tmp("pair.h5");

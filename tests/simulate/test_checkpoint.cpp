@@ -1,4 +1,4 @@
-// Checkpoint and resume (SPEC sections 3 and 9): the engine state round trip is exact, and a
+// Checkpoint and resume (docs/DESIGN.md §5, §10): the engine state round trip is exact, and a
 // run killed with SIGKILL at an arbitrary moment and resumed writes datasets identical, bit
 // for bit, to an uninterrupted run with the same thread count.
 #include <catch2/catch.hpp>

@@ -1,4 +1,4 @@
-// Contact mechanics of the engine against theory (SPEC section 3): Hertz contact time and
+// Contact mechanics of the engine against theory (docs/DESIGN.md §5): Hertz contact time and
 // peak overlap, restitution of the damped law, walls (plane, cylinder), oblique impacts
 // with friction.
 #include <catch2/catch.hpp>

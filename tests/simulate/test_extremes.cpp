@@ -1,4 +1,4 @@
-// simulate run at the edges (issue 3, SPEC section 9): the slowest and fastest vane speeds on
+// simulate run at the edges (docs/DESIGN.md §4 on V = 0.4, §10): the slowest and fastest vane speeds on
 // a tiny vane cell run stably or stop with a one-line diagnosis naming the limit; a time step
 // at the stability edge is caught before any non-finite number reaches a file.
 //

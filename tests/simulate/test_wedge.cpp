@@ -1,4 +1,4 @@
-// The rotational-periodic wedge (issue 3): ghosts across the seams, wrapping with the
+// The rotational-periodic wedge (simulate/wedge.hpp): ghosts across the seams, wrapping with the
 // contact springs carried along, z-angular momentum conservation. Reference: the same
 // particles in the full cell (all periodic copies real, no ghosts) or in free space.
 #include <catch2/catch.hpp>

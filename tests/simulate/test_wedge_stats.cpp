@@ -1,4 +1,4 @@
-// Wedge against full cell, statistically (issue 3): a tiny vane cell run as a 2-blade wedge
+// Wedge against full cell, statistically: a tiny vane cell run as a 2-blade wedge
 // (120 degrees, periodic seams) and as the full 6-blade cell made of three rotated copies of
 // the same packing. Both are driven at the same speed for the same time; the mean azimuthal
 // velocity v_theta(r) and the solid fraction phi(r) must agree within their statistical
