@@ -43,35 +43,41 @@ SampleAttrs attrs_of(const Scene& s, const Engine& e, double speed) {
   return a;
 }
 
-/// Progress on stderr (percent, simulated time, particle-steps/s, ETA), at most every 2 s.
-class Progress {
- public:
-  Progress(bool quiet, long total, size_t n) : quiet_(quiet), total_(total), n_(n) {
-    t0_ = last_ = std::chrono::steady_clock::now();
-  }
-  void update(long done, double sim_time, bool force = false) {
-    if (quiet_) return;
-    auto now = std::chrono::steady_clock::now();
-    if (!force && std::chrono::duration<double>(now - last_).count() < 2.0) return;
-    last_ = now;
-    const double el = std::chrono::duration<double>(now - t0_).count();
-    const double rate = el > 0 ? double(done) * n_ / el : 0;
-    const double eta = done > 0 ? el * (total_ - done) / done : 0;
-    std::fprintf(stderr, "simulate: %5.1f%%  t = %.6g s  %.3g particle-steps/s  ETA %.0f s\n",
-                 100.0 * done / std::max(1L, total_), sim_time, rate, eta);
-  }
-  double elapsed() const {
-    return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0_).count();
-  }
-
- private:
-  bool quiet_;
-  long total_;
-  size_t n_;
-  std::chrono::steady_clock::time_point t0_, last_;
-};
-
 }  // namespace
+
+void Progress::percent_line(double percent, double sim_time, double rate, double eta) {
+  std::fprintf(stderr, "simulate: %5.1f%%  t = %.6g s  %.3g particle-steps/s  ETA %.0f s\n", percent,
+               sim_time, rate, eta);
+}
+
+void settle(Engine& e, const Scene& s, const PackOptions& o, const SettleSpec& spec,
+            Progress& prog, long* steps, bool* warned) {
+  const Particles& P = e.particles();
+  const double d = s.particles.d_mean;
+  double msum = 0;
+  for (size_t i = 0; i < P.n_real; ++i) msum += P.mass[i];
+  const double t_end = e.time() + o.max_time, t_start = e.time();
+  const long check_every = 500;
+  while (true) {
+    e.step(check_every);
+    *steps += check_every;
+    check_stability(e, s, warned);
+    const MonitorRow m = monitor_row(e);
+    if (spec.row) spec.row(m);
+    e.reset_stats();
+    const double extra = spec.extra_tolerance ? spec.extra_tolerance(e) : 0.0;
+    const double tol = o.settle_ke * msum * s.run.gravity * d + extra;
+    if (prog.due()) {
+      const double el = prog.elapsed();
+      std::fprintf(stderr, "simulate: pack %s t = %.4g s  KE / tolerance = %.3g  %.3g particle-steps/s\n",
+                   spec.phase, e.time(), m.kinetic_energy / tol, el > 0 ? double(*steps) * P.n_real / el : 0.0);
+    }
+    if (e.time() - t_start >= spec.t_min && m.kinetic_energy < tol) return;
+    if (e.time() > t_end)
+      throw Error(std::string("pack did not settle (") + spec.phase + ") within " + fmt("%g", o.max_time) +
+                  " s of simulated time (kinetic energy still above the tolerance; raise --max-time)");
+  }
+}
 
 void check_scene(const Scene& s) {
   validate(s);
@@ -259,30 +265,17 @@ void pack_box(const Scene& s, const std::string& scene_toml, const PackOptions& 
   auto writer = std::make_unique<SampleWriter>(out.tmp_path(), scene_toml, *e, attrs_of(s, *e, 0));
   e->setup();
   const Particles& P = e->particles();
-  double msum = 0, ztop = 0;
-  for (size_t i = 0; i < P.n_real; ++i) { msum += P.mass[i]; ztop = std::max(ztop, P.z[i]); }
-  // settled: kinetic energy below settle_ke * (N m_mean) g d_mean, after at least the time
-  // the top layer needs to fall to the floor
-  const double ke_tol = o.settle_ke * msum * s.run.gravity * d;
-  const double t_min = std::sqrt(2 * ztop / s.run.gravity);
-  const long check_every = 500;
-  const long max_steps = static_cast<long>(std::ceil(o.max_time / e->dt()));
-  bool warned = false, settled = false;
-  Progress prog(o.quiet, max_steps, P.n_real);
+  double ztop = 0;
+  for (size_t i = 0; i < P.n_real; ++i) ztop = std::max(ztop, P.z[i]);
+  // settled after at least the time the top layer needs to fall to the floor
+  bool warned = false;
+  Progress prog(o.quiet);
   long st = 0;
-  while (st < max_steps) {
-    e->step(check_every);
-    st += check_every;
-    check_stability(*e, s, &warned);
-    const MonitorRow m = monitor_row(*e);
-    writer->monitor(m);
-    e->reset_stats();
-    prog.update(st, e->time());
-    if (e->time() > t_min && m.kinetic_energy < ke_tol) { settled = true; break; }
-  }
-  if (!settled)
-    throw Error("pack did not settle within " + fmt("%g", o.max_time) +
-                " s of simulated time (kinetic energy still above the tolerance)");
+  SettleSpec spec;
+  spec.t_min = std::sqrt(2 * ztop / s.run.gravity);
+  spec.phase = "pour";
+  spec.row = [&](const MonitorRow& m) { writer->monitor(m); };
+  settle(*e, s, o, spec, prog, &st, &warned);
   e->record_next();
   e->step(1);
   check_stability(*e, s, &warned);

@@ -2,6 +2,8 @@
 // Rayleigh fraction), the run loop with monitor, snapshots, stability guards and progress,
 // and the box pour (`simulate pack`).
 #pragma once
+#include <chrono>
+#include <functional>
 #include <memory>
 #include <string>
 
@@ -96,6 +98,49 @@ void pack_stage(const Scene& s, const std::string& scene_toml, const PackOptions
 /// `simulate pack` for kind box: pours particles.count spheres from a loose lattice and
 /// settles them (the box cell's pack, cell.hpp).
 void pack_box(const Scene& s, const std::string& scene_toml, const PackOptions& o);
+
+/// Progress lines on stderr of every stage: at most one every 2 s of wall time, none when
+/// quiet.
+class Progress {
+ public:
+  explicit Progress(bool quiet) : quiet_(quiet), t0_(Clock::now()), last_(t0_) {}
+  /// True when a line is due (the 2 s then start again).
+  bool due() {
+    if (quiet_ || seconds(last_) < 2.0) return false;
+    last_ = Clock::now();
+    return true;
+  }
+  /// Wall seconds since construction.
+  double elapsed() const { return seconds(t0_); }
+  /// The line of a stage of known length: percent done, simulated time / s, particle-steps/s,
+  /// seconds left.
+  static void percent_line(double percent, double sim_time, double rate, double eta);
+
+ private:
+  using Clock = std::chrono::steady_clock;
+  static double seconds(Clock::time_point t) {
+    return std::chrono::duration<double>(Clock::now() - t).count();
+  }
+  bool quiet_;
+  Clock::time_point t0_, last_;
+};
+
+/// What settle() needs besides the engine.
+struct SettleSpec {
+  double t_min = 0;       // s of simulated time to run at least (from the engine's time now)
+  const char* phase = ""; // named in progress lines and errors (pour, after cut)
+  // J added to the kinetic-energy tolerance (the vane pack: the rigid rotation that the slow
+  // vane keeps up); empty: none
+  std::function<double(const Engine&)> extra_tolerance;
+  std::function<void(const MonitorRow&)> row;  // receives every monitor row
+};
+
+/// The settling loop of `simulate pack`: steps in chunks of 500 (guards and a monitor row
+/// after each) until, after at least t_min, the kinetic energy is below
+/// o.settle_ke * (total mass) g d_mean plus the extra tolerance; vc::Error after o.max_time
+/// of simulated time. Adds the steps taken to *steps (progress rates count them).
+void settle(Engine& e, const Scene& s, const PackOptions& o, const SettleSpec& spec,
+            Progress& prog, long* steps, bool* warned);
 
 /// Deterministic uniform [0,1) from a 64-bit generator (portable across standard libraries).
 struct Rng {

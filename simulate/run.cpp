@@ -112,7 +112,8 @@ class RunLoop {
     else start_fresh();
     plan_schedule();
     open_output();
-    t_wall0_ = last_ck_ = last_prog_ = Clock::now();
+    t_wall0_ = last_ck_ = Clock::now();
+    prog_ = std::make_unique<Progress>(o_.quiet);
     step0_ = e_->steps_done();
     while (ls_.phase < 2) {
       if (ls_.phase == 1 && e_->steps_done() >= ls_.total) { ls_.phase = 2; break; }
@@ -170,7 +171,7 @@ class RunLoop {
     omega_ = 0;
     for (const auto& w : e_->walls())
       if (w.vane) omega_ = std::max(omega_, std::fabs(w.omega));
-    if (!(omega_ > 0)) omega_ = omega_of_speed(o_.speed, s_.run.gravity, s_.geometry.Hm * d, d);
+    if (!(omega_ > 0)) omega_ = omega_from_speed(s_, o_.speed);
     Ri_ = s_.geometry.Ri * d;
     sp_.block = o_.steady_block * d / (omega_ * Ri_);
     sp_.agree = o_.steady_agree;
@@ -275,8 +276,7 @@ class RunLoop {
   }
 
   void progress(long next) {
-    if (o_.quiet || since(last_prog_) < 2.0) return;
-    last_prog_ = Clock::now();
+    if (!prog_->due()) return;
     const double el = since(t_wall0_);
     const double rate = el > 0 ? double(next - step0_) * n_ / el : 0;
     if (ls_.phase == 0) {
@@ -287,8 +287,7 @@ class RunLoop {
                    e_->time(), det_->blocks(), o_.max_spinup_blocks, m[0], m[1], m[2], rate);
     } else {
       const double left = double(ls_.total - next), eta = rate > 0 ? left * n_ / rate : 0;
-      std::fprintf(stderr, "simulate: %5.1f%%  t = %.6g s  %.3g particle-steps/s  ETA %.0f s\n",
-                   100.0 * next / std::max(1L, ls_.total), e_->time(), rate, eta);
+      Progress::percent_line(100.0 * next / std::max(1L, ls_.total), e_->time(), rate, eta);
     }
   }
 
@@ -390,7 +389,8 @@ class RunLoop {
   std::unique_ptr<AtomicOutput> out_;
   std::unique_ptr<SampleWriter> writer_;
   std::unique_ptr<SegmentWriter> seg_;
-  Clock::time_point t_wall0_, last_ck_, last_prog_;
+  Clock::time_point t_wall0_, last_ck_;
+  std::unique_ptr<Progress> prog_;  // progress lines, from the start of stepping
   long step0_ = 0;
 };
 

@@ -214,8 +214,4 @@ SamplePlan plan_window(double window, double gamma_dot, long snapshots, double d
   return p;
 }
 
-double omega_of_speed(double V, double gravity, double Hm, double d) {
-  return V * std::sqrt(gravity * Hm) / d;
-}
-
 }  // namespace vc::sim

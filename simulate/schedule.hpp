@@ -107,7 +107,4 @@ SamplePlan plan_sampling(double gamma_dot, double strain, long snapshots, double
 /// Equally spaced snapshots spanning at least `window` seconds (strain = gamma_dot * window).
 SamplePlan plan_window(double window, double gamma_dot, long snapshots, double dt);
 
-/// Vane angular speed of Eq. 2: Omega = V sqrt(g Hm) / d (Hm, d in m).
-double omega_of_speed(double V, double gravity, double Hm, double d);
-
 }  // namespace vc::sim

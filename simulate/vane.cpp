@@ -23,6 +23,16 @@ double blade_angle(const Scene& s, int k) {
 
 }  // namespace
 
+std::vector<Wall> vane_blades(const Scene& s) {
+  const auto& g = s.geometry;
+  const double d = s.particles.d_mean;
+  std::vector<Wall> blades;
+  for (int k = 0; k < g.wedge_blades; ++k)
+    blades.push_back(Wall::plate("blade" + std::to_string(k), blade_angle(s, k), g.shaft_radius * d,
+                                 g.Ri * d, g.blade_thickness * d, 0.0, blade_top(s)));
+  return blades;
+}
+
 void check_vane_scene(const Scene& s) {
   const auto& g = s.geometry;
   const double d = s.particles.d_mean, dmax = 2 * r_max_of(s) / d;   // in d
@@ -60,10 +70,7 @@ void add_vane_walls(Engine& e, const Scene& s, double omega) {
   add(Wall::plane("bottom", 0, 0, 0, 0, 0, 1), false);
   add(Wall::cylinder("outer", g.Ro * d, true), false);
   if (g.shaft_radius > 0) add(Wall::cylinder("shaft", g.shaft_radius * d, false), true);
-  for (int k = 0; k < g.wedge_blades; ++k)
-    add(Wall::plate("blade" + std::to_string(k), blade_angle(s, k), g.shaft_radius * d, g.Ri * d,
-                    g.blade_thickness * d, 0.0, blade_top(s)),
-        true);
+  for (const Wall& b : vane_blades(s)) add(b, true);
 }
 
 void add_vane_wedge(Engine& e, const Scene& s, double omega, double r_max) {
@@ -88,10 +95,7 @@ void place_vane_init(InitState& in, const Scene& s, double angle) {
   }
   // every centre inside the cell: above the bottom, between shaft and outer wall, not deep
   // inside a blade (an overlap beyond 10 % of the radius would stop the run anyway)
-  std::vector<Wall> blades;
-  for (int k = 0; k < g.wedge_blades; ++k)
-    blades.push_back(Wall::plate("b", blade_angle(s, k), g.shaft_radius * d, g.Ri * d,
-                                 g.blade_thickness * d, 0.0, blade_top(s)));
+  const std::vector<Wall> blades = vane_blades(s);
   for (size_t i = 0; i < in.size(); ++i) {
     const double rho = std::hypot(in.x[i], in.y[i]), r = in.radius[i], tol = 0.1 * r;
     std::string why;
@@ -146,9 +150,7 @@ InitState fill_lattice(const Scene& s, long n) {
   const double d = s.particles.d_mean, p = s.particles.polydispersity;
   const double dmax = d * (1 + p), sp = 1.1 * dmax, alpha = wedge_angle(s);
   const double Rs = g.shaft_radius * d, Ro = g.Ro * d;
-  std::vector<Wall> blades;
-  for (int k = 0; k < g.wedge_blades; ++k)
-    blades.push_back(Wall::plate("b", blade_angle(s, k), Rs, g.Ri * d, g.blade_thickness * d, 0.0, blade_top(s)));
+  const std::vector<Wall> blades = vane_blades(s);
   std::vector<double> sx[2], sy[2];
   for (int parity = 0; parity < 2; ++parity)
     for (double rho = Rs + (0.5 + 0.5 * parity) * sp; rho <= Ro - 0.5 * sp; rho += sp) {
@@ -217,45 +219,29 @@ void pack_vane(const Scene& s, const std::string& scene_toml, const PackOptions&
   const long n_fill = static_cast<long>(std::ceil(0.59 * vcell * 1.35 * g.height / vmean));
   InitState init = fill_lattice(s, n_fill);
   const double omega = omega_from_speed(s, kPackSpeed);
-  auto t0 = std::chrono::steady_clock::now();
+  Progress prog(o.quiet);
   std::vector<MonitorRow> mon;
   bool warned = false;
   long steps = 0;
-  const long check_every = 500;
 
   // settle: kinetic energy below settle_ke * M g d plus the kinetic energy of rigid rotation
   // with the vane of the particles inside the blade radius (the slow turning never stops),
   // after at least t_min
-  auto settle = [&](Engine& e, double t_min, const char* phase) {
-    const Particles& P = e.particles();
-    double msum = 0, krot = 0;
-    for (size_t i = 0; i < P.n_real; ++i) msum += P.mass[i];
-    const double t_end = e.time() + o.max_time, t_start = e.time();
-    double last_print = 0;
-    while (true) {
-      e.step(check_every);
-      steps += check_every;
-      check_stability(e, s, &warned);
-      const MonitorRow m = monitor_row(e);
-      mon.push_back(m);
-      e.reset_stats();
-      krot = 0;
+  auto settle_phase = [&](Engine& e, double t_min, const char* phase) {
+    SettleSpec spec;
+    spec.t_min = t_min;
+    spec.phase = phase;
+    spec.row = [&](const MonitorRow& m) { mon.push_back(m); };
+    spec.extra_tolerance = [&](const Engine& en) {
+      const Particles& P = en.particles();
+      double krot = 0;
       for (size_t i = 0; i < P.n_real; ++i) {
         const double rho = std::hypot(P.x[i], P.y[i]);
         if (rho < g.Ri * d) krot += 0.5 * P.mass[i] * omega * omega * rho * rho;
       }
-      const double tol = o.settle_ke * msum * s.run.gravity * d + krot;
-      const double el = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-      if (!o.quiet && el - last_print > 2) {
-        last_print = el;
-        std::fprintf(stderr, "simulate: pack %s t = %.4g s  KE / tolerance = %.3g  %.3g particle-steps/s\n", phase,
-                     e.time(), m.kinetic_energy / tol, el > 0 ? double(steps) * P.n_real / el : 0.0);
-      }
-      if (e.time() - t_start >= t_min && m.kinetic_energy < tol) return;
-      if (e.time() > t_end)
-        throw Error(std::string("pack did not settle (") + phase + ") within " + fmt("%g", o.max_time) +
-                    " s of simulated time (kinetic energy still above the tolerance; raise --max-time)");
-    }
+      return krot;
+    };
+    settle(e, s, o, spec, prog, &steps, &warned);
   };
 
   // 1. pour from the lattice, settle with the vane turning slowly
@@ -263,7 +249,7 @@ void pack_vane(const Scene& s, const std::string& scene_toml, const PackOptions&
   e->setup();
   double ztop = 0;
   for (double z : init.z) ztop = std::max(ztop, z);
-  settle(*e, std::sqrt(2 * ztop / s.run.gravity), "pour");
+  settle_phase(*e, std::sqrt(2 * ztop / s.run.gravity), "pour");
   const size_t n_poured = e->particles().n_real;
   const double bed_poured = bed_height(e->particles());
   if (bed_poured < H)
@@ -279,7 +265,7 @@ void pack_vane(const Scene& s, const std::string& scene_toml, const PackOptions&
   cut.vane_angle = omega * t_cut;
   e = make_engine(s, cut, kPackSpeed);
   e->setup();
-  settle(*e, 0.01, "after cut");
+  settle_phase(*e, 0.01, "after cut");
   e->record_next();
   e->step(1);
   ++steps;
@@ -292,7 +278,7 @@ void pack_vane(const Scene& s, const std::string& scene_toml, const PackOptions&
   double vol = 0;
   for (size_t i = 0; i < P.n_real; ++i) vol += 4.0 / 3.0 * kPi * std::pow(P.radius[i], 3);
   const double phi_mean = vol / (bed * vcell * d * d);
-  const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  const double wall = prog.elapsed();
   if (!o.quiet)
     std::fprintf(stderr,
                  "simulate: packed %zu particles (%zu poured, %zu cut) in %.3g s simulated (%ld steps, %.1f s): "

@@ -7,6 +7,7 @@
 // between blades; the full cell uses the same formula (alpha = 2 pi).
 #pragma once
 #include <string>
+#include <vector>
 
 #include "driver.hpp"
 
@@ -16,6 +17,9 @@ namespace vc::sim {
 void check_vane_scene(const Scene& s);
 /// Height of the blade tops / m: well above any fill of simulate pack (8 x height).
 double blade_top(const Scene& s);
+/// The wedge's blades at the pose of t = 0 (plates blade0, blade1, ..., not turning): the
+/// walls of add_vane_walls and the obstacles of the fill and of the initial-state check.
+std::vector<Wall> vane_blades(const Scene& s);
 /// Adds bottom, outer, shaft and the wedge's blades turning at omega (rad/s).
 void add_vane_walls(Engine& e, const Scene& s, double omega);
 /// Installs the periodic wedge's ghost layer (nothing for the full cell). r_max: largest radius.

@@ -309,7 +309,7 @@ TEST_CASE("vane cell killed after the vane has turned, wedge and full cell: resu
                                " --speed 0.1 --snapshots 5 --steady-block 4 --spinup-blocks 2 --window 4 --quiet";
       const std::string ref = tmp(tag + "_ref.h5");
       REQUIRE(shell(env + sim + args + " --out " + ref + " 2>/dev/null") == 0);
-      const double omega = omega_of_speed(0.1, 9.81, 5e-3, 1e-3);
+      const double omega = 0.1 * std::sqrt(9.81 * 5e-3) / 1e-3;  // Eq. 2, Hm = 5 d
       const double dt = vc::h5::File::open(ref).attr_double("/", "dt");
       // kill when the newest checkpoint has reached this step (-1: before any checkpoint)
       for (long at : {-1L, 12000L, 24000L}) {

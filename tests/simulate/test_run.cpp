@@ -170,7 +170,11 @@ TEST_CASE("sampling plan: the snapshots span the requested strain, and not much 
   CHECK_THROWS_WITH(plan_sampling(0, 10, 100, dt), Catch::Contains("shear rate"));
   CHECK_THROWS_WITH(plan_sampling(1, 10, 1, dt), Catch::Contains("snapshots"));
   // Eq. 2: V = Omega d / sqrt(g Hm)
-  CHECK(omega_of_speed(0.04, 9.81, 5e-3, 1e-3) * 1e-3 / std::sqrt(9.81 * 5e-3) == Approx(0.04));
+  vc::Scene s;
+  s.geometry.Hm = 5;
+  s.particles.d_mean = 1e-3;
+  s.run.gravity = 9.81;
+  CHECK(vc::omega_from_speed(s, 0.04) * 1e-3 / std::sqrt(9.81 * 5e-3) == Approx(0.04));
 }
 
 TEST_CASE("xdmf sidecar: well-formed XDMF 3, one temporal grid per snapshot, hyperslabs of the right shapes", "[unit][xdmf]") {
@@ -238,7 +242,7 @@ TEST_CASE("fixed schedule in physical time: --spinup-blocks and --window set spi
   const std::string run = sim + " run --scene " + scene + " --init " + pack + " --speed 0.1 --snapshots 5 --out " + out;
   REQUIRE(std::system((run + " --spinup-blocks 2 --window 4 --monitor-every 50 --quiet 2>" + err).c_str()) == 0);
   auto f = vc::h5::File::open(out);
-  const double d = 1e-3, Ri = 4e-3, omega = omega_of_speed(0.1, 9.81, 5e-3, d);
+  const double d = 1e-3, Ri = 4e-3, omega = 0.1 * std::sqrt(9.81 * 5e-3) / d;  // Eq. 2, Hm = 5 d
   const double dt = f.attr_double("/", "dt"), block = 10 * d / (omega * Ri);
   CHECK(f.attr_double("/", "steady_block") == Approx(block));
   // spin-up: exactly two blocks, to within the one monitor interval that detects the block end
