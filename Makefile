@@ -83,18 +83,25 @@ SCENE      ?= small
 SCENE_FILE := data/scenes/$(SCENE).toml
 OUT_DIR    ?= out
 O          := $(OUT_DIR)/$(SCENE)
-# the scene's [pipeline] speeds, read from its TOML (scripts/scene_get.py; replaces a sed)
-scene_speeds = $(shell $(PY) scripts/scene_get.py $(SCENE_FILE) pipeline.speeds 2>/dev/null)
-SPEEDS     ?= $(strip $(scene_speeds))
+# The scene's [pipeline] speeds, asked from the one reader of scene files
+# (`bin/simulate scene --get`) through a generated makefile: GNU make builds bin/simulate and
+# that file first, then reads this Makefile again. Only goals that run the pipeline read it,
+# so `make`, `make test` or `make clean` never build simulate for it.
+SCENE_MK   := $(B)/scene/$(SCENE).mk
+ifneq ($(filter-out all tools tests test test-run deps demo bench bench-% clean tradeoff%,$(or $(MAKECMDGOALS),all)),)
+-include $(SCENE_MK)
+endif
+$(SCENE_MK): bin/simulate $(SCENE_FILE)
+	@mkdir -p $(@D)
+	v=$$(bin/simulate scene --scene $(SCENE_FILE) --get pipeline.speeds) && echo "SCENE_SPEEDS := $$v" > $@
+SPEEDS     ?= $(SCENE_SPEEDS)
 # Extra options per stage, e.g. RUN_FLAGS="--snapshots 20 --strain 2" for a quick look.
 PACK_FLAGS ?=
 RUN_FLAGS  ?=
 AVG_FLAGS  ?=
 FIT_FLAGS  ?= --skip-failed
-# The small cell's gap holds 5 bins of which 2-3 are sheared: its T(r) is taken over the
-# whole body of the bed (z from 2 d to 9 d) instead of the single row at depth Hm.
-PROFILE_FLAGS_small := --zmin 2 --zmax 9
-PROFILE_FLAGS ?= $(PROFILE_FLAGS_$(SCENE))
+# (solve_profile takes its rows from the scene: analysis.profile_zmin, profile_zmax)
+PROFILE_FLAGS ?=
 PY := /usr/bin/python3
 # `make -j2` runs two multi-threaded tools on two cores: OpenMP's default busy-waiting then
 # costs ~10x; passive waiting keeps the oversubscribed pipeline fast (measured: README).

@@ -107,6 +107,8 @@ void validate(const Scene& s) {
   if (!(a.strain_min >= 0)) bad("analysis.strain_min must be >= 0");
   for (double z : a.depths)
     if (!(z > 0)) bad("analysis.depths must be > 0");
+  if ((a.profile_zmin >= 0 || a.profile_zmax >= 0) && !(a.profile_zmin >= 0 && a.profile_zmax > a.profile_zmin))
+    bad("analysis.profile_zmin, profile_zmax: need 0 <= profile_zmin < profile_zmax (or both < 0: depth Hm)");
 }
 
 std::string to_toml(const Scene& scene) {

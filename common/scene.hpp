@@ -68,6 +68,9 @@ struct AnalysisParams {
   double bin = 2.0;                             // averaging bin size / d
   std::vector<double> depths{20.0, 25.0, 30.0};  // depths below the free surface for fits / d
   double strain_min = 10.0;                     // accumulated strain for a valid bin
+  // rows solve_profile averages T(r) over: heights zmin..zmax above the bottom / d; both < 0:
+  // the row at depth Hm
+  double profile_zmin = -1.0, profile_zmax = -1.0;
 };
 
 struct Scene {
@@ -118,6 +121,8 @@ void visit_scene(S& s, F&& f) {
   f("analysis", "bin", s.analysis.bin, "averaging bin size / d");
   f("analysis", "depths", s.analysis.depths, "depths below the free surface for fits / d");
   f("analysis", "strain_min", s.analysis.strain_min, "accumulated strain for a valid bin");
+  f("analysis", "profile_zmin", s.analysis.profile_zmin, "lowest row of solve_profile's T(r) / d (< 0: depth Hm)");
+  f("analysis", "profile_zmax", s.analysis.profile_zmax, "highest row of solve_profile's T(r) / d (< 0: depth Hm)");
 }
 
 /// Adds `--scene FILE` (TOML) and one option per scene key ("--geometry.Ri") to a CLI11 app.

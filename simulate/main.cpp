@@ -2,12 +2,55 @@
 //   simulate pack --scene S.toml --out pack.h5
 //   simulate run  --scene S.toml --init pack.h5|table.tsv --speed V --out samples.h5 [--steps N --sample-every K]
 //                 [--checkpoint F [--resume]]
+//   simulate scene --scene S.toml --get SECTION.KEY   (one resolved key, for the Makefile)
 #include <CLI/CLI.hpp>
+#include <charconv>
+#include <cmath>
 #include <iostream>
+#include <type_traits>
 
 #include "driver.hpp"
 #include "error.hpp"
 #include "scene.hpp"
+
+namespace {
+
+// A scene value as the Makefile uses it: a list space-separated, a number in its shortest
+// round-trip digits, positional from 1e-4 to 1e16 as Python's repr (0.0005, not 5e-04: the
+// string names the pipeline's V<speed> folders).
+std::string text(double v) {
+  char buf[400];
+  const double a = std::fabs(v);
+  const auto form = a == 0 || (a >= 1e-4 && a < 1e16) ? std::chars_format::fixed
+                                                      : std::chars_format::scientific;
+  return std::string(buf, std::to_chars(buf, buf + sizeof buf, v, form).ptr);
+}
+template <class T>
+std::string text(const T& v) {
+  if constexpr (std::is_same_v<T, std::string>) {
+    return v;
+  } else if constexpr (std::is_same_v<T, std::vector<double>>) {
+    std::string out;
+    for (double x : v) out += (out.empty() ? "" : " ") + text(x);
+    return out;
+  } else {
+    return std::to_string(v);
+  }
+}
+
+// Prints the resolved value of SECTION.KEY; an unknown key is a one-line error.
+void print_scene_key(const vc::Scene& scene, const std::string& key) {
+  bool found = false;
+  vc::visit_scene(scene, [&](const char* section, const char* name, const auto& value, const char*) {
+    if (key == std::string(section) + "." + name) {
+      std::cout << text(value) << "\n";
+      found = true;
+    }
+  });
+  if (!found) throw vc::Error("scene --get: no scene key '" + key + "' (SECTION.KEY, e.g. pipeline.speeds)");
+}
+
+}  // namespace
 
 int main(int argc, char** argv) {
   return vc::run_tool("simulate", [&] {
@@ -48,10 +91,18 @@ int main(int argc, char** argv) {
     pack->add_option("--settle-ke", po.settle_ke, "settled when KE < this * N m g d")->capture_default_str();
     pack->add_flag("--quiet", po.quiet, "no progress on stderr");
 
+    std::string get_key;
+    auto* scene_cmd = app.add_subcommand("scene", "print the resolved scene, or one key of it");
+    scene_cmd->add_option("--get", get_key, "SECTION.KEY to print (e.g. pipeline.speeds); default: the whole scene as TOML");
+
     if (!vc::parse_cli(app, argc, argv)) return 0;
     const std::string toml = vc::to_toml(scene);
     if (*run) vc::sim::run_stage(scene, toml, ro);
     if (*pack) vc::sim::pack_stage(scene, toml, po);
+    if (*scene_cmd) {
+      if (get_key.empty()) std::cout << toml;
+      else print_scene_key(scene, get_key);
+    }
     return 0;
   });
 }

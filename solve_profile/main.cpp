@@ -19,7 +19,9 @@ int main(int argc, char** argv) {
     app.add_option("--tol", p.tol, "relative discretisation error target (automatic grid)")->capture_default_str()
         ->excludes(optn);
     app.add_flag("--extrapolate", p.extrapolate, "return the Richardson-extrapolated profile");
-    auto* optd = app.add_option("--depth", p.depth, "analysis depth below the free surface / d (default: scene Hm)");
+    auto* optd = app.add_option("--depth", p.depth,
+                                "analysis depth below the free surface / d (default: the scene's "
+                                "analysis.profile_zmin..profile_zmax rows, else its Hm)");
     auto* optz0 = app.add_option("--zmin", p.zmin, "average rows with z >= zmin / d (with --zmax)");
     auto* optz1 = app.add_option("--zmax", p.zmax, "average rows with z <= zmax / d");
     optd->excludes(optz0)->excludes(optz1);

@@ -53,6 +53,11 @@ DemProfile read_dem_profile(const std::string& path, double depth, double zmin, 
       p.e = s.material.restitution;
       p.mu_p = s.material.friction;
       p.Hm = s.geometry.Hm;
+      // the scene's own rows (analysis.profile_zmin..profile_zmax) unless the call chose
+      if (depth < 0 && zmin < 0 && zmax < 0 && s.analysis.profile_zmin >= 0) {
+        zmin = s.analysis.profile_zmin;
+        zmax = s.analysis.profile_zmax;
+      }
     } catch (const std::exception&) {
       // keep the defaults of the paper's glass beads (DemProfile); the scene text is still
       // copied as provenance

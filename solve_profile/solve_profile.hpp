@@ -21,8 +21,9 @@ struct Params {
   int n = 0;                   // cells; 0: automatic refinement to tol
   double tol = 1e-6;           // relative discretisation error target of the refinement
   bool extrapolate = false;    // return the Richardson-extrapolated profile
-  // analysis depth (fields file): depth below the free surface / d (< 0: the scene's Hm), or
-  // an explicit height range zmin..zmax / d (both >= 0) averaging every row in it
+  // analysis depth (fields file): depth below the free surface / d, or a height range
+  // zmin..zmax / d (both >= 0) averaging every row in it; all < 0: the scene's
+  // analysis.profile_zmin..profile_zmax, or its Hm when those are < 0
   double depth = -1.0;
   double zmin = -1.0, zmax = -1.0;
   bool fit_L = false;

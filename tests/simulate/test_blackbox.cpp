@@ -183,3 +183,19 @@ TEST_CASE("a poorly resolved collision is said once; the default time step resol
   std::remove(out.c_str());
   std::remove(vc::sim::xdmf_path(out).c_str());
 }
+
+TEST_CASE("simulate scene --get prints one resolved scene key", "[blackbox]") {
+  const std::string scene = std::string(VANECELL_ROOT) + "/data/scenes/small.toml";
+  Result r = sim("scene --scene " + scene + " --get pipeline.speeds");
+  INFO(r.err);
+  CHECK(r.code == 0);
+  CHECK(r.out == "0.02 0.04 0.08\n");  // the Makefile's V<speed> folder names
+  r = sim("scene --scene " + scene + " --get analysis.profile_zmax --analysis.profile_zmax 8.5");
+  CHECK(r.out == "8.5\n");  // resolved: options win over the file
+  r = sim("scene --scene " + scene + " --get geometry.kind");
+  CHECK(r.out == "vane\n");
+  r = sim("scene --scene " + scene + " --get pipeline.nope");
+  CHECK(r.code == 1);
+  CHECK(lines(r.err) == 1);
+  CHECK_THAT(r.err, Catch::Contains("simulate: error:") && Catch::Contains("pipeline.nope"));
+}

@@ -32,6 +32,7 @@ struct Synthetic {
   double d = 1e-3, Ri = 27.5, Ro = 57.5, H = 38.0, omega = 4.0;
   VelocityCoeffs vel{-0.45, -9.054, -38.6, 0.0};
   double L_true = 0.522, DT = 4.0, T_inner = 0.0, noise = 0.03;
+  double profile_zmin = -1, profile_zmax = -1;  // scene analysis.profile_zmin/zmax / d
   std::vector<double> r, z;  // / d
   ProfileSolution truth;
   Synthetic() {
@@ -64,6 +65,8 @@ struct Synthetic {
     sc.geometry.Ri = Ri;
     sc.geometry.Ro = Ro;
     sc.geometry.height = H;
+    sc.analysis.profile_zmin = profile_zmin;
+    sc.analysis.profile_zmax = profile_zmax;
     vc::write_provenance(f, L::fields::schema, "test", vc::to_toml(sc));
     f.set_attr("/", L::samples::attr_d_mean, d);
     f.set_attr("/", L::samples::attr_Ri, Ri * d);
@@ -145,6 +148,28 @@ TEST_CASE("no-DEM form: profile.h5 and TSV as in docs/DESIGN.md §2", "[blackbox
   CHECK(rows == 401);
   std::remove(out.c_str());
   std::remove(tsv.c_str());
+}
+
+TEST_CASE("the rows of T(r) default to the scene's analysis.profile_zmin..profile_zmax",
+          "[blackbox]") {
+  Synthetic syn;
+  const std::string in = tmp("fields_rows.h5"), out = tmp("prof_rows.h5");
+  auto rows = [&](const std::string& args) {
+    Run r = run("--fields " + in + " --out " + out + " " + args);
+    INFO(r.err);
+    REQUIRE(r.code == 0);
+    return vc::h5::File::open(out).attr_doubles("/", "z_rows");
+  };
+  syn.write(in);  // no scene rows: the row at depth Hm (25 d below a 38 d bed: z = 13 d)
+  CHECK(rows("") == std::vector<double>{13.0});
+  syn.profile_zmin = 4;
+  syn.profile_zmax = 9;
+  syn.write(in);
+  CHECK(rows("") == std::vector<double>{5.0, 7.0, 9.0});
+  CHECK(rows("--depth 25") == std::vector<double>{13.0});  // an explicit choice wins
+  CHECK(rows("--zmin 10 --zmax 12") == std::vector<double>{11.0});
+  std::remove(in.c_str());
+  std::remove(out.c_str());
 }
 
 TEST_CASE("fields file: velocity fit, T_inner at Ri + d, --fit-L recovers L~", "[blackbox][physics]") {
