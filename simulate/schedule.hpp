@@ -1,4 +1,4 @@
-// The run schedule of `simulate run` (SPEC section 3): spin up until the monitor series are
+// The run schedule of `simulate run` (docs/DESIGN.md §5): spin up until the monitor series are
 // steady, estimate the shear rate next to the vane tip from the particles' v_theta profile,
 // then sample a window long enough for the requested strain.
 //
@@ -106,8 +106,5 @@ struct SamplePlan {
 SamplePlan plan_sampling(double gamma_dot, double strain, long snapshots, double dt);
 /// Equally spaced snapshots spanning at least `window` seconds (strain = gamma_dot * window).
 SamplePlan plan_window(double window, double gamma_dot, long snapshots, double dt);
-
-/// Vane angular speed of Eq. 2: Omega = V sqrt(g Hm) / d (Hm, d in m).
-double omega_of_speed(double V, double gravity, double Hm, double d);
 
 }  // namespace vc::sim

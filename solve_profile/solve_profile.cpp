@@ -53,6 +53,11 @@ DemProfile read_dem_profile(const std::string& path, double depth, double zmin, 
       p.e = s.material.restitution;
       p.mu_p = s.material.friction;
       p.Hm = s.geometry.Hm;
+      // the scene's own rows (analysis.profile_zmin..profile_zmax) unless the call chose
+      if (depth < 0 && zmin < 0 && zmax < 0 && s.analysis.profile_zmin >= 0) {
+        zmin = s.analysis.profile_zmin;
+        zmax = s.analysis.profile_zmax;
+      }
     } catch (const std::exception&) {
       // keep the defaults of the paper's glass beads (DemProfile); the scene text is still
       // copied as provenance
@@ -67,7 +72,9 @@ DemProfile read_dem_profile(const std::string& path, double depth, double zmin, 
   const std::vector<double>& r = f.r();
   const std::vector<double>& z = f.z();
   const size_t nr = r.size(), nz = z.size();
-  const std::vector<uint8_t> valid = f.valid();
+  // The bins where the mean velocity and phi (group density) and T (kinetic) are valid,
+  // sheared or not: Eq. 45 holds across the whole gap.
+  const std::vector<uint8_t> valid = f.valid({L::fields::group::density, L::fields::group::kinetic});
   const std::vector<double> v = f.scalar(S::v_theta);
   const std::vector<double> T = f.scalar(S::T);
   std::vector<double> phi;

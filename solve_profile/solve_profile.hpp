@@ -11,7 +11,7 @@ namespace vc::solve_profile {
 
 /// Every option of the tool, with its default and unit.
 struct Params {
-  std::string fields;          // fields.h5 (vanecell.fields/1); empty: no-DEM form
+  std::string fields;          // fields.h5 (vanecell.fields/2 or /1); empty: no-DEM form
   std::string closures;        // closures.h5: L~ (/temperature L_tilde), a, b (/viscosity)
   std::string out;             // profile.h5
   std::string tsv;             // optional table r_over_d T T_dem
@@ -21,8 +21,9 @@ struct Params {
   int n = 0;                   // cells; 0: automatic refinement to tol
   double tol = 1e-6;           // relative discretisation error target of the refinement
   bool extrapolate = false;    // return the Richardson-extrapolated profile
-  // analysis depth (fields file): depth below the free surface / d (< 0: the scene's Hm), or
-  // an explicit height range zmin..zmax / d (both >= 0) averaging every row in it
+  // analysis depth (fields file): depth below the free surface / d, or a height range
+  // zmin..zmax / d (both >= 0) averaging every row in it; all < 0: the scene's
+  // analysis.profile_zmin..profile_zmax, or its Hm when those are < 0
   double depth = -1.0;
   double zmin = -1.0, zmax = -1.0;
   bool fit_L = false;
@@ -54,8 +55,8 @@ struct DemProfile {
 };
 
 /// Reads and depth-averages a fields file: rows at `depth` below the free surface (nearest
-/// row(s); depth < 0: the scene's Hm) or every row with zmin <= z <= zmax (in d). Only valid
-/// bins enter; vc::Error naming the file for a wrong schema, missing datasets or attributes, or
+/// row(s); depth < 0: the scene's Hm) or every row with zmin <= z <= zmax (in d). Only bins
+/// where the groups density (v_theta, phi) and kinetic (T) are valid enter; vc::Error naming the file for a wrong schema, missing datasets or attributes, or
 /// an empty selection. need_phi: /fields/phi is required (full model).
 DemProfile read_dem_profile(const std::string& path, double depth, double zmin, double zmax,
                             bool need_phi);

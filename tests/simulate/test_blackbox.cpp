@@ -1,5 +1,5 @@
 // bin/simulate from the outside: a working run and pack, the particle file layout, and every
-// rejected input of SPEC section 9 that applies here (one-line error, non-zero exit, no file).
+// rejected input of docs/DESIGN.md §10 that applies here (one-line error, non-zero exit, no file).
 #include <catch2/catch.hpp>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -33,7 +33,7 @@ const char* kPairTable =
     " 0.0006 0.0001 0 -0.02 0 0  0 0 0  0.0005  # comment\n";
 }  // namespace
 
-TEST_CASE("simulate run writes the particle file of Appendix A", "[blackbox]") {
+TEST_CASE("simulate run writes the particle file (docs/DESIGN.md §2)", "[blackbox]") {
   const auto scene = write("none.toml", kNoneScene);
   const auto table = write("pair.tsv", kPairTable);
   const auto out = tmp("pair.h5");
@@ -182,4 +182,20 @@ TEST_CASE("a poorly resolved collision is said once; the default time step resol
   CHECK(r.err.find("(< 15)") != std::string::npos);
   std::remove(out.c_str());
   std::remove(vc::sim::xdmf_path(out).c_str());
+}
+
+TEST_CASE("simulate scene --get prints one resolved scene key", "[blackbox]") {
+  const std::string scene = std::string(VANECELL_ROOT) + "/data/scenes/small.toml";
+  Result r = sim("scene --scene " + scene + " --get pipeline.speeds");
+  INFO(r.err);
+  CHECK(r.code == 0);
+  CHECK(r.out == "0.02 0.04 0.08\n");  // the Makefile's V<speed> folder names
+  r = sim("scene --scene " + scene + " --get analysis.profile_zmax --analysis.profile_zmax 8.5");
+  CHECK(r.out == "8.5\n");  // resolved: options win over the file
+  r = sim("scene --scene " + scene + " --get geometry.kind");
+  CHECK(r.out == "vane\n");
+  r = sim("scene --scene " + scene + " --get pipeline.nope");
+  CHECK(r.code == 1);
+  CHECK(lines(r.err) == 1);
+  CHECK_THAT(r.err, Catch::Contains("simulate: error:") && Catch::Contains("pipeline.nope"));
 }
