@@ -595,8 +595,10 @@ Input open_input(const std::string& path) {
   in.Ro = positive_attr(f, L::attr_Ro, true);
   in.H = positive_attr(f, L::attr_bed_height, true);
   in.alpha = positive_attr(f, L::attr_wedge_angle);
-  if (in.alpha > 2 * kPi * (1 + 1e-12))
+  // a float32 attribute (a file written by numpy) holds 2 pi rounded up by 2.8e-8 relative
+  if (in.alpha > 2 * kPi * (1 + 1e-6))
     throw Error(path + ": /: attribute 'wedge_angle' exceeds 2 pi");
+  in.alpha = std::min(in.alpha, 2 * kPi);
   for (const char* ds : {L::radius, L::time, L::position, L::velocity, L::angular_velocity,
                          L::contact_offset, L::contact_i, L::contact_j, L::contact_force,
                          L::contact_branch, L::contact_point})

@@ -1,6 +1,7 @@
 #include "h5.hpp"
 
 #include <algorithm>
+#include <cmath>
 #include <utility>
 
 namespace vc::h5 {
@@ -25,6 +26,52 @@ std::vector<std::string> split_path(const std::string& p) {
   }
   if (!cur.empty()) parts.push_back(cur);
   return parts;
+}
+
+// Files written by other programs (h5py, Fortran codes, big-endian machines) store numbers in
+// any width and byte order and strings fixed or variable, ASCII or UTF-8 (docs/DESIGN.md
+// "Files written by others"). HDF5 converts numbers between any float and integer formats;
+// a float target also takes integers, an integer target only integers.
+bool numeric_convertible(hid_t file_type, hid_t mem_type) {
+  const H5T_class_t fc = H5Tget_class(file_type), mc = H5Tget_class(mem_type);
+  if (fc == mc) return fc == H5T_FLOAT || fc == H5T_INTEGER;
+  return mc == H5T_FLOAT && fc == H5T_INTEGER;
+}
+
+// Reads the n string elements of an attribute or dataset of string file type ft: variable
+// length through a memory type of the file's character set (HDF5 does not convert between
+// ASCII and UTF-8), fixed length as null-padded bytes (space padding is removed by HDF5's
+// conversion, trailing nulls here). `read(memtype, buf)` reads every element into buf;
+// `reclaim(memtype, buf)` frees variable-length memory.
+template <class Read, class Reclaim>
+bool read_string_elements(hid_t ft, size_t n, std::vector<std::string>& out, Read&& read,
+                          Reclaim&& reclaim) {
+  out.clear();
+  if (n == 0) return true;
+  const H5T_cset_t cset = H5Tget_cset(ft);
+  Handle mt(H5Tcopy(H5T_C_S1));
+  if (cset >= 0) H5Tset_cset(mt.get(), cset);
+  if (H5Tis_variable_str(ft) > 0) {
+    H5Tset_size(mt.get(), H5T_VARIABLE);
+    std::vector<char*> ptrs(n, nullptr);
+    if (read(mt.get(), static_cast<void*>(ptrs.data())) < 0) return false;
+    for (char* p : ptrs) out.emplace_back(p ? p : "");
+    reclaim(mt.get(), static_cast<void*>(ptrs.data()));
+    return true;
+  }
+  const size_t size = H5Tget_size(ft);
+  if (size == 0) return false;
+  H5Tset_size(mt.get(), size);
+  H5Tset_strpad(mt.get(), H5T_STR_NULLPAD);
+  std::vector<char> buf(size * n, '\0');
+  if (read(mt.get(), static_cast<void*>(buf.data())) < 0) return false;
+  for (size_t k = 0; k < n; ++k) {
+    const char* b = buf.data() + k * size;
+    size_t len = 0;
+    while (len < size && b[len] != '\0') ++len;
+    out.emplace_back(b, len);
+  }
+  return true;
 }
 
 // File space of rows [first, first + nrows) of a dataset of shape s, and a memory space of
@@ -141,7 +188,7 @@ void File::write_raw(const std::string& dset, hid_t type, const void* data, cons
 void File::read_raw(const std::string& dset, hid_t type, void* data, size_t count) const {
   Handle d = open_dataset(dset);
   Handle ft(H5Dget_type(d.get()));
-  if (H5Tget_class(ft.get()) != H5Tget_class(type)) fail(dset, "unexpected element type");
+  if (!numeric_convertible(ft.get(), type)) fail(dset, "unexpected element type");
   if (count > 0 && H5Dread(d.get(), type, H5S_ALL, H5S_ALL, H5P_DEFAULT, data) < 0)
     fail(dset, "cannot read dataset (corrupt?)");
 }
@@ -193,6 +240,10 @@ void File::read_rows_raw(const std::string& dset, hid_t type, hsize_t first, hsi
   Handle d = open_dataset(dset);
   Shape s = shape(dset);
   if (first + nrows > s[0]) fail(dset, "rows requested beyond the end of the dataset");
+  {
+    Handle ft(H5Dget_type(d.get()));
+    if (!numeric_convertible(ft.get(), type)) fail(dset, "unexpected element type");
+  }
   if (nrows == 0) return;
   auto [fs, ms] = row_spaces(d.get(), s, first, nrows);
   if (H5Dread(d.get(), type, ms.get(), fs.get(), H5P_DEFAULT, data) < 0)
@@ -218,19 +269,15 @@ void File::write_strings(const std::string& dset, const std::vector<std::string>
 std::vector<std::string> File::read_strings(const std::string& dset) const {
   Handle d = open_dataset(dset);
   Handle ft(H5Dget_type(d.get()));
-  if (H5Tget_class(ft.get()) != H5T_STRING || !H5Tis_variable_str(ft.get()))
-    fail(dset, "expected variable-length strings");
-  Shape s = shape(dset);
-  size_t n = element_count(s);
-  std::vector<char*> ptrs(n, nullptr);
-  Handle t(H5Tcopy(H5T_C_S1));
-  H5Tset_size(t.get(), H5T_VARIABLE);
-  if (n > 0 && H5Dread(d.get(), t.get(), H5S_ALL, H5S_ALL, H5P_DEFAULT, ptrs.data()) < 0)
-    fail(dset, "cannot read strings");
-  std::vector<std::string> out;
-  for (char* p : ptrs) out.emplace_back(p ? p : "");
+  if (H5Tget_class(ft.get()) != H5T_STRING) fail(dset, "expected strings");
   Handle sp(H5Dget_space(d.get()));
-  if (n > 0) H5Dvlen_reclaim(t.get(), sp.get(), H5P_DEFAULT, ptrs.data());
+  const hssize_t n = H5Sget_simple_extent_npoints(sp.get());
+  std::vector<std::string> out;
+  const bool ok = read_string_elements(
+      ft.get(), n > 0 ? static_cast<size_t>(n) : 0, out,
+      [&](hid_t mt, void* buf) { return H5Dread(d.get(), mt, H5S_ALL, H5S_ALL, H5P_DEFAULT, buf); },
+      [&](hid_t mt, void* buf) { H5Dvlen_reclaim(mt, sp.get(), H5P_DEFAULT, buf); });
+  if (!ok) fail(dset, "cannot read strings");
   return out;
 }
 
@@ -285,12 +332,22 @@ Handle open_attr(const File& f, hid_t obj, const std::string& objname, const std
 }
 }  // namespace
 
+namespace {
+// Attributes are scalars or one-element arrays alike (h5py and numpy write either).
+size_t attr_points(hid_t a) {
+  Handle sp(H5Aget_space(a));
+  const hssize_t n = H5Sget_simple_extent_npoints(sp.get());
+  return n > 0 ? static_cast<size_t>(n) : 0;
+}
+}  // namespace
+
 double File::attr_double(const std::string& obj, const std::string& name) const {
   Handle o = open_object(obj);
   Handle a = open_attr(*this, o.get(), obj, name);
   Handle t(H5Aget_type(a.get()));
-  if (H5Tget_class(t.get()) != H5T_FLOAT && H5Tget_class(t.get()) != H5T_INTEGER)
+  if (!numeric_convertible(t.get(), H5T_NATIVE_DOUBLE))
     fail(obj, "attribute '" + name + "' is not a number");
+  if (attr_points(a.get()) != 1) fail(obj, "attribute '" + name + "' is not a single number");
   double v = 0;
   if (H5Aread(a.get(), H5T_NATIVE_DOUBLE, &v) < 0) fail(obj, "cannot read attribute '" + name + "'");
   return v;
@@ -299,6 +356,15 @@ int64_t File::attr_int(const std::string& obj, const std::string& name) const {
   Handle o = open_object(obj);
   Handle a = open_attr(*this, o.get(), obj, name);
   Handle t(H5Aget_type(a.get()));
+  if (attr_points(a.get()) != 1) fail(obj, "attribute '" + name + "' is not a single integer");
+  if (H5Tget_class(t.get()) == H5T_FLOAT) {
+    // a whole number stored as a float (numpy arithmetic makes 2.0 of 2) is accepted
+    double v = 0;
+    if (H5Aread(a.get(), H5T_NATIVE_DOUBLE, &v) < 0) fail(obj, "cannot read attribute '" + name + "'");
+    if (!(std::fabs(v) < 9.0e15) || v != std::floor(v))
+      fail(obj, "attribute '" + name + "' is not an integer");
+    return static_cast<int64_t>(v);
+  }
   if (H5Tget_class(t.get()) != H5T_INTEGER) fail(obj, "attribute '" + name + "' is not an integer");
   int64_t v = 0;
   if (H5Aread(a.get(), H5T_NATIVE_INT64, &v) < 0) fail(obj, "cannot read attribute '" + name + "'");
@@ -309,27 +375,24 @@ std::string File::attr_string(const std::string& obj, const std::string& name) c
   Handle a = open_attr(*this, o.get(), obj, name);
   Handle ft(H5Aget_type(a.get()));
   if (H5Tget_class(ft.get()) != H5T_STRING) fail(obj, "attribute '" + name + "' is not a string");
-  if (H5Tis_variable_str(ft.get())) {
-    Handle t(H5Tcopy(H5T_C_S1));
-    H5Tset_size(t.get(), H5T_VARIABLE);
-    char* p = nullptr;
-    if (H5Aread(a.get(), t.get(), &p) < 0) fail(obj, "cannot read attribute '" + name + "'");
-    std::string s = p ? p : "";
-    H5free_memory(p);
-    return s;
-  }
-  size_t n = H5Tget_size(ft.get());
-  std::string s(n, '\0');
-  if (H5Aread(a.get(), ft.get(), s.data()) < 0) fail(obj, "cannot read attribute '" + name + "'");
-  s.erase(std::find(s.begin(), s.end(), '\0'), s.end());
-  return s;
+  const size_t n = attr_points(a.get());
+  if (n != 1) fail(obj, "attribute '" + name + "' is not a single string");
+  std::vector<std::string> out;
+  Handle sp(H5Aget_space(a.get()));
+  const bool ok = read_string_elements(
+      ft.get(), n, out, [&](hid_t mt, void* buf) { return H5Aread(a.get(), mt, buf); },
+      [&](hid_t mt, void* buf) { H5Dvlen_reclaim(mt, sp.get(), H5P_DEFAULT, buf); });
+  if (!ok) fail(obj, "cannot read attribute '" + name + "'");
+  return out.at(0);
 }
 std::vector<double> File::attr_doubles(const std::string& obj, const std::string& name) const {
   Handle o = open_object(obj);
   Handle a = open_attr(*this, o.get(), obj, name);
-  Handle sp(H5Aget_space(a.get()));
-  hssize_t n = H5Sget_simple_extent_npoints(sp.get());
-  std::vector<double> v(n > 0 ? n : 0);
+  Handle t(H5Aget_type(a.get()));
+  if (!numeric_convertible(t.get(), H5T_NATIVE_DOUBLE))
+    fail(obj, "attribute '" + name + "' is not numeric");
+  const size_t n = attr_points(a.get());
+  std::vector<double> v(n);
   if (n > 0 && H5Aread(a.get(), H5T_NATIVE_DOUBLE, v.data()) < 0)
     fail(obj, "cannot read attribute '" + name + "'");
   return v;
