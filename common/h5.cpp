@@ -4,6 +4,8 @@
 #include <cmath>
 #include <utility>
 
+#include "dataset_docs.hpp"
+
 namespace vc::h5 {
 
 namespace {
@@ -217,6 +219,7 @@ void File::create_raw(const std::string& dset, hid_t type, Shape shape, bool ext
   Handle d(H5Dcreate2(h_.get(), dset.c_str(), type, sp.get(), H5P_DEFAULT, plist.get(),
                       H5P_DEFAULT));
   if (!d.valid()) fail(dset, "cannot create dataset");
+  describe(d.get(), dset);
 }
 
 void File::write_rows_raw(const std::string& dset, hid_t type, hsize_t first, hsize_t nrows,
@@ -260,6 +263,7 @@ void File::write_strings(const std::string& dset, const std::vector<std::string>
   Handle d(H5Dcreate2(h_.get(), dset.c_str(), t.get(), sp.get(), H5P_DEFAULT, H5P_DEFAULT,
                       H5P_DEFAULT));
   if (!d.valid()) fail(dset, "cannot create dataset");
+  describe(d.get(), dset);
   std::vector<const char*> ptrs;
   for (const auto& s : v) ptrs.push_back(s.c_str());
   if (n > 0 && H5Dwrite(d.get(), t.get(), H5S_ALL, H5S_ALL, H5P_DEFAULT, ptrs.data()) < 0)
@@ -315,6 +319,21 @@ void File::set_attr(const std::string& obj, const std::string& name,
   hsize_t n = v.size();
   Handle sp(H5Screate_simple(1, &n, nullptr));
   write_attr(*this, o.get(), obj, name, H5T_NATIVE_DOUBLE, sp.get(), v.data());
+}
+
+void File::describe(hid_t dataset, const std::string& dset) {
+  if (doc_schema_.empty()) return;
+  docs::DatasetDoc doc;
+  if (!docs::lookup(doc_schema_, dset, doc))
+    fail(dset, "internal: no units and description for this dataset in common/dataset_docs.cpp");
+  Handle t(H5Tcopy(H5T_C_S1));
+  H5Tset_size(t.get(), H5T_VARIABLE);
+  Handle sp(H5Screate(H5S_SCALAR));
+  for (const auto& [name, text] : {std::pair<const char*, const std::string&>{docs::attr_units, doc.units},
+                                   {docs::attr_description, doc.description}}) {
+    const char* p = text.c_str();
+    write_attr(*this, dataset, dset, name, t.get(), sp.get(), &p);
+  }
 }
 
 bool File::has_attr(const std::string& obj, const std::string& name) const {

@@ -99,6 +99,11 @@ class File {
 
   [[noreturn]] void fail(const std::string& obj, const std::string& what) const;
 
+  /// From now on every dataset created gets the attributes `units` and `description` of
+  /// common/dataset_docs for this schema; creating one without an entry there is an error.
+  /// write_provenance calls it for the pipeline's schemas.
+  void document_datasets(const std::string& schema) { doc_schema_ = schema; }
+
  private:
   File(Handle h, std::string path) : h_(std::move(h)), path_(std::move(path)) {}
   Handle open_dataset(const std::string& dset) const;
@@ -112,8 +117,10 @@ class File {
                       const void* data);
   void read_rows_raw(const std::string& dset, hid_t type, hsize_t first, hsize_t nrows,
                      void* data) const;
+  void describe(hid_t dataset, const std::string& dset);
   Handle h_;
   std::string path_;
+  std::string doc_schema_;  // non-empty: datasets are documented (document_datasets)
 };
 
 size_t element_count(const Shape& s);

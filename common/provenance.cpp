@@ -1,5 +1,6 @@
 #include "provenance.hpp"
 
+#include "dataset_docs.hpp"
 #include "layout.hpp"
 
 #ifndef VANECELL_GIT_VERSION
@@ -12,6 +13,7 @@ std::string git_version() { return VANECELL_GIT_VERSION; }
 
 void write_provenance(h5::File& f, const std::string& schema, const std::string& tool,
                       const std::string& scene_toml) {
+  if (docs::documented_schema(schema)) f.document_datasets(schema);
   f.set_attr("/", layout::attr_schema, schema);
   f.set_attr("/", layout::attr_writer, tool + " " + git_version());
   f.set_attr("/", layout::attr_scene, scene_toml);
