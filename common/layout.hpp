@@ -46,6 +46,12 @@ inline constexpr const char* attr_bed_height = "bed_height";
 inline constexpr const char* attr_wedge_angle = "wedge_angle";
 inline constexpr const char* attr_blades = "blades";
 inline constexpr const char* attr_dt = "dt";
+// what /contacts holds (simulate import): "pairs" (particle-particle contacts, no wall
+// contacts) or "none" (no contact data: the contact stress is missing, average gives the
+// kinetic stress only). Absent: every contact of the run (simulate run, pack).
+inline constexpr const char* attr_contacts = "contacts";
+inline constexpr const char* contacts_pairs = "pairs";
+inline constexpr const char* contacts_none = "none";
 }  // namespace samples
 
 namespace fields {

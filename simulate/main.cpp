@@ -2,10 +2,12 @@
 //   simulate pack --scene S.toml --out pack.h5
 //   simulate run  --scene S.toml --init pack.h5|table.tsv --speed V --out samples.h5 [--steps N --sample-every K]
 //                 [--checkpoint F [--resume]]
+//   simulate import --scene S.toml --dump 'dump.*.txt' [--contacts 'pairs.*.txt'] --out samples.h5
 #include <CLI/CLI.hpp>
 #include <iostream>
 
 #include "driver.hpp"
+#include "import.hpp"
 #include "error.hpp"
 #include "scene.hpp"
 
@@ -48,10 +50,21 @@ int main(int argc, char** argv) {
     pack->add_option("--settle-ke", po.settle_ke, "settled when KE < this * N m g d")->capture_default_str();
     pack->add_flag("--quiet", po.quiet, "no progress on stderr");
 
+    vc::sim::ImportOptions io;
+    auto* imp = app.add_subcommand("import", "LIGGGHTS / LAMMPS text dumps (optionally gzipped) into a samples file");
+    imp->add_option("--dump", io.dump, "particle dumps (dump custom with id x y z vx vy vz omegax omegay omegaz radius, any order): a file or a quoted glob 'dump.*.txt'")->required();
+    imp->add_option("--contacts", io.contacts, "contact dumps (dump local of LIGGGHTS pair/gran/local, or LAMMPS property/local patom1 patom2 + pair/local fx fy fz), same timesteps; without: kinetic stress only");
+    imp->add_option("--contact-columns", io.contact_columns, "the contact dump's columns by name, comma-separated (id1,id2,fx,fy,fz; others ignored), or auto")->capture_default_str();
+    imp->add_option("--out", io.out, "samples file to write (HDF5)")->required();
+    imp->add_option("--speed", io.speed, "dimensionless vane speed V (Eq. 2) the dumped run turned the vane at (kind vane)")->capture_default_str();
+    imp->add_option("--dt", io.dt, "time step of the dumped run / s (0: the scene's); snapshot time = timestep * dt")->capture_default_str();
+    imp->add_flag("--quiet", io.quiet, "no summary on stderr (warnings stay)");
+
     if (!vc::parse_cli(app, argc, argv)) return 0;
     const std::string toml = vc::to_toml(scene);
     if (*run) vc::sim::run_stage(scene, toml, ro);
     if (*pack) vc::sim::pack_stage(scene, toml, po);
+    if (*imp) vc::sim::import_stage(scene, toml, io);
     return 0;
   });
 }

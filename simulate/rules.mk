@@ -9,3 +9,5 @@ BENCHES += bench-simulate
 bench-vane: bin/simulate
 	simulate/bench/vane_bench.sh
 BENCHES += bench-vane
+# simulate import reads gzipped dumps through zlib (HDF5 links it already)
+LDLIBS += -lz
