@@ -331,3 +331,39 @@ TEST_CASE("import: bad input is one line naming the file, no output", "[blackbox
   }
   sh("rm -rf " + dir);
 }
+
+TEST_CASE("import: contact forces keep their sign: a settled bed is compressed", "[blackbox][import][average]") {
+  // Both codes dump the force on the first particle of a pair from the second; with the
+  // other sign the contact stress of a bed resting under gravity would come out tensile.
+  for (const std::string& dir : {kData, std::string(VANECELL_ROOT) + "/tests/data/lammps_box"}) {
+    DYNAMIC_SECTION(dir) {
+      const std::string imported = tmp("sign.h5"), fields = tmp("sign_fields.h5");
+      Result r = sim("import --scene " + kScene + " --dt 4e-6 --dump '" + dir + "/dump.*.txt' --contacts '" + dir +
+                     "/pairs.*.txt' --out " + imported + " --quiet");
+      INFO(r.err);
+      REQUIRE(r.code == 0);
+      Result a = vc::testing::run_tool("average", "--in " + imported + " --out " + fields +
+                                                      " --quiet --zmin 0 --strain-min 0 --min-samples 1 --blocks 2");
+      INFO(a.err);
+      REQUIRE(a.code == 0);
+      auto F = vc::h5::File::open(fields);
+      const auto sc = F.read<double>("/fields/sigma_contact"), n = F.read<double>("/samples/n_particles");
+      // particle-weighted mean trace of the contact stress over the bins holding particles
+      double tr = 0, w = 0;
+      for (size_t b = 0; b < n.size(); ++b) {
+        const double t = sc[9 * b] + sc[9 * b + 4] + sc[9 * b + 8];
+        if (n[b] > 0 && std::isfinite(t)) { tr += n[b] * t; w += n[b]; }
+      }
+      REQUIRE(w > 0);
+      // hydrostatic scale of a bed of ~6 d: rho_p phi g h ~ 2400 * 0.6 * 9.81 * 3e-3 ~ 40 Pa;
+      // the annular bins of a box scene (axis at the box corner, full circle) hold the box's
+      // particles in about a quarter of their volume, so about 1/4 of that and less
+      const double P = tr / w / 3;
+      INFO("mean tr(sigma_contact)/3 = " << P << " Pa");
+      CHECK(P > 0.5);
+      CHECK(P < 50.0);
+      std::remove(imported.c_str());
+      std::remove(fields.c_str());
+    }
+  }
+}
