@@ -3,6 +3,7 @@
 //   simulate run  --scene S.toml --init pack.h5|table.tsv --speed V --out samples.h5 [--steps N --sample-every K]
 //                 [--checkpoint F [--resume]]
 //   simulate scene --scene S.toml --get SECTION.KEY   (one resolved key, for the Makefile)
+//   simulate import --scene S.toml --dump 'dump.*.txt' [--contacts 'pairs.*.txt'] --out samples.h5
 #include <CLI/CLI.hpp>
 #include <charconv>
 #include <cmath>
@@ -10,6 +11,7 @@
 #include <type_traits>
 
 #include "driver.hpp"
+#include "import.hpp"
 #include "error.hpp"
 #include "scene.hpp"
 
@@ -94,6 +96,15 @@ int main(int argc, char** argv) {
     std::string get_key;
     auto* scene_cmd = app.add_subcommand("scene", "print the resolved scene, or one key of it");
     scene_cmd->add_option("--get", get_key, "SECTION.KEY to print (e.g. pipeline.speeds); default: the whole scene as TOML");
+    vc::sim::ImportOptions io;
+    auto* imp = app.add_subcommand("import", "LIGGGHTS / LAMMPS text dumps (optionally gzipped) into a samples file");
+    imp->add_option("--dump", io.dump, "particle dumps (dump custom with id x y z vx vy vz omegax omegay omegaz radius, any order): a file or a quoted glob 'dump.*.txt'")->required();
+    imp->add_option("--contacts", io.contacts, "contact dumps (dump local of LIGGGHTS pair/gran/local, or LAMMPS property/local patom1 patom2 + pair/local fx fy fz), same timesteps; without: kinetic stress only");
+    imp->add_option("--contact-columns", io.contact_columns, "the contact dump's columns by name, comma-separated (id1,id2,fx,fy,fz; others ignored), or auto")->capture_default_str();
+    imp->add_option("--out", io.out, "samples file to write (HDF5)")->required();
+    imp->add_option("--speed", io.speed, "dimensionless vane speed V (Eq. 2) the dumped run turned the vane at (kind vane)")->capture_default_str();
+    imp->add_option("--dt", io.dt, "time step of the dumped run / s (0: the scene's); snapshot time = timestep * dt")->capture_default_str();
+    imp->add_flag("--quiet", io.quiet, "no summary on stderr (warnings stay)");
 
     if (!vc::parse_cli(app, argc, argv)) return 0;
     const std::string toml = vc::to_toml(scene);
@@ -103,6 +114,7 @@ int main(int argc, char** argv) {
       if (get_key.empty()) std::cout << toml;
       else print_scene_key(scene, get_key);
     }
+    if (*imp) vc::sim::import_stage(scene, toml, io);
     return 0;
   });
 }
