@@ -40,13 +40,21 @@ TEST_CASE("datasets of pipeline files carry units and description", "[unit][h5][
 TEST_CASE("the docs table covers fields, stderr, fit points and profiles", "[unit][docs]") {
   docs::DatasetDoc d;
   namespace LF = layout::fields;
-  for (const char* n : LF::scalar_names) {
+  // every field average writes (the names of average/field_sets.hpp, from layout.hpp)
+  namespace S = LF::scalar;
+  namespace Tn = LF::tensor;
+  const char* scalar_names[] = {S::phi, S::v_r, S::v_theta, S::v_z, S::T, S::P, S::tau, S::gamma_dot,
+                                S::gamma_dot_v, S::eta, S::mu, S::I, S::strain};
+  const char* tensor_names[] = {Tn::sigma, Tn::sigma_kinetic, Tn::sigma_contact, Tn::D};
+  const char* normal_stress_names[] = {S::sigma_rr, S::sigma_thetatheta, S::sigma_zz};
+  for (const char* g : LF::group_names) CHECK(docs::lookup(LF::schema, std::string(LF::valid_group) + g, d));
+  for (const char* n : scalar_names) {
     REQUIRE(docs::lookup(LF::schema, std::string(LF::fields_group) + n, d));
     REQUIRE(docs::lookup(LF::schema, std::string(LF::stderr_group) + n, d));
     CHECK(d.description.rfind("standard error of", 0) == 0);
   }
-  for (const char* n : LF::tensor_names) CHECK(docs::lookup(LF::schema, std::string(LF::fields_group) + n, d));
-  for (const char* n : LF::normal_stress_names) CHECK(docs::lookup(LF::schema, std::string(LF::fields_group) + n, d));
+  for (const char* n : tensor_names) CHECK(docs::lookup(LF::schema, std::string(LF::fields_group) + n, d));
+  for (const char* n : normal_stress_names) CHECK(docs::lookup(LF::schema, std::string(LF::fields_group) + n, d));
   CHECK(docs::lookup(LF::schema, "/fields/T", d));
   CHECK(d.units == "m2/s2");
   CHECK(docs::lookup(layout::closures::schema, "/stress/V0.005_depth20/tau_over_Pm_stderr", d));
