@@ -1,6 +1,7 @@
 #include "scene.hpp"
 
 #include <CLI/CLI.hpp>
+#include <fstream>
 #include <sstream>
 #include <type_traits>
 
@@ -46,10 +47,33 @@ std::string toml_value(const T& v) {
 
 }  // namespace
 
+void check_scene_file(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) throw Error(path + ": cannot read the scene file");
+  bool content = false, geometry = false;
+  for (std::string line; std::getline(in, line);) {
+    const auto a = line.find_first_not_of(" \t\r");
+    if (a == std::string::npos || line[a] == '#') continue;
+    content = true;
+    std::string t = line.substr(a);
+    const auto h = t.find('#');   // a comment after the header
+    if (h != std::string::npos) t = t.substr(0, h);
+    while (!t.empty() && (t.back() == ' ' || t.back() == '\t' || t.back() == '\r')) t.pop_back();
+    if (t == "[geometry]" || t.rfind("geometry.", 0) == 0) geometry = true;
+  }
+  if (!content)
+    throw Error(path + ": the scene file is empty (nothing but whitespace or comments): a truncated or wrong file?");
+  if (!geometry)
+    throw Error(path + ": the scene file has no [geometry] section: a truncated or wrong file? (every scene names its cell)");
+}
+
 void add_scene_options(CLI::App& app, Scene& scene, bool scene_required) {
   app.config_formatter(std::make_shared<FlatToml>());
   auto* cfg = app.set_config("--scene", "", "scene file (TOML)", scene_required);
   cfg->check(CLI::ExistingFile);
+  // an empty scene would run the paper's full cell with every default (a vc::Error thrown
+  // here leaves CLI11's parse as one line, exit 1)
+  cfg->check([](const std::string& path) { check_scene_file(path); return std::string(); }, "SCENE");
   app.allow_config_extras(CLI::config_extras_mode::error);
   visit_scene(scene, [&](const char* sec, const char* key, auto& value, const char* help) {
     auto* opt = app.add_option(std::string("--") + sec + "." + key, value, help);

@@ -120,6 +120,9 @@ void visit_scene(S& s, F&& f) {
   f("analysis", "strain_min", s.analysis.strain_min, "accumulated strain for a valid bin");
 }
 
+/// Refuses an empty or whitespace-only scene file and one without a [geometry] section
+/// (almost always a truncated or wrong file): vc::Error naming the file.
+void check_scene_file(const std::string& path);
 /// Adds `--scene FILE` (TOML) and one option per scene key ("--geometry.Ri") to a CLI11 app.
 /// Unknown keys in the file are an error. Call validate() after parsing.
 void add_scene_options(CLI::App& app, Scene& scene, bool scene_required = true);
