@@ -5,6 +5,7 @@
 #include <cstring>
 
 #include "error.hpp"
+#include "signals.hpp"
 
 namespace vc {
 
@@ -12,10 +13,12 @@ AtomicOutput::AtomicOutput(std::string final_path)
     : final_(std::move(final_path)), tmp_(final_ + ".tmp") {
   if (final_.empty()) throw Error("empty output path");
   std::remove(tmp_.c_str());
+  signals::track(tmp_);   // a signal that ends the process removes it
 }
 
 AtomicOutput::~AtomicOutput() {
   if (!committed_) std::remove(tmp_.c_str());
+  signals::untrack(tmp_);
 }
 
 void AtomicOutput::commit() {

@@ -4,6 +4,8 @@
 #include <cstdio>
 #include <iostream>
 
+#include "signals.hpp"
+
 namespace vc {
 
 static std::string one_line(std::string s) {
@@ -14,8 +16,12 @@ static std::string one_line(std::string s) {
 }
 
 int run_tool(const std::string& tool, const std::function<int()>& body) {
+  signals::install(tool);
   try {
     return body();
+  } catch (const Interrupted& e) {
+    std::cerr << tool << ": " << one_line(e.what()) << "\n";
+    return e.status;
   } catch (const CLI::ParseError& e) {
     // --help and --version are "errors" in CLI11 with exit code 0.
     if (e.get_exit_code() == 0) return 0;

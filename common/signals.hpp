@@ -1,0 +1,24 @@
+// Signals and the files a signal must not leave behind (docs/DESIGN.md §10 "Errors and
+// robustness"). Every tool installs the handlers through run_tool(): SIGINT, SIGTERM and
+// SIGHUP remove the temporary files and lock files registered here, print one line and end
+// the process with the signal (shell status 128 + signal). A loop that can stop cleanly by
+// itself (simulate run: final checkpoint) defers signals: the first one is only recorded
+// (pending()), a second one ends the process as above.
+#pragma once
+#include <string>
+
+namespace vc::signals {
+
+/// Installs the handlers; tool names the process in the one line a signal prints.
+void install(const std::string& tool);
+/// While on, a first signal only sets pending(); turning it off keeps a pending signal.
+void defer(bool on);
+/// The signal received while deferred (SIGINT, SIGTERM or SIGHUP), or 0.
+int pending();
+/// Files removed when a signal ends the process (temporary outputs, lock files).
+void track(const std::string& path);
+void untrack(const std::string& path);
+/// "SIGTERM", "SIGINT", "SIGHUP" or "signal N".
+std::string name(int sig);
+
+}  // namespace vc::signals
