@@ -1,6 +1,10 @@
 #include "h5.hpp"
 
+#include "fault.hpp"
+
 #include <algorithm>
+#include <cerrno>
+#include <cstring>
 #include <utility>
 
 namespace vc::h5 {
@@ -8,7 +12,13 @@ namespace vc::h5 {
 namespace {
 // HDF5 prints its own error stack by default; we report through exceptions instead.
 struct SilenceHdf5 {
-  SilenceHdf5() { H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr); }
+  // No clean-up at exit by the library: after a failed write (full disk) a file cannot be
+  // closed, and HDF5's atexit handler then crashes closing it again; every file the tools
+  // finish is closed explicitly (File::close, the handles).
+  SilenceHdf5() {
+    H5dont_atexit();
+    H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
+  }
 };
 const SilenceHdf5 silence_hdf5;
 
@@ -62,7 +72,13 @@ size_t element_count(const Shape& s) {
 }
 
 void File::fail(const std::string& obj, const std::string& what) const {
-  throw Error(path_ + ": " + (obj.empty() ? std::string() : obj + ": ") + what);
+  // a full disk or an I/O error under HDF5 shows as a failure to create or open an object:
+  // say so (errno is only ever set to these by the write that failed)
+  const int err = errno;
+  const bool disk = (err == ENOSPC || err == EIO || err == EDQUOT || err == EFBIG) &&
+                    what.find(std::strerror(err)) == std::string::npos;
+  throw Error(path_ + ": " + (obj.empty() ? std::string() : obj + ": ") + what +
+              (disk ? std::string(": ") + std::strerror(err) : std::string()));
 }
 
 File File::create(const std::string& path) {
@@ -91,7 +107,28 @@ bool File::exists(const std::string& obj) const {
   return true;
 }
 
-void File::flush() { H5Fflush(h_.get(), H5F_SCOPE_GLOBAL); }
+// A failed write: the reason from errno when the OS gave one (ENOSPC, EIO), or the injected
+// failure of fault.hpp.
+[[noreturn]] static void write_failed(const File& f, const std::string& obj, const std::string& what, bool injected) {
+  const int err = injected ? ENOSPC : errno;
+  f.fail(obj, what + (err ? std::string(": ") + std::strerror(err) : std::string()) + (injected ? " (injected)" : ""));
+}
+
+void File::flush() {
+  const bool inj = fault::write_fails();
+  errno = 0;
+  if (inj || H5Fflush(h_.get(), H5F_SCOPE_GLOBAL) < 0) write_failed(*this, "", "cannot write the file to disk", inj);
+}
+
+void File::close() {
+  if (!h_.valid()) return;
+  flush();
+  const bool inj = fault::write_fails();
+  errno = 0;
+  const hid_t id = h_.release();   // closed below whatever happens
+  if (inj) { H5Fclose(id); write_failed(*this, "", "cannot close the file", true); }
+  if (H5Fclose(id) < 0) write_failed(*this, "", "cannot close the file", false);
+}
 
 Handle File::open_dataset(const std::string& dset) const {
   if (!exists(dset)) fail(dset, "dataset missing");
@@ -133,9 +170,10 @@ void File::ensure_parents(const std::string& obj) {
 void File::write_raw(const std::string& dset, hid_t type, const void* data, const Shape& shape) {
   create_raw(dset, type, shape, false, 0);
   Handle d = open_dataset(dset);
-  if (element_count(shape) > 0 &&
-      H5Dwrite(d.get(), type, H5S_ALL, H5S_ALL, H5P_DEFAULT, data) < 0)
-    fail(dset, "cannot write dataset");
+  const bool inj = fault::write_fails();
+  errno = 0;
+  if (inj || (element_count(shape) > 0 && H5Dwrite(d.get(), type, H5S_ALL, H5S_ALL, H5P_DEFAULT, data) < 0))
+    write_failed(*this, dset, "cannot write dataset", inj);
 }
 
 void File::read_raw(const std::string& dset, hid_t type, void* data, size_t count) const {
@@ -184,8 +222,10 @@ void File::write_rows_raw(const std::string& dset, hid_t type, hsize_t first, hs
   }
   if (nrows == 0) return;
   auto [fs, ms] = row_spaces(d.get(), s, first, nrows);
-  if (H5Dwrite(d.get(), type, ms.get(), fs.get(), H5P_DEFAULT, data) < 0)
-    fail(dset, "cannot write rows");
+  const bool inj = fault::write_fails();
+  errno = 0;
+  if (inj || H5Dwrite(d.get(), type, ms.get(), fs.get(), H5P_DEFAULT, data) < 0)
+    write_failed(*this, dset, "cannot write rows", inj);
 }
 
 void File::read_rows_raw(const std::string& dset, hid_t type, hsize_t first, hsize_t nrows,
@@ -211,8 +251,10 @@ void File::write_strings(const std::string& dset, const std::vector<std::string>
   if (!d.valid()) fail(dset, "cannot create dataset");
   std::vector<const char*> ptrs;
   for (const auto& s : v) ptrs.push_back(s.c_str());
-  if (n > 0 && H5Dwrite(d.get(), t.get(), H5S_ALL, H5S_ALL, H5P_DEFAULT, ptrs.data()) < 0)
-    fail(dset, "cannot write strings");
+  const bool inj = fault::write_fails();
+  errno = 0;
+  if (inj || (n > 0 && H5Dwrite(d.get(), t.get(), H5S_ALL, H5S_ALL, H5P_DEFAULT, ptrs.data()) < 0))
+    write_failed(*this, dset, "cannot write strings", inj);
 }
 
 std::vector<std::string> File::read_strings(const std::string& dset) const {
@@ -239,6 +281,7 @@ void write_attr(const File& f, hid_t obj, const std::string& objname, const std:
                 hid_t type, hid_t space, const void* data) {
   if (H5Aexists(obj, name.c_str()) > 0) H5Adelete(obj, name.c_str());
   Handle a(H5Acreate2(obj, name.c_str(), type, space, H5P_DEFAULT, H5P_DEFAULT));
+  if (fault::write_fails()) f.fail(objname, "cannot write attribute '" + name + "': No space left on device (injected)");
   if (!a.valid() || H5Awrite(a.get(), type, data) < 0)
     f.fail(objname, "cannot write attribute '" + name + "'");
 }

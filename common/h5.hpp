@@ -28,6 +28,8 @@ class Handle {
   hid_t get() const { return id_; }
   bool valid() const { return id_ >= 0; }
   void reset();
+  /// Gives up ownership without closing (the caller closes and checks the result).
+  hid_t release() { const hid_t id = id_; id_ = -1; return id; }
 
  private:
   hid_t id_ = -1;
@@ -55,8 +57,12 @@ class File {
   /// True if the group or dataset exists (every parent is checked, no error stack printed).
   bool exists(const std::string& obj) const;
   Shape shape(const std::string& dset) const;
-  /// Flushes everything written so far to disk (used by checkpoints).
+  /// Flushes everything written so far to disk (used by checkpoints); a failed write (full
+  /// disk, I/O error) is a vc::Error naming the file.
   void flush();
+  /// Flushes and closes the file, throwing a vc::Error naming it if that fails (a writer calls
+  /// this before renaming its temporary file: a failure must not leave a finished-looking file).
+  void close();
 
   // --- whole datasets (parent groups are created as needed) ---
   template <class T>
