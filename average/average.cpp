@@ -837,20 +837,30 @@ void write_fields(const Params& p, const Fields& fl) {
   {
     h5::File f = h5::File::create(ao.tmp_path());
     // Copy the particle file's root attributes (provenance), then overwrite schema/writer.
+    // (the attribute's type is found by reading; a failing write is an error, not a type)
     for (const auto& name : in.attr_names("/")) {
+      int kind = 0;
+      int64_t iv = 0;
+      std::string sv;
+      std::vector<double> dv;
       try {
-        f.set_attr("/", name, in.attr_int("/", name));
-        continue;
-      } catch (const Error&) {}
-      try {
-        f.set_attr("/", name, in.attr_string("/", name));
-        continue;
-      } catch (const Error&) {}
-      try {
-        auto v = in.attr_doubles("/", name);
-        if (v.size() == 1) f.set_attr("/", name, v[0]);
-        else f.set_attr("/", name, v);
-      } catch (const Error&) {}
+        iv = in.attr_int("/", name);
+        kind = 1;
+      } catch (const Error&) {
+        try {
+          sv = in.attr_string("/", name);
+          kind = 2;
+        } catch (const Error&) {
+          try {
+            dv = in.attr_doubles("/", name);
+            kind = 3;
+          } catch (const Error&) {}
+        }
+      }
+      if (kind == 1) f.set_attr("/", name, iv);
+      else if (kind == 2) f.set_attr("/", name, sv);
+      else if (kind == 3 && dv.size() == 1) f.set_attr("/", name, dv[0]);
+      else if (kind == 3) f.set_attr("/", name, dv);
     }
     write_provenance(f, LF::schema, "average", fl.scene);
     f.set_attr("/", LF::attr_bin, fl.bin);
@@ -878,6 +888,7 @@ void write_fields(const Params& p, const Fields& fl) {
     f.write<uint8_t>(LF::valid, fl.valid, {nr, nz});
     f.write<double>(LF::n_particles, fl.n_particles, {nr, nz});
     f.write<double>(LF::n_pairs, fl.n_pairs, {nr, nz});
+    f.close();   // a failed write throws before the rename
   }
   ao.commit();
 }

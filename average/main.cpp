@@ -4,6 +4,7 @@
 
 #include "average.hpp"
 #include "error.hpp"
+#include "output_guard.hpp"
 
 int main(int argc, char** argv) {
   return vc::run_tool("average", [&] {
@@ -35,6 +36,7 @@ int main(int argc, char** argv) {
     app.add_flag("--quiet", p.quiet, "no progress on stderr");
     if (!vc::parse_cli(app, argc, argv)) return 0;
     p.kernel = kernel == "gaussian" ? vc::average::Kernel::gaussian : vc::average::Kernel::box;
+    vc::OutputClaim claim{p.out};   // writable and not written by another process, before any work
     const auto fields = vc::average::compute_fields(p);
     vc::average::write_fields(p, fields);
     return 0;

@@ -12,6 +12,7 @@
 #include "fields_input.hpp"
 #include "fits.hpp"
 #include "output.hpp"
+#include "output_guard.hpp"
 
 namespace {
 
@@ -88,6 +89,7 @@ int main(int argc, char** argv) {
     if (!vc::parse_cli(app, argc, argv)) return 0;
 
     if (curves->parsed()) {
+      vc::OutputClaim claim{c.tsv};
       std::string t = vc::fit::curves_table(c.phi_min, c.phi_max, c.n, closure_params(c, 0.8, 0.2));
       if (c.tsv.empty()) std::cout << t;
       else vc::fit::write_text_atomic(c.tsv, t);
@@ -95,6 +97,7 @@ int main(int argc, char** argv) {
     }
     if (c.fields.empty()) throw vc::Error("no --fields given (see --help)");
     if (c.out.empty()) throw vc::Error("no --out given (see --help)");
+    vc::OutputClaim claim{c.out, c.tsv};   // writable and not written by another process, before any work
     std::vector<vc::fit::FieldsData> fields;
     for (const auto& p : c.fields) fields.push_back(vc::fit::read_fields(p));
     vc::fit::FitOptions opt;

@@ -1,5 +1,7 @@
 #include "output.hpp"
 
+#include <cerrno>
+#include <cstring>
 #include <fstream>
 #include <sstream>
 
@@ -39,7 +41,7 @@ void write_text_atomic(const std::string& path, const std::string& text) {
     if (!f) throw Error(path + ": cannot open for writing");
     f << text;
     f.close();
-    if (!f) throw Error(path + ": write failed");
+    if (!f) throw Error(path + ": write failed: " + std::strerror(errno));
   }
   out.commit();
 }
@@ -99,6 +101,7 @@ void write_closures(const std::string& path, const std::vector<FitResult>& resul
       for (const auto& [n, v] : r.attrs) f.set_attr(G, n, v);
       for (const auto& [n, v] : r.text_attrs) f.set_attr(G, n, v);
     }
+    f.close();   // a failed write throws before the rename
   }
   out.commit();
 }

@@ -11,6 +11,7 @@
 #include "atomic.hpp"
 #include "error.hpp"
 #include "format.hpp"
+#include "output_guard.hpp"
 #include "run.hpp"
 #include "cell.hpp"
 #include "vane.hpp"
@@ -224,6 +225,7 @@ long run_stage(const Scene& s, const std::string& scene_toml, const RunOptions& 
 
 void pack_stage(const Scene& s, const std::string& scene_toml, const PackOptions& o) {
   check_scene(s);
+  OutputClaim claim{o.out};   // writable and not written by another process, before the pour
   make_cell(s)->pack(s, scene_toml, o);
 }
 

@@ -233,7 +233,7 @@ void SampleWriter::finish(double bed, const std::vector<std::pair<std::string, d
   f_.write(L::monitor_wall_force, wf, {m, nwalls_, 3});
   f_.set_attr("/", L::attr_bed_height, bed);
   for (const auto& [k, v] : extra) f_.set_attr("/", k, v);
-  f_.flush();
+  f_.close();   // a failed write (full disk) throws here, before the caller renames the file
 }
 
 }  // namespace vc::sim

@@ -3,6 +3,7 @@
 #include <CLI/CLI.hpp>
 
 #include "error.hpp"
+#include "output_guard.hpp"
 #include "solve_profile.hpp"
 
 int main(int argc, char** argv) {
@@ -44,6 +45,7 @@ int main(int argc, char** argv) {
     app.add_option("--newton-max-iter", p.newton_max_iter, "Newton iterations (full model)")->capture_default_str();
     if (!vc::parse_cli(app, argc, argv)) return 0;
     p.L_given = optL->count() > 0;
+    vc::OutputClaim claim{p.out, p.tsv};   // writable and not written by another process, before any work
     return vc::solve_profile::run(p);
   });
 }

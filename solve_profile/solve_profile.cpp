@@ -2,6 +2,8 @@
 #include "solve_profile.hpp"
 
 #include <algorithm>
+#include <cerrno>
+#include <cstring>
 #include <cmath>
 #include <fstream>
 #include <iostream>
@@ -340,6 +342,7 @@ int run(const Params& a) {
       f.set_attr("/", "fields", a.fields);
       f.set_attr("/", "z_rows", dem.z_rows);
     }
+    f.close();   // a failed write (full disk) throws before the rename
     }  // file closed before the rename
     out.commit();
   }
@@ -360,7 +363,8 @@ int run(const Params& a) {
       }
       for (; k < pr.r_dem.size(); ++k)
         t << pr.r_dem[k] << '\t' << pf::interpolate(s, pr.r_dem[k]) << '\t' << pr.T_dem[k] << '\n';
-      if (!t) throw Error(a.tsv + ": write failed");
+      t.close();   // the last buffer is written here
+      if (!t) throw Error(a.tsv + ": write failed: " + std::strerror(errno));
     }
     out.commit();
   }
