@@ -8,6 +8,7 @@
 #include "error.hpp"
 #include "layout.hpp"
 #include "provenance.hpp"
+#include "signals.hpp"
 
 namespace vc::sim {
 
@@ -62,15 +63,82 @@ std::vector<T> read_pod(const h5::File& f, const std::string& d) {
   return v;
 }
 
+// FNV-1a 64 over the bytes of every field, each preceded by its size (so that moving bytes
+// between neighbouring fields changes the sum).
+struct Hasher {
+  uint64_t h = 1469598103934665603ull;
+  void bytes(const void* p, size_t n) {
+    const auto* b = static_cast<const unsigned char*>(p);
+    for (size_t k = 0; k < n; ++k) { h ^= b[k]; h *= 1099511628211ull; }
+  }
+  void size(size_t n) { const uint64_t v = n; bytes(&v, sizeof v); }
+  template <class T> void pod(const T& v) { bytes(&v, sizeof v); }
+  template <class T> void vec(const std::vector<T>& v) { size(v.size()); if (!v.empty()) bytes(v.data(), v.size() * sizeof(T)); }
+  void str(const std::string& s) { size(s.size()); bytes(s.data(), s.size()); }
+  void list(const PairList& l) { vec(l.start); vec(l.j); vec(l.hist); vec(l.touch); }
+};
+
+void hash_snapshot(Hasher& H, const SnapshotData& s) {
+  H.pod(s.time);
+  H.vec(s.pos); H.vec(s.vel); H.vec(s.ang);
+  H.vec(s.ci); H.vec(s.cj);
+  H.vec(s.cf); H.vec(s.cb); H.vec(s.cp);
+}
+
+std::string hex(uint64_t v) {
+  char b[17];
+  std::snprintf(b, sizeof b, "%016llx", static_cast<unsigned long long>(v));
+  return b;
+}
+
 }  // namespace
+
+uint64_t checksum(const Checkpoint& c) {
+  Hasher H;
+  H.str(c.scene); H.str(c.fingerprint); H.pod(c.dt);
+  const EngineState& e = c.engine;
+  H.pod(e.time); H.pod(e.t_build); H.pod(e.max_disp2); H.pod(e.rho_max_build);
+  const int64_t steps = e.steps;
+  H.pod(steps);
+  for (const auto& col : kColumns) H.vec(e.particles.*col.v);
+  H.vec(e.particles.id);
+  H.list(e.pairs); H.list(e.ghost_pairs); H.list(e.walls);
+  H.vec(e.ghost_keys); H.vec(e.x0); H.vec(e.y0); H.vec(e.z0);
+  H.pod(e.stats);
+  H.vec(e.loads);
+  H.size(c.schedule.size());
+  for (const auto& [k, v] : c.schedule) { H.str(k); H.vec(v); }
+  H.size(c.loop.size());
+  for (const auto& [k, v] : c.loop) { H.str(k); H.pod(v); }
+  H.size(c.monitor.size());
+  for (const auto& r : c.monitor) {
+    for (double v : {r.time, r.kinetic_energy, r.vane_torque, r.bed_height, r.max_overlap, r.coordination}) H.pod(v);
+    H.vec(r.wall_torque); H.vec(r.wall_force);
+  }
+  const int64_t segs = c.segments, np = c.n_particles, ni = c.init_particles;
+  H.pod(segs); H.pod(c.wall_seconds);
+  H.str(c.engine_version); H.str(c.variant); H.str(c.contact_law);
+  H.pod(np); H.pod(ni);
+  H.vec(c.segment_sums);
+  return H.h;
+}
 
 std::string segment_path(const std::string& ckpt, long k) { return ckpt + ".seg" + std::to_string(k); }
 
 void write_checkpoint(const std::string& path, const Checkpoint& c) {
   const std::string tmp = path + ".tmp";
-  {
+  signals::track(tmp);   // a signal that ends the process removes it
+  try {
     h5::File f = h5::File::create(tmp);
     write_provenance(f, kCheckpointSchema, "simulate", c.scene);
+    f.set_attr("/", "checksum", hex(checksum(c)));
+    f.set_attr("/", "engine_version", c.engine_version);
+    f.set_attr("/", "variant", c.variant);
+    f.set_attr("/", "contact_law", c.contact_law);
+    f.set_attr("/", "n_particles", static_cast<int64_t>(c.n_particles));
+    f.set_attr("/", "init_particles", static_cast<int64_t>(c.init_particles));
+    f.write("/segments/checksum", c.segment_sums.empty() ? std::vector<uint64_t>{0} : c.segment_sums);
+    f.set_attr("/segments/checksum", "count", static_cast<int64_t>(c.segment_sums.size()));
     f.set_attr("/", "fingerprint", c.fingerprint);
     f.set_attr("/", "dt", c.dt);
     f.set_attr("/", "segments", static_cast<int64_t>(c.segments));
@@ -104,15 +172,47 @@ void write_checkpoint(const std::string& path, const Checkpoint& c) {
     f.write("/monitor/rows", rows);
     f.set_attr("/monitor/rows", "rows", static_cast<int64_t>(m));
     f.set_attr("/monitor/rows", "walls", static_cast<int64_t>(K));
-    f.flush();
+    f.close();   // a failed write (full disk) throws here, before the rename
+  } catch (...) {
+    std::remove(tmp.c_str());   // the previous checkpoint stays as it was
+    signals::untrack(tmp);
+    throw;
   }
+  signals::untrack(tmp);
   if (std::rename(tmp.c_str(), path.c_str()) != 0)
     throw Error("cannot rename " + tmp + " to " + path + ": " + std::strerror(errno));
 }
 
+namespace {
+Checkpoint read_fields(const h5::File& f);
+}
+
 Checkpoint read_checkpoint(const std::string& path) {
-  h5::File f = h5::File::open(path);
-  require_schema(f, kCheckpointSchema);
+  std::string stored;
+  Checkpoint c;
+  try {
+    h5::File f = h5::File::open(path);
+    require_schema(f, kCheckpointSchema);
+    if (!f.has_attr("/", "checksum"))
+      throw Error(path + ": checkpoint without a checksum (written by an older simulate); remove it and start afresh");
+    stored = f.attr_string("/", "checksum");
+    c = read_fields(f);
+  } catch (const Error& e) {
+    const std::string m = e.what();
+    if (m.find("schema") != std::string::npos || m.find("checksum") != std::string::npos ||
+        m.find("cannot open (missing") != std::string::npos)
+      throw;
+    throw Error("checkpoint " + path + " is truncated or corrupt, it cannot be read (" + m +
+                "); remove it and its .seg files to start afresh");
+  }
+  if (hex(checksum(c)) != stored)
+    throw Error("checkpoint " + path + ": checksum mismatch, its contents were altered (bit flip, partial copy or "
+                "edit); remove it and its .seg files to start afresh");
+  return c;
+}
+
+namespace {
+Checkpoint read_fields(const h5::File& f) {
   Checkpoint c;
   c.scene = f.attr_string("/", "scene");
   c.fingerprint = f.attr_string("/", "fingerprint");
@@ -157,13 +257,24 @@ Checkpoint read_checkpoint(const std::string& path) {
     row.wall_force.assign(rows.begin() + k, rows.begin() + k + 3 * K); k += 3 * K;
     c.monitor.push_back(std::move(row));
   }
+  c.engine_version = f.attr_string("/", "engine_version");
+  c.variant = f.attr_string("/", "variant");
+  c.contact_law = f.attr_string("/", "contact_law");
+  c.n_particles = f.attr_int("/", "n_particles");
+  c.init_particles = f.attr_int("/", "init_particles");
+  const auto ns = f.attr_int("/segments/checksum", "count");
+  c.segment_sums = f.read<uint64_t>("/segments/checksum");
+  if (ns < 0 || static_cast<size_t>(ns) > c.segment_sums.size()) f.fail("/segments/checksum", "count out of range");
+  c.segment_sums.resize(static_cast<size_t>(ns));
   return c;
 }
+}  // namespace
 
 // --- segments -------------------------------------------------------------------------------
 
 SegmentWriter::SegmentWriter(const std::string& final_path, size_t n)
-    : final_(final_path), tmp_(final_path + ".tmp"), n_(n) {
+    : final_(final_path), tmp_(final_path + ".tmp"), sum_(Hasher().h), n_(n) {
+  signals::track(tmp_);
   f_ = new h5::File(h5::File::create(tmp_));
   f_->create_dataset<double>(L::time, {0}, true, 1024);
   for (const char* d : {L::position, L::velocity, L::angular_velocity})
@@ -179,9 +290,14 @@ SegmentWriter::~SegmentWriter() {
     delete f_;
     std::remove(tmp_.c_str());
   }
+  signals::untrack(tmp_);
 }
 
 void SegmentWriter::append(const SnapshotData& s) {
+  Hasher H;
+  H.h = sum_;
+  hash_snapshot(H, s);
+  sum_ = H.h;
   f_->write_rows(L::time, nsnap_, 1, &s.time);
   f_->write_rows(L::position, nsnap_, 1, s.pos.data());
   f_->write_rows(L::velocity, nsnap_, 1, s.vel.data());
@@ -199,11 +315,35 @@ void SegmentWriter::append(const SnapshotData& s) {
 
 void SegmentWriter::seal() {
   f_->write(L::contact_offset, offsets_);
-  f_->flush();
+  f_->close();   // a failed write (full disk) throws here, before the rename
   delete f_;
   f_ = nullptr;
   if (std::rename(tmp_.c_str(), final_.c_str()) != 0)
     throw Error("cannot rename " + tmp_ + " to " + final_ + ": " + std::strerror(errno));
+}
+
+uint64_t segment_checksum(const std::string& seg_path, size_t n) {
+  h5::File f = h5::File::open(seg_path);
+  const auto t = f.read<double>(L::time);
+  const auto off = f.read<uint64_t>(L::contact_offset, {t.size() + 1});
+  Hasher H;
+  for (size_t s = 0; s < t.size(); ++s) {
+    SnapshotData d;
+    d.time = t[s];
+    d.pos = f.read_rows<double>(L::position, s, 1);
+    d.vel = f.read_rows<double>(L::velocity, s, 1);
+    d.ang = f.read_rows<double>(L::angular_velocity, s, 1);
+    if (d.pos.size() != 3 * n) f.fail(L::position, "segment of another particle count");
+    if (off[s + 1] < off[s]) f.fail(L::contact_offset, "offsets decrease");
+    const hsize_t a = off[s], nc = off[s + 1] - off[s];
+    d.ci = f.read_rows<int64_t>(L::contact_i, a, nc);
+    d.cj = f.read_rows<int64_t>(L::contact_j, a, nc);
+    d.cf = f.read_rows<double>(L::contact_force, a, nc);
+    d.cb = f.read_rows<double>(L::contact_branch, a, nc);
+    d.cp = f.read_rows<double>(L::contact_point, a, nc);
+    hash_snapshot(H, d);
+  }
+  return H.h;
 }
 
 long append_segment(SampleWriter& w, const std::string& seg_path, size_t n) {

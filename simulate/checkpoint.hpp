@@ -17,6 +17,11 @@
 //   the segments and the checkpoint are removed. Resuming continues from the checkpoint:
 //   the steps after it are recomputed bit for bit (same thread count), so the datasets equal
 //   those of an uninterrupted run.
+// - Integrity (docs/DESIGN.md §10): the checkpoint carries a checksum of everything it holds
+//   (FNV-1a 64 over the fields of Checkpoint), the version and physics variant of the engine,
+//   its contact law and particle counts, and the checksum of every sealed segment. A
+//   truncated or altered checkpoint, a foreign one (another scene, particle count, contact
+//   model) and segments that do not match it are refused with one line saying which.
 #pragma once
 #include <map>
 #include <string>
@@ -39,12 +44,25 @@ struct Checkpoint {
   std::vector<MonitorRow> monitor;
   long segments = 0;                  // sealed segment files F.seg0 .. F.seg<segments-1>
   double wall_seconds = 0;            // wall time of the run so far
+  // what the state belongs to (checked on resume)
+  std::string engine_version;         // git version of the simulate that wrote it
+  std::string variant;                // compiled physics variant of its engine
+  std::string contact_law;            // name of its contact law
+  long n_particles = 0;               // real particles of the engine state
+  long init_particles = -1;           // particles of the --init file (-1: unknown)
+  std::vector<uint64_t> segment_sums; // checksum of each sealed segment, in order
 };
+
+/// Checksum of every field of a checkpoint (FNV-1a 64); stored in the file, checked on reading.
+uint64_t checksum(const Checkpoint& c);
 
 /// Writes F atomically (F.tmp, then rename).
 void write_checkpoint(const std::string& path, const Checkpoint& c);
-/// Reads F; errors name the file and what is wrong.
+/// Reads F; errors name the file and what is wrong (cannot be read: truncated or corrupt;
+/// checksum mismatch: altered). Nothing of the checkpoint is checked against a run here.
 Checkpoint read_checkpoint(const std::string& path);
+/// Checksum of the snapshots held by a sealed segment (what SegmentWriter::checksum() gave).
+uint64_t segment_checksum(const std::string& seg_path, size_t n);
 /// Name of segment k of checkpoint F.
 std::string segment_path(const std::string& ckpt, long k);
 
@@ -57,9 +75,12 @@ class SegmentWriter {
   /// Closes and renames onto the final path.
   void seal();
   long snapshots() const { return nsnap_; }
+  /// Checksum of the snapshots appended so far.
+  uint64_t checksum() const { return sum_; }
 
  private:
   std::string final_, tmp_;
+  uint64_t sum_;
   size_t n_;
   h5::File* f_ = nullptr;
   long nsnap_ = 0;

@@ -13,7 +13,10 @@
 #include "checkpoint.hpp"
 #include "error.hpp"
 #include "format.hpp"
+#include "output_guard.hpp"
+#include "provenance.hpp"
 #include "schedule.hpp"
+#include "signals.hpp"
 #include "xdmf.hpp"
 
 namespace vc::sim {
@@ -108,6 +111,11 @@ class RunLoop {
       : s_(s), toml_(toml), o_(o), h_(h), fixed_(o.steps > 0), ckpt_(!o.checkpoint.empty()), fp_(fingerprint(o)) {}
 
   long run() {
+    // SIGINT/SIGTERM/SIGHUP from here on: recorded, acted on at the next step (poll())
+    struct Deferred {
+      Deferred() { signals::defer(true); }
+      ~Deferred() { signals::defer(false); }
+    } deferred;
     if (o_.resume && file_exists(o_.checkpoint)) resume();
     else start_fresh();
     plan_schedule();
@@ -125,14 +133,35 @@ class RunLoop {
   // --- start -------------------------------------------------------------------------------
   void resume() {
     Checkpoint c = read_checkpoint(o_.checkpoint);
+    const std::string ck = "checkpoint " + o_.checkpoint;
     if (c.scene != toml_)
-      throw Error("checkpoint " + o_.checkpoint + " belongs to another scene (resume with the same scene and options)");
+      throw Error(ck + " belongs to another scene (resume with the same scene and options)");
     if (c.fingerprint != fp_)
-      throw Error("checkpoint " + o_.checkpoint + " was written with other run options (" + c.fingerprint + ")");
+      throw Error(ck + " was written with other run options (" + c.fingerprint + ")");
+    const std::string law = contact_law(s_).name();
+    if (c.contact_law != law)
+      throw Error(ck + " belongs to another contact model (" + c.contact_law + ", this run: " + law + ")");
+    if (c.n_particles != static_cast<long>(c.engine.particles.n_real))
+      throw Error(ck + " is corrupt: it lists " + std::to_string(c.n_particles) + " particles and holds " +
+                  std::to_string(c.engine.particles.n_real));
+    if (c.init_particles >= 0 && file_exists(o_.init)) {
+      const long n_init = static_cast<long>(read_init(o_.init).size());
+      if (n_init != c.init_particles)
+        throw Error(ck + " belongs to another particle count (" + std::to_string(c.init_particles) + " particles, --init " +
+                    o_.init + ": " + std::to_string(n_init) + ")");
+    }
+    if (c.engine_version != git_version())
+      warn("simulate", ck + " was written by simulate " + c.engine_version + ", this is " + git_version() +
+                           ": the result may differ from an uninterrupted run");
+    check_segments(c);
+    seg_sums_ = c.segment_sums;
+    init_n_ = c.init_particles;
     // the checkpoint's state as it is: no fresh-start check against the cell at t = 0 (the
     // vane has turned since; resume_engine checks the state against the cell at its time)
     e_ = h_.resume_engine(c.engine, "checkpoint " + o_.checkpoint);
     if (e_->dt() != c.dt) throw Error("checkpoint " + o_.checkpoint + ": time step differs from the scene's");
+    if (!c.variant.empty() && c.variant != e_->variant())
+      throw Error(ck + " belongs to another engine variant (" + c.variant + ", this build: " + e_->variant() + ")");
     ls_.restore(c.loop);
     if (ls_.threads != e_->params().threads)
       warn("simulate", "resuming with " + std::to_string(e_->params().threads) + " threads instead of " +
@@ -146,9 +175,34 @@ class RunLoop {
                    e_->time());
   }
 
+  // The sealed segments a checkpoint lists must be there, unchanged (a segment of another run
+  // or an altered one would be assembled into the output).
+  void check_segments(const Checkpoint& c) {
+    const std::string ck = "checkpoint " + o_.checkpoint;
+    if (static_cast<long>(c.segment_sums.size()) != c.segments)
+      throw Error(ck + " is corrupt: it lists " + std::to_string(c.segments) + " segments and " +
+                  std::to_string(c.segment_sums.size()) + " checksums");
+    for (long k = 0; k < c.segments; ++k) {
+      const std::string p = segment_path(o_.checkpoint, k);
+      if (!file_exists(p))
+        throw Error(p + ": segment " + std::to_string(k) + " of " + ck + " is missing (the snapshots of that interval are lost; "
+                    "remove the checkpoint to start afresh)");
+      uint64_t sum = 0;
+      try {
+        sum = segment_checksum(p, static_cast<size_t>(c.n_particles));
+      } catch (const Error& e) {
+        throw Error(p + ": segment " + std::to_string(k) + " of " + ck + " cannot be read (" + e.what() + ")");
+      }
+      if (sum != c.segment_sums[static_cast<size_t>(k)])
+        throw Error(p + ": segment " + std::to_string(k) + " does not match " + ck +
+                    " (altered, or left by another run); remove the checkpoint and its segments to start afresh");
+    }
+  }
+
   void start_fresh() {
     if (o_.resume) warn("simulate", "no checkpoint " + o_.checkpoint + " yet: starting from the beginning");
     InitState init = read_init(o_.init);
+    init_n_ = static_cast<long>(init.size());
     e_ = h_.make_engine(init);
     e_->setup();
     ls_.t_start = e_->time();
@@ -204,6 +258,23 @@ class RunLoop {
     progress(next);
     if (ckpt_ && (o_.checkpoint_every > 0 ? next % o_.checkpoint_every == 0 : since(last_ck_) >= o_.checkpoint_wall))
       take_checkpoint();
+    poll();
+  }
+
+  // A signal received since the last step: a final checkpoint (the state between two steps,
+  // as a periodic one), then one line and the exit status of docs/DESIGN.md §10.
+  void poll() {
+    const int sig = signals::pending();
+    if (!sig) return;
+    const std::string at = "at step " + std::to_string(e_->steps_done()) + " (t = " + fmt("%.6g", e_->time()) + " s)";
+    if (!ckpt_)
+      throw Interrupted("interrupted by " + signals::name(sig) + " " + at +
+                            ": no --checkpoint given, nothing saved (give --checkpoint FILE to make a run resumable)",
+                        128 + sig);
+    if (ls_.phase < 2 || !final_ck_) take_checkpoint();
+    throw Interrupted("interrupted by " + signals::name(sig) + " " + at + ": checkpoint " + o_.checkpoint +
+                          " written; to continue, run the same command again with --resume",
+                      kExitInterrupted);
   }
 
   // A monitor row; in spin-up it feeds the steady-state test and the shear estimate, and
@@ -293,7 +364,12 @@ class RunLoop {
   }
 
   void take_checkpoint() {
-    if (seg_) { seg_->seal(); seg_.reset(); ++ls_.nseg; }
+    if (seg_) {
+      seg_->seal();
+      seg_sums_.push_back(seg_->checksum());
+      seg_.reset();
+      ++ls_.nseg;
+    }
     Checkpoint c;
     c.scene = toml_;
     c.fingerprint = fp_;
@@ -305,6 +381,12 @@ class RunLoop {
     c.monitor = mon_;
     c.segments = ls_.nseg;
     c.wall_seconds = wall_before_ + since(t_wall0_);
+    c.engine_version = git_version();
+    c.variant = e_->variant();
+    c.contact_law = e_->params().law.name();
+    c.n_particles = static_cast<long>(e_->particles().n_real);
+    c.init_particles = init_n_;
+    c.segment_sums = seg_sums_;
     write_checkpoint(o_.checkpoint, c);
     last_ck_ = Clock::now();
   }
@@ -319,9 +401,14 @@ class RunLoop {
                    steps_here, n_, e_->dt(), e_->params().threads, e_->variant().c_str(), since(t_wall0_), rate);
     if (ckpt_) {
       take_checkpoint();   // phase 2: a resume from here only assembles the file
+      final_ck_ = true;
+      poll();
       out_ = std::make_unique<AtomicOutput>(o_.out);
       writer_ = std::make_unique<SampleWriter>(out_->tmp_path(), toml_, *e_, h_.attrs(*e_));
-      for (long k = 0; k < ls_.nseg; ++k) append_segment(*writer_, segment_path(o_.checkpoint, k), n_);
+      for (long k = 0; k < ls_.nseg; ++k) {
+        append_segment(*writer_, segment_path(o_.checkpoint, k), n_);
+        poll();
+      }
     }
     if (writer_->snapshots() != ls_.snaps)
       throw Error("internal: " + std::to_string(writer_->snapshots()) + " snapshots assembled, " + std::to_string(ls_.snaps) +
@@ -379,6 +466,9 @@ class RunLoop {
   LoopState ls_;
   std::vector<MonitorRow> mon_;
   std::vector<double> det_rec_, shear_rec_;
+  std::vector<uint64_t> seg_sums_;   // checksums of the sealed segments
+  long init_n_ = -1;                 // particles of the --init file
+  bool final_ck_ = false;            // the phase-2 checkpoint is written
   double wall_before_ = 0;
   size_t n_ = 0;
   double omega_ = 0, Ri_ = 0;
@@ -398,6 +488,9 @@ class RunLoop {
 
 long run_loop(const Scene& s, const std::string& scene_toml, const RunOptions& o, const RunHooks& h) {
   check_options(o, s, h.automatic_schedule);
+  // every output writable and not written by another process, before any work
+  // (the checkpoint's lock covers its segments and its .tmp)
+  OutputClaim claim{o.out, o.checkpoint};
   return RunLoop(s, scene_toml, o, h).run();
 }
 
