@@ -14,7 +14,9 @@ CXXFLAGS := -std=c++17 $(OPT) -fno-math-errno -g -fopenmp -Wall -Wextra -MMD -MP
 LDFLAGS  := -fopenmp
 LDLIBS   := $(HDF5_LIBS) -lgsl -lgslcblas -lm
 
-B := build
+B ?= build
+# Where the tools and test binaries go (make test-sanitize builds into bin-asan/).
+BIN ?= bin
 TOOLS := simulate average fit solve_profile
 AREAS := common $(TOOLS)
 
@@ -40,7 +42,7 @@ endef
 $(foreach a,$(AREAS),$(eval $(call area_rules,$(a))))
 
 define tool_rules
-bin/$(1): $(B)/$(1)/main.o $(foreach l,$(LIBS_$(1)),$(B)/lib$(l).a)
+$(BIN)/$(1): $(B)/$(1)/main.o $(foreach l,$(LIBS_$(1)),$(B)/lib$(l).a)
 	@mkdir -p $$(@D)
 	$$(CXX) $$(LDFLAGS) -o $$@ $$^ $$(LDLIBS)
 endef
@@ -49,7 +51,7 @@ $(foreach t,$(TOOLS),$(eval $(call tool_rules,$(t))))
 # Tests: one Catch2 binary per area, built from tests/<area>/*.cpp.
 TEST_AREAS := $(foreach a,$(AREAS) extremes pipeline,$(if $(wildcard tests/$(a)/*.cpp),$(a)))
 define test_rules
-bin/test_$(1): $(B)/tests/catch_main.o $(patsubst %.cpp,$(B)/%.o,$(wildcard tests/$(1)/*.cpp)) \
+$(BIN)/test_$(1): $(B)/tests/catch_main.o $(patsubst %.cpp,$(B)/%.o,$(wildcard tests/$(1)/*.cpp)) \
                $(foreach l,$(LIBS_$(1)),$(B)/lib$(l).a)
 	@mkdir -p $$(@D)
 	$$(CXX) $$(LDFLAGS) -o $$@ $$^ $$(LDLIBS)
@@ -68,7 +70,7 @@ $(shell mkdir -p $(B) && { [ "$$(cat $(B)/git_version.txt 2>/dev/null)" = "$(GIT
 $(B)/common/provenance.o: $(B)/git_version.txt
 $(B)/common/provenance.o: CPPFLAGS += -DVANECELL_GIT_VERSION='"$(GIT_VERSION)"'
 # Black-box tests find the tools here.
-$(B)/tests/%.o: CPPFLAGS += -DVANECELL_BIN_DIR='"$(abspath bin)"' -DVANECELL_ROOT='"$(abspath .)"'
+$(B)/tests/%.o: CPPFLAGS += -DVANECELL_BIN_DIR='"$(abspath $(BIN))"' -DVANECELL_ROOT='"$(abspath .)"'
 
 $(B)/%.o: %.cpp
 	@mkdir -p $(@D)
@@ -127,6 +129,8 @@ pipeline: $(O)/closures.h5 $(PROFILES)
 
 # The speed-against-accuracy study (`make tradeoff`) has its own file.
 include tradeoff.mk
+# Faults: the sanitized fuzz corpus (`make test-sanitize`) and `make resume-study`.
+include faults.mk
 
 # Each area may add its own targets (benchmarks, data rules) in <area>/rules.mk; they are
 # part of this one Makefile, not recursive makes. BENCHES collects `make bench` parts.
@@ -135,8 +139,8 @@ BENCHES :=
 
 .PHONY: all tools tests test test-run deps demo bench clean
 all: tools
-tools: $(addprefix bin/,$(TOOLS))
-tests: $(addprefix bin/test_,$(TEST_AREAS))
+tools: $(addprefix $(BIN)/,$(TOOLS))
+tests: $(addprefix $(BIN)/test_,$(TEST_AREAS))
 
 # Installs missing Debian packages (idempotent), then re-reads this Makefile with them.
 deps:
@@ -146,7 +150,7 @@ test: deps
 	@$(MAKE) --no-print-directory -j$$(nproc) tools tests
 	@$(MAKE) --no-print-directory test-run
 test-run: tools tests
-	@scripts/run-tests.sh $(addprefix bin/test_,$(TEST_AREAS))
+	@scripts/run-tests.sh $(addprefix $(BIN)/test_,$(TEST_AREAS))
 
 # The README's main command: the small scene end to end, figures and a table of fitted laws.
 demo: deps
@@ -157,6 +161,6 @@ bench: deps
 	@$(MAKE) --no-print-directory $(BENCHES)
 
 clean:
-	rm -rf $(B) bin
+	rm -rf $(B) $(BIN)
 
 -include $(shell find $(B) -name '*.d' 2>/dev/null)

@@ -1,0 +1,38 @@
+# Reliability under faults (docs/DESIGN.md §10): `make test-sanitize` and `make resume-study`.
+#
+# make test-sanitize: every tool and test built with AddressSanitizer and
+# UndefinedBehaviorSanitizer into build-asan/ and bin-asan/ (the normal build is untouched),
+# then the test suite and the fuzzed corpus (tests/fuzz/corpus.cpp: CORPUS_CASES deterministic
+# mutations from the seed in tests/fuzz/corpus.seed, plus the named regression cases). Not part
+# of `make test` (it takes far longer: README). SANITIZE_TESTS=0 runs the corpus only.
+SAN_FLAGS := -fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined
+SAN_ENV   := ASAN_OPTIONS=detect_leaks=1:halt_on_error=1:detect_stack_use_after_return=0 \
+             UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 OMP_WAIT_POLICY=passive
+SAN_MAKE  := $(MAKE) --no-print-directory B=build-asan BIN=bin-asan OPT="-O1 $(SAN_FLAGS)" LDFLAGS="-fopenmp $(SAN_FLAGS)"
+CORPUS_CASES   ?= 1000
+CORPUS_TIMEOUT ?= 60
+SANITIZE_TESTS ?= 1
+
+$(BIN)/fuzz_corpus: $(B)/tests/fuzz/corpus.o $(B)/libaverage.a $(B)/libcommon.a
+	@mkdir -p $(@D)
+	$(CXX) $(LDFLAGS) -o $@ $^ $(LDLIBS)
+
+.PHONY: test-sanitize sanitize-corpus resume-study
+test-sanitize: deps
+	@$(SAN_MAKE) -j$$(nproc) tools tests bin-asan/fuzz_corpus
+	@start=$$(date +%s); status=0; \
+	if [ "$(SANITIZE_TESTS)" = 1 ]; then \
+	  $(SAN_ENV) scripts/run-tests.sh $(addprefix bin-asan/test_,$(TEST_AREAS)) || status=1; fi; \
+	$(SAN_ENV) bin-asan/fuzz_corpus --bin bin-asan --work build-asan/corpus --cases $(CORPUS_CASES) \
+	  --timeout $(CORPUS_TIMEOUT) || status=1; \
+	echo "test-sanitize: $$(( $$(date +%s) - start )) s"; exit $$status
+sanitize-corpus:
+	@$(SAN_MAKE) -j$$(nproc) tools bin-asan/fuzz_corpus
+	@$(SAN_ENV) bin-asan/fuzz_corpus --bin bin-asan --work build-asan/corpus --cases $(CORPUS_CASES) --timeout $(CORPUS_TIMEOUT)
+
+# make resume-study: a checkpointed vane run killed (SIGKILL) at RESUME_KILLS seeded random
+# moments across spin-up, sampling and checkpoint writing, each resumed and compared with an
+# uninterrupted run (scripts/resume_study.py; the count goes into the README).
+RESUME_KILLS ?= 20
+resume-study: tools
+	@$(PY) scripts/resume_study.py --bin $(BIN) --kills $(RESUME_KILLS) --seed 17 --work out/resume-study
