@@ -1,0 +1,1 @@
+// Named regression cases of the corpus (none yet).
