@@ -326,11 +326,21 @@ Handle open_attr(const File& f, hid_t obj, const std::string& objname, const std
   if (!a.valid()) f.fail(objname, "cannot open attribute '" + name + "'");
   return a;
 }
+// A scalar read (one double, integer or string) of an attribute holding several values would
+// write past the variable it reads into (found by the sanitized fuzz corpus): refused.
+Handle open_scalar_attr(const File& f, hid_t obj, const std::string& objname, const std::string& name) {
+  Handle a = open_attr(f, obj, objname, name);
+  Handle sp(H5Aget_space(a.get()));
+  if (H5Sget_simple_extent_npoints(sp.get()) != 1)
+    f.fail(objname, "attribute '" + name + "' holds " + std::to_string(H5Sget_simple_extent_npoints(sp.get())) +
+                        " values, expected one");
+  return a;
+}
 }  // namespace
 
 double File::attr_double(const std::string& obj, const std::string& name) const {
   Handle o = open_object(obj);
-  Handle a = open_attr(*this, o.get(), obj, name);
+  Handle a = open_scalar_attr(*this, o.get(), obj, name);
   Handle t(H5Aget_type(a.get()));
   if (H5Tget_class(t.get()) != H5T_FLOAT && H5Tget_class(t.get()) != H5T_INTEGER)
     fail(obj, "attribute '" + name + "' is not a number");
@@ -340,7 +350,7 @@ double File::attr_double(const std::string& obj, const std::string& name) const 
 }
 int64_t File::attr_int(const std::string& obj, const std::string& name) const {
   Handle o = open_object(obj);
-  Handle a = open_attr(*this, o.get(), obj, name);
+  Handle a = open_scalar_attr(*this, o.get(), obj, name);
   Handle t(H5Aget_type(a.get()));
   if (H5Tget_class(t.get()) != H5T_INTEGER) fail(obj, "attribute '" + name + "' is not an integer");
   int64_t v = 0;
@@ -349,7 +359,7 @@ int64_t File::attr_int(const std::string& obj, const std::string& name) const {
 }
 std::string File::attr_string(const std::string& obj, const std::string& name) const {
   Handle o = open_object(obj);
-  Handle a = open_attr(*this, o.get(), obj, name);
+  Handle a = open_scalar_attr(*this, o.get(), obj, name);
   Handle ft(H5Aget_type(a.get()));
   if (H5Tget_class(ft.get()) != H5T_STRING) fail(obj, "attribute '" + name + "' is not a string");
   if (H5Tis_variable_str(ft.get())) {

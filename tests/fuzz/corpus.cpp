@@ -581,11 +581,11 @@ int main(int argc, char** argv) {
   const std::string scene_text = kScene, bed_text = bed_table();
 
   // The named regression cases: inputs that once found a defect (described in the README).
+  const std::vector<std::string> outs = {out, tsv, xdmf};
   std::vector<std::function<Case()>> regressions;
 #include "regressions.inc"
 
   Rng rng(seed);
-  const std::vector<std::string> outs = {out, tsv, xdmf};
   long failures = 0, done = 0, by_code[4] = {0, 0, 0, 0};
   const auto t_all = std::chrono::steady_clock::now();
   auto report = [&](const Case& c, const Outcome& o) {
