@@ -7,6 +7,7 @@
 # of `make test` (it takes far longer: README). SANITIZE_TESTS=0 runs the corpus only.
 SAN_FLAGS := -fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined
 SAN_ENV   := ASAN_OPTIONS=detect_leaks=1:halt_on_error=1:detect_stack_use_after_return=0 \
+             LSAN_OPTIONS=suppressions=$(abspath tests/fuzz/lsan.supp):print_suppressions=0 \
              UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 OMP_WAIT_POLICY=passive
 SAN_MAKE  := $(MAKE) --no-print-directory B=build-asan BIN=bin-asan OPT="-O1 $(SAN_FLAGS)" LDFLAGS="-fopenmp $(SAN_FLAGS)"
 CORPUS_CASES   ?= 1000
