@@ -251,6 +251,10 @@ TEST_CASE("a full disk (a small tmpfs) stops the tool with one line naming the f
     WARN("cannot mount a tmpfs here (not root, or no CAP_SYS_ADMIN): the injected-failure test covers the full disk");
     return;
   }
+  struct Unmount {   // also when a REQUIRE below fails: no mount is left behind
+    std::string d;
+    ~Unmount() { umount(d.c_str()); rmdir(d.c_str()); }
+  } unmount{dir};
   const std::string scene = vc::testing::write_file(tmp("fbox.toml"), kBox), init = bed("fbed.tsv");
   const std::string out = dir + "/samples.h5";
   // 27 particles, 400 snapshots of position, velocity, spin and contacts: ~ 0.8 MB
@@ -265,8 +269,6 @@ TEST_CASE("a full disk (a small tmpfs) stops the tool with one line naming the f
   CHECK_FALSE(exists(out));
   CHECK_FALSE(exists(out + ".tmp"));
   CHECK_FALSE(exists(out + ".lock"));
-  umount(dir.c_str());
-  rmdir(dir.c_str());
   std::remove(scene.c_str());
   std::remove(init.c_str());
 }

@@ -340,6 +340,10 @@ TEST_CASE("a full tmpfs under the checkpoint: one line, the earlier checkpoint s
     WARN("cannot mount a tmpfs here: the injected write failures cover this case");
     return;
   }
+  struct Unmount {   // also when a REQUIRE below fails: no mount is left behind
+    std::string d;
+    ~Unmount() { umount(d.c_str()); rmdir(d.c_str()); }
+  } unmount{dir};
   const std::string out = tmp("full.h5"), ck = dir + "/run.ck";
   const Result r = fx.run(fx.args + " --out " + out + " --checkpoint " + ck + " --checkpoint-every 1000");
   INFO(r.err);
@@ -360,7 +364,5 @@ TEST_CASE("a full tmpfs under the checkpoint: one line, the earlier checkpoint s
   INFO("resume: " << res.err);
   CHECK(res.code == 0);
   if (res.code == 0) require_same_datasets(fx.ref, out);
-  umount(dir.c_str());
-  rmdir(dir.c_str());
   fx.clean(out, ck2);
 }
