@@ -161,8 +161,8 @@ struct Weight {
 struct Ctx {
   Grid g;
   Kernel kernel = Kernel::box;
-  double sigma_k = 0;   // Gaussian standard deviation (m)
-  double d = 0;         // d_mean
+  double sigma_k = 0;  // Gaussian standard deviation (m)
+  double d = 0;        // d_mean
 };
 
 // Volume fractions of a sphere (centre r, z, radius R) in the bins, appended to out.
@@ -177,11 +177,13 @@ void particle_weights(const Ctx& cx, double r, double z, double R, std::vector<W
     if (r1 - r0 >= 64 || z1 - z0 >= 64) throw Error("bin too small for the particle size");
     for (int i = r0; i <= r1; ++i) {
       // The outermost edges are open: a cap poking past the axis, the wall or the top stays in.
-      double lo = i == 0 ? -R : g.re[i] - r, hi = i + 1 == static_cast<int>(g.nr) ? R : g.re[i + 1] - r;
+      double lo = i == 0 ? -R : g.re[i] - r,
+             hi = i + 1 == static_cast<int>(g.nr) ? R : g.re[i + 1] - r;
       fr[i - r0] = cap_fraction(hi, R) - cap_fraction(lo, R);
     }
     for (int k = z0; k <= z1; ++k) {
-      double lo = k == 0 ? -R : g.ze[k] - z, hi = k + 1 == static_cast<int>(g.nz) ? R : g.ze[k + 1] - z;
+      double lo = k == 0 ? -R : g.ze[k] - z,
+             hi = k + 1 == static_cast<int>(g.nz) ? R : g.ze[k + 1] - z;
       fz[k - z0] = cap_fraction(hi, R) - cap_fraction(lo, R);
     }
     for (int i = r0; i <= r1; ++i)
@@ -203,9 +205,15 @@ void particle_weights(const Ctx& cx, double r, double z, double R, std::vector<W
       double dr = g.rc(i) - r, dz = g.zc(k) - z;
       double w = std::exp(-(dr * dr + dz * dz) / (2 * s * s)) * (g.re[i + 1] - g.re[i]) *
                  (g.ze[k + 1] - g.ze[k]);
-      if (w > 1e-12) { out.push_back({i * static_cast<int>(g.nz) + k, w}); sum += w; }
+      if (w > 1e-12) {
+        out.push_back({i * static_cast<int>(g.nz) + k, w});
+        sum += w;
+      }
     }
-  if (sum <= 0) { out.clear(); return; }
+  if (sum <= 0) {
+    out.clear();
+    return;
+  }
   for (auto& x : out) x.w /= sum;
 }
 
@@ -224,7 +232,10 @@ void segment_pieces(const Ctx& cx, const double* x0, const double* l, std::vecto
     double p[3] = {x0[0] + t * l[0], x0[1] + t * l[1], x0[2] + t * l[2]};
     double r = std::hypot(p[0], p[1]);
     double er[2] = {1.0, 0.0};
-    if (r > 0) { er[0] = p[0] / r; er[1] = p[1] / r; }
+    if (r > 0) {
+      er[0] = p[0] / r;
+      er[1] = p[1] / r;
+    }
     if (cx.kernel == Kernel::box) {
       int ir = g.rbin(r), iz = g.zbin(p[2]);
       if (ir < 0 || iz < 0) return;
@@ -311,7 +322,10 @@ void accumulate_snapshot(const Ctx& cx, const std::vector<double>& radius, const
       const double x = pos[3 * p], y = pos[3 * p + 1], z = pos[3 * p + 2];
       const double r = std::hypot(x, y);
       double cr = 1, sr = 0;
-      if (r > 0) { cr = x / r; sr = y / r; }
+      if (r > 0) {
+        cr = x / r;
+        sr = y / r;
+      }
       Particle& P = parts[p];
       P.r = r;
       P.z = z;
@@ -326,14 +340,17 @@ void accumulate_snapshot(const Ctx& cx, const std::vector<double>& radius, const
       P.vz = vel[3 * p + 2];
       int ir = g.rbin(r), iz = g.zbin(z);
       P.bin = (ir < 0 || iz < 0) ? -1 : ir * static_cast<int>(g.nz) + iz;
-      if (P.bin < 0) { ++out_count; continue; }
+      if (P.bin < 0) {
+        ++out_count;
+        continue;
+      }
       Std::add_centre(A[P.bin]);
       const double Vp = 4.0 / 3.0 * kPi * P.R * P.R * P.R;
       particle_weights(cx, r, z, P.R, ws);
       for (const auto& w : ws) {
         const size_t ib = w.bin / g.nz, kb = w.bin % g.nz;
-        const sets::ParticleSample ps{Vp * w.w, r, (r - g.rc(ib)) / D, (z - g.zc(kb)) / D,
-                                      {P.vr, P.vt, P.vz}};
+        const sets::ParticleSample ps{
+            Vp * w.w, r, (r - g.rc(ib)) / D, (z - g.zc(kb)) / D, {P.vr, P.vt, P.vz}};
         Std::add_particle(A[w.bin], ps);
       }
     }
@@ -422,8 +439,7 @@ void accumulate_snapshot(const Ctx& cx, const std::vector<double>& radius, const
 using sets::Values;
 
 // Fields of one set of sums (all snapshots, or one block of nsnap snapshots).
-Values finalize(const Ctx& cx, const std::vector<Acc>& acc, long nsnap, double window,
-                double rho) {
+Values finalize(const Ctx& cx, const std::vector<Acc>& acc, long nsnap, double window, double rho) {
   const Grid& g = cx.g;
   std::vector<double> V(g.nbins());
   for (size_t b = 0; b < V.size(); ++b) V[b] = g.volume(b / g.nz, b % g.nz) * nsnap;
@@ -461,9 +477,9 @@ Input open_input(const std::string& path) {
   if (in.alpha > 2 * kPi * (1 + 1e-6))
     throw Error(path + ": /: attribute 'wedge_angle' exceeds 2 pi");
   in.alpha = std::min(in.alpha, 2 * kPi);
-  for (const char* ds : {L::radius, L::time, L::position, L::velocity, L::angular_velocity,
-                         L::contact_offset, L::contact_i, L::contact_j, L::contact_force,
-                         L::contact_branch, L::contact_point})
+  for (const char* ds :
+       {L::radius, L::time, L::position, L::velocity, L::angular_velocity, L::contact_offset,
+        L::contact_i, L::contact_j, L::contact_force, L::contact_branch, L::contact_point})
     if (!f.exists(ds)) f.fail(ds, "dataset missing");
   auto rs = f.shape(L::radius);
   if (rs.size() != 1 || rs[0] == 0) f.fail(L::radius, "expected a non-empty [N] dataset");
@@ -500,15 +516,12 @@ Scene scene_of(const h5::File& f) {
   if (!f.has_attr("/", layout::attr_scene)) throw Error(f.path() + ": /: no scene attribute");
   try {
     return parse_scene(f.attr_string("/", layout::attr_scene));
-  } catch (const Error& e) {
-    throw Error(f.path() + ": /: scene attribute: " + e.what());
-  }
+  } catch (const Error& e) { throw Error(f.path() + ": /: scene attribute: " + e.what()); }
 }
 
 void check_finite(const h5::File& f, const char* ds, size_t s, const std::vector<double>& v) {
   for (double x : v)
-    if (!std::isfinite(x))
-      f.fail(ds, "non-finite value in snapshot " + std::to_string(s));
+    if (!std::isfinite(x)) f.fail(ds, "non-finite value in snapshot " + std::to_string(s));
 }
 
 }  // namespace
@@ -538,10 +551,11 @@ Fields compute_fields(const Params& p) {
   const long S = static_cast<long>(in.S);
   const long last = p.last < 0 ? S - 1 : p.last;
   if (p.first < 0 || p.first >= S)
-    throw Error(p.in + ": --first " + std::to_string(p.first) + " outside 0.." + std::to_string(S - 1));
+    throw Error(p.in + ": --first " + std::to_string(p.first) + " outside 0.." +
+                std::to_string(S - 1));
   if (last < p.first || last >= S)
-    throw Error(p.in + ": --last " + std::to_string(p.last) + " outside " + std::to_string(p.first) +
-                ".." + std::to_string(S - 1));
+    throw Error(p.in + ": --last " + std::to_string(p.last) + " outside " +
+                std::to_string(p.first) + ".." + std::to_string(S - 1));
   std::vector<size_t> sel;
   if (p.stride < 1) throw Error("--stride must be >= 1 (got " + std::to_string(p.stride) + ")");
   for (long s = p.first; s <= last; s += p.stride)
@@ -556,14 +570,19 @@ Fields compute_fields(const Params& p) {
   const double d = in.d, delta = out.bin_d * d;
   // particle_weights spans at most 64 bins per direction; refuse here, not inside OpenMP
   if (*std::max_element(in.radius.begin(), in.radius.end()) >= 31 * delta)
-    throw Error("--bin " + std::to_string(out.bin_d) + " d is too small for the largest particle (needs bin > diameter/62)");
+    throw Error("--bin " + std::to_string(out.bin_d) +
+                " d is too small for the largest particle (needs bin > diameter/62)");
   // Eq. 8 takes pairs whose separations in r, theta and z all lie between d and 2 d, both
   // centres in one bin: a bin narrower than 2 d holds few such pairs, one of d or less none
   if (out.bin_d < 2.0)
-    warn("average", "--bin " + num(out.bin_d) + " d is below the 2 d of the strain-rate pairs (Eq. 8: d..2d apart in r, theta "
-                    "and z within one bin): " + (out.bin_d <= 1.0 ? "no pair fits, so no strain rate and no valid bin"
-                                                                  : "few pairs fit, so many bins lack a strain rate and are not valid") +
-                    "; phi, velocities, T and stresses are unaffected");
+    warn("average",
+         "--bin " + num(out.bin_d) +
+             " d is below the 2 d of the strain-rate pairs (Eq. 8: d..2d apart in r, theta "
+             "and z within one bin): " +
+             (out.bin_d <= 1.0
+                  ? "no pair fits, so no strain rate and no valid bin"
+                  : "few pairs fit, so many bins lack a strain rate and are not valid") +
+             "; phi, velocities, T and stresses are unaffected");
   std::vector<double> pos = in.f.read_rows<double>(L::position, sel.front(), 1);
   check_finite(in.f, L::position, sel.front(), pos);
   double rmax = 0, ztop = in.H;
@@ -603,25 +622,27 @@ Fields compute_fields(const Params& p) {
       const int64_t i = ci[c], j = cj[c];
       if (i < 0 || i >= static_cast<int64_t>(in.N))
         in.f.fail(L::contact_i, "particle row " + std::to_string(i) + " out of range in snapshot " +
-                                   std::to_string(s));
-      if (j >= static_cast<int64_t>(in.N) || (j < 0 && in.K > 0 && -(j + 1) >= static_cast<int64_t>(in.K)))
+                                    std::to_string(s));
+      if (j >= static_cast<int64_t>(in.N) ||
+          (j < 0 && in.K > 0 && -(j + 1) >= static_cast<int64_t>(in.K)))
         in.f.fail(L::contact_j, "row or wall " + std::to_string(j) + " out of range in snapshot " +
-                                   std::to_string(s));
+                                    std::to_string(s));
     }
     // Block b holds snapshots [b*n/B, (b+1)*n/B) of the selection.
     const int b = static_cast<int>((k * B) / sel.size());
     SnapshotInput si{&pos, &vel, &ci, &cj, &force, &branch};
     accumulate_snapshot(cx, in.radius, si, parts, tacc, block[b], outside);
     if (!p.quiet && (k + 1) % std::max<size_t>(1, sel.size() / 10) == 0) {
-      const double el = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+      const double el =
+          std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
       std::fprintf(stderr, "average: %zu/%zu snapshots, %.3g particle-snapshots/s\n", k + 1,
                    sel.size(), (k + 1) * static_cast<double>(in.N) / std::max(el, 1e-9));
     }
   }
   if (outside > 0)
     warn("average", std::to_string(outside) + " particle samples lay outside the grid (r > " +
-                        std::to_string(rmax) + " m or z outside [0, " + std::to_string(g.ze.back()) +
-                        "] m) and were left out");
+                        std::to_string(rmax) + " m or z outside [0, " +
+                        std::to_string(g.ze.back()) + "] m) and were left out");
 
   // Window: the time the selected snapshots span (strain = gamma_dot * window).
   const double window = in.time[sel.back()] - in.time[sel.front()];
@@ -634,7 +655,9 @@ Fields compute_fields(const Params& p) {
   if (B >= 2)
     for (int b = 0; b < B; ++b) per.push_back(finalize(cx, block[b], bsnap[b], window, in.rho));
   else
-    warn("average", "standard errors need at least 2 blocks of snapshots; /stderr holds NaN and no bin is valid");
+    warn("average",
+         "standard errors need at least 2 blocks of snapshots; /stderr holds NaN and no bin is "
+         "valid");
 
   out.nr = g.nr;
   out.nz = g.nz;
@@ -653,7 +676,10 @@ Fields compute_fields(const Params& p) {
       int cnt = 0;
       for (const auto& f : per) {
         double x = f.s.at(n)[q];
-        if (!std::isfinite(x)) { cnt = -1; break; }
+        if (!std::isfinite(x)) {
+          cnt = -1;
+          break;
+        }
         m += x;
         ++cnt;
       }
@@ -679,7 +705,8 @@ Fields compute_fields(const Params& p) {
     for (const auto& m : out.valid_set) out.valid[q] = out.valid[q] && m.second[q];
   }
   if (std::find(out.valid.begin(), out.valid.end(), 1) == out.valid.end())
-    warn("average", "no bin is valid (check --zmin, --strain-min and --min-samples against the data)");
+    warn("average",
+         "no bin is valid (check --zmin, --strain-min and --min-samples against the data)");
   out.bin = delta;
   out.window = window;
   out.d_mean = d;
@@ -718,10 +745,14 @@ void write_fields(const Params& p, const Fields& fl) {
           } catch (const Error&) {}
         }
       }
-      if (kind == 1) f.set_attr("/", name, iv);
-      else if (kind == 2) f.set_attr("/", name, sv);
-      else if (kind == 3 && dv.size() == 1) f.set_attr("/", name, dv[0]);
-      else if (kind == 3) f.set_attr("/", name, dv);
+      if (kind == 1)
+        f.set_attr("/", name, iv);
+      else if (kind == 2)
+        f.set_attr("/", name, sv);
+      else if (kind == 3 && dv.size() == 1)
+        f.set_attr("/", name, dv[0]);
+      else if (kind == 3)
+        f.set_attr("/", name, dv);
     }
     write_provenance(f, LF::schema, "average", fl.scene);
     f.set_attr("/", LF::attr_bin, fl.bin);
@@ -751,7 +782,7 @@ void write_fields(const Params& p, const Fields& fl) {
       f.write<uint8_t>(LF::valid_group + n, fl.valid_set.at(n), {nr, nz});
     f.write<double>(LF::n_particles, fl.n_particles, {nr, nz});
     f.write<double>(LF::n_pairs, fl.n_pairs, {nr, nz});
-    f.close();   // a failed write throws before the rename
+    f.close();  // a failed write throws before the rename
   }
   ao.commit();
 }

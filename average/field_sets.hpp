@@ -82,11 +82,11 @@ struct Values {
 
 // One bin, as finalize_bin sees it.
 struct BinCtx {
-  size_t b;      // bin index ir*nz + iz
-  double V;      // m3: bin volume times the number of snapshots summed
-  double d;      // m: mean diameter
-  double rho;    // kg/m3: particle density
-  double window; // s: the time the selected snapshots span
+  size_t b;       // bin index ir*nz + iz
+  double V;       // m3: bin volume times the number of snapshots summed
+  double d;       // m: mean diameter
+  double rho;     // kg/m3: particle density
+  double window;  // s: the time the selected snapshots span
 };
 
 struct GridShape {
@@ -95,9 +95,9 @@ struct GridShape {
 
 // What validity is judged against (the average options, resolved).
 struct ValidCtx {
-  bool above_zmin;   // the bin's bottom is at or above --zmin
-  long min_samples;  // particle centres (and, for the strain rate, pairs) needed
-  double strain_min; // accumulated strain needed (<= 0: only a defined strain)
+  bool above_zmin;    // the bin's bottom is at or above --zmin
+  long min_samples;   // particle centres (and, for the strain rate, pairs) needed
+  double strain_min;  // accumulated strain needed (<= 0: only a defined strain)
 };
 
 using Masks = std::map<std::string, std::vector<uint8_t>>;
@@ -133,12 +133,20 @@ Eigen::Matrix3d pinv_sym(const Eigen::Matrix3d& M) {
 // Defaults of the contract: no sums, nothing to add, nothing across bins.
 struct NoSums {
   struct Sums {};
-  template <class S> static void add_centre(S&) {}
-  template <class S> static void add_particle(S&, const ParticleSample&) {}
-  template <class S> static void add_contact(S&, const ContactPiece&) {}
-  template <class S> static void add_pair(S&, const PairSample&) {}
-  template <class A> static bool occupied(const A&) { return true; }
-  template <class A> static void finalize_grid(const GridShape&, const std::vector<A>&, Values&) {}
+  template <class S>
+  static void add_centre(S&) {}
+  template <class S>
+  static void add_particle(S&, const ParticleSample&) {}
+  template <class S>
+  static void add_contact(S&, const ContactPiece&) {}
+  template <class S>
+  static void add_pair(S&, const PairSample&) {}
+  template <class A>
+  static bool occupied(const A&) {
+    return true;
+  }
+  template <class A>
+  static void finalize_grid(const GridShape&, const std::vector<A>&, Values&) {}
 };
 
 // --- the sets -------------------------------------------------------------------------------
@@ -190,16 +198,21 @@ struct Density : NoSums {
     a.vv[4] += wt * vc[1] * vc[2];
     a.vv[5] += wt * vc[2] * vc[2];
   }
-  template <class A> static bool occupied(const A& all) { return std::get<Sums>(all).w > 0; }
-  template <class A> static void finalize_bin(const BinCtx& c, const A& all, Values& F) {
+  template <class A>
+  static bool occupied(const A& all) {
+    return std::get<Sums>(all).w > 0;
+  }
+  template <class A>
+  static void finalize_bin(const BinCtx& c, const A& all, Values& F) {
     const Sums& a = std::get<Sums>(all);
     F.s[LS::phi][c.b] = a.w / c.V;  // Eq. 3
     F.s[LS::v_r][c.b] = a.v[0] / a.w;
     F.s[LS::v_theta][c.b] = a.v[1] / a.w;
     F.s[LS::v_z][c.b] = a.v[2] / a.w;
   }
-  template <class A> static bool valid(const ValidCtx& c, const A& all, size_t q, const Values& F,
-                                       const Values& SE, const Masks&) {
+  template <class A>
+  static bool valid(const ValidCtx& c, const A& all, size_t q, const Values& F, const Values& SE,
+                    const Masks&) {
     bool ok = c.above_zmin && std::get<Sums>(all).n >= c.min_samples;
     for (const auto& f : fields()) ok = ok && finite(F.s.at(f.name), q);
     return ok && finite(SE.s.at(LS::phi), q) && finite(SE.s.at(LS::v_theta), q);
@@ -215,7 +228,8 @@ struct MeanShear : NoSums {
     static const std::vector<FieldInfo> f{{LS::gamma_dot_v, "1/s", false}};
     return f;
   }
-  template <class A> static void finalize_bin(const BinCtx&, const A&, Values&) {}
+  template <class A>
+  static void finalize_bin(const BinCtx&, const A&, Values&) {}
   template <class A>
   static void finalize_grid(const GridShape& g, const std::vector<A>& acc, Values& F) {
     const size_t nb = g.nr * g.nz;
@@ -252,8 +266,9 @@ struct MeanShear : NoSums {
         gv[b] = std::isfinite(dw) ? -x0 * dw : kNaN;  // neighbours at the same mean radius
       }
   }
-  template <class A> static bool valid(const ValidCtx&, const A&, size_t q, const Values& F,
-                                       const Values&, const Masks& m) {
+  template <class A>
+  static bool valid(const ValidCtx&, const A&, size_t q, const Values& F, const Values&,
+                    const Masks& m) {
     return m.at(LG::density)[q] && finite(F.s.at(LS::gamma_dot_v), q);
   }
 };
@@ -264,8 +279,7 @@ struct MeanShear : NoSums {
 struct Kinetic : NoSums {
   static constexpr const char* name = LG::kinetic;
   static const std::vector<FieldInfo>& fields() {
-    static const std::vector<FieldInfo> f{{LS::T, "m2/s2", false},
-                                          {LT::sigma_kinetic, "Pa", true}};
+    static const std::vector<FieldInfo> f{{LS::T, "m2/s2", false}, {LT::sigma_kinetic, "Pa", true}};
     return f;
   }
   // <v'v'>: the covariance of the velocities about the plane fitted to them in the bin.
@@ -275,7 +289,11 @@ struct Kinetic : NoSums {
     Eigen::Matrix3d M;
     M << a.w, a.x[0], a.x[1], a.x[0], a.xx[0], a.xx[1], a.x[1], a.xx[1], a.xx[2];
     Eigen::Matrix3d Y;  // rows: regressors 1, dr, dz; columns: components
-    for (int k = 0; k < 3; ++k) { Y(0, k) = a.v[k]; Y(1, k) = a.xv[k]; Y(2, k) = a.xv[3 + k]; }
+    for (int k = 0; k < 3; ++k) {
+      Y(0, k) = a.v[k];
+      Y(1, k) = a.xv[k];
+      Y(2, k) = a.xv[3 + k];
+    }
     M /= a.w;
     Y /= a.w;
     Eigen::Matrix3d Bc = pinv_sym(M) * Y;
@@ -291,7 +309,8 @@ struct Kinetic : NoSums {
     for (int u = 0; u < 3; ++u) cov(u, u) = std::max(cov(u, u), 0.0);  // round-off only
     return cov;
   }
-  template <class A> static void finalize_bin(const BinCtx& c, const A& all, Values& F) {
+  template <class A>
+  static void finalize_bin(const BinCtx& c, const A& all, Values& F) {
     const Eigen::Matrix3d cov = residual_covariance(std::get<Density::Sums>(all));
     F.s[LS::T][c.b] = cov.trace() / 3.0;  // Eq. 11
     // Eq. 6, compression positive: rho_p phi <v'v'>.
@@ -299,8 +318,9 @@ struct Kinetic : NoSums {
     Eigen::Matrix3d sk = c.rho * phi * cov;
     for (int u = 0; u < 9; ++u) F.t[LT::sigma_kinetic][9 * c.b + u] = sk(u / 3, u % 3);
   }
-  template <class A> static bool valid(const ValidCtx&, const A&, size_t q, const Values& F,
-                                       const Values& SE, const Masks& m) {
+  template <class A>
+  static bool valid(const ValidCtx&, const A&, size_t q, const Values& F, const Values& SE,
+                    const Masks& m) {
     return m.at(LG::density)[q] && finite(F.s.at(LS::T), q) && finite(SE.s.at(LS::T), q);
   }
 };
@@ -321,12 +341,14 @@ struct Contact : NoSums {
       for (int v = 0; v < 3; ++v) a.c[3 * u + v] -= p.w * p.f[u] * p.l[v];
     a.nc += p.w;
   }
-  template <class A> static void finalize_bin(const BinCtx& c, const A& all, Values& F) {
+  template <class A>
+  static void finalize_bin(const BinCtx& c, const A& all, Values& F) {
     const Sums& a = std::get<Sums>(all);
     for (int u = 0; u < 9; ++u) F.t[LT::sigma_contact][9 * c.b + u] = a.c[u] / c.V;
   }
-  template <class A> static bool valid(const ValidCtx&, const A&, size_t q, const Values& F,
-                                       const Values&, const Masks& m) {
+  template <class A>
+  static bool valid(const ValidCtx&, const A&, size_t q, const Values& F, const Values&,
+                    const Masks& m) {
     bool ok = m.at(LG::density)[q];
     for (int u = 0; u < 9; ++u) ok = ok && std::isfinite(F.t.at(LT::sigma_contact)[9 * q + u]);
     return ok;
@@ -337,15 +359,14 @@ struct Contact : NoSums {
 struct Stress : NoSums {
   static constexpr const char* name = LG::stress;
   static const std::vector<FieldInfo>& fields() {
-    static const std::vector<FieldInfo> f{{LS::P, "Pa", false},
-                                          {LS::tau, "Pa", false},
-                                          {LS::sigma_rr, "Pa", false},
-                                          {LS::sigma_thetatheta, "Pa", false},
-                                          {LS::sigma_zz, "Pa", false},
-                                          {LT::sigma, "Pa", true}};
+    static const std::vector<FieldInfo> f{
+        {LS::P, "Pa", false},        {LS::tau, "Pa", false},
+        {LS::sigma_rr, "Pa", false}, {LS::sigma_thetatheta, "Pa", false},
+        {LS::sigma_zz, "Pa", false}, {LT::sigma, "Pa", true}};
     return f;
   }
-  template <class A> static void finalize_bin(const BinCtx& c, const A&, Values& F) {
+  template <class A>
+  static void finalize_bin(const BinCtx& c, const A&, Values& F) {
     Eigen::Matrix3d sk, sc;
     for (int u = 0; u < 9; ++u) {
       sk(u / 3, u % 3) = F.t[LT::sigma_kinetic][9 * c.b + u];
@@ -361,8 +382,9 @@ struct Stress : NoSums {
     F.s[LS::sigma_zz][c.b] = sig(2, 2);
     for (int u = 0; u < 9; ++u) F.t[LT::sigma][9 * c.b + u] = sig(u / 3, u % 3);
   }
-  template <class A> static bool valid(const ValidCtx&, const A&, size_t q, const Values& F,
-                                       const Values& SE, const Masks& m) {
+  template <class A>
+  static bool valid(const ValidCtx&, const A&, size_t q, const Values& F, const Values& SE,
+                    const Masks& m) {
     bool ok = m.at(LG::kinetic)[q] && m.at(LG::contact)[q];
     for (const auto& f : fields())
       if (!f.tensor) ok = ok && finite(F.s.at(f.name), q);
@@ -375,9 +397,8 @@ struct Stress : NoSums {
 struct StrainRate : NoSums {
   static constexpr const char* name = LG::strain_rate;
   static const std::vector<FieldInfo>& fields() {
-    static const std::vector<FieldInfo> f{{LS::gamma_dot, "1/s", false},
-                                          {LS::strain, "-", false},
-                                          {LT::D, "1/s", true}};
+    static const std::vector<FieldInfo> f{
+        {LS::gamma_dot, "1/s", false}, {LS::strain, "-", false}, {LT::D, "1/s", true}};
     return f;
   }
   struct Sums {
@@ -397,13 +418,17 @@ struct StrainRate : NoSums {
     for (int u = 0; u < 3; ++u)
       for (int v = 0; v < 3; ++v) a.pxv[3 * u + v] += s[u] * p.dv[v];
   }
-  template <class A> static void finalize_bin(const BinCtx& c, const A& all, Values& F) {
+  template <class A>
+  static void finalize_bin(const BinCtx& c, const A& all, Values& F) {
     static const int kSym[3][3] = {{0, 1, 2}, {1, 3, 4}, {2, 4, 5}};
     const Sums& a = std::get<Sums>(all);
     if (!(a.np >= 3)) return;
     Eigen::Matrix3d Pxx, Pxv;
     for (int u = 0; u < 3; ++u)
-      for (int v = 0; v < 3; ++v) { Pxx(u, v) = a.pxx[kSym[u][v]]; Pxv(u, v) = a.pxv[3 * u + v]; }
+      for (int v = 0; v < 3; ++v) {
+        Pxx(u, v) = a.pxx[kSym[u][v]];
+        Pxv(u, v) = a.pxv[3 * u + v];
+      }
     Eigen::FullPivLU<Eigen::Matrix3d> lu(Pxx);
     if (lu.rank() != 3) return;
     Eigen::Matrix3d G = lu.solve(Pxv) / c.d;  // G_ab = d v_b / d x_a
@@ -415,8 +440,9 @@ struct StrainRate : NoSums {
     F.s[LS::strain][c.b] = gd * c.window;
   }
   // Valid also needs enough pairs and the accumulated strain of steady shear (strain_min).
-  template <class A> static bool valid(const ValidCtx& c, const A& all, size_t q, const Values& F,
-                                       const Values& SE, const Masks& m) {
+  template <class A>
+  static bool valid(const ValidCtx& c, const A& all, size_t q, const Values& F, const Values& SE,
+                    const Masks& m) {
     const double strain = F.s.at(LS::strain)[q];
     return m.at(LG::density)[q] && std::get<Sums>(all).np >= c.min_samples &&
            (c.strain_min <= 0 ? std::isfinite(strain) : strain > c.strain_min) &&
@@ -429,12 +455,12 @@ struct StrainRate : NoSums {
 struct Rheology : NoSums {
   static constexpr const char* name = LG::rheology;
   static const std::vector<FieldInfo>& fields() {
-    static const std::vector<FieldInfo> f{{LS::eta, "Pa s", false},
-                                          {LS::mu, "-", false},
-                                          {LS::I, "-", false}};
+    static const std::vector<FieldInfo> f{
+        {LS::eta, "Pa s", false}, {LS::mu, "-", false}, {LS::I, "-", false}};
     return f;
   }
-  template <class A> static void finalize_bin(const BinCtx& c, const A&, Values& F) {
+  template <class A>
+  static void finalize_bin(const BinCtx& c, const A&, Values& F) {
     const double P = F.s[LS::P][c.b], tau = F.s[LS::tau][c.b], gd = F.s[LS::gamma_dot][c.b];
     Eigen::Matrix3d sig;
     for (int u = 0; u < 9; ++u) sig(u / 3, u % 3) = F.t[LT::sigma][9 * c.b + u];
@@ -446,8 +472,9 @@ struct Rheology : NoSums {
     }
     if (P_pos) F.s[LS::mu][c.b] = tau / P;
   }
-  template <class A> static bool valid(const ValidCtx&, const A&, size_t q, const Values& F,
-                                       const Values&, const Masks& m) {
+  template <class A>
+  static bool valid(const ValidCtx&, const A&, size_t q, const Values& F, const Values&,
+                    const Masks& m) {
     bool ok = m.at(LG::stress)[q] && m.at(LG::strain_rate)[q];
     for (const auto& f : fields()) ok = ok && finite(F.s.at(f.name), q);
     return ok;
@@ -461,7 +488,9 @@ struct FieldSets {
   using Sums = std::tuple<typename Sets::Sums...>;
   static constexpr size_t kSets = sizeof...(Sets);
 
-  static void add_centre(Sums& a) { each(a, [](auto set, auto& s) { decltype(set)::type::add_centre(s); }); }
+  static void add_centre(Sums& a) {
+    each(a, [](auto set, auto& s) { decltype(set)::type::add_centre(s); });
+  }
   static void add_particle(Sums& a, const ParticleSample& p) {
     each(a, [&](auto set, auto& s) { decltype(set)::type::add_particle(s, p); });
   }
@@ -472,7 +501,8 @@ struct FieldSets {
     each(a, [&](auto set, auto& s) { decltype(set)::type::add_pair(s, p); });
   }
   static void add(std::vector<Sums>& dst, const std::vector<Sums>& src) {
-    for (size_t b = 0; b < dst.size(); ++b) add_all(dst[b], src[b], std::index_sequence_for<Sets...>{});
+    for (size_t b = 0; b < dst.size(); ++b)
+      add_all(dst[b], src[b], std::index_sequence_for<Sets...>{});
   }
 
   // Every field, in set order.
@@ -494,7 +524,8 @@ struct FieldSets {
                          const std::vector<double>& V, double d, double rho, double window) {
     const size_t nb = g.nr * g.nz;
     Values F;
-    for (const auto& f : fields()) (f.tensor ? F.t[f.name] : F.s[f.name]).assign(f.tensor ? 9 * nb : nb, kNaN);
+    for (const auto& f : fields())
+      (f.tensor ? F.t[f.name] : F.s[f.name]).assign(f.tensor ? 9 * nb : nb, kNaN);
     for (size_t b = 0; b < nb; ++b) {
       if (!(Sets::occupied(acc[b]) && ...)) continue;  // no data
       const BinCtx c{b, V[b], d, rho, window};
@@ -514,19 +545,24 @@ struct FieldSets {
   }
 
  private:
-  template <class T> struct tag { using type = T; };
+  template <class T>
+  struct tag {
+    using type = T;
+  };
   template <class Fn, size_t... I>
   static void each_impl(Sums& a, Fn&& fn, std::index_sequence<I...>) {
     (fn(tag<std::tuple_element_t<I, std::tuple<Sets...>>>{}, std::get<I>(a)), ...);
   }
-  template <class Fn> static void each(Sums& a, Fn&& fn) {
+  template <class Fn>
+  static void each(Sums& a, Fn&& fn) {
     each_impl(a, fn, std::index_sequence_for<Sets...>{});
   }
   template <size_t... I>
   static void add_all(Sums& a, const Sums& b, std::index_sequence<I...>) {
     (add_sums(std::get<I>(a), std::get<I>(b)), ...);
   }
-  template <class Set> static void add_names(std::map<std::string, std::string>& m) {
+  template <class Set>
+  static void add_names(std::map<std::string, std::string>& m) {
     for (const auto& f : Set::fields()) m[f.name] = Set::name;
   }
   static void append(std::vector<FieldInfo>& out, const std::vector<FieldInfo>& f) {

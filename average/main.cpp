@@ -14,9 +14,11 @@ int main(int argc, char** argv) {
     app.add_option("--in", p.in, "particle file (vanecell.samples/1)")->required();
     app.add_option("--out", p.out, "fields file to write (vanecell.fields/2)")->required();
     app.add_option("--bin", p.bin, "bin size / d_mean (default: scene analysis.bin)");
-    app.add_option("--zmin", p.zmin, "Hmin / d_mean: lower bins are not valid (default: scene analysis.zmin)");
-    app.add_option("--strain-min", p.strain_min,
-                   "accumulated strain gamma_dot*window for a valid bin (default: scene analysis.strain_min)");
+    app.add_option("--zmin", p.zmin,
+                   "Hmin / d_mean: lower bins are not valid (default: scene analysis.zmin)");
+    app.add_option(
+        "--strain-min", p.strain_min,
+        "accumulated strain gamma_dot*window for a valid bin (default: scene analysis.strain_min)");
     app.add_option("--tmin", p.tmin, "first snapshot time used / s");
     app.add_option("--tmax", p.tmax, "last snapshot time used / s");
     app.add_option("--first", p.first, "first snapshot index used")->capture_default_str();
@@ -26,7 +28,8 @@ int main(int argc, char** argv) {
     app.add_option("--kernel", kernel, "box (paper) | gaussian")
         ->check(CLI::IsMember({"box", "gaussian"}))
         ->capture_default_str();
-    app.add_option("--width", p.width, "Gaussian standard deviation / bin size")->capture_default_str();
+    app.add_option("--width", p.width, "Gaussian standard deviation / bin size")
+        ->capture_default_str();
     app.add_option("--min-samples", p.min_samples,
                    "particle centres and velocity pairs per bin (all snapshots) for a valid bin")
         ->capture_default_str();
@@ -36,7 +39,7 @@ int main(int argc, char** argv) {
     app.add_flag("--quiet", p.quiet, "no progress on stderr");
     if (!vc::parse_cli(app, argc, argv)) return 0;
     p.kernel = kernel == "gaussian" ? vc::average::Kernel::gaussian : vc::average::Kernel::box;
-    vc::OutputClaim claim{p.out};   // writable and not written by another process, before any work
+    vc::OutputClaim claim{p.out};  // writable and not written by another process, before any work
     const auto fields = vc::average::compute_fields(p);
     vc::average::write_fields(p, fields);
     return 0;

@@ -14,18 +14,18 @@ namespace vc::average {
 
 /// Root attributes of a particle file (SI units, docs/DESIGN.md §2).
 struct SamplesHeader {
-  double speed = 0.0;          // dimensionless vane speed V (Eq. 2)
-  double omega = 0.0;          // vane angular speed / rad s-1
-  double d_mean = 1e-3;        // mean diameter / m
-  double rho_p = 2400.0;       // particle density / kg m-3
-  double gravity = 9.81;       // m s-2
-  double Ri = 0.0275;          // blade tip radius / m
-  double Ro = 0.0575;          // outer wall radius / m
-  double bed_height = 0.038;   // m
+  double speed = 0.0;                      // dimensionless vane speed V (Eq. 2)
+  double omega = 0.0;                      // vane angular speed / rad s-1
+  double d_mean = 1e-3;                    // mean diameter / m
+  double rho_p = 2400.0;                   // particle density / kg m-3
+  double gravity = 9.81;                   // m s-2
+  double Ri = 0.0275;                      // blade tip radius / m
+  double Ro = 0.0575;                      // outer wall radius / m
+  double bed_height = 0.038;               // m
   double wedge_angle = 6.283185307179586;  // rad
   int64_t blades = 6;
-  double dt = 1e-6;            // DEM time step / s
-  std::string scene;           // resolved TOML (empty: the default scene with d_mean, rho_p)
+  double dt = 1e-6;   // DEM time step / s
+  std::string scene;  // resolved TOML (empty: the default scene with d_mean, rho_p)
 };
 
 /// One snapshot: flat arrays, x y z per row. Contacts: each pair once, j = -(k+1) for wall k,

@@ -13,7 +13,7 @@ AtomicOutput::AtomicOutput(std::string final_path)
     : final_(std::move(final_path)), tmp_(final_ + ".tmp") {
   if (final_.empty()) throw Error("empty output path");
   std::remove(tmp_.c_str());
-  signals::track(tmp_);   // a signal that ends the process removes it
+  signals::track(tmp_);  // a signal that ends the process removes it
 }
 
 AtomicOutput::~AtomicOutput() {

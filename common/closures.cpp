@@ -24,7 +24,8 @@ constexpr double kPhiMA = 0.64356;  // Ma & Ahmadi's own close-packing fraction
 void check_phi(const char* closure, double phi, const ClosureParams& p, bool strictly_positive) {
   if (!std::isfinite(phi)) domain_error(closure, "phi = " + num(phi, 10) + " is not finite");
   if (strictly_positive ? !(phi > 0.0) : !(phi >= 0.0))
-    domain_error(closure, "phi = " + num(phi, 10) + (strictly_positive ? " must be > 0" : " must be >= 0"));
+    domain_error(closure,
+                 "phi = " + num(phi, 10) + (strictly_positive ? " must be > 0" : " must be >= 0"));
   if (!(phi < p.phi_c))
     domain_error(closure, "phi = " + num(phi, 10) + " >= phi_c = " + num(p.phi_c, 10) +
                               " (divergence at close packing)");
@@ -197,7 +198,8 @@ double viscosity_eq15(double phi, double T, double P, double rho_p, double d,
   const char* name = "viscosity (Eq. 15)";
   check_phi(name, phi, p, true);
   check_T(name, T);
-  if (!(P >= 0.0) || !std::isfinite(P)) domain_error(name, "pressure P = " + num(P, 10) + " must be >= 0");
+  if (!(P >= 0.0) || !std::isfinite(P))
+    domain_error(name, "pressure P = " + num(P, 10) + " must be >= 0");
   check_positive(name, "rho_p", rho_p);
   check_positive(name, "d", d);
   double eta1 = p.a * P * d / std::sqrt(T) * std::pow(1.0 - phi / p.phi_c, -p.b);
@@ -208,8 +210,7 @@ double viscosity_eq15(double phi, double T, double P, double rho_p, double d,
 }
 
 // Eq. 27: eta = rho_p d J(phi, e) T^(1/2)
-double viscosity_eq27(double phi, double T, double rho_p, double d, const ClosureParams& p,
-                      G0 g0) {
+double viscosity_eq27(double phi, double T, double rho_p, double d, const ClosureParams& p, G0 g0) {
   const char* name = "viscosity (Eq. 27)";
   check_T(name, T);
   check_positive(name, "rho_p", rho_p);
@@ -229,7 +230,8 @@ double scaled_viscosity_dense(double phi, const ClosureParams& p) {
 // Eq. 1: mu(I) = mu_s + (mu_g - mu_s)/(I0/I + 1) = mu_s + dmu I/(I0 + I)
 double mu_I(double I, double mu_s, double dmu, double I0) {
   const char* name = "mu(I) (Eq. 1)";
-  if (!(I >= 0.0) || !std::isfinite(I)) domain_error(name, "inertial number I = " + num(I, 10) + " must be >= 0");
+  if (!(I >= 0.0) || !std::isfinite(I))
+    domain_error(name, "inertial number I = " + num(I, 10) + " must be >= 0");
   if (!(I0 > 0.0) || !std::isfinite(I0)) domain_error(name, "I0 = " + num(I0, 10) + " must be > 0");
   return mu_s + dmu * I / (I0 + I);
 }
@@ -296,8 +298,10 @@ double correlation_length(double phi, const ClosureParams& p) {
 
 // Under Eq. 44 (Chialvo-Sundaresan): e_eff = e - (3/2) mu_p exp(-3 mu_p)
 double e_eff(const ClosureParams& p) {
-  if (!(p.e > 0.0 && p.e <= 1.0)) domain_error("e_eff (Eq. 44)", "e = " + num(p.e, 10) + " must be in (0, 1]");
-  if (!(p.mu_p >= 0.0) || !std::isfinite(p.mu_p)) domain_error("e_eff (Eq. 44)", "mu_p = " + num(p.mu_p, 10) + " must be >= 0");
+  if (!(p.e > 0.0 && p.e <= 1.0))
+    domain_error("e_eff (Eq. 44)", "e = " + num(p.e, 10) + " must be in (0, 1]");
+  if (!(p.mu_p >= 0.0) || !std::isfinite(p.mu_p))
+    domain_error("e_eff (Eq. 44)", "mu_p = " + num(p.mu_p, 10) + " must be >= 0");
   return p.e - 1.5 * p.mu_p * std::exp(-3.0 * p.mu_p);
 }
 

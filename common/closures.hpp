@@ -105,8 +105,7 @@ double muKT_dense(double phi, const ClosureParams& p);
 /// g0_H = g0_CSM).
 double muKT_slope(double phi, const ClosureParams& p, G0 g0_f = g0_MA, G0 g0_H = g0_CSM);
 /// Eq. 33: mu_KT = alpha3 (phi_c - phi)^b2 + muKT_slope I.
-double muKT_eq33(double phi, double I, const ClosureParams& p, G0 g0_f = g0_MA,
-                 G0 g0_H = g0_CSM);
+double muKT_eq33(double phi, double I, const ClosureParams& p, G0 g0_f = g0_MA, G0 g0_H = g0_CSM);
 
 // ---- energy equation ---------------------------------------------------------------------------
 /// Eq. 22 (Savage): k/eta = 2 [1 + (pi/4)(G^-2 + 3 G^-1 + 9/4)] / [1 + (pi/8)(G^-2 + 2 G^-1 + 1)],

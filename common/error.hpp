@@ -4,7 +4,9 @@
 #include <stdexcept>
 #include <string>
 
-namespace CLI { class App; }
+namespace CLI {
+class App;
+}
 
 namespace vc {
 
@@ -18,7 +20,7 @@ struct Error : std::runtime_error {
 /// write), 2 bad command line, kExitInterrupted: stopped by SIGINT/SIGTERM/SIGHUP with its
 /// state saved (simulate run --checkpoint: rerun with --resume); a signal that leaves nothing
 /// to resume ends the process with the signal itself (shell status 128 + signal number).
-inline constexpr int kExitInterrupted = 75;   // EX_TEMPFAIL of sysexits.h: "try again"
+inline constexpr int kExitInterrupted = 75;  // EX_TEMPFAIL of sysexits.h: "try again"
 
 /// A run stopped by a signal; what() is the one line to print, status the exit status.
 struct Interrupted : std::runtime_error {

@@ -12,8 +12,8 @@ namespace L = vc::layout;
 
 FieldsFile FieldsFile::open(const std::string& path) {
   h5::File f = h5::File::open(path);
-  const bool v1 = f.has_attr("/", L::attr_schema) &&
-                  f.attr_string("/", L::attr_schema) == L::fields::schema_v1;
+  const bool v1 =
+      f.has_attr("/", L::attr_schema) && f.attr_string("/", L::attr_schema) == L::fields::schema_v1;
   if (!v1) require_schema(f, L::fields::schema);
   FieldsFile ff(std::move(f));
   ff.v1_ = v1;
@@ -41,8 +41,8 @@ void FieldsFile::read_grid() const {
   r_ = f_.read<double>(L::fields::grid_r);
   z_ = f_.read<double>(L::fields::grid_z);
   if (r_.empty() || z_.empty())
-    throw Error(path() + ": /grid: empty grid (" + L::fields::grid_r + " or " +
-                L::fields::grid_z + ")");
+    throw Error(path() + ": /grid: empty grid (" + L::fields::grid_r + " or " + L::fields::grid_z +
+                ")");
   grid_read_ = true;
 }
 
@@ -92,7 +92,8 @@ std::vector<uint8_t> FieldsFile::valid(std::initializer_list<const char*> groups
   std::vector<uint8_t> m(nr() * nz(), 1);
   for (const char* g : groups) {
     const std::string ds = std::string(L::fields::valid_group) + g;
-    if (!f_.exists(ds)) throw Error(path() + ": " + ds + ": missing dataset (validity of the '" + g + "' fields)");
+    if (!f_.exists(ds))
+      throw Error(path() + ": " + ds + ": missing dataset (validity of the '" + g + "' fields)");
     const auto v = f_.read<uint8_t>(ds, bins());
     for (size_t q = 0; q < m.size(); ++q) m[q] = m[q] && v[q];
   }

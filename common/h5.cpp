@@ -102,14 +102,29 @@ std::pair<Handle, Handle> row_spaces(hid_t dataset, const Shape& s, hsize_t firs
 void Handle::reset() {
   if (id_ < 0) return;
   switch (H5Iget_type(id_)) {
-    case H5I_FILE: H5Fclose(id_); break;
-    case H5I_GROUP: H5Gclose(id_); break;
-    case H5I_DATASET: H5Dclose(id_); break;
-    case H5I_DATASPACE: H5Sclose(id_); break;
-    case H5I_DATATYPE: H5Tclose(id_); break;
-    case H5I_ATTR: H5Aclose(id_); break;
-    case H5I_GENPROP_LST: H5Pclose(id_); break;
-    default: break;
+    case H5I_FILE:
+      H5Fclose(id_);
+      break;
+    case H5I_GROUP:
+      H5Gclose(id_);
+      break;
+    case H5I_DATASET:
+      H5Dclose(id_);
+      break;
+    case H5I_DATASPACE:
+      H5Sclose(id_);
+      break;
+    case H5I_DATATYPE:
+      H5Tclose(id_);
+      break;
+    case H5I_ATTR:
+      H5Aclose(id_);
+      break;
+    case H5I_GENPROP_LST:
+      H5Pclose(id_);
+      break;
+    default:
+      break;
   }
   id_ = -1;
 }
@@ -140,7 +155,8 @@ File File::open(const std::string& path, bool writable) {
   FILE* f = std::fopen(path.c_str(), "rb");
   if (!f) throw Error(path + ": cannot open (missing or unreadable)");
   std::fclose(f);
-  if (H5Fis_hdf5(path.c_str()) <= 0) throw Error(path + ": not an HDF5 file (corrupt or wrong format)");
+  if (H5Fis_hdf5(path.c_str()) <= 0)
+    throw Error(path + ": not an HDF5 file (corrupt or wrong format)");
   hid_t id = H5Fopen(path.c_str(), writable ? H5F_ACC_RDWR : H5F_ACC_RDONLY, H5P_DEFAULT);
   if (id < 0) throw Error(path + ": cannot open HDF5 file (corrupt or truncated)");
   return File(Handle(id), path);
@@ -158,15 +174,18 @@ bool File::exists(const std::string& obj) const {
 
 // A failed write: the reason from errno when the OS gave one (ENOSPC, EIO), or the injected
 // failure of fault.hpp.
-[[noreturn]] static void write_failed(const File& f, const std::string& obj, const std::string& what, bool injected) {
+[[noreturn]] static void write_failed(const File& f, const std::string& obj,
+                                      const std::string& what, bool injected) {
   const int err = injected ? ENOSPC : errno;
-  f.fail(obj, what + (err ? std::string(": ") + std::strerror(err) : std::string()) + (injected ? " (injected)" : ""));
+  f.fail(obj, what + (err ? std::string(": ") + std::strerror(err) : std::string()) +
+                  (injected ? " (injected)" : ""));
 }
 
 void File::flush() {
   const bool inj = fault::write_fails();
   errno = 0;
-  if (inj || H5Fflush(h_.get(), H5F_SCOPE_GLOBAL) < 0) write_failed(*this, "", "cannot write the file to disk", inj);
+  if (inj || H5Fflush(h_.get(), H5F_SCOPE_GLOBAL) < 0)
+    write_failed(*this, "", "cannot write the file to disk", inj);
 }
 
 void File::close() {
@@ -174,8 +193,11 @@ void File::close() {
   flush();
   const bool inj = fault::write_fails();
   errno = 0;
-  const hid_t id = h_.release();   // closed below whatever happens
-  if (inj) { H5Fclose(id); write_failed(*this, "", "cannot close the file", true); }
+  const hid_t id = h_.release();  // closed below whatever happens
+  if (inj) {
+    H5Fclose(id);
+    write_failed(*this, "", "cannot close the file", true);
+  }
   if (H5Fclose(id) < 0) write_failed(*this, "", "cannot close the file", false);
 }
 
@@ -221,7 +243,8 @@ void File::write_raw(const std::string& dset, hid_t type, const void* data, cons
   Handle d = open_dataset(dset);
   const bool inj = fault::write_fails();
   errno = 0;
-  if (inj || (element_count(shape) > 0 && H5Dwrite(d.get(), type, H5S_ALL, H5S_ALL, H5P_DEFAULT, data) < 0))
+  if (inj || (element_count(shape) > 0 &&
+              H5Dwrite(d.get(), type, H5S_ALL, H5S_ALL, H5P_DEFAULT, data) < 0))
     write_failed(*this, dset, "cannot write dataset", inj);
 }
 
@@ -254,8 +277,8 @@ void File::create_raw(const std::string& dset, hid_t type, Shape shape, bool ext
     H5Pset_chunk(plist.get(), static_cast<int>(chunk.size()), chunk.data());
   }
   Handle sp(H5Screate_simple(static_cast<int>(shape.size()), shape.data(), maxdims.data()));
-  Handle d(H5Dcreate2(h_.get(), dset.c_str(), type, sp.get(), H5P_DEFAULT, plist.get(),
-                      H5P_DEFAULT));
+  Handle d(
+      H5Dcreate2(h_.get(), dset.c_str(), type, sp.get(), H5P_DEFAULT, plist.get(), H5P_DEFAULT));
   if (!d.valid()) fail(dset, "cannot create dataset");
   describe(d.get(), dset);
 }
@@ -300,8 +323,8 @@ void File::write_strings(const std::string& dset, const std::vector<std::string>
   H5Tset_size(t.get(), H5T_VARIABLE);
   hsize_t n = v.size();
   Handle sp(H5Screate_simple(1, &n, nullptr));
-  Handle d(H5Dcreate2(h_.get(), dset.c_str(), t.get(), sp.get(), H5P_DEFAULT, H5P_DEFAULT,
-                      H5P_DEFAULT));
+  Handle d(
+      H5Dcreate2(h_.get(), dset.c_str(), t.get(), sp.get(), H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT));
   if (!d.valid()) fail(dset, "cannot create dataset");
   describe(d.get(), dset);
   std::vector<const char*> ptrs;
@@ -332,7 +355,8 @@ void write_attr(const File& f, hid_t obj, const std::string& objname, const std:
                 hid_t type, hid_t space, const void* data) {
   if (H5Aexists(obj, name.c_str()) > 0) H5Adelete(obj, name.c_str());
   Handle a(H5Acreate2(obj, name.c_str(), type, space, H5P_DEFAULT, H5P_DEFAULT));
-  if (fault::write_fails()) f.fail(objname, "cannot write attribute '" + name + "': No space left on device (injected)");
+  if (fault::write_fails())
+    f.fail(objname, "cannot write attribute '" + name + "': No space left on device (injected)");
   if (!a.valid() || H5Awrite(a.get(), type, data) < 0)
     f.fail(objname, "cannot write attribute '" + name + "'");
 }
@@ -356,8 +380,7 @@ void File::set_attr(const std::string& obj, const std::string& name, const std::
   const char* p = v.c_str();
   write_attr(*this, o.get(), obj, name, t.get(), sp.get(), &p);
 }
-void File::set_attr(const std::string& obj, const std::string& name,
-                    const std::vector<double>& v) {
+void File::set_attr(const std::string& obj, const std::string& name, const std::vector<double>& v) {
   Handle o = open_object(obj);
   hsize_t n = v.size();
   Handle sp(H5Screate_simple(1, &n, nullptr));
@@ -372,8 +395,9 @@ void File::describe(hid_t dataset, const std::string& dset) {
   Handle t(H5Tcopy(H5T_C_S1));
   H5Tset_size(t.get(), H5T_VARIABLE);
   Handle sp(H5Screate(H5S_SCALAR));
-  for (const auto& [name, text] : {std::pair<const char*, const std::string&>{docs::attr_units, doc.units},
-                                   {docs::attr_description, doc.description}}) {
+  for (const auto& [name, text] :
+       {std::pair<const char*, const std::string&>{docs::attr_units, doc.units},
+        {docs::attr_description, doc.description}}) {
     const char* p = text.c_str();
     write_attr(*this, dataset, dset, name, t.get(), sp.get(), &p);
   }
@@ -394,11 +418,13 @@ Handle open_attr(const File& f, hid_t obj, const std::string& objname, const std
 }
 // A scalar read (one double, integer or string) of an attribute holding several values would
 // write past the variable it reads into (found by the sanitized fuzz corpus): refused.
-Handle open_scalar_attr(const File& f, hid_t obj, const std::string& objname, const std::string& name) {
+Handle open_scalar_attr(const File& f, hid_t obj, const std::string& objname,
+                        const std::string& name) {
   Handle a = open_attr(f, obj, objname, name);
   Handle sp(H5Aget_space(a.get()));
   if (H5Sget_simple_extent_npoints(sp.get()) != 1)
-    f.fail(objname, "attribute '" + name + "' holds " + std::to_string(H5Sget_simple_extent_npoints(sp.get())) +
+    f.fail(objname, "attribute '" + name + "' holds " +
+                        std::to_string(H5Sget_simple_extent_npoints(sp.get())) +
                         " values, expected one");
   return a;
 }
@@ -421,7 +447,8 @@ double File::attr_double(const std::string& obj, const std::string& name) const 
     fail(obj, "attribute '" + name + "' is not a number");
   if (attr_points(a.get()) != 1) fail(obj, "attribute '" + name + "' is not a single number");
   double v = 0;
-  if (H5Aread(a.get(), H5T_NATIVE_DOUBLE, &v) < 0) fail(obj, "cannot read attribute '" + name + "'");
+  if (H5Aread(a.get(), H5T_NATIVE_DOUBLE, &v) < 0)
+    fail(obj, "cannot read attribute '" + name + "'");
   return v;
 }
 int64_t File::attr_int(const std::string& obj, const std::string& name) const {
@@ -432,7 +459,8 @@ int64_t File::attr_int(const std::string& obj, const std::string& name) const {
   if (H5Tget_class(t.get()) == H5T_FLOAT) {
     // a whole number stored as a float (numpy arithmetic makes 2.0 of 2) is accepted
     double v = 0;
-    if (H5Aread(a.get(), H5T_NATIVE_DOUBLE, &v) < 0) fail(obj, "cannot read attribute '" + name + "'");
+    if (H5Aread(a.get(), H5T_NATIVE_DOUBLE, &v) < 0)
+      fail(obj, "cannot read attribute '" + name + "'");
     if (!(std::fabs(v) < 9.0e15) || v != std::floor(v))
       fail(obj, "attribute '" + name + "' is not an integer");
     return static_cast<int64_t>(v);
@@ -477,8 +505,8 @@ std::vector<std::string> File::attr_names(const std::string& obj) const {
   std::vector<std::string> names;
   for (hsize_t k = 0; k < info.num_attrs; ++k) {
     char buf[256];
-    ssize_t len = H5Aget_name_by_idx(o.get(), ".", H5_INDEX_NAME, H5_ITER_INC, k, buf,
-                                     sizeof buf, H5P_DEFAULT);
+    ssize_t len = H5Aget_name_by_idx(o.get(), ".", H5_INDEX_NAME, H5_ITER_INC, k, buf, sizeof buf,
+                                     H5P_DEFAULT);
     if (len > 0) names.emplace_back(buf);
   }
   return names;
@@ -491,7 +519,8 @@ std::vector<std::string> File::children(const std::string& group) const {
   std::vector<std::string> names;
   for (hsize_t k = 0; k < info.nlinks; ++k) {
     char buf[256];
-    const ssize_t len = H5Lget_name_by_idx(g.get(), ".", H5_INDEX_NAME, H5_ITER_INC, k, buf, sizeof buf, H5P_DEFAULT);
+    const ssize_t len = H5Lget_name_by_idx(g.get(), ".", H5_INDEX_NAME, H5_ITER_INC, k, buf,
+                                           sizeof buf, H5P_DEFAULT);
     if (len > 0) names.emplace_back(buf);
   }
   return names;

@@ -20,7 +20,11 @@ class Handle {
   ~Handle() { reset(); }
   Handle(Handle&& o) noexcept : id_(o.id_) { o.id_ = -1; }
   Handle& operator=(Handle&& o) noexcept {
-    if (this != &o) { reset(); id_ = o.id_; o.id_ = -1; }
+    if (this != &o) {
+      reset();
+      id_ = o.id_;
+      o.id_ = -1;
+    }
     return *this;
   }
   Handle(const Handle&) = delete;
@@ -29,20 +33,43 @@ class Handle {
   bool valid() const { return id_ >= 0; }
   void reset();
   /// Gives up ownership without closing (the caller closes and checks the result).
-  hid_t release() { const hid_t id = id_; id_ = -1; return id; }
+  hid_t release() {
+    const hid_t id = id_;
+    id_ = -1;
+    return id;
+  }
 
  private:
   hid_t id_ = -1;
 };
 
 /// Element types the project stores.
-template <class T> hid_t native_type();
-template <> inline hid_t native_type<double>() { return H5T_NATIVE_DOUBLE; }
-template <> inline hid_t native_type<float>() { return H5T_NATIVE_FLOAT; }
-template <> inline hid_t native_type<int64_t>() { return H5T_NATIVE_INT64; }
-template <> inline hid_t native_type<uint64_t>() { return H5T_NATIVE_UINT64; }
-template <> inline hid_t native_type<int32_t>() { return H5T_NATIVE_INT32; }
-template <> inline hid_t native_type<uint8_t>() { return H5T_NATIVE_UINT8; }
+template <class T>
+hid_t native_type();
+template <>
+inline hid_t native_type<double>() {
+  return H5T_NATIVE_DOUBLE;
+}
+template <>
+inline hid_t native_type<float>() {
+  return H5T_NATIVE_FLOAT;
+}
+template <>
+inline hid_t native_type<int64_t>() {
+  return H5T_NATIVE_INT64;
+}
+template <>
+inline hid_t native_type<uint64_t>() {
+  return H5T_NATIVE_UINT64;
+}
+template <>
+inline hid_t native_type<int32_t>() {
+  return H5T_NATIVE_INT32;
+}
+template <>
+inline hid_t native_type<uint8_t>() {
+  return H5T_NATIVE_UINT8;
+}
 
 using Shape = std::vector<hsize_t>;
 

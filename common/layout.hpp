@@ -61,10 +61,10 @@ inline constexpr const char* schema = "vanecell.fields/2";
 inline constexpr const char* schema_v1 = "vanecell.fields/1";
 inline constexpr const char* grid_r = "/grid/r";
 inline constexpr const char* grid_z = "/grid/z";
-inline constexpr const char* fields_group = "/fields/";   // + scalar or tensor name
-inline constexpr const char* stderr_group = "/stderr/";   // + scalar name
-inline constexpr const char* valid = "/fields/valid";     // every group valid
-inline constexpr const char* valid_group = "/valid/";     // + group name: that group valid
+inline constexpr const char* fields_group = "/fields/";  // + scalar or tensor name
+inline constexpr const char* stderr_group = "/stderr/";  // + scalar name
+inline constexpr const char* valid = "/fields/valid";    // every group valid
+inline constexpr const char* valid_group = "/valid/";    // + group name: that group valid
 // The field groups (average/field_sets.hpp), each with its own validity /valid/<group>.
 namespace group {
 inline constexpr const char* density = "density";          // phi, v_r, v_theta, v_z
@@ -76,7 +76,7 @@ inline constexpr const char* strain_rate = "strain_rate";  // gamma_dot, strain,
 inline constexpr const char* rheology = "rheology";        // eta, mu, I
 }  // namespace group
 inline constexpr const char* group_names[] = {group::density, group::mean_shear, group::kinetic,
-                                              group::contact, group::stress, group::strain_rate,
+                                              group::contact, group::stress,     group::strain_rate,
                                               group::rheology};
 // The scalar fields, one name each (dataset fields_group + name, its error stderr_group + name).
 namespace scalar {
@@ -110,8 +110,9 @@ inline constexpr const char* sigma_zz = "sigma_zz";
 }  // namespace scalar
 inline constexpr const char* grid_r_edges = "/grid/r_edges";
 inline constexpr const char* grid_z_edges = "/grid/z_edges";
-inline constexpr const char* n_particles = "/samples/n_particles";  // particle centres, all snapshots
-inline constexpr const char* n_pairs = "/samples/n_pairs";          // velocity pairs of Eq. 8
+inline constexpr const char* n_particles =
+    "/samples/n_particles";                                 // particle centres, all snapshots
+inline constexpr const char* n_pairs = "/samples/n_pairs";  // velocity pairs of Eq. 8
 inline constexpr const char* attr_bin = "bin";
 inline constexpr const char* attr_window = "window";
 inline constexpr const char* attr_n_snapshots = "n_snapshots";
@@ -119,8 +120,8 @@ inline constexpr const char* attr_n_snapshots = "n_snapshots";
 
 namespace closures {
 inline constexpr const char* schema = "vanecell.closures/1";
-inline constexpr const char* inputs = "/inputs";   // [F] string: fields files fitted
-inline constexpr const char* speeds = "/speeds";   // [F] f64: their vane speeds V
+inline constexpr const char* inputs = "/inputs";                // [F] string: fields files fitted
+inline constexpr const char* speeds = "/speeds";                // [F] f64: their vane speeds V
 inline constexpr const char* attr_closure_set = "closure_set";  // root: paper | literature
 // attributes of every fit group (/mu_I, /T_scaling, /viscosity, /mu_KT, /stress/..., ...)
 inline constexpr const char* attr_state = "state";            // ok | failed | pending
@@ -129,7 +130,7 @@ inline constexpr const char* attr_values = "values";          // [p] f64
 inline constexpr const char* attr_stderr = "stderr";          // [p] f64
 inline constexpr const char* attr_covariance = "covariance";  // [p*p] f64, row-major
 inline constexpr const char* attr_n_points = "n_points";
-inline constexpr const char* attr_residual = "residual";      // reduced chi-square
+inline constexpr const char* attr_residual = "residual";  // reduced chi-square
 // the fit groups other tools read: the temperature fit's L~ and the viscosity law's a, b
 inline constexpr const char* temperature = "/temperature";
 inline constexpr const char* attr_L_tilde = "L_tilde";

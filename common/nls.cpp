@@ -53,9 +53,8 @@ int residual_f(const gsl_vector* x, void* data, gsl_vector* f) {
 void require_points(const std::string& fit, const std::vector<double>& x, size_t n_params,
                     const char* xname) {
   if (x.size() <= n_params)
-    fail(fit, "too few points (" + std::to_string(x.size()) + " for " +
-                  std::to_string(n_params) + " parameters; need at least " +
-                  std::to_string(n_params + 1) + ")");
+    fail(fit, "too few points (" + std::to_string(x.size()) + " for " + std::to_string(n_params) +
+                  " parameters; need at least " + std::to_string(n_params + 1) + ")");
   double lo = x[0], hi = x[0];
   for (double v : x) {
     if (!std::isfinite(v)) fail(fit, std::string("non-finite ") + xname + " in the data");
@@ -81,12 +80,12 @@ void require_data(const std::string& fit, const std::vector<double>& y,
 void require_positive(const std::string& fit, const std::vector<double>& v, const char* what) {
   for (double x : v)
     if (!(x > 0.0))
-      fail(fit, std::string("non-positive value of ") + what + " (" + num(x, 6) +
-                    ") under a logarithm");
+      fail(fit,
+           std::string("non-positive value of ") + what + " (" + num(x, 6) + ") under a logarithm");
 }
 
-std::vector<double> linear_lsq(const std::vector<double>& X, size_t m,
-                               const std::vector<double>& y, const std::vector<double>& sigma) {
+std::vector<double> linear_lsq(const std::vector<double>& X, size_t m, const std::vector<double>& y,
+                               const std::vector<double>& sigma) {
   const size_t n = y.size();
   // Normal equations with weights; m <= 3 here, so conditioning is not an issue after
   // centring is done by the caller where it matters.
@@ -114,8 +113,8 @@ NlsResult solve_nls(const NlsProblem& pr) {
   const size_t n = pr.y.size(), p = pr.p0.size();
   if (p == 0 || pr.names.size() != p) fail(pr.fit, "internal: parameter list mismatch");
   if (n < p || (n == p && !pr.allow_exact))
-    fail(pr.fit, "too few points (" + std::to_string(n) + " for " + std::to_string(p) +
-                     " parameters)");
+    fail(pr.fit,
+         "too few points (" + std::to_string(n) + " for " + std::to_string(p) + " parameters)");
   require_data(pr.fit, pr.y, pr.sigma, "y");
   for (double v : pr.p0)
     if (!std::isfinite(v)) fail(pr.fit, "non-finite starting value");
@@ -223,8 +222,10 @@ NlsResult solve_nls(const NlsProblem& pr) {
   gsl_matrix_free(C);
   for (size_t k = 0; k < p && ok; ++k) {
     double v = r.cov[k * p + k];
-    if (!(v > 0.0) || !std::isfinite(v)) ok = false;
-    else r.se[k] = std::sqrt(v);
+    if (!(v > 0.0) || !std::isfinite(v))
+      ok = false;
+    else
+      r.se[k] = std::sqrt(v);
   }
   if (!ok)
     fail(pr.fit, "parameters are not determined by the data (singular Jacobian at the solution)");

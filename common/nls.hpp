@@ -10,10 +10,10 @@
 namespace vc {
 
 struct NlsProblem {
-  std::string fit;                       // name used in error messages ("mu_I", ...)
-  std::vector<std::string> names;        // parameter names
-  std::vector<double> p0;                // initial guess
-  std::vector<double> y, sigma;          // data and standard errors (> 0)
+  std::string fit;                 // name used in error messages ("mu_I", ...)
+  std::vector<std::string> names;  // parameter names
+  std::vector<double> p0;          // initial guess
+  std::vector<double> y, sigma;    // data and standard errors (> 0)
   /// Model value at point i for parameters p (p.size() == names.size()).
   std::function<double(size_t i, const double* p)> model;
   int max_iter = 500;
@@ -24,11 +24,11 @@ struct NlsProblem {
 };
 
 struct NlsResult {
-  std::vector<double> p, se;   // best parameters and standard errors sqrt(diag(C))
-  std::vector<double> cov;     // covariance (J^T W J)^-1, row-major p x p (absolute: the
-                               // weights are the data's own standard errors)
-  double chi2 = 0.0;           // sum ((model - y)/sigma)^2
-  double chi2_red = 0.0;       // chi2/(n - p); 0 when n == p (allow_exact)
+  std::vector<double> p, se;  // best parameters and standard errors sqrt(diag(C))
+  std::vector<double> cov;    // covariance (J^T W J)^-1, row-major p x p (absolute: the
+                              // weights are the data's own standard errors)
+  double chi2 = 0.0;          // sum ((model - y)/sigma)^2
+  double chi2_red = 0.0;      // chi2/(n - p); 0 when n == p (allow_exact)
   int n = 0, dof = 0, iterations = 0;
 };
 
@@ -46,7 +46,7 @@ void require_positive(const std::string& fit, const std::vector<double>& v, cons
 
 /// Weighted linear least squares y ~ X beta (X row-major n x m), weights 1/sigma^2; used for
 /// starting values (log-linear forms). Returns beta.
-std::vector<double> linear_lsq(const std::vector<double>& X, size_t m,
-                               const std::vector<double>& y, const std::vector<double>& sigma);
+std::vector<double> linear_lsq(const std::vector<double>& X, size_t m, const std::vector<double>& y,
+                               const std::vector<double>& sigma);
 
 }  // namespace vc

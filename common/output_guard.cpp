@@ -52,7 +52,7 @@ OutputClaim::OutputClaim(std::initializer_list<std::string> paths) {
   try {
     for (const auto& p : paths) add(p);
   } catch (...) {
-    release();   // a constructor that throws runs no destructor
+    release();  // a constructor that throws runs no destructor
     throw;
   }
 }
@@ -66,7 +66,8 @@ void OutputClaim::add(const std::string& path) {
   struct stat st;
   if (::stat(path.c_str(), &st) == 0 && S_ISDIR(st.st_mode)) cannot_write(path, "it is a folder");
   const std::string dir = folder_of(path);
-  if (::stat(dir.c_str(), &st) != 0) cannot_write(path, "folder " + dir + ": " + std::strerror(errno));
+  if (::stat(dir.c_str(), &st) != 0)
+    cannot_write(path, "folder " + dir + ": " + std::strerror(errno));
   if (!S_ISDIR(st.st_mode)) cannot_write(path, dir + " is not a folder");
 
   // the lock: retried when the file we locked was removed or replaced by its last holder
@@ -85,13 +86,16 @@ void OutputClaim::add(const std::string& path) {
       cannot_write(path, "cannot lock " + lock + ": " + std::strerror(err));
     }
     struct stat a, b;
-    if (::fstat(fd, &a) == 0 && ::stat(lock.c_str(), &b) == 0 && a.st_ino == b.st_ino && a.st_dev == b.st_dev) break;
+    if (::fstat(fd, &a) == 0 && ::stat(lock.c_str(), &b) == 0 && a.st_ino == b.st_ino &&
+        a.st_dev == b.st_dev)
+      break;
     ::close(fd);
     fd = -1;
   }
   if (fd < 0) cannot_write(path, "cannot take the lock " + lock);
   const std::string me = holder_text() + "\n";
-  if (::ftruncate(fd, 0) != 0 || ::pwrite(fd, me.data(), me.size(), 0) != static_cast<ssize_t>(me.size())) {
+  if (::ftruncate(fd, 0) != 0 ||
+      ::pwrite(fd, me.data(), me.size(), 0) != static_cast<ssize_t>(me.size())) {
     const int err = errno;
     ::unlink(lock.c_str());
     ::close(fd);
@@ -114,7 +118,7 @@ void OutputClaim::add(const std::string& path) {
 
 void OutputClaim::release() {
   for (auto it = held_.rbegin(); it != held_.rend(); ++it) {
-    ::unlink(it->lock.c_str());   // before the unlock: a waiter then re-opens a fresh file
+    ::unlink(it->lock.c_str());  // before the unlock: a waiter then re-opens a fresh file
     signals::untrack(it->lock);
     ::close(it->fd);
   }

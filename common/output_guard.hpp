@@ -27,7 +27,10 @@ class OutputClaim {
   void release();
 
  private:
-  struct Held { std::string path, lock; int fd; };
+  struct Held {
+    std::string path, lock;
+    int fd;
+  };
   std::vector<Held> held_;
 };
 

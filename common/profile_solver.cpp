@@ -51,9 +51,9 @@ double auto_stretch(double W, double delta) {
 
 /// Control-volume geometry of the grid: faces, face spacings, volumes (per radian, / d^2).
 struct CV {
-  std::vector<double> rf;  // rf[i] = face between node i and i+1 (i = 0..N-1)
-  std::vector<double> hf;  // r_{i+1} - r_i
-  std::vector<double> vol; // volume of node i's CV: int r dr (node 0 unused)
+  std::vector<double> rf;   // rf[i] = face between node i and i+1 (i = 0..N-1)
+  std::vector<double> hf;   // r_{i+1} - r_i
+  std::vector<double> vol;  // volume of node i's CV: int r dr (node 0 unused)
 };
 
 CV make_cv(const std::vector<double>& r) {
@@ -147,7 +147,8 @@ struct GridResult {
 };
 
 /// Full model on one grid: residual
-///   F_i = sum over faces of kappa_f r_f (T_nb - T_i)/h_f + vol_i J_i (sqrt(T_i) S_i - sink_i T_i^1.5)
+///   F_i = sum over faces of kappa_f r_f (T_nb - T_i)/h_f + vol_i J_i (sqrt(T_i) S_i - sink_i
+///   T_i^1.5)
 /// with kappa = J K_T sqrt(T) and kappa_f the mean of the two nodes; damped Newton.
 GridResult solve_full_grid(const ProfileProblem& p, const SolverOptions& o,
                            const std::vector<double>& r, const CV& cv,
@@ -159,9 +160,9 @@ GridResult solve_full_grid(const ProfileProblem& p, const SolverOptions& o,
     K[i] = p.full.K_T(r[i]);
     sk[i] = p.full.sink(r[i]);
     if (!(finite(J[i]) && J[i] > 0 && finite(K[i]) && K[i] > 0 && finite(sk[i]) && sk[i] > 0))
-      throw Error("profile solver (full model): non-positive or non-finite closure at r/d = " +
-                  num(r[i]) + " (J = " + num(J[i]) + ", k/eta = " + num(K[i]) +
-                  ", (1-e_eff)/L = " + num(sk[i]) + ")");
+      throw Error(
+          "profile solver (full model): non-positive or non-finite closure at r/d = " + num(r[i]) +
+          " (J = " + num(J[i]) + ", k/eta = " + num(K[i]) + ", (1-e_eff)/L = " + num(sk[i]) + ")");
   }
   GridResult g;
   g.r = r;
@@ -352,8 +353,9 @@ ProfileSolution solve_eq45(const ProfileProblem& p, const SolverOptions& o) {
       if (neg) {
         s.T = coarse.T;
         s.est_error = 4.0 / 3.0 * diff;
-        s.warnings.push_back("Richardson extrapolation gave T < 0 (grid too coarse); "
-                             "returning the unextrapolated solution");
+        s.warnings.push_back(
+            "Richardson extrapolation gave T < 0 (grid too coarse); "
+            "returning the unextrapolated solution");
       } else {
         s.T = ex;
         s.est_error = diff / 3.0;  // bound: the error of the 2N solution
@@ -368,8 +370,8 @@ ProfileSolution solve_eq45(const ProfileProblem& p, const SolverOptions& o) {
     GridResult coarse = solve_grid(p, o, a, N);
     for (;;) {
       if (2 * N > o.n_max)
-        throw Error("Eq. 45: --tol " + num(o.tol) + " not reached with " +
-                    std::to_string(N) + " cells (estimated relative error " +
+        throw Error("Eq. 45: --tol " + num(o.tol) + " not reached with " + std::to_string(N) +
+                    " cells (estimated relative error " +
                     num(4.0 / 3.0 * diff / std::max(max_abs(coarse.T), 1e-300)) + ")");
       fine = solve_grid(p, o, a, 2 * N);
       diff = 0;
@@ -403,9 +405,10 @@ ProfileSolution solve_eq45(const ProfileProblem& p, const SolverOptions& o) {
                          " d > half of it; use --n >= " + std::to_string(long(std::ceil(need))));
   }
   if (p.model == Model::full && p.T_inner == 0)
-    s.warnings.push_back("full model with T_inner = 0: the conductivity J (k/eta) sqrt(T) "
-                         "vanishes at Ri (degenerate diffusion), the grid convergence there is "
-                         "below second order");
+    s.warnings.push_back(
+        "full model with T_inner = 0: the conductivity J (k/eta) sqrt(T) "
+        "vanishes at Ri (degenerate diffusion), the grid convergence there is "
+        "below second order");
   if (s.est_error_rel > 1e-2)
     s.warnings.push_back("estimated discretisation error is " + num(100 * s.est_error_rel) +
                          "% of max T; refine the grid (--n or --tol)");
@@ -454,8 +457,8 @@ LFit fit_L(const ProfileProblem& p, const SolverOptions& o, double L_min, double
   q.L = std::sqrt(L_min * L_max);
   validate(q);
   const size_t n = p.r_dem.size();
-  if (n < 2) throw Error("L~ fit: need at least 2 DEM temperature points (got " +
-                         std::to_string(n) + ")");
+  if (n < 2)
+    throw Error("L~ fit: need at least 2 DEM temperature points (got " + std::to_string(n) + ")");
   FitCtx c{&p, o, std::vector<double>(n, 1.0)};
   const bool weighted = !p.T_dem_err.empty();
   for (size_t k = 0; k < n; ++k) {
@@ -475,7 +478,10 @@ LFit fit_L(const ProfileProblem& p, const SolverOptions& o, double L_min, double
     for (int j = 0; j <= m; ++j) {
       const double u = std::log(lo) + (std::log(hi) - std::log(lo)) * j / m;
       const double v = chi2_at(c, std::exp(u));
-      if (v < best) { best = v; best_u = u; }
+      if (v < best) {
+        best = v;
+        best_u = u;
+      }
     }
   };
   double u0 = std::log(q.L);
@@ -498,9 +504,11 @@ LFit fit_L(const ProfileProblem& p, const SolverOptions& o, double L_min, double
   double fa = gsl_chi2(a, &c), fb = gsl_chi2(b, &c), fm = gsl_chi2(u0, &c);
   if (!(fm < fa && fm < fb)) {
     if (fa <= fm && a <= std::log(L_min) + 1e-12)
-      throw Error("L~ fit: the best L~ is at the lower end of the search range (" + num(L_min) + ")");
+      throw Error("L~ fit: the best L~ is at the lower end of the search range (" + num(L_min) +
+                  ")");
     if (fb <= fm && b >= std::log(L_max) - 1e-12)
-      throw Error("L~ fit: the best L~ is at the upper end of the search range (" + num(L_max) + ")");
+      throw Error("L~ fit: the best L~ is at the upper end of the search range (" + num(L_max) +
+                  ")");
     // flat neighbourhood: nudge the guess to the better interior point
     u0 = fa < fb ? 0.5 * (a + u0) : 0.5 * (u0 + b);
     fm = gsl_chi2(u0, &c);
@@ -514,9 +522,12 @@ LFit fit_L(const ProfileProblem& p, const SolverOptions& o, double L_min, double
   // ln L~ to 1e-7 (far below any standard error); chi2 is smooth on the fixed grid.
   for (int it = 0; it < 200 && status == GSL_CONTINUE; ++it) {
     const int st = gsl_min_fminimizer_iterate(mz);
-    if (st != GSL_SUCCESS) { status = st; break; }
-    status = gsl_min_test_interval(gsl_min_fminimizer_x_lower(mz),
-                                   gsl_min_fminimizer_x_upper(mz), 1e-7, 0.0);
+    if (st != GSL_SUCCESS) {
+      status = st;
+      break;
+    }
+    status = gsl_min_test_interval(gsl_min_fminimizer_x_lower(mz), gsl_min_fminimizer_x_upper(mz),
+                                   1e-7, 0.0);
   }
   const double ubest = gsl_min_fminimizer_x_minimum(mz);
   gsl_min_fminimizer_free(mz);
@@ -537,8 +548,8 @@ LFit fit_L(const ProfileProblem& p, const SolverOptions& o, double L_min, double
   const ProfileSolution sp = solve_eq45(qp, c.o), sm = solve_eq45(qm, c.o);
   double info = 0;
   for (size_t k = 0; k < n; ++k) {
-    const double g = (interpolate(sp, p.r_dem[k]) - interpolate(sm, p.r_dem[k])) /
-                     (2 * eps * r.L) * c.w[k];
+    const double g =
+        (interpolate(sp, p.r_dem[k]) - interpolate(sm, p.r_dem[k])) / (2 * eps * r.L) * c.w[k];
     info += g * g;
   }
   if (!(info > 0)) throw Error("L~ fit: the DEM points do not constrain L~ (zero sensitivity)");

@@ -56,46 +56,46 @@ struct FullCoefficients {
 };
 
 struct ProfileProblem {
-  double Ri = 27.5;        // inner (vane tip) radius / d
-  double Ro = 57.5;        // outer wall radius / d
-  double d = 1.0e-3;       // particle diameter, m (only to report r in m)
-  double DT = 4.0;         // D_T of Eq. 45, -
-  double L = 0.522;        // L~ of Eq. 45, -
-  double T_inner = 0.0;    // T(Ri), m^2/s^2
-  VelocityCoeffs vel;      // the shear source (gamma_dot d)^2 is computed analytically from it
+  double Ri = 27.5;      // inner (vane tip) radius / d
+  double Ro = 57.5;      // outer wall radius / d
+  double d = 1.0e-3;     // particle diameter, m (only to report r in m)
+  double DT = 4.0;       // D_T of Eq. 45, -
+  double L = 0.522;      // L~ of Eq. 45, -
+  double T_inner = 0.0;  // T(Ri), m^2/s^2
+  VelocityCoeffs vel;    // the shear source (gamma_dot d)^2 is computed analytically from it
   /// Optional: the source (gamma_dot d)^2 in m^2/s^2 as a function of r~; replaces vel when set
   /// (manufactured solutions, tabulated velocities).
   std::function<double(double)> source;
   Model model = Model::simple;
-  FullCoefficients full;   // used when model == full
+  FullCoefficients full;  // used when model == full
   // DEM temperature for fit_L and the output (r~, m^2/s^2); T_dem_err optional (empty: equal
   // weights).
   std::vector<double> r_dem, T_dem, T_dem_err;
 };
 
 struct SolverOptions {
-  int n = 0;                 // cells; 0: refine from n_start until est_error <= tol max|T|
-  double tol = 1e-6;         // relative tolerance of the automatic refinement
+  int n = 0;          // cells; 0: refine from n_start until est_error <= tol max|T|
+  double tol = 1e-6;  // relative tolerance of the automatic refinement
   int n_start = 32;
   int n_max = 1 << 21;
   bool extrapolate = false;  // return the Richardson-extrapolated (4 T_2N - T_N)/3 on N nodes
   double stretch = -1.0;     // grid map parameter a; < 0: automatic (see above)
   // Newton (full model)
   int newton_max_iter = 100;
-  double newton_tol = 1e-10; // on the scaled residual and the relative step
+  double newton_tol = 1e-10;  // on the scaled residual and the relative step
 };
 
 struct ProfileSolution {
-  std::vector<double> r_over_d;   // nodes, r / d
-  std::vector<double> T;          // m^2/s^2
-  double est_error = 0.0;         // Richardson estimate of max |T - T_exact|, m^2/s^2
-  double est_error_rel = 0.0;     // est_error / max |T|
-  int n = 0;                      // cells
-  double stretch = 0.0;           // grid map parameter a
-  double bl_thickness = 0.0;      // sqrt(D_T L~) / d (simple) or its minimum along r (full)
-  double first_cell = 0.0;        // r_1 - r_0, / d
+  std::vector<double> r_over_d;         // nodes, r / d
+  std::vector<double> T;                // m^2/s^2
+  double est_error = 0.0;               // Richardson estimate of max |T - T_exact|, m^2/s^2
+  double est_error_rel = 0.0;           // est_error / max |T|
+  int n = 0;                            // cells
+  double stretch = 0.0;                 // grid map parameter a
+  double bl_thickness = 0.0;            // sqrt(D_T L~) / d (simple) or its minimum along r (full)
+  double first_cell = 0.0;              // r_1 - r_0, / d
   bool boundary_layer_resolved = true;  // first_cell <= bl_thickness / 2
-  int newton_iterations = 0;      // full model: iterations of the finest solve
+  int newton_iterations = 0;            // full model: iterations of the finest solve
   std::vector<std::string> warnings;    // human-readable, one line each
 };
 

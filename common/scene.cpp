@@ -56,15 +56,19 @@ void check_scene_file(const std::string& path) {
     if (a == std::string::npos || line[a] == '#') continue;
     content = true;
     std::string t = line.substr(a);
-    const auto h = t.find('#');   // a comment after the header
+    const auto h = t.find('#');  // a comment after the header
     if (h != std::string::npos) t = t.substr(0, h);
     while (!t.empty() && (t.back() == ' ' || t.back() == '\t' || t.back() == '\r')) t.pop_back();
     if (t == "[geometry]" || t.rfind("geometry.", 0) == 0) geometry = true;
   }
   if (!content)
-    throw Error(path + ": the scene file is empty (nothing but whitespace or comments): a truncated or wrong file?");
+    throw Error(path +
+                ": the scene file is empty (nothing but whitespace or comments): a truncated or "
+                "wrong file?");
   if (!geometry)
-    throw Error(path + ": the scene file has no [geometry] section: a truncated or wrong file? (every scene names its cell)");
+    throw Error(path +
+                ": the scene file has no [geometry] section: a truncated or wrong file? (every "
+                "scene names its cell)");
 }
 
 void add_scene_options(CLI::App& app, Scene& scene, bool scene_required) {
@@ -73,15 +77,22 @@ void add_scene_options(CLI::App& app, Scene& scene, bool scene_required) {
   cfg->check(CLI::ExistingFile);
   // an empty scene would run the paper's full cell with every default (a vc::Error thrown
   // here leaves CLI11's parse as one line, exit 1)
-  cfg->check([](const std::string& path) { check_scene_file(path); return std::string(); }, "SCENE");
+  cfg->check(
+      [](const std::string& path) {
+        check_scene_file(path);
+        return std::string();
+      },
+      "SCENE");
   app.allow_config_extras(CLI::config_extras_mode::error);
   visit_scene(scene, [&](const char* sec, const char* key, auto& value, const char* help) {
     auto* opt = app.add_option(std::string("--") + sec + "." + key, value, help);
     opt->capture_default_str()->group("Scene keys");
     using T = std::decay_t<decltype(value)>;
     if constexpr (std::is_same_v<T, std::vector<double>>) {
-      if (std::string(key) == "box") opt->expected(3);
-      else opt->expected(1, 1000);
+      if (std::string(key) == "box")
+        opt->expected(3);
+      else
+        opt->expected(1, 1000);
       opt->delimiter(',');
     }
   });
@@ -101,7 +112,8 @@ void validate(const Scene& s) {
     if (g.wedge_blades < 1 || g.wedge_blades > g.blades || g.blades % g.wedge_blades != 0)
       bad("geometry.wedge_blades must divide geometry.blades");
     if (!(g.blade_thickness > 0)) bad("geometry.blade_thickness must be > 0");
-    if (!(g.shaft_radius >= 0) || !(g.shaft_radius < g.Ri)) bad("geometry.shaft_radius must be in [0, Ri)");
+    if (!(g.shaft_radius >= 0) || !(g.shaft_radius < g.Ri))
+      bad("geometry.shaft_radius must be in [0, Ri)");
   }
   if (g.box.size() != 3) bad("geometry.box needs three lengths");
   if (g.kind == "box")
@@ -109,7 +121,8 @@ void validate(const Scene& s) {
       if (!(b > 0)) bad("geometry.box lengths must be > 0");
   const auto& p = s.particles;
   if (!(p.d_mean > 0)) bad("particles.d_mean must be > 0");
-  if (!(p.polydispersity >= 0 && p.polydispersity < 1)) bad("particles.polydispersity must be in [0, 1)");
+  if (!(p.polydispersity >= 0 && p.polydispersity < 1))
+    bad("particles.polydispersity must be in [0, 1)");
   if (!(p.density > 0)) bad("particles.density must be > 0");
   if (p.count < 0) bad("particles.count must be >= 0");
   const auto& m = s.material;
@@ -131,8 +144,10 @@ void validate(const Scene& s) {
   if (!(a.strain_min >= 0)) bad("analysis.strain_min must be >= 0");
   for (double z : a.depths)
     if (!(z > 0)) bad("analysis.depths must be > 0");
-  if ((a.profile_zmin >= 0 || a.profile_zmax >= 0) && !(a.profile_zmin >= 0 && a.profile_zmax > a.profile_zmin))
-    bad("analysis.profile_zmin, profile_zmax: need 0 <= profile_zmin < profile_zmax (or both < 0: depth Hm)");
+  if ((a.profile_zmin >= 0 || a.profile_zmax >= 0) &&
+      !(a.profile_zmin >= 0 && a.profile_zmax > a.profile_zmin))
+    bad("analysis.profile_zmin, profile_zmax: need 0 <= profile_zmin < profile_zmax (or both < 0: "
+        "depth Hm)");
 }
 
 std::string to_toml(const Scene& scene) {
@@ -162,9 +177,7 @@ Scene parse_scene(const std::string& toml_text) {
       opt->add_result(item.inputs);
       opt->run_callback();
     }
-  } catch (const CLI::Error& e) {
-    throw Error(std::string("cannot parse scene: ") + e.what());
-  }
+  } catch (const CLI::Error& e) { throw Error(std::string("cannot parse scene: ") + e.what()); }
   return s;
 }
 

@@ -8,66 +8,68 @@
 #include <string>
 #include <vector>
 
-namespace CLI { class App; }
+namespace CLI {
+class App;
+}
 
 namespace vc {
 
 struct GeometryParams {
-  std::string kind = "vane";               // vane | box | none
-  double Ri = 27.5;                        // blade tip radius / d
-  double Ro = 57.5;                        // outer wall radius / d
-  double height = 38.0;                    // bed height after cutting / d
-  double Hm = 25.0;                        // reference depth / d (Eq. 2 and Pm)
-  int blades = 6;                          // number of vane blades
-  double blade_thickness = 1.0;            // / d
-  double shaft_radius = 2.0;               // / d
-  int wedge_blades = 6;                    // blades in the simulated wedge (= blades: full cell)
+  std::string kind = "vane";                  // vane | box | none
+  double Ri = 27.5;                           // blade tip radius / d
+  double Ro = 57.5;                           // outer wall radius / d
+  double height = 38.0;                       // bed height after cutting / d
+  double Hm = 25.0;                           // reference depth / d (Eq. 2 and Pm)
+  int blades = 6;                             // number of vane blades
+  double blade_thickness = 1.0;               // / d
+  double shaft_radius = 2.0;                  // / d
+  int wedge_blades = 6;                       // blades in the simulated wedge (= blades: full cell)
   std::vector<double> box{20.0, 20.0, 40.0};  // kind = box: walls at 0 and at these / d
 };
 
 struct ParticleParams {
-  double d_mean = 1.0e-3;        // m
-  double polydispersity = 0.2;   // diameters uniform in d_mean*(1 -+ this)
-  double density = 2400.0;       // kg/m3
-  long count = 0;                // kind = box: particles to pour (0: fill by volume)
+  double d_mean = 1.0e-3;       // m
+  double polydispersity = 0.2;  // diameters uniform in d_mean*(1 -+ this)
+  double density = 2400.0;      // kg/m3
+  long count = 0;               // kind = box: particles to pour (0: fill by volume)
 };
 
 struct MaterialParams {
-  double young = 2.0e7;          // Pa
-  double poisson = 0.22;         // -
-  double restitution = 0.8;      // normal coefficient of restitution, (0, 1]
-  double friction = 0.2;         // particle-particle sliding friction
-  double wall_friction = 0.2;    // particle-wall sliding friction
+  double young = 2.0e7;        // Pa
+  double poisson = 0.22;       // -
+  double restitution = 0.8;    // normal coefficient of restitution, (0, 1]
+  double friction = 0.2;       // particle-particle sliding friction
+  double wall_friction = 0.2;  // particle-wall sliding friction
   // the contact law, composed of parts (simulate/contact.hpp)
-  std::string normal = "hertz";       // hertz | hooke
-  std::string tangential = "mindlin"; // mindlin | none
-  std::string rolling = "none";       // none | epsd
-  double rolling_friction = 0.0;      // mu_r of epsd: torque mu_r R* Fn (dimensionless)
-  double hooke_kn = 0.0;              // hooke stiffness / N m-1 (0: from hooke_velocity)
-  double hooke_velocity = 0.1;        // m/s: impact speed at which hooke's peak overlap is Hertz's
+  std::string normal = "hertz";        // hertz | hooke
+  std::string tangential = "mindlin";  // mindlin | none
+  std::string rolling = "none";        // none | epsd
+  double rolling_friction = 0.0;       // mu_r of epsd: torque mu_r R* Fn (dimensionless)
+  double hooke_kn = 0.0;               // hooke stiffness / N m-1 (0: from hooke_velocity)
+  double hooke_velocity = 0.1;         // m/s: impact speed at which hooke's peak overlap is Hertz's
 };
 
 struct RunParams {
-  double gravity = 9.81;         // m/s2 along -z; 0 switches gravity off
-  double dt_fraction = 0.2;      // of the law's time scale (hertz: Rayleigh time of the smallest
-                                 // particle; hooke: its collision time of two smallest spheres)
-  double skin = 0.2;             // Verlet skin / d
-  long seed = 1;                 // random seed (packing, generated velocities)
-  int threads = 0;               // OpenMP threads, 0: all cores
+  double gravity = 9.81;     // m/s2 along -z; 0 switches gravity off
+  double dt_fraction = 0.2;  // of the law's time scale (hertz: Rayleigh time of the smallest
+                             // particle; hooke: its collision time of two smallest spheres)
+  double skin = 0.2;         // Verlet skin / d
+  long seed = 1;             // random seed (packing, generated velocities)
+  int threads = 0;           // OpenMP threads, 0: all cores
 };
 
 /// Settings of the pipeline that belong to a scene (which speeds the Makefile runs).
 struct PipelineParams {
-  std::vector<double> speeds{0.005};   // dimensionless vane speeds V (Eq. 2)
+  std::vector<double> speeds{0.005};  // dimensionless vane speeds V (Eq. 2)
 };
 
 /// Analysis defaults of a scene, read by average and fit from the provenance of their input
 /// (command-line options of those tools override them).
 struct AnalysisParams {
-  double zmin = 10.0;                           // Hmin / d: bins below it are excluded
-  double bin = 2.0;                             // averaging bin size / d
+  double zmin = 10.0;                            // Hmin / d: bins below it are excluded
+  double bin = 2.0;                              // averaging bin size / d
   std::vector<double> depths{20.0, 25.0, 30.0};  // depths below the free surface for fits / d
-  double strain_min = 10.0;                     // accumulated strain for a valid bin
+  double strain_min = 10.0;                      // accumulated strain for a valid bin
   // rows solve_profile averages T(r) over: heights zmin..zmax above the bottom / d; both < 0:
   // the row at depth Hm
   double profile_zmin = -1.0, profile_zmax = -1.0;
@@ -97,7 +99,8 @@ void visit_scene(S& s, F&& f) {
   f("geometry", "wedge_blades", s.geometry.wedge_blades, "blades in the periodic wedge");
   f("geometry", "box", s.geometry.box, "box lengths x y z / d (kind = box)");
   f("particles", "d_mean", s.particles.d_mean, "mean diameter / m");
-  f("particles", "polydispersity", s.particles.polydispersity, "half-width of uniform diameters / d_mean");
+  f("particles", "polydispersity", s.particles.polydispersity,
+    "half-width of uniform diameters / d_mean");
   f("particles", "density", s.particles.density, "particle density / kg m-3");
   f("particles", "count", s.particles.count, "particles to pour (kind = box; 0: fill)");
   f("material", "young", s.material.young, "Young's modulus / Pa");
@@ -108,11 +111,15 @@ void visit_scene(S& s, F&& f) {
   f("material", "normal", s.material.normal, "normal contact law: hertz | hooke");
   f("material", "tangential", s.material.tangential, "tangential contact law: mindlin | none");
   f("material", "rolling", s.material.rolling, "rolling resistance: none | epsd");
-  f("material", "rolling_friction", s.material.rolling_friction, "rolling friction mu_r of epsd (torque mu_r R* Fn)");
-  f("material", "hooke_kn", s.material.hooke_kn, "hooke normal stiffness / N m-1 (0: from hooke_velocity)");
-  f("material", "hooke_velocity", s.material.hooke_velocity, "impact speed at which hooke matches hertz / m s-1");
+  f("material", "rolling_friction", s.material.rolling_friction,
+    "rolling friction mu_r of epsd (torque mu_r R* Fn)");
+  f("material", "hooke_kn", s.material.hooke_kn,
+    "hooke normal stiffness / N m-1 (0: from hooke_velocity)");
+  f("material", "hooke_velocity", s.material.hooke_velocity,
+    "impact speed at which hooke matches hertz / m s-1");
   f("run", "gravity", s.run.gravity, "gravity along -z / m s-2");
-  f("run", "dt_fraction", s.run.dt_fraction, "time step / time scale of the law (hertz: Rayleigh time, hooke: collision time)");
+  f("run", "dt_fraction", s.run.dt_fraction,
+    "time step / time scale of the law (hertz: Rayleigh time, hooke: collision time)");
   f("run", "skin", s.run.skin, "Verlet skin / d");
   f("run", "seed", s.run.seed, "random seed");
   f("run", "threads", s.run.threads, "OpenMP threads (0: all cores)");
@@ -121,8 +128,10 @@ void visit_scene(S& s, F&& f) {
   f("analysis", "bin", s.analysis.bin, "averaging bin size / d");
   f("analysis", "depths", s.analysis.depths, "depths below the free surface for fits / d");
   f("analysis", "strain_min", s.analysis.strain_min, "accumulated strain for a valid bin");
-  f("analysis", "profile_zmin", s.analysis.profile_zmin, "lowest row of solve_profile's T(r) / d (< 0: depth Hm)");
-  f("analysis", "profile_zmax", s.analysis.profile_zmax, "highest row of solve_profile's T(r) / d (< 0: depth Hm)");
+  f("analysis", "profile_zmin", s.analysis.profile_zmin,
+    "lowest row of solve_profile's T(r) / d (< 0: depth Hm)");
+  f("analysis", "profile_zmax", s.analysis.profile_zmax,
+    "highest row of solve_profile's T(r) / d (< 0: depth Hm)");
 }
 
 /// Refuses an empty or whitespace-only scene file and one without a [geometry] section

@@ -17,7 +17,7 @@ constexpr int kSlots = 64;
 constexpr size_t kPathMax = 4096;
 char g_paths[kSlots][kPathMax];
 std::atomic<int> g_used[kSlots];
-std::mutex g_mutex;   // between track() and untrack() callers (never taken by the handler)
+std::mutex g_mutex;  // between track() and untrack() callers (never taken by the handler)
 char g_tool[64] = "vanecell";
 std::atomic<int> g_defer{0}, g_pending{0};
 
@@ -29,7 +29,10 @@ void write_str(const char* s) {
 void cleanup_and_die(int sig) {
   for (int k = 0; k < kSlots; ++k)
     if (g_used[k].load()) ::unlink(g_paths[k]);
-  const char* n = sig == SIGINT ? "SIGINT" : sig == SIGTERM ? "SIGTERM" : sig == SIGHUP ? "SIGHUP" : "a signal";
+  const char* n = sig == SIGINT    ? "SIGINT"
+                  : sig == SIGTERM ? "SIGTERM"
+                  : sig == SIGHUP  ? "SIGHUP"
+                                   : "a signal";
   write_str(g_tool);
   write_str(": interrupted by ");
   write_str(n);
@@ -83,10 +86,14 @@ void untrack(const std::string& path) {
 
 std::string name(int sig) {
   switch (sig) {
-    case SIGINT: return "SIGINT";
-    case SIGTERM: return "SIGTERM";
-    case SIGHUP: return "SIGHUP";
-    default: return "signal " + std::to_string(sig);
+    case SIGINT:
+      return "SIGINT";
+    case SIGTERM:
+      return "SIGTERM";
+    case SIGHUP:
+      return "SIGHUP";
+    default:
+      return "signal " + std::to_string(sig);
   }
 }
 

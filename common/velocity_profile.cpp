@@ -25,10 +25,13 @@ NlsResult fit_velocity_profile(const std::vector<double>& x, const std::vector<d
     X3[3 * i + 1] = x[i];
     X3[3 * i + 2] = x[i] * x[i];
   }
-  NlsProblem pg{name, {"c0", "c1", "c2"}, linear_lsq(X3, 3, lu, ls), u, sigma,
-                [&](size_t i, const double* p) {
-                  return std::exp(p[0] + x[i] * (p[1] + x[i] * p[2]));
-                }};
+  NlsProblem pg{
+      name,
+      {"c0", "c1", "c2"},
+      linear_lsq(X3, 3, lu, ls),
+      u,
+      sigma,
+      [&](size_t i, const double* p) { return std::exp(p[0] + x[i] * (p[1] + x[i] * p[2])); }};
   pg.allow_exact = allow_exact;
   return solve_nls(pg);
 }

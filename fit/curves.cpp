@@ -16,7 +16,8 @@ std::string curves_table(double phi_min, double phi_max, int n, const C::Closure
     throw Error("curves: --phi-min and --phi-max must be finite");
   if (n < 1) throw Error("curves: --n must be >= 1");
   if (n > 1 && !(phi_max > phi_min)) throw Error("curves: --phi-max must exceed --phi-min");
-  if (!(phi_min > 0)) throw Error("curves: --phi-min must be > 0 (f of Eq. 14 diverges at phi = 0)");
+  if (!(phi_min > 0))
+    throw Error("curves: --phi-min must be > 0 (f of Eq. 14 diverges at phi = 0)");
   if (!(phi_max < p.phi_c))
     throw Error("curves: --phi-max = " + std::to_string(phi_max) + " must be < phi_c = " +
                 std::to_string(p.phi_c) + " (the closures diverge at close packing)");

@@ -14,15 +14,14 @@ std::vector<uint8_t> FieldsData::valid_in(std::initializer_list<const char*> gro
   std::vector<uint8_t> m(nr * nz, 1);
   for (const char* g : groups) {
     const auto it = valid_group.find(g);
-    if (it == valid_group.end()) throw Error(path + ": no validity of the field group '" + std::string(g) + "'");
+    if (it == valid_group.end())
+      throw Error(path + ": no validity of the field group '" + std::string(g) + "'");
     for (size_t q = 0; q < m.size(); ++q) m[q] = m[q] && it->second[q];
   }
   return m;
 }
 
-double FieldsData::Pm() const {
-  return 0.6 * rho_p * gravity * scene.geometry.Hm * d;
-}
+double FieldsData::Pm() const { return 0.6 * rho_p * gravity * scene.geometry.Hm * d; }
 
 size_t FieldsData::row_at_depth(double depth_d) const {
   double zt = bed_height - depth_d * d;
@@ -43,7 +42,7 @@ size_t FieldsData::tip_column() const {
 }
 
 double FieldsData::velocity_profile(size_t j, std::vector<double>& x, std::vector<double>& u,
-                                   std::vector<double>& su) const {
+                                    std::vector<double>& su) const {
   const double vt = omega * Ri;
   const auto valid = valid_in({L::fields::group::density});
   for (size_t i = tip_column(); i < nr; ++i) {
@@ -70,8 +69,9 @@ FieldsData read_fields(const std::string& path) {
   F.bed_height = f.attr(L::samples::attr_bed_height);
   F.bin = f.attr(L::fields::attr_bin);
   if (!(F.d > 0) || !(F.rho_p > 0) || !(F.Ro > F.Ri) || !(F.Ri > 0) || !(F.bed_height > 0))
-    throw Error(path + ": /: inconsistent root attributes (need d_mean, rho_p, Ri > 0, Ro > Ri, "
-                       "bed_height > 0)");
+    throw Error(path +
+                ": /: inconsistent root attributes (need d_mean, rho_p, Ri > 0, Ro > Ri, "
+                "bed_height > 0)");
   F.scene_toml = f.scene_toml();
   try {
     F.scene = parse_scene(F.scene_toml);

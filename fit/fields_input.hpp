@@ -12,12 +12,12 @@ namespace vc::fit {
 
 struct FieldsData {
   std::string path;
-  std::string scene_toml;   // root attribute `scene`
-  Scene scene;              // parsed from it
-  double speed = 0, omega = 0;         // V (-), rad/s
-  double d = 0, rho_p = 0, gravity = 0;  // m, kg/m3, m/s2
+  std::string scene_toml;                          // root attribute `scene`
+  Scene scene;                                     // parsed from it
+  double speed = 0, omega = 0;                     // V (-), rad/s
+  double d = 0, rho_p = 0, gravity = 0;            // m, kg/m3, m/s2
   double Ri = 0, Ro = 0, bed_height = 0, bin = 0;  // m
-  std::vector<double> r, z;            // bin centres, m
+  std::vector<double> r, z;                        // bin centres, m
   size_t nr = 0, nz = 0;
   // [nr, nz] row-major, index i*nz + j; NaN where the field's group is not valid
   std::vector<double> phi, v_theta, T, P, tau, gamma_dot, eta, mu, I;

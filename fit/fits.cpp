@@ -76,8 +76,10 @@ FitResult fit_stress(const std::vector<double>& r_over_Ri, const std::vector<dou
     sn += w * y[i] * q;
     sd += w * q * q;
   }
-  NlsProblem pr{fit, {"A_over_Ri2"}, {sn / sd}, y, sigma,
-                [&](size_t i, const double* p) { return p[0] / (r_over_Ri[i] * r_over_Ri[i]); }};
+  NlsProblem pr{
+      fit,       {"A_over_Ri2"},
+      {sn / sd}, y,
+      sigma,     [&](size_t i, const double* p) { return p[0] / (r_over_Ri[i] * r_over_Ri[i]); }};
   FitResult f = from_nls(fit, pr, solve_nls(pr));
   f.points = {{"r_over_Ri", r_over_Ri}, {"tau_over_Pm", y}, {"tau_over_Pm_stderr", sigma}};
   return f;
@@ -99,8 +101,9 @@ FitResult fit_velocity(const std::vector<double>& x, const std::vector<double>& 
     X2[2 * i + 1] = x[i];
   }
   auto b2 = linear_lsq(X2, 2, lu, ls);
-  NlsProblem pe{fit + " (exponential)", {"c0", "c1"}, b2, u, sigma,
-                [&](size_t i, const double* p) { return std::exp(p[0] + p[1] * x[i]); }};
+  NlsProblem pe{fit + " (exponential)", {"c0", "c1"}, b2, u, sigma, [&](size_t i, const double* p) {
+                  return std::exp(p[0] + p[1] * x[i]);
+                }};
   const NlsResult re = solve_nls(pe);
   const NlsProblem pg{fit, {"c0", "c1", "c2"}, {}, u, sigma, nullptr};  // names for from_nls
   FitResult f = from_nls(fit, pg, rg);
@@ -155,13 +158,18 @@ FitResult fit_mu_I(const std::vector<double>& I, const std::vector<double>& mu,
       X[2 * i + 1] = I[i] / (I0 + I[i]);
     }
     std::vector<double> b;
-    try { b = linear_lsq(X, 2, mu, sigma); } catch (const Error&) { continue; }
+    try {
+      b = linear_lsq(X, 2, mu, sigma);
+    } catch (const Error&) { continue; }
     double c2 = 0;
     for (size_t i = 0; i < n; ++i) {
       double z = (b[0] + b[1] * X[2 * i + 1] - mu[i]) / sigma[i];
       c2 += z * z;
     }
-    if (c2 < best) { best = c2; p0 = {b[0], b[1], I0}; }
+    if (c2 < best) {
+      best = c2;
+      p0 = {b[0], b[1], I0};
+    }
   }
   NlsProblem pr{fit, {"mu_s", "dmu", "I0"}, p0, mu, sigma, [&](size_t i, const double* p) {
                   // Eq. 1: mu = mu_s + dmu/(I0/I + 1)
@@ -173,14 +181,15 @@ FitResult fit_mu_I(const std::vector<double>& I, const std::vector<double>& mu,
   // that (e.g. mu_s = -128 +- 1e6 on points that span a too narrow range of I) is no fit
   if (r.p[0] < 0 || r.p[1] < 0)
     throw Error(fit + ": fitted mu_s = " + num(r.p[0], 6) + ", dmu = " + num(r.p[1], 6) +
-                " lie outside the physical domain of Eq. 1 (mu_s, dmu >= 0): the points (I = " + num(Imin, 6) + " .. " +
-                num(Imax, 6) + ") do not determine it; add speeds that widen the range of I");
+                " lie outside the physical domain of Eq. 1 (mu_s, dmu >= 0): the points (I = " +
+                num(Imin, 6) + " .. " + num(Imax, 6) +
+                ") do not determine it; add speeds that widen the range of I");
   FitResult f = from_nls(fit, pr, r);
   const double deg = 180.0 / kPi;
   double phi_s = std::atan(r.p[0]) * deg;
   f.derived.push_back({"mu_s_deg", phi_s, r.se[0] / (1 + r.p[0] * r.p[0]) * deg});
-  f.derived.push_back({"mu_g", r.p[0] + r.p[1],
-                       std::sqrt(std::max(0.0, r.cov[0] + r.cov[4] + 2 * r.cov[1]))});
+  f.derived.push_back(
+      {"mu_g", r.p[0] + r.p[1], std::sqrt(std::max(0.0, r.cov[0] + r.cov[4] + 2 * r.cov[1]))});
   f.points = {{"I", I}, {"mu", mu}, {"mu_stderr", sigma}};
   return f;
 }
@@ -196,8 +205,9 @@ FitResult fit_T_scaling(const std::vector<double>& phi, const std::vector<double
   for (size_t i = 0; i < phi.size(); ++i) w[i] = phi_c - phi[i];
   require_positive(fit, w, "phi_c - phi");
   auto [c0, n0] = power_start(w, y, sigma);
-  NlsProblem pr{fit, {"c", "n"}, {c0, n0}, y, sigma,
-                [&](size_t i, const double* p) { return p[0] * std::pow(w[i], p[1]); }};
+  NlsProblem pr{fit,      {"c", "n"},
+                {c0, n0}, y,
+                sigma,    [&](size_t i, const double* p) { return p[0] * std::pow(w[i], p[1]); }};
   FitResult f = from_nls(fit, pr, solve_nls(pr));
   f.attrs.push_back({"phi_c", phi_c});
   f.points = {{"phi", phi}, {"T_over_gd2", y}, {"T_over_gd2_stderr", sigma}};
@@ -215,19 +225,17 @@ FitResult fit_viscosity(const std::vector<double>& phi, const std::vector<double
   for (size_t i = 0; i < phi.size(); ++i) w[i] = 1.0 - phi[i] / phi_c;
   require_positive(fit, w, "1 - phi/phi_c");
   auto [a0, k0] = power_start(w, y, sigma);
-  NlsProblem pr{fit,
-                {layout::closures::attr_viscosity_a, layout::closures::attr_viscosity_b},
-                {a0, -k0},
-                y,
-                sigma,
-                [&](size_t i, const double* p) { return p[0] * std::pow(w[i], -p[1]); }};
+  NlsProblem pr{fit,       {layout::closures::attr_viscosity_a, layout::closures::attr_viscosity_b},
+                {a0, -k0}, y,
+                sigma,     [&](size_t i, const double* p) { return p[0] * std::pow(w[i], -p[1]); }};
   FitResult f = from_nls(fit, pr, solve_nls(pr));
   f.attrs.push_back({"phi_c", phi_c});
   f.points = {{"phi", phi}, {"scaled_eta", y}, {"scaled_eta_stderr", sigma}};
   return f;
 }
 
-// ---- Eq. 33: mu_KT ----------------------------------------------------------------------------------
+// ---- Eq. 33: mu_KT
+// ----------------------------------------------------------------------------------
 FitResult fit_muKT(const std::vector<double>& phi, const std::vector<double>& I,
                    const std::vector<double>& mu, const std::vector<double>& sigma,
                    const C::ClosureParams& cp, bool fit_alpha1) {
@@ -245,22 +253,26 @@ FitResult fit_muKT(const std::vector<double>& phi, const std::vector<double>& I,
   require_positive(fit, w, "phi_c - phi");
   try {
     for (size_t i = 0; i < n; ++i) slope[i] = C::muKT_slope(phi[i], cp);
-  } catch (const Error& e) {
-    throw Error(fit + ": " + e.what());
-  }
+  } catch (const Error& e) { throw Error(fit + ": " + e.what()); }
   // Start from the log-linear fit of mu - slope I = alpha3 (phi_c - phi)^b2 where positive.
   std::vector<double> ws, ys, ss;
   for (size_t i = 0; i < n; ++i) {
     double r = mu[i] - slope[i] * I[i];
-    if (r > 0) { ws.push_back(w[i]); ys.push_back(r); ss.push_back(sigma[i]); }
+    if (r > 0) {
+      ws.push_back(w[i]);
+      ys.push_back(r);
+      ss.push_back(sigma[i]);
+    }
   }
   double a30 = cp.alpha3, b20 = cp.b2;
   if (ws.size() >= 3) {
     try {
       auto st = power_start(ws, ys, ss);
-      if (std::isfinite(st.first) && std::isfinite(st.second)) { a30 = st.first; b20 = st.second; }
-    } catch (const Error&) {
-    }
+      if (std::isfinite(st.first) && std::isfinite(st.second)) {
+        a30 = st.first;
+        b20 = st.second;
+      }
+    } catch (const Error&) {}
   }
   NlsProblem pr;
   pr.fit = fit;
@@ -269,7 +281,9 @@ FitResult fit_muKT(const std::vector<double>& phi, const std::vector<double>& I,
   if (!fit_alpha1) {
     pr.names = {"alpha3", "b2"};
     pr.p0 = {a30, b20};
-    pr.model = [&](size_t i, const double* p) { return p[0] * std::pow(w[i], p[1]) + slope[i] * I[i]; };
+    pr.model = [&](size_t i, const double* p) {
+      return p[0] * std::pow(w[i], p[1]) + slope[i] * I[i];
+    };
   } else {
     pr.names = {"alpha3", "b2", "alpha1"};
     pr.p0 = {a30, b20, cp.alpha1};
@@ -278,7 +292,9 @@ FitResult fit_muKT(const std::vector<double>& phi, const std::vector<double>& I,
       q.alpha1 = p[2];
       if (!(q.alpha1 >= 0)) return double(NAN);
       double s;
-      try { s = C::muKT_slope(phi[i], q); } catch (const Error&) { return double(NAN); }
+      try {
+        s = C::muKT_slope(phi[i], q);
+      } catch (const Error&) { return double(NAN); }
       return p[0] * std::pow(w[i], p[1]) + s * I[i];
     };
   }
@@ -291,10 +307,10 @@ FitResult fit_muKT(const std::vector<double>& phi, const std::vector<double>& I,
   return f;
 }
 
-// ---- Eqs. 41 / 43: correlation length ---------------------------------------------------------------
+// ---- Eqs. 41 / 43: correlation length
+// ---------------------------------------------------------------
 FitResult fit_correlation_length(const std::vector<double>& phi, const std::vector<double>& L,
-                                 const std::vector<double>& sigma,
-                                 const C::ClosureParams& cp) {
+                                 const std::vector<double>& sigma, const C::ClosureParams& cp) {
   const std::string fit = "correlation_length";
   require_points(fit, phi, 2, "phi");
   require_data(fit, L, sigma, "L/d");
@@ -304,8 +320,9 @@ FitResult fit_correlation_length(const std::vector<double>& phi, const std::vect
   require_positive(fit, w, "phi_c - phi");
   auto [a0, k0] = power_start(w, L, sigma);
   // L/d = alpha4 (phi_c - phi)^(-m)   (Eq. 41 has m = 1/2; Eq. 43 alpha4 = (phi_c - 0.45)^(1/2))
-  NlsProblem pr{fit, {"alpha4", "m"}, {a0, -k0}, L, sigma,
-                [&](size_t i, const double* p) { return p[0] * std::pow(w[i], -p[1]); }};
+  NlsProblem pr{fit,       {"alpha4", "m"},
+                {a0, -k0}, L,
+                sigma,     [&](size_t i, const double* p) { return p[0] * std::pow(w[i], -p[1]); }};
   FitResult f = from_nls(fit, pr, solve_nls(pr));
   double a43 = std::sqrt(cp.phi_c - 0.45);
   // rms relative deviation of the DEM L/d from Eq. 43
@@ -321,13 +338,15 @@ FitResult fit_correlation_length(const std::vector<double>& phi, const std::vect
   f.attrs.push_back({"alpha4_eq43", a43});
   f.attrs.push_back({"e_eff", C::e_eff(cp)});
   f.attrs.push_back({"eq43_rms_rel_dev", rms43});
-  f.text_attrs.push_back({"berzi_jenkins", "not compared: no implementation of Berzi & Jenkins' "
-                                           "correlation length in this version"});
+  f.text_attrs.push_back({"berzi_jenkins",
+                          "not compared: no implementation of Berzi & Jenkins' "
+                          "correlation length in this version"});
   f.points = {{"phi", phi}, {"L_over_d", L}, {"L_over_d_stderr", sigma}};
   return f;
 }
 
-// ---- Eq. 22: D_T -------------------------------------------------------------------------------------
+// ---- Eq. 22: D_T
+// -------------------------------------------------------------------------------------
 FitResult diffusion_DT(const std::vector<double>& phi, const C::ClosureParams& cp) {
   const std::string fit = "diffusion";
   if (phi.size() < 2)
@@ -336,9 +355,7 @@ FitResult diffusion_DT(const std::vector<double>& phi, const C::ClosureParams& c
   std::vector<double> v(phi.size());
   try {
     for (size_t i = 0; i < phi.size(); ++i) v[i] = C::k_over_eta(phi[i], cp);
-  } catch (const Error& e) {
-    throw Error(fit + ": " + e.what());
-  }
+  } catch (const Error& e) { throw Error(fit + ": " + e.what()); }
   double mean = std::accumulate(v.begin(), v.end(), 0.0) / v.size();
   double s2 = 0;
   for (double x : v) s2 += (x - mean) * (x - mean);
@@ -355,13 +372,15 @@ FitResult diffusion_DT(const std::vector<double>& phi, const C::ClosureParams& c
   f.derived.push_back({"DT_sd", sd, 0, false});
   f.derived.push_back({"DT_min", *std::min_element(v.begin(), v.end()), 0, false});
   f.derived.push_back({"DT_max", *std::max_element(v.begin(), v.end()), 0, false});
-  f.text_attrs.push_back({"method", "mean of Savage's k/eta (Eq. 22, G = phi g0_MA) over the "
-                                    "valid points in the dense range"});
+  f.text_attrs.push_back({"method",
+                          "mean of Savage's k/eta (Eq. 22, G = phi g0_MA) over the "
+                          "valid points in the dense range"});
   f.points = {{"phi", phi}, {"k_over_eta", v}};
   return f;
 }
 
-// ---- the stage -----------------------------------------------------------------------------------------
+// ---- the stage
+// -----------------------------------------------------------------------------------------
 
 namespace {
 
@@ -499,7 +518,10 @@ std::vector<FitResult> fits_from_fields(const std::vector<FieldsData>& fields,
     int excluded = 0;
     depth_points(false, {G::kinetic, G::strain_rate}, [&](const FieldsData& F, size_t id) {
       if (!(F.phi[id] > opt.T_phi_min)) return;
-      if (!(F.phi[id] < cp.phi_c)) { ++excluded; return; }
+      if (!(F.phi[id] < cp.phi_c)) {
+        ++excluded;
+        return;
+      }
       double gd = F.gamma_dot[id] * F.d;
       double v = F.T[id] / (gd * gd);
       x.push_back(F.phi[id]);
@@ -520,13 +542,16 @@ std::vector<FitResult> fits_from_fields(const std::vector<FieldsData>& fields,
     const double phimin = opt.visc_phi_min_frac * cp.phi_c;
     depth_points(false, {G::kinetic, G::rheology}, [&](const FieldsData& F, size_t id) {
       if (!(F.phi[id] > phimin)) return;
-      if (!(F.phi[id] < cp.phi_c)) { ++excluded; return; }
+      if (!(F.phi[id] < cp.phi_c)) {
+        ++excluded;
+        return;
+      }
       double v = F.eta[id] * std::sqrt(F.T[id]) / (F.P[id] * F.d);
       x.push_back(F.phi[id]);
       y.push_back(v);
-      s.push_back(std::fabs(v) * std::sqrt(rel2(F.se_eta[id], F.eta[id]) +
-                                           0.25 * rel2(F.se_T[id], F.T[id]) +
-                                           rel2(F.se_P[id], F.P[id])));
+      s.push_back(std::fabs(v) *
+                  std::sqrt(rel2(F.se_eta[id], F.eta[id]) + 0.25 * rel2(F.se_T[id], F.T[id]) +
+                            rel2(F.se_P[id], F.P[id])));
     });
     FitResult r = fit_viscosity(x, y, s, cp.phi_c);
     // Eq. 15 with the fitted a, b against every valid DEM point of the depth rows (Fig. 8).
@@ -597,12 +622,12 @@ std::vector<FitResult> fits_from_fields(const std::vector<FieldsData>& fields,
   });
 
   // (7b) best L~ of Eq. 45 for the given D_T, per speed at depth Hm, and their weighted mean.
-  fit_temperature(fields, opt,
-                  [&](const std::string& fit, const std::string& group, const std::string& suffix,
-                      const std::string& ctx, const std::function<FitResult()>& body) {
-                    run(fit, group, suffix, ctx, body);
-                  },
-                  out);
+  fit_temperature(
+      fields, opt,
+      [&](const std::string& fit, const std::string& group, const std::string& suffix,
+          const std::string& ctx,
+          const std::function<FitResult()>& body) { run(fit, group, suffix, ctx, body); },
+      out);
   return out;
 }
 

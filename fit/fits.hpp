@@ -20,9 +20,9 @@ struct Row {
 };
 
 struct FitResult {
-  std::string fit;     // table name, e.g. "mu_I"
-  std::string group;   // HDF5 group, e.g. "/mu_I" or "/velocity/V0.005_depth25"
-  std::string suffix;  // appended to parameter names in the table, e.g. "[V=0.005,depth=25]"
+  std::string fit;           // table name, e.g. "mu_I"
+  std::string group;         // HDF5 group, e.g. "/mu_I" or "/velocity/V0.005_depth25"
+  std::string suffix;        // appended to parameter names in the table, e.g. "[V=0.005,depth=25]"
   std::string state = "ok";  // ok | failed | pending
   std::string message;       // why failed / pending
   std::vector<std::string> names;
@@ -30,7 +30,7 @@ struct FitResult {
   int n_points = 0, dof = 0;
   double chi2 = 0.0, chi2_red = 0.0;
   std::vector<Row> derived;
-  std::vector<std::pair<std::string, double>> attrs;   // extra numeric attributes
+  std::vector<std::pair<std::string, double>> attrs;  // extra numeric attributes
   std::vector<std::pair<std::string, std::string>> text_attrs;
   std::vector<std::pair<std::string, std::vector<double>>> points;  // datasets of points used
 };
@@ -68,15 +68,15 @@ FitResult diffusion_DT(const std::vector<double>& phi, const closures::ClosurePa
 
 // ---- the whole stage --------------------------------------------------------------------------
 struct FitOptions {
-  std::vector<double> depths;       // depths below the free surface / d; empty: scene's
-  closures::ClosureParams cp;       // closure set and constants
-  double DT = 4.0;                  // D_T of Eq. 45 for the L~ fit, -
-  bool skip_failed = false;         // record a failed fit and go on
-  bool fit_alpha1 = false;          // fit alpha1 of Eq. 34 together with alpha3, b2
-  double T_phi_min = 0.59;          // T scaling uses phi > this (paper section 5.1)
-  double visc_phi_min_frac = 0.9;   // viscosity uses phi > this * phi_c (dense region, Fig. 7)
+  std::vector<double> depths;      // depths below the free surface / d; empty: scene's
+  closures::ClosureParams cp;      // closure set and constants
+  double DT = 4.0;                 // D_T of Eq. 45 for the L~ fit, -
+  bool skip_failed = false;        // record a failed fit and go on
+  bool fit_alpha1 = false;         // fit alpha1 of Eq. 34 together with alpha3, b2
+  double T_phi_min = 0.59;         // T scaling uses phi > this (paper section 5.1)
+  double visc_phi_min_frac = 0.9;  // viscosity uses phi > this * phi_c (dense region, Fig. 7)
   double DT_phi_min = 0.49, DT_phi_max = 0.636;  // dense range of Eq. 22's average (sec. 6.3)
-  double zmin = -1.0;               // lowest height / d; < 0: the scene's analysis.zmin
+  double zmin = -1.0;  // lowest height / d; < 0: the scene's analysis.zmin
 };
 
 /// Runs every fit on the fields of all speeds. A failing fit throws unless skip_failed, in

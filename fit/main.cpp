@@ -18,18 +18,19 @@ namespace {
 
 /// Every option of the tool, with defaults and units.
 struct FitCli {
-  std::vector<std::string> fields;      // input fields files, one per speed
-  std::string out;                      // closures.h5
-  std::string tsv;                      // table (optional; curves: stdout when empty)
-  std::vector<double> depths;           // depths below the free surface / d (empty: scene's)
-  std::string closure_set = "paper";    // paper | literature
+  std::vector<std::string> fields;    // input fields files, one per speed
+  std::string out;                    // closures.h5
+  std::string tsv;                    // table (optional; curves: stdout when empty)
+  std::vector<double> depths;         // depths below the free surface / d (empty: scene's)
+  std::string closure_set = "paper";  // paper | literature
   bool skip_failed = false;
   bool fit_alpha1 = false;
-  double DT = 4.0;                      // D_T of Eq. 45 for the L~ fit, -
-  double zmin = -1.0;                   // lowest height / d (< 0: scene's analysis.zmin)
-  // closure constants (the paper's values, docs/DESIGN.md §7); e, mu_p: NaN = from the scene's material
-  double e = NAN, mu_p = NAN, phi_c = 0.64, a = 0.0085, b = 1.367, alpha1 = 0.58,
-         alpha3 = 0.68, b2 = 0.233;
+  double DT = 4.0;     // D_T of Eq. 45 for the L~ fit, -
+  double zmin = -1.0;  // lowest height / d (< 0: scene's analysis.zmin)
+  // closure constants (the paper's values, docs/DESIGN.md §7); e, mu_p: NaN = from the scene's
+  // material
+  double e = NAN, mu_p = NAN, phi_c = 0.64, a = 0.0085, b = 1.367, alpha1 = 0.58, alpha3 = 0.68,
+         b2 = 0.233;
   // curves
   double phi_min = 0.3, phi_max = 0.63;  // -
   int n = 34;
@@ -91,19 +92,22 @@ int main(int argc, char** argv) {
     if (curves->parsed()) {
       vc::OutputClaim claim{c.tsv};
       std::string t = vc::fit::curves_table(c.phi_min, c.phi_max, c.n, closure_params(c, 0.8, 0.2));
-      if (c.tsv.empty()) std::cout << t;
-      else vc::fit::write_text_atomic(c.tsv, t);
+      if (c.tsv.empty())
+        std::cout << t;
+      else
+        vc::fit::write_text_atomic(c.tsv, t);
       return 0;
     }
     if (c.fields.empty()) throw vc::Error("no --fields given (see --help)");
     if (c.out.empty()) throw vc::Error("no --out given (see --help)");
-    vc::OutputClaim claim{c.out, c.tsv};   // writable and not written by another process, before any work
+    vc::OutputClaim claim{c.out,
+                          c.tsv};  // writable and not written by another process, before any work
     std::vector<vc::fit::FieldsData> fields;
     for (const auto& p : c.fields) fields.push_back(vc::fit::read_fields(p));
     vc::fit::FitOptions opt;
     opt.depths = c.depths;
-    opt.cp = closure_params(c, fields[0].scene.material.restitution,
-                            fields[0].scene.material.friction);
+    opt.cp =
+        closure_params(c, fields[0].scene.material.restitution, fields[0].scene.material.friction);
     opt.DT = c.DT;
     opt.skip_failed = c.skip_failed;
     opt.fit_alpha1 = c.fit_alpha1;

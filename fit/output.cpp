@@ -24,11 +24,12 @@ std::string tsv_text(const std::vector<FitResult>& results) {
       continue;
     }
     auto row = [&](const std::string& p, double v, const std::string& se) {
-      o << r.fit << "\t" << p << r.suffix << "\t" << fmt("%.10g", v) << "\t" << se << "\t" << r.n_points
-        << "\n";
+      o << r.fit << "\t" << p << r.suffix << "\t" << fmt("%.10g", v) << "\t" << se << "\t"
+        << r.n_points << "\n";
     };
     for (size_t k = 0; k < r.names.size(); ++k) row(r.names[k], r.value[k], fmt("%.10g", r.se[k]));
-    for (const Row& d : r.derived) row(d.parameter, d.value, d.has_stderr ? fmt("%.10g", d.stderr_) : "");
+    for (const Row& d : r.derived)
+      row(d.parameter, d.value, d.has_stderr ? fmt("%.10g", d.stderr_) : "");
     if (r.dof > 0) row("chi2_red", r.chi2_red, "");
   }
   return o.str();
@@ -101,7 +102,7 @@ void write_closures(const std::string& path, const std::vector<FitResult>& resul
       for (const auto& [n, v] : r.attrs) f.set_attr(G, n, v);
       for (const auto& [n, v] : r.text_attrs) f.set_attr(G, n, v);
     }
-    f.close();   // a failed write throws before the rename
+    f.close();  // a failed write throws before the rename
   }
   out.commit();
 }

@@ -10,8 +10,8 @@
 
 namespace vc::fit {
 
-void fit_temperature(const std::vector<FieldsData>& fields, const FitOptions& opt,
-                     const RunFn& run, std::vector<FitResult>& out) {
+void fit_temperature(const std::vector<FieldsData>& fields, const FitOptions& opt, const RunFn& run,
+                     std::vector<FitResult>& out) {
   if (!(opt.DT > 0) || !std::isfinite(opt.DT))
     throw Error("temperature: D_T = " + num(opt.DT, 6) + " must be > 0");
   std::vector<double> Ls, Lse, Vs;
@@ -88,11 +88,13 @@ void fit_temperature(const std::vector<FieldsData>& fields, const FitOptions& op
       r.dof = lf.n_points - 1;
       r.chi2 = lf.chi2;
       r.chi2_red = lf.chi2_red;
-      r.attrs = {{"speed", F.speed}, {"depth", Hm}, {"DT", opt.DT}, {"T_inner", p.T_inner},
-                 {"c0", p.vel.c0}, {"c1", p.vel.c1}, {"c2", p.vel.c2}, {"v_ref", vt}};
+      r.attrs = {{"speed", F.speed}, {"depth", Hm},    {"DT", opt.DT},   {"T_inner", p.T_inner},
+                 {"c0", p.vel.c0},   {"c1", p.vel.c1}, {"c2", p.vel.c2}, {"v_ref", vt}};
       std::vector<double> Tm;
       for (double rr : p.r_dem) Tm.push_back(profile::interpolate(lf.solution, rr));
-      r.points = {{"r_over_d", p.r_dem}, {"T_dem", p.T_dem}, {"T_dem_stderr", p.T_dem_err},
+      r.points = {{"r_over_d", p.r_dem},
+                  {"T_dem", p.T_dem},
+                  {"T_dem_stderr", p.T_dem_err},
                   {"T_model", Tm}};
       return r;
     });
@@ -129,9 +131,10 @@ void fit_temperature(const std::vector<FieldsData>& fields, const FitOptions& op
     r.chi2 = chi2;
     r.chi2_red = chi2_red;
     r.attrs = {{"DT", opt.DT}, {"n_speeds", double(Ls.size())}};
-    r.text_attrs = {{"method", "inverse-variance weighted mean of the per-speed L~ fits "
-                               "(common/profile_solver fit_L); stderr scaled by sqrt(chi2_red) "
-                               "when > 1"}};
+    r.text_attrs = {{"method",
+                     "inverse-variance weighted mean of the per-speed L~ fits "
+                     "(common/profile_solver fit_L); stderr scaled by sqrt(chi2_red) "
+                     "when > 1"}};
     r.points = {{"speed", Vs}, {"L_tilde", Ls}, {"L_tilde_stderr", Lse}};
     return r;
   });

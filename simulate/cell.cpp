@@ -11,13 +11,14 @@ namespace vc::sim {
 void CellGeometry::same_cell(const Scene&, const Scene&, const std::string&) const {}
 
 void CellGeometry::pack(const Scene&, const std::string&, const PackOptions&) const {
-  throw Error(std::string("simulate pack supports geometry.kind = box or vane (got ") + kind() + ")");
+  throw Error(std::string("simulate pack supports geometry.kind = box or vane (got ") + kind() +
+              ")");
 }
 
 namespace {
 
-[[noreturn]] void made_for_another(const std::string& source, const std::string& key, const std::string& here,
-                                   const std::string& there) {
+[[noreturn]] void made_for_another(const std::string& source, const std::string& key,
+                                   const std::string& here, const std::string& there) {
   throw Error(source + " was made for another scene: " + key + " = " + there + " there, " + here +
               " here (run simulate pack for this scene)");
 }
@@ -37,15 +38,15 @@ class BoxCell final : public CellGeometry {
       for (int c = 0; c < 3; ++c)
         if (!(p[c] > 0 && p[c] < L[c]))
           throw Error("particle " + std::to_string(i) + " lies outside the box of the scene (" +
-                      "geometry.box = " + fmt("%g", s.geometry.box[0]) + " x " + fmt("%g", s.geometry.box[1]) +
-                      " x " + fmt("%g", s.geometry.box[2]) + " d)");
+                      "geometry.box = " + fmt("%g", s.geometry.box[0]) + " x " +
+                      fmt("%g", s.geometry.box[1]) + " x " + fmt("%g", s.geometry.box[2]) + " d)");
     }
   }
   void add_walls(Engine& e, const Scene& s, double, double) const override {
     const double d = s.particles.d_mean;
     const double Lx = s.geometry.box[0] * d, Ly = s.geometry.box[1] * d, Lz = s.geometry.box[2] * d;
-    Wall w[6] = {Wall::plane("x0", 0, 0, 0, 1, 0, 0), Wall::plane("x1", Lx, 0, 0, -1, 0, 0),
-                 Wall::plane("y0", 0, 0, 0, 0, 1, 0), Wall::plane("y1", 0, Ly, 0, 0, -1, 0),
+    Wall w[6] = {Wall::plane("x0", 0, 0, 0, 1, 0, 0),     Wall::plane("x1", Lx, 0, 0, -1, 0, 0),
+                 Wall::plane("y0", 0, 0, 0, 0, 1, 0),     Wall::plane("y1", 0, Ly, 0, 0, -1, 0),
                  Wall::plane("bottom", 0, 0, 0, 0, 0, 1), Wall::plane("top", 0, 0, Lz, 0, 0, -1)};
     for (auto& x : w) {
       x.friction = s.material.wall_friction;
@@ -53,7 +54,8 @@ class BoxCell final : public CellGeometry {
     }
   }
   void same_cell(const Scene& here, const Scene& there, const std::string& source) const override {
-    for (int c = 0; c < 3; ++c) differ(source, "geometry.box", here.geometry.box.at(c), there.geometry.box.at(c));
+    for (int c = 0; c < 3; ++c)
+      differ(source, "geometry.box", here.geometry.box.at(c), there.geometry.box.at(c));
   }
   void pack(const Scene& s, const std::string& scene_toml, const PackOptions& o) const override {
     pack_box(s, scene_toml, o);
@@ -66,12 +68,16 @@ class VaneCell final : public CellGeometry {
  public:
   const char* kind() const override { return "vane"; }
   void check_scene(const Scene& s) const override { check_vane_scene(s); }
-  void place_initial(InitState& in, const Scene& s) const override { place_vane_init(in, s, in.vane_angle); }
+  void place_initial(InitState& in, const Scene& s) const override {
+    place_vane_init(in, s, in.vane_angle);
+  }
   void add_walls(Engine& e, const Scene& s, double speed, double r_max) const override {
     add_vane_walls(e, s, omega_from_speed(s, speed));
     add_vane_wedge(e, s, omega_from_speed(s, speed), r_max);
   }
-  void attrs(SampleAttrs& a, const Scene& s, double speed) const override { vane_attrs(a, s, speed); }
+  void attrs(SampleAttrs& a, const Scene& s, double speed) const override {
+    vane_attrs(a, s, speed);
+  }
   void same_cell(const Scene& here, const Scene& there, const std::string& source) const override {
     const auto &g = here.geometry, &h = there.geometry;
     differ(source, "geometry.Ri", g.Ri, h.Ri);
@@ -112,10 +118,12 @@ void check_init_scene(const Scene& s, const std::string& stored, const std::stri
   } catch (const std::exception& e) {
     throw Error(source + ": stored scene is unreadable: " + e.what());
   }
-  if (s.geometry.kind != o.geometry.kind) made_for_another(source, "geometry.kind", s.geometry.kind, o.geometry.kind);
+  if (s.geometry.kind != o.geometry.kind)
+    made_for_another(source, "geometry.kind", s.geometry.kind, o.geometry.kind);
   make_cell(s)->same_cell(s, o, source);
   differ(source, "particles.d_mean", s.particles.d_mean, o.particles.d_mean);
-  differ(source, "particles.polydispersity", s.particles.polydispersity, o.particles.polydispersity);
+  differ(source, "particles.polydispersity", s.particles.polydispersity,
+         o.particles.polydispersity);
 }
 
 }  // namespace vc::sim

@@ -22,7 +22,10 @@ class CellGeometry {
   /// outside the cell (a resume is checked by check_state_in_cell at its own time instead).
   virtual void place_initial(InitState&, const Scene&) const {}
   /// Walls and periodic images of a run at dimensionless speed V; r_max: largest radius.
-  virtual void add_walls(Engine&, const Scene&, double speed, double r_max) const { (void)speed; (void)r_max; }
+  virtual void add_walls(Engine&, const Scene&, double speed, double r_max) const {
+    (void)speed;
+    (void)r_max;
+  }
   /// The cell's fields of a particle file's root attributes.
   virtual void attrs(SampleAttrs&, const Scene&, double speed) const { (void)speed; }
   /// Whether a stored scene describes the same cell: throws naming the first key that differs.

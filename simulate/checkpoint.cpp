@@ -17,18 +17,35 @@ namespace L = vc::layout::samples;
 namespace {
 
 // The Particles arrays of doubles, in a fixed order (names in the file).
-struct Column { const char* name; std::vector<double> Particles::*v; };
-const Column kColumns[] = {
-    {"x", &Particles::x}, {"y", &Particles::y}, {"z", &Particles::z},
-    {"vx", &Particles::vx}, {"vy", &Particles::vy}, {"vz", &Particles::vz},
-    {"wx", &Particles::wx}, {"wy", &Particles::wy}, {"wz", &Particles::wz},
-    {"fx", &Particles::fx}, {"fy", &Particles::fy}, {"fz", &Particles::fz},
-    {"tx", &Particles::tx}, {"ty", &Particles::ty}, {"tz", &Particles::tz},
-    {"radius", &Particles::radius}, {"mass", &Particles::mass}, {"inv_mass", &Particles::inv_mass},
-    {"inertia", &Particles::inertia}, {"inv_inertia", &Particles::inv_inertia}};
+struct Column {
+  const char* name;
+  std::vector<double> Particles::*v;
+};
+const Column kColumns[] = {{"x", &Particles::x},
+                           {"y", &Particles::y},
+                           {"z", &Particles::z},
+                           {"vx", &Particles::vx},
+                           {"vy", &Particles::vy},
+                           {"vz", &Particles::vz},
+                           {"wx", &Particles::wx},
+                           {"wy", &Particles::wy},
+                           {"wz", &Particles::wz},
+                           {"fx", &Particles::fx},
+                           {"fy", &Particles::fy},
+                           {"fz", &Particles::fz},
+                           {"tx", &Particles::tx},
+                           {"ty", &Particles::ty},
+                           {"tz", &Particles::tz},
+                           {"radius", &Particles::radius},
+                           {"mass", &Particles::mass},
+                           {"inv_mass", &Particles::inv_mass},
+                           {"inertia", &Particles::inertia},
+                           {"inv_inertia", &Particles::inv_inertia}};
 
 template <class T>
-std::vector<int64_t> to_i64(const std::vector<T>& v) { return std::vector<int64_t>(v.begin(), v.end()); }
+std::vector<int64_t> to_i64(const std::vector<T>& v) {
+  return std::vector<int64_t>(v.begin(), v.end());
+}
 
 void write_list(h5::File& f, const std::string& g, const PairList& l) {
   f.write(g + "/start", to_i64(l.start));
@@ -69,20 +86,46 @@ struct Hasher {
   uint64_t h = 1469598103934665603ull;
   void bytes(const void* p, size_t n) {
     const auto* b = static_cast<const unsigned char*>(p);
-    for (size_t k = 0; k < n; ++k) { h ^= b[k]; h *= 1099511628211ull; }
+    for (size_t k = 0; k < n; ++k) {
+      h ^= b[k];
+      h *= 1099511628211ull;
+    }
   }
-  void size(size_t n) { const uint64_t v = n; bytes(&v, sizeof v); }
-  template <class T> void pod(const T& v) { bytes(&v, sizeof v); }
-  template <class T> void vec(const std::vector<T>& v) { size(v.size()); if (!v.empty()) bytes(v.data(), v.size() * sizeof(T)); }
-  void str(const std::string& s) { size(s.size()); bytes(s.data(), s.size()); }
-  void list(const PairList& l) { vec(l.start); vec(l.j); vec(l.hist); vec(l.touch); }
+  void size(size_t n) {
+    const uint64_t v = n;
+    bytes(&v, sizeof v);
+  }
+  template <class T>
+  void pod(const T& v) {
+    bytes(&v, sizeof v);
+  }
+  template <class T>
+  void vec(const std::vector<T>& v) {
+    size(v.size());
+    if (!v.empty()) bytes(v.data(), v.size() * sizeof(T));
+  }
+  void str(const std::string& s) {
+    size(s.size());
+    bytes(s.data(), s.size());
+  }
+  void list(const PairList& l) {
+    vec(l.start);
+    vec(l.j);
+    vec(l.hist);
+    vec(l.touch);
+  }
 };
 
 void hash_snapshot(Hasher& H, const SnapshotData& s) {
   H.pod(s.time);
-  H.vec(s.pos); H.vec(s.vel); H.vec(s.ang);
-  H.vec(s.ci); H.vec(s.cj);
-  H.vec(s.cf); H.vec(s.cb); H.vec(s.cp);
+  H.vec(s.pos);
+  H.vec(s.vel);
+  H.vec(s.ang);
+  H.vec(s.ci);
+  H.vec(s.cj);
+  H.vec(s.cf);
+  H.vec(s.cb);
+  H.vec(s.cp);
 }
 
 std::string hex(uint64_t v) {
@@ -95,39 +138,64 @@ std::string hex(uint64_t v) {
 
 uint64_t checksum(const Checkpoint& c) {
   Hasher H;
-  H.str(c.scene); H.str(c.fingerprint); H.pod(c.dt);
+  H.str(c.scene);
+  H.str(c.fingerprint);
+  H.pod(c.dt);
   const EngineState& e = c.engine;
-  H.pod(e.time); H.pod(e.t_build); H.pod(e.max_disp2); H.pod(e.rho_max_build);
+  H.pod(e.time);
+  H.pod(e.t_build);
+  H.pod(e.max_disp2);
+  H.pod(e.rho_max_build);
   const int64_t steps = e.steps;
   H.pod(steps);
   for (const auto& col : kColumns) H.vec(e.particles.*col.v);
   H.vec(e.particles.id);
-  H.list(e.pairs); H.list(e.ghost_pairs); H.list(e.walls);
-  H.vec(e.ghost_keys); H.vec(e.x0); H.vec(e.y0); H.vec(e.z0);
+  H.list(e.pairs);
+  H.list(e.ghost_pairs);
+  H.list(e.walls);
+  H.vec(e.ghost_keys);
+  H.vec(e.x0);
+  H.vec(e.y0);
+  H.vec(e.z0);
   H.pod(e.stats);
   H.vec(e.loads);
   H.size(c.schedule.size());
-  for (const auto& [k, v] : c.schedule) { H.str(k); H.vec(v); }
+  for (const auto& [k, v] : c.schedule) {
+    H.str(k);
+    H.vec(v);
+  }
   H.size(c.loop.size());
-  for (const auto& [k, v] : c.loop) { H.str(k); H.pod(v); }
+  for (const auto& [k, v] : c.loop) {
+    H.str(k);
+    H.pod(v);
+  }
   H.size(c.monitor.size());
   for (const auto& r : c.monitor) {
-    for (double v : {r.time, r.kinetic_energy, r.vane_torque, r.bed_height, r.max_overlap, r.coordination}) H.pod(v);
-    H.vec(r.wall_torque); H.vec(r.wall_force);
+    for (double v :
+         {r.time, r.kinetic_energy, r.vane_torque, r.bed_height, r.max_overlap, r.coordination})
+      H.pod(v);
+    H.vec(r.wall_torque);
+    H.vec(r.wall_force);
   }
   const int64_t segs = c.segments, np = c.n_particles, ni = c.init_particles;
-  H.pod(segs); H.pod(c.wall_seconds);
-  H.str(c.engine_version); H.str(c.variant); H.str(c.contact_law);
-  H.pod(np); H.pod(ni);
+  H.pod(segs);
+  H.pod(c.wall_seconds);
+  H.str(c.engine_version);
+  H.str(c.variant);
+  H.str(c.contact_law);
+  H.pod(np);
+  H.pod(ni);
   H.vec(c.segment_sums);
   return H.h;
 }
 
-std::string segment_path(const std::string& ckpt, long k) { return ckpt + ".seg" + std::to_string(k); }
+std::string segment_path(const std::string& ckpt, long k) {
+  return ckpt + ".seg" + std::to_string(k);
+}
 
 void write_checkpoint(const std::string& path, const Checkpoint& c) {
   const std::string tmp = path + ".tmp";
-  signals::track(tmp);   // a signal that ends the process removes it
+  signals::track(tmp);  // a signal that ends the process removes it
   try {
     h5::File f = h5::File::create(tmp);
     write_provenance(f, kCheckpointSchema, "simulate", c.scene);
@@ -137,16 +205,19 @@ void write_checkpoint(const std::string& path, const Checkpoint& c) {
     f.set_attr("/", "contact_law", c.contact_law);
     f.set_attr("/", "n_particles", static_cast<int64_t>(c.n_particles));
     f.set_attr("/", "init_particles", static_cast<int64_t>(c.init_particles));
-    f.write("/segments/checksum", c.segment_sums.empty() ? std::vector<uint64_t>{0} : c.segment_sums);
+    f.write("/segments/checksum",
+            c.segment_sums.empty() ? std::vector<uint64_t>{0} : c.segment_sums);
     f.set_attr("/segments/checksum", "count", static_cast<int64_t>(c.segment_sums.size()));
     f.set_attr("/", "fingerprint", c.fingerprint);
     f.set_attr("/", "dt", c.dt);
     f.set_attr("/", "segments", static_cast<int64_t>(c.segments));
     f.set_attr("/", "wall_seconds", c.wall_seconds);
     const EngineState& e = c.engine;
-    f.write("/engine/scalars", std::vector<double>{e.time, e.t_build, e.max_disp2, e.rho_max_build});
+    f.write("/engine/scalars",
+            std::vector<double>{e.time, e.t_build, e.max_disp2, e.rho_max_build});
     f.write("/engine/steps", std::vector<int64_t>{e.steps});
-    for (const auto& col : kColumns) f.write(std::string("/engine/particles/") + col.name, e.particles.*col.v);
+    for (const auto& col : kColumns)
+      f.write(std::string("/engine/particles/") + col.name, e.particles.*col.v);
     f.write("/engine/particles/id", e.particles.id);
     write_list(f, "/engine/pairs", e.pairs);
     write_list(f, "/engine/ghost_pairs", e.ghost_pairs);
@@ -164,7 +235,8 @@ void write_checkpoint(const std::string& path, const Checkpoint& c) {
     std::vector<double> rows;
     rows.reserve(m * (6 + 4 * K));
     for (const auto& r : c.monitor) {
-      for (double v : {r.time, r.kinetic_energy, r.vane_torque, r.bed_height, r.max_overlap, r.coordination})
+      for (double v :
+           {r.time, r.kinetic_energy, r.vane_torque, r.bed_height, r.max_overlap, r.coordination})
         rows.push_back(v);
       rows.insert(rows.end(), r.wall_torque.begin(), r.wall_torque.end());
       rows.insert(rows.end(), r.wall_force.begin(), r.wall_force.end());
@@ -172,9 +244,9 @@ void write_checkpoint(const std::string& path, const Checkpoint& c) {
     f.write("/monitor/rows", rows);
     f.set_attr("/monitor/rows", "rows", static_cast<int64_t>(m));
     f.set_attr("/monitor/rows", "walls", static_cast<int64_t>(K));
-    f.close();   // a failed write (full disk) throws here, before the rename
+    f.close();  // a failed write (full disk) throws here, before the rename
   } catch (...) {
-    std::remove(tmp.c_str());   // the previous checkpoint stays as it was
+    std::remove(tmp.c_str());  // the previous checkpoint stays as it was
     signals::untrack(tmp);
     throw;
   }
@@ -194,7 +266,9 @@ Checkpoint read_checkpoint(const std::string& path) {
     h5::File f = h5::File::open(path);
     require_schema(f, kCheckpointSchema);
     if (!f.has_attr("/", "checksum"))
-      throw Error(path + ": checkpoint without a checksum (written by an older simulate); remove it and start afresh");
+      throw Error(path +
+                  ": checkpoint without a checksum (written by an older simulate); remove it and "
+                  "start afresh");
     stored = f.attr_string("/", "checksum");
     c = read_fields(f);
   } catch (const Error& e) {
@@ -206,7 +280,8 @@ Checkpoint read_checkpoint(const std::string& path) {
                 "); remove it and its .seg files to start afresh");
   }
   if (hex(checksum(c)) != stored)
-    throw Error("checkpoint " + path + ": checksum mismatch, its contents were altered (bit flip, partial copy or "
+    throw Error("checkpoint " + path +
+                ": checksum mismatch, its contents were altered (bit flip, partial copy or "
                 "edit); remove it and its .seg files to start afresh");
   return c;
 }
@@ -221,7 +296,10 @@ Checkpoint read_fields(const h5::File& f) {
   c.wall_seconds = f.attr_double("/", "wall_seconds");
   EngineState& e = c.engine;
   const auto sc = f.read<double>("/engine/scalars", {4});
-  e.time = sc[0]; e.t_build = sc[1]; e.max_disp2 = sc[2]; e.rho_max_build = sc[3];
+  e.time = sc[0];
+  e.t_build = sc[1];
+  e.max_disp2 = sc[2];
+  e.rho_max_build = sc[3];
   e.steps = f.read<int64_t>("/engine/steps", {1})[0];
   e.particles.id = f.read<uint64_t>("/engine/particles/id");
   const size_t n = e.particles.id.size();
@@ -251,10 +329,16 @@ Checkpoint read_fields(const h5::File& f) {
   size_t k = 0;
   for (size_t r = 0; r < m; ++r) {
     MonitorRow row;
-    row.time = rows[k++]; row.kinetic_energy = rows[k++]; row.vane_torque = rows[k++];
-    row.bed_height = rows[k++]; row.max_overlap = rows[k++]; row.coordination = rows[k++];
-    row.wall_torque.assign(rows.begin() + k, rows.begin() + k + K); k += K;
-    row.wall_force.assign(rows.begin() + k, rows.begin() + k + 3 * K); k += 3 * K;
+    row.time = rows[k++];
+    row.kinetic_energy = rows[k++];
+    row.vane_torque = rows[k++];
+    row.bed_height = rows[k++];
+    row.max_overlap = rows[k++];
+    row.coordination = rows[k++];
+    row.wall_torque.assign(rows.begin() + k, rows.begin() + k + K);
+    k += K;
+    row.wall_force.assign(rows.begin() + k, rows.begin() + k + 3 * K);
+    k += 3 * K;
     c.monitor.push_back(std::move(row));
   }
   c.engine_version = f.attr_string("/", "engine_version");
@@ -264,7 +348,8 @@ Checkpoint read_fields(const h5::File& f) {
   c.init_particles = f.attr_int("/", "init_particles");
   const auto ns = f.attr_int("/segments/checksum", "count");
   c.segment_sums = f.read<uint64_t>("/segments/checksum");
-  if (ns < 0 || static_cast<size_t>(ns) > c.segment_sums.size()) f.fail("/segments/checksum", "count out of range");
+  if (ns < 0 || static_cast<size_t>(ns) > c.segment_sums.size())
+    f.fail("/segments/checksum", "count out of range");
   c.segment_sums.resize(static_cast<size_t>(ns));
   return c;
 }
@@ -315,7 +400,7 @@ void SegmentWriter::append(const SnapshotData& s) {
 
 void SegmentWriter::seal() {
   f_->write(L::contact_offset, offsets_);
-  f_->close();   // a failed write (full disk) throws here, before the rename
+  f_->close();  // a failed write (full disk) throws here, before the rename
   delete f_;
   f_ = nullptr;
   if (std::rename(tmp_.c_str(), final_.c_str()) != 0)

@@ -35,22 +35,23 @@ namespace vc::sim {
 inline constexpr const char* kCheckpointSchema = "vanecell.checkpoint/1";
 
 struct Checkpoint {
-  std::string scene;                  // resolved scene TOML of the run
-  std::string fingerprint;            // run options that must match on resume
+  std::string scene;        // resolved scene TOML of the run
+  std::string fingerprint;  // run options that must match on resume
   double dt = 0;
   EngineState engine;
-  std::map<std::string, std::vector<double>> schedule;   // records of the steady detector and shear estimator
-  std::map<std::string, double> loop;                    // the run loop's state, one named value each
+  std::map<std::string, std::vector<double>>
+      schedule;                        // records of the steady detector and shear estimator
+  std::map<std::string, double> loop;  // the run loop's state, one named value each
   std::vector<MonitorRow> monitor;
-  long segments = 0;                  // sealed segment files F.seg0 .. F.seg<segments-1>
-  double wall_seconds = 0;            // wall time of the run so far
+  long segments = 0;        // sealed segment files F.seg0 .. F.seg<segments-1>
+  double wall_seconds = 0;  // wall time of the run so far
   // what the state belongs to (checked on resume)
-  std::string engine_version;         // git version of the simulate that wrote it
-  std::string variant;                // compiled physics variant of its engine
-  std::string contact_law;            // name of its contact law
-  long n_particles = 0;               // real particles of the engine state
-  long init_particles = -1;           // particles of the --init file (-1: unknown)
-  std::vector<uint64_t> segment_sums; // checksum of each sealed segment, in order
+  std::string engine_version;          // git version of the simulate that wrote it
+  std::string variant;                 // compiled physics variant of its engine
+  std::string contact_law;             // name of its contact law
+  long n_particles = 0;                // real particles of the engine state
+  long init_particles = -1;            // particles of the --init file (-1: unknown)
+  std::vector<uint64_t> segment_sums;  // checksum of each sealed segment, in order
 };
 
 /// Checksum of every field of a checkpoint (FNV-1a 64); stored in the file, checked on reading.

@@ -27,7 +27,8 @@ ContactLaw material(double young, double poisson, double restitution, double fri
 }
 }  // namespace
 
-ContactLaw ContactLaw::from_material(double young, double poisson, double restitution, double friction) {
+ContactLaw ContactLaw::from_material(double young, double poisson, double restitution,
+                                     double friction) {
   return material(young, poisson, restitution, friction);
 }
 
@@ -36,30 +37,45 @@ ContactLaw ContactLaw::from_parts(const std::string& normal, const std::string& 
                                   double restitution, double friction, double mu_r, double hooke_kn,
                                   double hooke_v, double r_ref, double m_ref) {
   ContactLaw L = material(young, poisson, restitution, friction);
-  if (normal == "hertz") L.normal = NormalKind::Hertz;
-  else if (normal == "hooke") L.normal = NormalKind::Hooke;
-  else throw Error("material.normal = '" + normal + "' is not a normal contact law (hertz | hooke)");
-  if (tangential == "mindlin") L.tangential = TangentialKind::Mindlin;
-  else if (tangential == "none") L.tangential = TangentialKind::None;
-  else throw Error("material.tangential = '" + tangential + "' is not a tangential contact law (mindlin | none)");
-  if (rolling == "none") L.rolling = RollingKind::None;
-  else if (rolling == "epsd") L.rolling = RollingKind::Epsd;
-  else throw Error("material.rolling = '" + rolling + "' is not a rolling resistance law (none | epsd)");
+  if (normal == "hertz")
+    L.normal = NormalKind::Hertz;
+  else if (normal == "hooke")
+    L.normal = NormalKind::Hooke;
+  else
+    throw Error("material.normal = '" + normal + "' is not a normal contact law (hertz | hooke)");
+  if (tangential == "mindlin")
+    L.tangential = TangentialKind::Mindlin;
+  else if (tangential == "none")
+    L.tangential = TangentialKind::None;
+  else
+    throw Error("material.tangential = '" + tangential +
+                "' is not a tangential contact law (mindlin | none)");
+  if (rolling == "none")
+    L.rolling = RollingKind::None;
+  else if (rolling == "epsd")
+    L.rolling = RollingKind::Epsd;
+  else
+    throw Error("material.rolling = '" + rolling +
+                "' is not a rolling resistance law (none | epsd)");
   if (!(mu_r >= 0) || !std::isfinite(mu_r))
     throw Error("material.rolling_friction must be >= 0 (got " + fmt("%g", mu_r) + ")");
   if (L.rolling == RollingKind::Epsd && !(mu_r > 0))
     throw Error("material.rolling = 'epsd' needs material.rolling_friction > 0");
   if (L.rolling == RollingKind::Epsd && L.tangential == TangentialKind::None)
-    throw Error("material.rolling = 'epsd' needs material.tangential = 'mindlin': a rolling resistance without "
-                "contact friction acts on spheres that slide instead of rolling");
+    throw Error(
+        "material.rolling = 'epsd' needs material.tangential = 'mindlin': a rolling resistance "
+        "without "
+        "contact friction acts on spheres that slide instead of rolling");
   L.mu_r = mu_r;
   if (L.normal == NormalKind::Hooke) {
     if (hooke_kn < 0 || !std::isfinite(hooke_kn))
       throw Error("material.hooke_kn must be > 0 (or 0: derived from material.hooke_velocity)");
-    if (hooke_kn > 0) L.kn = hooke_kn;
+    if (hooke_kn > 0)
+      L.kn = hooke_kn;
     else {
       if (!(hooke_v > 0) || !std::isfinite(hooke_v))
-        throw Error("material.hooke_velocity must be > 0 (the impact speed at which hooke matches hertz)");
+        throw Error(
+            "material.hooke_velocity must be > 0 (the impact speed at which hooke matches hertz)");
       // LIGGGHTS' hooke stiffness of two spheres of radius r_ref, mass m_ref: the peak overlap
       // of an impact at hooke_v equals that of Hertz
       const double Rs = 0.5 * r_ref, ms = 0.5 * m_ref;

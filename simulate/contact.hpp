@@ -50,13 +50,13 @@ namespace vc::sim {
 
 /// What every part of a law sees of one contact (see the header comment).
 struct ContactIn {
-  double nx, ny, nz;     // unit normal, partner -> i
-  double delta;          // overlap > 0 / m
-  double Rs, ms;         // effective radius / m, effective mass / kg
-  double a;              // contact radius sqrt(R* delta) / m
-  double q;              // sqrt(a m*): both dashpots of Hertz-Mindlin scale with it
-  double vx, vy, vz;     // velocity of i's surface relative to the partner's / m s-1
-  double wx, wy, wz;     // omega_i - omega_partner / rad s-1 (rolling parts only)
+  double nx, ny, nz;  // unit normal, partner -> i
+  double delta;       // overlap > 0 / m
+  double Rs, ms;      // effective radius / m, effective mass / kg
+  double a;           // contact radius sqrt(R* delta) / m
+  double q;           // sqrt(a m*): both dashpots of Hertz-Mindlin scale with it
+  double vx, vy, vz;  // velocity of i's surface relative to the partner's / m s-1
+  double wx, wy, wz;  // omega_i - omega_partner / rad s-1 (rolling parts only)
 };
 
 /// Result of one contact evaluation.
@@ -78,18 +78,18 @@ struct ContactLaw {
   NormalKind normal = NormalKind::Hertz;
   TangentialKind tangential = TangentialKind::Mindlin;
   RollingKind rolling = RollingKind::None;
-  double E_star = 0;     // effective Young's modulus / Pa
-  double G_star = 0;     // effective shear modulus / Pa
-  double beta = 0;       // ln e / sqrt(ln^2 e + pi^2), <= 0
-  double c_damp = 0;     // -2 sqrt(5/6) beta >= 0
-  double kn43 = 0;       // (4/3) E*
-  double sqrt_2E = 0;    // sqrt(2 E*): sqrt(Sn m*) = sqrt_2E (R* delta)^(1/4) sqrt(m*)
-  double t_ratio = 0;    // sqrt(St / Sn) = sqrt(4 G* / E*)
-  double kt8 = 0;        // 8 G*
-  double mu = 0;         // particle-particle sliding friction
-  double kn = 0;         // hooke: normal stiffness / N m-1
-  double gn = 0;         // hooke: gamma_n / sqrt(m*) = 2 |beta| sqrt(kn) / sqrt(N m-1)
-  double mu_r = 0;       // epsd: rolling friction coefficient (dimensionless; torque mu_r R* Fn)
+  double E_star = 0;   // effective Young's modulus / Pa
+  double G_star = 0;   // effective shear modulus / Pa
+  double beta = 0;     // ln e / sqrt(ln^2 e + pi^2), <= 0
+  double c_damp = 0;   // -2 sqrt(5/6) beta >= 0
+  double kn43 = 0;     // (4/3) E*
+  double sqrt_2E = 0;  // sqrt(2 E*): sqrt(Sn m*) = sqrt_2E (R* delta)^(1/4) sqrt(m*)
+  double t_ratio = 0;  // sqrt(St / Sn) = sqrt(4 G* / E*)
+  double kt8 = 0;      // 8 G*
+  double mu = 0;       // particle-particle sliding friction
+  double kn = 0;       // hooke: normal stiffness / N m-1
+  double gn = 0;       // hooke: gamma_n / sqrt(m*) = 2 |beta| sqrt(kn) / sqrt(N m-1)
+  double mu_r = 0;     // epsd: rolling friction coefficient (dimensionless; torque mu_r R* Fn)
 
   /// Hertz-Mindlin of one material (no rolling resistance).
   static ContactLaw from_material(double young, double poisson, double restitution,
@@ -100,8 +100,8 @@ struct ContactLaw {
   /// combination the engine cannot run.
   static ContactLaw from_parts(const std::string& normal, const std::string& tangential,
                                const std::string& rolling, double young, double poisson,
-                               double restitution, double friction, double mu_r,
-                               double hooke_kn, double hooke_v, double r_ref, double m_ref);
+                               double restitution, double friction, double mu_r, double hooke_kn,
+                               double hooke_v, double r_ref, double m_ref);
 
   /// "hertz+mindlin", "hooke+none+epsd", ...
   std::string name() const;
@@ -120,7 +120,7 @@ struct HertzNormal {
   explicit HertzNormal(const ContactLaw& L) : kn43(L.kn43), sqrt_2E(L.sqrt_2E), c_damp(L.c_damp) {}
   /// Fn (clamped >= 0) at normal velocity vn; k_el = elastic Fn / delta.
   inline double force(const ContactIn& c, double vn, double& k_el) const {
-    const double sq_sn_m = sqrt_2E * c.q;   // sqrt(Sn m*) = sqrt(2 E*) sqrt(a m*), Sn = 2 E* a
+    const double sq_sn_m = sqrt_2E * c.q;  // sqrt(Sn m*) = sqrt(2 E*) sqrt(a m*), Sn = 2 E* a
     k_el = kn43 * c.a;
     const double fn = k_el * c.delta - c_damp * sq_sn_m * vn;
     return fn > 0 ? fn : 0.0;
@@ -148,9 +148,11 @@ struct MindlinTangential {
     // integrate the spring, then keep it in the current tangent plane
     double sx = xi[0] + vtx * dt, sy = xi[1] + vty * dt, sz = xi[2] + vtz * dt;
     const double sn = sx * c.nx + sy * c.ny + sz * c.nz;
-    sx -= sn * c.nx; sy -= sn * c.ny; sz -= sn * c.nz;
-    const double kt = kt8 * c.a;              // St = 8 G* a
-    const double gt = gt8 * c.q;              // 2 sqrt(5/6)|beta| sqrt(St m*) = c sqrt(8 G*) sqrt(a m*)
+    sx -= sn * c.nx;
+    sy -= sn * c.ny;
+    sz -= sn * c.nz;
+    const double kt = kt8 * c.a;  // St = 8 G* a
+    const double gt = gt8 * c.q;  // 2 sqrt(5/6)|beta| sqrt(St m*) = c sqrt(8 G*) sqrt(a m*)
     const double fmax = mu * fn;
     const double s2 = sx * sx + sy * sy + sz * sz;
     // sliding: the spring alone is beyond the Coulomb limit; it is rescaled onto it and the
@@ -159,15 +161,25 @@ struct MindlinTangential {
     const bool slide = kt * kt * s2 > fmax * fmax;
     const double g = slide ? 0.0 : gt;
     double ftx = -kt * sx - g * vtx, fty = -kt * sy - g * vty, ftz = -kt * sz - g * vtz;
-    const double ft2 = ftx * ftx + fty * fty + ftz * ftz;   // = kt^2 s2 when sliding
+    const double ft2 = ftx * ftx + fty * fty + ftz * ftz;  // = kt^2 s2 when sliding
     const bool capped = slide || ft2 > fmax * fmax;
     const double sc = capped && ft2 > 0 ? fmax / std::sqrt(ft2) : 1.0;
-    ftx *= sc; fty *= sc; ftz *= sc;
-    const double ss = slide ? sc : 1.0;      // the spring follows only when sliding
-    sx *= ss; sy *= ss; sz *= ss;
-    xi[0] = sx; xi[1] = sy; xi[2] = sz;
-    o.ftx = ftx; o.fty = fty; o.ftz = ftz;
-    o.fx += ftx; o.fy += fty; o.fz += ftz;
+    ftx *= sc;
+    fty *= sc;
+    ftz *= sc;
+    const double ss = slide ? sc : 1.0;  // the spring follows only when sliding
+    sx *= ss;
+    sy *= ss;
+    sz *= ss;
+    xi[0] = sx;
+    xi[1] = sy;
+    xi[2] = sz;
+    o.ftx = ftx;
+    o.fty = fty;
+    o.ftz = ftz;
+    o.fx += ftx;
+    o.fy += fty;
+    o.fz += ftz;
   }
 };
 
@@ -187,19 +199,28 @@ struct EpsdRolling {
   static constexpr int kHist = 3;
   double mu_r;
   explicit EpsdRolling(const ContactLaw& L) : mu_r(L.mu_r) {}
-  inline void torque(const ContactIn& c, double fn, double k_el, double* m, double dt, ContactOut& o) const {
+  inline void torque(const ContactIn& c, double fn, double k_el, double* m, double dt,
+                     ContactOut& o) const {
     // rolling part of the relative angular velocity (twisting about n removed)
     const double wn = c.wx * c.nx + c.wy * c.ny + c.wz * c.nz;
     const double rx = c.wx - wn * c.nx, ry = c.wy - wn * c.ny, rz = c.wz - wn * c.nz;
     const double kr = 2.25 * k_el * mu_r * mu_r * c.Rs * c.Rs;
     double mx = m[0] - kr * rx * dt, my = m[1] - kr * ry * dt, mz = m[2] - kr * rz * dt;
-    const double mn = mx * c.nx + my * c.ny + mz * c.nz;          // keep it a rolling torque
-    mx -= mn * c.nx; my -= mn * c.ny; mz -= mn * c.nz;
+    const double mn = mx * c.nx + my * c.ny + mz * c.nz;  // keep it a rolling torque
+    mx -= mn * c.nx;
+    my -= mn * c.ny;
+    mz -= mn * c.nz;
     const double mmax = mu_r * c.Rs * fn, m2 = mx * mx + my * my + mz * mz;
-    const double sc = m2 > mmax * mmax ? mmax / std::sqrt(m2) : 1.0;   // plastic: capped
-    mx *= sc; my *= sc; mz *= sc;
-    m[0] = mx; m[1] = my; m[2] = mz;
-    o.mx = mx; o.my = my; o.mz = mz;
+    const double sc = m2 > mmax * mmax ? mmax / std::sqrt(m2) : 1.0;  // plastic: capped
+    mx *= sc;
+    my *= sc;
+    mz *= sc;
+    m[0] = mx;
+    m[1] = my;
+    m[2] = mz;
+    o.mx = mx;
+    o.my = my;
+    o.mz = mz;
   }
 };
 
@@ -220,7 +241,9 @@ struct ContactModel {
     double k_el;
     const double fn = normal.force(c, o.vn, k_el);
     o.fn = fn;
-    o.fx = fn * c.nx; o.fy = fn * c.ny; o.fz = fn * c.nz;
+    o.fx = fn * c.nx;
+    o.fy = fn * c.ny;
+    o.fz = fn * c.nz;
     o.ftx = o.fty = o.ftz = 0;
     o.mx = o.my = o.mz = 0;
     tangential.force(c, o.vn, fn, mu, h, dt, o);

@@ -9,11 +9,11 @@
 #include <sstream>
 
 #include "atomic.hpp"
+#include "cell.hpp"
 #include "error.hpp"
 #include "format.hpp"
 #include "output_guard.hpp"
 #include "run.hpp"
-#include "cell.hpp"
 #include "vane.hpp"
 
 namespace vc::sim {
@@ -47,12 +47,12 @@ SampleAttrs attrs_of(const Scene& s, const Engine& e, double speed) {
 }  // namespace
 
 void Progress::percent_line(double percent, double sim_time, double rate, double eta) {
-  std::fprintf(stderr, "simulate: %5.1f%%  t = %.6g s  %.3g particle-steps/s  ETA %.0f s\n", percent,
-               sim_time, rate, eta);
+  std::fprintf(stderr, "simulate: %5.1f%%  t = %.6g s  %.3g particle-steps/s  ETA %.0f s\n",
+               percent, sim_time, rate, eta);
 }
 
-void settle(Engine& e, const Scene& s, const PackOptions& o, const SettleSpec& spec,
-            Progress& prog, long* steps, bool* warned) {
+void settle(Engine& e, const Scene& s, const PackOptions& o, const SettleSpec& spec, Progress& prog,
+            long* steps, bool* warned) {
   const Particles& P = e.particles();
   const double d = s.particles.d_mean;
   double msum = 0;
@@ -70,19 +70,22 @@ void settle(Engine& e, const Scene& s, const PackOptions& o, const SettleSpec& s
     const double tol = o.settle_ke * msum * s.run.gravity * d + extra;
     if (prog.due()) {
       const double el = prog.elapsed();
-      std::fprintf(stderr, "simulate: pack %s t = %.4g s  KE / tolerance = %.3g  %.3g particle-steps/s\n",
-                   spec.phase, e.time(), m.kinetic_energy / tol, el > 0 ? double(*steps) * P.n_real / el : 0.0);
+      std::fprintf(stderr,
+                   "simulate: pack %s t = %.4g s  KE / tolerance = %.3g  %.3g particle-steps/s\n",
+                   spec.phase, e.time(), m.kinetic_energy / tol,
+                   el > 0 ? double(*steps) * P.n_real / el : 0.0);
     }
     if (e.time() - t_start >= spec.t_min && m.kinetic_energy < tol) return;
     if (e.time() > t_end)
-      throw Error(std::string("pack did not settle (") + spec.phase + ") within " + fmt("%g", o.max_time) +
-                  " s of simulated time (kinetic energy still above the tolerance; raise --max-time)");
+      throw Error(
+          std::string("pack did not settle (") + spec.phase + ") within " + fmt("%g", o.max_time) +
+          " s of simulated time (kinetic energy still above the tolerance; raise --max-time)");
   }
 }
 
 void check_scene(const Scene& s) {
   validate(s);
-  (void)contact_law(s);   // unknown part names, parameters out of range, impossible combinations
+  (void)contact_law(s);  // unknown part names, parameters out of range, impossible combinations
   make_cell(s)->check_scene(s);
   if (s.run.dt_fraction > kMaxDtFraction)
     throw Error("run.dt_fraction = " + fmt("%g", s.run.dt_fraction) +
@@ -92,15 +95,18 @@ void check_scene(const Scene& s) {
 
 ContactLaw contact_law(const Scene& s) {
   const auto& m = s.material;
-  const double r = 0.5 * s.particles.d_mean, mass = s.particles.density * 4.0 / 3.0 * kPi * r * r * r;
-  return ContactLaw::from_parts(m.normal, m.tangential, m.rolling, m.young, m.poisson, m.restitution, m.friction,
-                                m.rolling_friction, m.hooke_kn, m.hooke_velocity, r, mass);
+  const double r = 0.5 * s.particles.d_mean,
+               mass = s.particles.density * 4.0 / 3.0 * kPi * r * r * r;
+  return ContactLaw::from_parts(m.normal, m.tangential, m.rolling, m.young, m.poisson,
+                                m.restitution, m.friction, m.rolling_friction, m.hooke_kn,
+                                m.hooke_velocity, r, mass);
 }
 
 double time_step(const Scene& s, double r_min_present) {
   const double r_nominal = 0.5 * s.particles.d_mean * (1.0 - s.particles.polydispersity);
   const double r = std::min(r_nominal, r_min_present);
-  return s.run.dt_fraction * contact_law(s).time_scale(r, s.particles.density, s.material.young, s.material.poisson);
+  return s.run.dt_fraction *
+         contact_law(s).time_scale(r, s.particles.density, s.material.young, s.material.poisson);
 }
 
 void add_scene_walls(Engine& e, const Scene& s, double speed) {
@@ -127,8 +133,12 @@ std::unique_ptr<Engine> build_engine(const Scene& s, const InitState& init, doub
   Particles& p = e->particles();
   for (size_t i = 0; i < n; ++i) {
     p.add(init.x[i], init.y[i], init.z[i], init.radius[i], s.particles.density);
-    p.vx[i] = init.vx[i]; p.vy[i] = init.vy[i]; p.vz[i] = init.vz[i];
-    p.wx[i] = init.wx[i]; p.wy[i] = init.wy[i]; p.wz[i] = init.wz[i];
+    p.vx[i] = init.vx[i];
+    p.vy[i] = init.vy[i];
+    p.vz[i] = init.vz[i];
+    p.wx[i] = init.wx[i];
+    p.wy[i] = init.wy[i];
+    p.wz[i] = init.wz[i];
   }
   double rmax = 0.5 * s.particles.d_mean * (1 + s.particles.polydispersity);
   for (double r : init.radius) rmax = std::max(rmax, r);
@@ -146,7 +156,7 @@ std::unique_ptr<Engine> make_engine(const Scene& s, const InitState& init_in, do
   if (!std::isfinite(speed)) throw Error("--speed must be a finite number");
   check_init_scene(s, init_in.scene_toml, "init file");
   InitState init = init_in;
-  make_cell(s)->place_initial(init, s);   // the cell at t = 0 (vane: turned back by its angle)
+  make_cell(s)->place_initial(init, s);  // the cell at t = 0 (vane: turned back by its angle)
   return build_engine(s, init, speed);
 }
 
@@ -162,7 +172,8 @@ std::unique_ptr<Engine> resume_engine(const Scene& s, const EngineState& st, dou
   init.y = std::vector<double>(P.y.begin(), P.y.begin() + P.n_real);
   init.z = std::vector<double>(P.z.begin(), P.z.begin() + P.n_real);
   init.radius = std::vector<double>(P.radius.begin(), P.radius.begin() + P.n_real);
-  for (auto* v : {&init.vx, &init.vy, &init.vz, &init.wx, &init.wy, &init.wz}) v->assign(P.n_real, 0.0);
+  for (auto* v : {&init.vx, &init.vy, &init.vz, &init.wx, &init.wy, &init.wz})
+    v->assign(P.n_real, 0.0);
   auto e = build_engine(s, init, speed);
   e->restore_state(st);
   check_state_in_cell(*e, source);
@@ -182,8 +193,9 @@ void check_state_in_cell(const Engine& e, const std::string& source) {
       const double r = P.radius[i];
       const WallHit h = wall_query(w, pose, P.x[i], P.y[i], P.z[i]);
       if (!(h.D >= 0.9 * r))
-        throw Error(source + ": particle " + std::to_string(P.id[i]) + " lies inside the wall '" + w.name +
-                    "' at t = " + fmt("%.6g", t) + " s (a state of another cell, or a corrupt file)");
+        throw Error(source + ": particle " + std::to_string(P.id[i]) + " lies inside the wall '" +
+                    w.name + "' at t = " + fmt("%.6g", t) +
+                    " s (a state of another cell, or a corrupt file)");
     }
   }
 }
@@ -195,20 +207,26 @@ void check_stability(const Engine& e, const Scene& s, bool* warned) {
   const double ov = e.stats().max_overlap;
   if (ov > kMaxOverlap)
     throw Error("unstable run at t = " + fmt("%.6g", e.time()) + " s: overlap of " +
-                fmt("%.3g", 100 * ov) + "% of a radius exceeds the " + fmt("%g", 100 * kMaxOverlap) +
-                "% limit (overlap runaway: reduce run.dt_fraction, raise material.young or slow the impacts)");
+                fmt("%.3g", 100 * ov) + "% of a radius exceeds the " +
+                fmt("%g", 100 * kMaxOverlap) +
+                "% limit (overlap runaway: reduce run.dt_fraction, raise material.young or slow "
+                "the impacts)");
   const double v = e.stats().max_approach;
   if (warned && !*warned && v > 0) {
     // a typical pair: two spheres of the mean radius and mass of the run
     const Particles& p = e.particles();
     double rsum = 0, msum = 0;
-    for (size_t i = 0; i < p.n_real; ++i) { rsum += p.radius[i]; msum += p.mass[i]; }
+    for (size_t i = 0; i < p.n_real; ++i) {
+      rsum += p.radius[i];
+      msum += p.mass[i];
+    }
     const double rm = rsum / p.n_real, mm = msum / p.n_real;
     const double tc = e.params().law.collision_time(0.5 * mm, 0.5 * rm, v);
     if (tc < kMinStepsPerCollision * e.dt()) {
-      warn("simulate", "collision time of the " + e.params().law.name() + " law at the fastest impact seen (" + fmt("%.3g", v) +
-                           " m/s) is only " + fmt("%.1f", tc / e.dt()) +
-                           " time steps (< " + fmt("%g", kMinStepsPerCollision) +
+      warn("simulate", "collision time of the " + e.params().law.name() +
+                           " law at the fastest impact seen (" + fmt("%.3g", v) + " m/s) is only " +
+                           fmt("%.1f", tc / e.dt()) + " time steps (< " +
+                           fmt("%g", kMinStepsPerCollision) +
                            "): contacts are poorly resolved; reduce run.dt_fraction");
       *warned = true;
     }
@@ -231,7 +249,7 @@ long run_stage(const Scene& s, const std::string& scene_toml, const RunOptions& 
 
 void pack_stage(const Scene& s, const std::string& scene_toml, const PackOptions& o) {
   check_scene(s);
-  OutputClaim claim{o.out};   // writable and not written by another process, before the pour
+  OutputClaim claim{o.out};  // writable and not written by another process, before the pour
   make_cell(s)->pack(s, scene_toml, o);
 }
 
@@ -242,14 +260,16 @@ void pack_box(const Scene& s, const std::string& scene_toml, const PackOptions& 
   const double dmax = d * (1 + p);
   // loose lattice: spacing 1.1 d_max, a random jitter of +-0.04 d_max keeps spheres apart
   const double sp = 1.1 * dmax;
-  const long nx = static_cast<long>(std::floor(Lx / sp)), ny = static_cast<long>(std::floor(Ly / sp));
+  const long nx = static_cast<long>(std::floor(Lx / sp)),
+             ny = static_cast<long>(std::floor(Ly / sp));
   const long nz = static_cast<long>(std::floor(Lz / sp));
   if (nx < 1 || ny < 1 || nz < 1) throw Error("geometry.box is smaller than one particle");
   const long capacity = nx * ny * nz;
   const long N = s.particles.count > 0 ? s.particles.count : capacity;
   if (N > capacity)
-    throw Error("particles.count = " + std::to_string(N) + " does not fit the pour lattice of the box (" +
-                std::to_string(capacity) + " sites; enlarge geometry.box[2])");
+    throw Error("particles.count = " + std::to_string(N) +
+                " does not fit the pour lattice of the box (" + std::to_string(capacity) +
+                " sites; enlarge geometry.box[2])");
   Rng rng(static_cast<uint64_t>(s.run.seed));
   InitState init;
   const double ox = 0.5 * (Lx - nx * sp) + 0.5 * sp, oy = 0.5 * (Ly - ny * sp) + 0.5 * sp;
@@ -288,7 +308,9 @@ void pack_box(const Scene& s, const std::string& scene_toml, const PackOptions& 
   for (size_t i = 0; i < P.n_real; ++i) vol += 4.0 / 3.0 * kPi * std::pow(P.radius[i], 3);
   const double phi = vol / (Lx * Ly * bed);
   if (!o.quiet)
-    std::fprintf(stderr, "simulate: packed %zu particles in %.3g s simulated (%ld steps): bed height %.4g m = %.2f d, mean packing fraction %.3f\n",
+    std::fprintf(stderr,
+                 "simulate: packed %zu particles in %.3g s simulated (%ld steps): bed height %.4g "
+                 "m = %.2f d, mean packing fraction %.3f\n",
                  P.n_real, e->time(), st + 1, bed, bed / d, phi);
   writer->finish(bed, {{"steps", double(st + 1)}, {"packing_fraction", phi}});
   writer.reset();

@@ -14,44 +14,44 @@
 namespace vc::sim {
 
 struct RunOptions {
-  std::string init;          // plain table or particle file (last snapshot)
-  std::string out;           // particle file to write (atomically), with an .xdmf sidecar
+  std::string init;  // plain table or particle file (last snapshot)
+  std::string out;   // particle file to write (atomically), with an .xdmf sidecar
   // schedule: steps = 0 runs the automatic one (spin-up to steady state, then sampling for
   // `strain`, see schedule.hpp); steps > 0 runs exactly that many steps
-  long steps = 0;            // time steps to run (0: automatic)
-  long sample_every = 0;     // steps between snapshots (0: automatic, or steps / snapshots)
-  long snapshots = 100;      // snapshots of the automatic schedule
-  double strain = 10;        // strain gamma_dot * window of the automatic schedule
-  long monitor_every = 0;    // steps between monitor rows (0: min(sample_every, 100))
-  double speed = 0;          // dimensionless vane speed V (Eq. 2)
-  bool quiet = false;        // no progress on stderr
+  long steps = 0;          // time steps to run (0: automatic)
+  long sample_every = 0;   // steps between snapshots (0: automatic, or steps / snapshots)
+  long snapshots = 100;    // snapshots of the automatic schedule
+  double strain = 10;      // strain gamma_dot * window of the automatic schedule
+  long monitor_every = 0;  // steps between monitor rows (0: min(sample_every, 100))
+  double speed = 0;        // dimensionless vane speed V (Eq. 2)
+  bool quiet = false;      // no progress on stderr
   // steady-state criterion (schedule.hpp)
-  double steady_block = 10;  // block length / (d / (Omega Ri))
-  int steady_agree = 3;      // K agreeing block pairs
-  double steady_tol = 0.02;  // relative tolerance besides 2 standard errors
+  double steady_block = 10;     // block length / (d / (Omega Ri))
+  int steady_agree = 3;         // K agreeing block pairs
+  double steady_tol = 0.02;     // relative tolerance besides 2 standard errors
   long max_spinup_blocks = 50;  // then warn and sample anyway (steady_reached = 0)
   // fixed schedule in physical time (for comparisons whose cost must not depend on when the
   // criterion fires, e.g. `make tradeoff`): 0 keeps the automatic choice
-  long spinup_blocks = 0;    // exactly this many blocks of spin-up (criterion still recorded)
-  double window = 0;         // sampling window / (d / (Omega Ri)) instead of the --strain rule
+  long spinup_blocks = 0;  // exactly this many blocks of spin-up (criterion still recorded)
+  double window = 0;       // sampling window / (d / (Omega Ri)) instead of the --strain rule
   // checkpoint and resume (checkpoint.hpp)
-  std::string checkpoint;    // restart file (empty: none)
-  bool resume = false;       // continue from `checkpoint` (start afresh if it does not exist)
-  long checkpoint_every = 0; // steps between checkpoints (0: by wall time)
+  std::string checkpoint;        // restart file (empty: none)
+  bool resume = false;           // continue from `checkpoint` (start afresh if it does not exist)
+  long checkpoint_every = 0;     // steps between checkpoints (0: by wall time)
   double checkpoint_wall = 300;  // s of wall time between checkpoints when checkpoint_every = 0
 };
 
 struct PackOptions {
-  std::string out;           // particle file with one snapshot
-  double settle_ke = 1e-5;   // settled when KE < settle_ke * N m_mean g d_mean
-  double max_time = 5.0;     // s of simulated time before giving up settling
+  std::string out;          // particle file with one snapshot
+  double settle_ke = 1e-5;  // settled when KE < settle_ke * N m_mean g d_mean
+  double max_time = 5.0;    // s of simulated time before giving up settling
   bool quiet = false;
 };
 
 /// Stability limits (docs/DESIGN.md §5 "Guards", §10).
-inline constexpr double kMaxDtFraction = 1.0;      // dt_fraction above this is refused
-inline constexpr double kWarnDtFraction = 0.35;    // above this a warning
-inline constexpr double kMaxOverlap = 0.10;        // overlap / smaller radius: runaway
+inline constexpr double kMaxDtFraction = 1.0;    // dt_fraction above this is refused
+inline constexpr double kWarnDtFraction = 0.35;  // above this a warning
+inline constexpr double kMaxOverlap = 0.10;      // overlap / smaller radius: runaway
 // warn below this many dt per Hertz time: at ~13 steps per contact the energy error of one
 // collision reaches ~4e-3 (docs/LIMITS.md); the default f = 0.2 gives 22 at 0.1 m/s
 inline constexpr double kMinStepsPerCollision = 15;
@@ -127,8 +127,8 @@ class Progress {
 
 /// What settle() needs besides the engine.
 struct SettleSpec {
-  double t_min = 0;       // s of simulated time to run at least (from the engine's time now)
-  const char* phase = ""; // named in progress lines and errors (pour, after cut)
+  double t_min = 0;        // s of simulated time to run at least (from the engine's time now)
+  const char* phase = "";  // named in progress lines and errors (pour, after cut)
   // J added to the kinetic-energy tolerance (the vane pack: the rigid rotation that the slow
   // vane keeps up); empty: none
   std::function<double(const Engine&)> extra_tolerance;
@@ -139,8 +139,8 @@ struct SettleSpec {
 /// after each) until, after at least t_min, the kinetic energy is below
 /// o.settle_ke * (total mass) g d_mean plus the extra tolerance; vc::Error after o.max_time
 /// of simulated time. Adds the steps taken to *steps (progress rates count them).
-void settle(Engine& e, const Scene& s, const PackOptions& o, const SettleSpec& spec,
-            Progress& prog, long* steps, bool* warned);
+void settle(Engine& e, const Scene& s, const PackOptions& o, const SettleSpec& spec, Progress& prog,
+            long* steps, bool* warned);
 
 /// Deterministic uniform [0,1) from a 64-bit generator (portable across standard libraries).
 struct Rng {

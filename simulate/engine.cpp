@@ -31,7 +31,7 @@ void Engine::set_ghost_layer(std::unique_ptr<GhostLayer> g) {
 void Engine::reset_stats() {
   const long rb = stats_.rebuilds, wr = stats_.wraps, ls = stats_.lost_springs;
   stats_ = StepStats{};
-  stats_.rebuilds = rb;   // cumulative counters survive
+  stats_.rebuilds = rb;  // cumulative counters survive
   stats_.wraps = wr;
   stats_.lost_springs = ls;
 }
@@ -87,13 +87,15 @@ EngineState Engine::save_state() const {
   s.time = time_;
   s.steps = steps_;
   s.particles = p_;
-  s.particles.resize(p_.n_real);   // ghosts are re-created on restore
+  s.particles.resize(p_.n_real);  // ghosts are re-created on restore
   s.particles.n_real = p_.n_real;
   s.pairs = pairs_;
   s.ghost_pairs = ghost_pairs_;
   s.walls = wall_list_;
   s.ghost_keys = ghost_keys_;
-  s.x0 = x0_; s.y0 = y0_; s.z0 = z0_;
+  s.x0 = x0_;
+  s.y0 = y0_;
+  s.z0 = z0_;
   s.t_build = t_build_;
   s.max_disp2 = max_disp2_;
   s.rho_max_build = rho_max_build_;
@@ -104,11 +106,15 @@ EngineState Engine::save_state() const {
 
 void Engine::restore_state(const EngineState& s) {
   const size_t n = s.particles.size();
-  if (n == 0 || s.particles.n_real != n) throw Error("checkpoint: no particles in the engine state");
-  auto bad = [](const char* what) { throw Error(std::string("checkpoint: inconsistent engine state (") + what + ")"); };
+  if (n == 0 || s.particles.n_real != n)
+    throw Error("checkpoint: no particles in the engine state");
+  auto bad = [](const char* what) {
+    throw Error(std::string("checkpoint: inconsistent engine state (") + what + ")");
+  };
   if (s.x0.size() != n || s.y0.size() != n || s.z0.size() != n) bad("rebuild positions");
   for (const PairList* L : {&s.pairs, &s.ghost_pairs, &s.walls})
-    if (L->start.size() != n + 1 || L->j.size() != L->start[n] || L->touch.size() != L->j.size()) bad("lists");
+    if (L->start.size() != n + 1 || L->j.size() != L->start[n] || L->touch.size() != L->j.size())
+      bad("lists");
   if (s.loads.size() != walls_.size()) bad("wall count");
   p_ = s.particles;
   configure();
@@ -120,7 +126,9 @@ void Engine::restore_state(const EngineState& s) {
   const size_t hist_entries = static_cast<size_t>(H_);
   for (const PairList* L : {&pairs_, &ghost_pairs_, &wall_list_})
     if (L->hist.size() != hist_entries * L->j.size()) bad("springs");
-  x0_ = s.x0; y0_ = s.y0; z0_ = s.z0;
+  x0_ = s.x0;
+  y0_ = s.y0;
+  z0_ = s.z0;
   t_build_ = s.t_build;
   max_disp2_ = s.max_disp2;
   rho_max_build_ = s.rho_max_build;
@@ -131,8 +139,10 @@ void Engine::restore_state(const EngineState& s) {
   ghost_keys_.clear();
   if (ghosts_) {
     std::vector<double> x = p_.x, y = p_.y, z = p_.z;
-    p_.x = x0_; p_.y = y0_; p_.z = z0_;
-    ghosts_->build(p_, ghost_keys_, t_build_);   // the seam as at that rebuild
+    p_.x = x0_;
+    p_.y = y0_;
+    p_.z = z0_;
+    ghosts_->build(p_, ghost_keys_, t_build_);  // the seam as at that rebuild
     std::copy(x.begin(), x.end(), p_.x.begin());
     std::copy(y.begin(), y.end(), p_.y.begin());
     std::copy(z.begin(), z.end(), p_.z.begin());
@@ -151,7 +161,8 @@ void Engine::restore_state(const EngineState& s) {
   for (int t = 0; t < T; ++t) {
     size_t hi = chunk_[t + 1] > 0 ? chunk_[t + 1] - 1 : 0;
     for (size_t i = chunk_[t]; i < chunk_[t + 1]; ++i)
-      for (uint32_t k = pairs_.start[i]; k < pairs_.start[i + 1]; ++k) hi = std::max<size_t>(hi, pairs_.j[k]);
+      for (uint32_t k = pairs_.start[i]; k < pairs_.start[i + 1]; ++k)
+        hi = std::max<size_t>(hi, pairs_.j[k]);
     hi_[t] = hi;
   }
   buf_.resize(T);
@@ -168,8 +179,10 @@ void Engine::step(long nsteps) {
   for (long s = 0; s < nsteps; ++s) {
     drift_kick();
     time_ += prm_.dt;
-    if (need_rebuild()) rebuild();
-    else if (ghosts_) ghosts_->update(p_);
+    if (need_rebuild())
+      rebuild();
+    else if (ghosts_)
+      ghosts_->update(p_);
     compute_forces();
     final_kick();
     ++steps_;
@@ -189,9 +202,15 @@ void Engine::drift_kick() {
 #pragma omp parallel for num_threads(nthreads_) schedule(static) reduction(max : m2)
   for (size_t i = 0; i < n; ++i) {
     const double im = P.inv_mass[i], ii = P.inv_inertia[i];
-    P.vx[i] += h * P.fx[i] * im; P.vy[i] += h * P.fy[i] * im; P.vz[i] += h * P.fz[i] * im;
-    P.wx[i] += h * P.tx[i] * ii; P.wy[i] += h * P.ty[i] * ii; P.wz[i] += h * P.tz[i] * ii;
-    P.x[i] += dt * P.vx[i]; P.y[i] += dt * P.vy[i]; P.z[i] += dt * P.vz[i];
+    P.vx[i] += h * P.fx[i] * im;
+    P.vy[i] += h * P.fy[i] * im;
+    P.vz[i] += h * P.fz[i] * im;
+    P.wx[i] += h * P.tx[i] * ii;
+    P.wy[i] += h * P.ty[i] * ii;
+    P.wz[i] += h * P.tz[i] * ii;
+    P.x[i] += dt * P.vx[i];
+    P.y[i] += dt * P.vy[i];
+    P.z[i] += dt * P.vz[i];
     const double dx = P.x[i] - x0_[i], dy = P.y[i] - y0_[i], dz = P.z[i] - z0_[i];
     const double d2 = dx * dx + dy * dy + dz * dz;
     m2 = d2 > m2 ? d2 : m2;
@@ -206,8 +225,12 @@ void Engine::final_kick() {
 #pragma omp parallel for num_threads(nthreads_) schedule(static)
   for (size_t i = 0; i < n; ++i) {
     const double im = P.inv_mass[i], ii = P.inv_inertia[i];
-    P.vx[i] += h * P.fx[i] * im; P.vy[i] += h * P.fy[i] * im; P.vz[i] += h * P.fz[i] * im;
-    P.wx[i] += h * P.tx[i] * ii; P.wy[i] += h * P.ty[i] * ii; P.wz[i] += h * P.tz[i] * ii;
+    P.vx[i] += h * P.fx[i] * im;
+    P.vy[i] += h * P.fy[i] * im;
+    P.vz[i] += h * P.fz[i] * im;
+    P.wx[i] += h * P.tx[i] * ii;
+    P.wy[i] += h * P.ty[i] * ii;
+    P.wz[i] += h * P.tz[i] * ii;
   }
 }
 
@@ -221,7 +244,8 @@ bool Engine::need_rebuild() const {
   double sweep = 0;
   for (const auto& w : walls_)
     if (w.sweeps())
-      sweep = std::max(sweep, std::fabs(w.omega) * (time_ - t_build_) * w.sweep_arm(rho_max_build_));
+      sweep =
+          std::max(sweep, std::fabs(w.omega) * (time_ - t_build_) * w.sweep_arm(rho_max_build_));
   // The ghosts are the particles within 2 r_max + skin of a seam at the rebuild; a seam that
   // turns with the vane moves by |omega| (t - t_build) rho_max relative to particles at rest,
   // which eats into the same skin (found by the wedge-vs-full-cell statistics test: without
@@ -253,7 +277,10 @@ Grid make_grid(const Particles& P, size_t nrows, double cut) {
   double lo[3] = {1e300, 1e300, 1e300}, hi[3] = {-1e300, -1e300, -1e300};
   for (size_t i = 0; i < nrows; ++i) {
     const double p[3] = {P.x[i], P.y[i], P.z[i]};
-    for (int d = 0; d < 3; ++d) { lo[d] = std::min(lo[d], p[d]); hi[d] = std::max(hi[d], p[d]); }
+    for (int d = 0; d < 3; ++d) {
+      lo[d] = std::min(lo[d], p[d]);
+      hi[d] = std::max(hi[d], p[d]);
+    }
   }
   for (int d = 0; d < 3; ++d)
     if (!std::isfinite(lo[d]) || !std::isfinite(hi[d]))
@@ -271,7 +298,7 @@ Grid make_grid(const Particles& P, size_t nrows, double cut) {
     const double L = hi[d] - lo[d];
     g.lo[d] = lo[d];
     g.n[d] = std::max(1, static_cast<int>(std::floor(L / h)));
-    g.inv_h[d] = L > 0 ? g.n[d] / L : 0.0;   // cell width L/n >= h
+    g.inv_h[d] = L > 0 ? g.n[d] / L : 0.0;  // cell width L/n >= h
   }
   return g;
 }
@@ -310,8 +337,7 @@ namespace {
 /// A wall is its own image under a rotation about z when it is axisymmetric: a z-axis
 /// cylinder or a horizontal plane. Blades are not (they have no image in the wedge).
 bool axisymmetric(const Wall& w) {
-  return w.kind == WallKind::Cylinder ||
-         (w.kind == WallKind::Plane && w.nx == 0 && w.ny == 0);
+  return w.kind == WallKind::Cylinder || (w.kind == WallKind::Plane && w.nx == 0 && w.ny == 0);
 }
 
 // Contact history across a seam. A spring is stored as (owner a, partner key, xi) with xi in
@@ -327,7 +353,11 @@ void remap_springs(std::vector<Active>& act, const std::vector<int>& shift, uint
   const size_t n = p_.n_real;
   std::vector<int> w(nid, 0);
   long nw = 0;
-  for (size_t i = 0; i < n; ++i) if (shift[i]) { w[p_.id[i]] = shift[i]; ++nw; }
+  for (size_t i = 0; i < n; ++i)
+    if (shift[i]) {
+      w[p_.id[i]] = shift[i];
+      ++nw;
+    }
   stats_.wraps += nw;
   if (nw == 0) return;
   const int P = g.period();
@@ -345,13 +375,19 @@ void remap_springs(std::vector<Active>& act, const std::vector<int>& shift, uint
       const int wb = w[b];
       if (wa != 0 || wb != 0) {
         const int s2 = mod(long(s) + wa - wb);
-        if (s2 == 0) a.partner = b;
-        else if (s2 == 1 || s2 == P - 1) a.partner = (uint64_t(s2) << 32) | b;
-        else keep = false;   // cannot happen for a contact shorter than the ghost cutoff
+        if (s2 == 0)
+          a.partner = b;
+        else if (s2 == 1 || s2 == P - 1)
+          a.partner = (uint64_t(s2) << 32) | b;
+        else
+          keep = false;  // cannot happen for a contact shorter than the ghost cutoff
       }
     }
-    if (!keep) { ++stats_.lost_springs; continue; }
-    if (wa != 0)   // every history block is a lab-frame vector (spring, rolling torque)
+    if (!keep) {
+      ++stats_.lost_springs;
+      continue;
+    }
+    if (wa != 0)  // every history block is a lab-frame vector (spring, rolling torque)
       for (int c = 0; c + 3 <= H; c += 3) g.transform_vector(mod(wa), a.xi + c);
     act[out++] = a;
   }
@@ -385,7 +421,8 @@ void Engine::rebuild() {
       for (uint32_t k = ghost_pairs_.start.empty() ? 0 : ghost_pairs_.start[i];
            !ghost_pairs_.start.empty() && k < ghost_pairs_.start[i + 1]; ++k) {
         if (!ghost_pairs_.touch[k]) continue;
-        act.push_back(hist_of(&ghost_pairs_.hist[H * k], 1.0, p_.id[i], ghost_keys_[ghost_pairs_.j[k] - n]));
+        act.push_back(
+            hist_of(&ghost_pairs_.hist[H * k], 1.0, p_.id[i], ghost_keys_[ghost_pairs_.j[k] - n]));
       }
       for (uint32_t k = wall_list_.start[i]; k < wall_list_.start[i + 1]; ++k) {
         if (!wall_list_.touch[k]) continue;
@@ -408,11 +445,14 @@ void Engine::rebuild() {
     Grid g = make_grid(p_, n, 2 * rmax + prm_.skin);
     const size_t nc = size_t(g.n[0]) * g.n[1] * g.n[2];
     std::vector<uint32_t> cnt(nc + 1, 0), cell(n);
-    for (size_t i = 0; i < n; ++i) { cell[i] = g.cell_of(p_.x[i], p_.y[i], p_.z[i]); cnt[cell[i] + 1]++; }
+    for (size_t i = 0; i < n; ++i) {
+      cell[i] = g.cell_of(p_.x[i], p_.y[i], p_.z[i]);
+      cnt[cell[i] + 1]++;
+    }
     for (size_t c = 0; c < nc; ++c) cnt[c + 1] += cnt[c];
     std::vector<uint32_t> order(n);
     for (size_t i = 0; i < n; ++i) order[cnt[cell[i]]++] = static_cast<uint32_t>(i);
-    p_.resize(n);   // drop ghosts; they are rebuilt from the sorted owners
+    p_.resize(n);  // drop ghosts; they are rebuilt from the sorted owners
     p_.permute(order);
   }
   // 3. ghosts (issue 3) from the sorted owners
@@ -438,7 +478,7 @@ void Engine::rebuild() {
       restore(ghost_pairs_, [&](uint32_t j) -> uint64_t { return ghost_keys_[j - n]; });
     restore(wall_list_, [&](uint32_t k) -> uint64_t { return kWallKey | k; });
   }
-  cand_dirty_ = true;   // rows and lists have changed
+  cand_dirty_ = true;  // rows and lists have changed
   // 6. reference state of the rebuild criterion
   x0_.assign(p_.x.begin(), p_.x.begin() + n);
   y0_.assign(p_.y.begin(), p_.y.begin() + n);
@@ -459,7 +499,10 @@ void Engine::build_lists() {
   Grid g = make_grid(p_, nall, 2 * rmax + skin);
   const size_t nc = size_t(g.n[0]) * g.n[1] * g.n[2];
   std::vector<uint32_t> cstart(nc + 1, 0), rows(nall), cell(nall);
-  for (size_t i = 0; i < nall; ++i) { cell[i] = g.cell_of(p_.x[i], p_.y[i], p_.z[i]); cstart[cell[i] + 1]++; }
+  for (size_t i = 0; i < nall; ++i) {
+    cell[i] = g.cell_of(p_.x[i], p_.y[i], p_.z[i]);
+    cstart[cell[i] + 1]++;
+  }
   for (size_t c = 0; c < nc; ++c) cstart[c + 1] += cstart[c];
   {
     std::vector<uint32_t> pos(cstart.begin(), cstart.end() - 1);
@@ -494,12 +537,15 @@ void Engine::build_lists() {
             const int cc = (z * g.n[1] + y) * g.n[0] + x;
             for (uint32_t q = cstart[cc]; q < cstart[cc + 1]; ++q) {
               const uint32_t j = rows[q];
-              if (j < n && j <= i) continue;   // half list among real particles
+              if (j < n && j <= i) continue;  // half list among real particles
               const double ddx = P.x[i] - P.x[j], ddy = P.y[i] - P.y[j], ddz = P.z[i] - P.z[j];
               const double cut = P.radius[i] + P.radius[j] + skin;
               if (ddx * ddx + ddy * ddy + ddz * ddz < cut * cut) {
-                if (j < n) { J.push_back(j); hi = std::max<size_t>(hi, j); }
-                else G.push_back(j);
+                if (j < n) {
+                  J.push_back(j);
+                  hi = std::max<size_t>(hi, j);
+                } else
+                  G.push_back(j);
               }
             }
           }
@@ -572,7 +618,9 @@ void Engine::build_lists() {
 // Walls are few contacts (a closest-point query per kind of wall): the same law, one by one.
 
 void ContactBatch::reserve(size_t n) {
-  i.resize(n); j.resize(n); k.resize(n);
+  i.resize(n);
+  j.resize(n);
+  k.resize(n);
   for (auto& v : in) v.resize(n);
   for (auto& v : h) v.resize(n);
   for (auto& v : f) v.resize(n);
@@ -605,7 +653,10 @@ struct ThreadAcc {
 // which entries are candidates does not change any force, only which entries are read.
 void build_candidates(PairList& L, size_t a, size_t b, size_t tile, const double* __restrict hot,
                       double s_in, Candidates& C) {
-  C.i.clear(); C.j.clear(); C.k.clear(); C.tile.clear();
+  C.i.clear();
+  C.j.clear();
+  C.k.clear();
+  C.tile.clear();
   uint8_t* __restrict touch = L.touch.data();
   for (size_t i = a; i < b; ++i) {
     if ((i - a) % tile == 0) C.tile.push_back(C.i.size());
@@ -613,9 +664,12 @@ void build_candidates(PairList& L, size_t a, size_t b, size_t tile, const double
     for (uint32_t k = L.start[i]; k < L.start[i + 1]; ++k) {
       const uint32_t j = L.j[k];
       const double* pj = hot + kHot * size_t(j);
-      const double dx = pi[0] - pj[0], dy = pi[1] - pj[1], dz = pi[2] - pj[2], rs = pi[3] + pj[3] + s_in;
+      const double dx = pi[0] - pj[0], dy = pi[1] - pj[1], dz = pi[2] - pj[2],
+                   rs = pi[3] + pj[3] + s_in;
       if (dx * dx + dy * dy + dz * dz < rs * rs) {
-        C.i.push_back(static_cast<uint32_t>(i)); C.j.push_back(j); C.k.push_back(k);
+        C.i.push_back(static_cast<uint32_t>(i));
+        C.j.push_back(j);
+        C.k.push_back(k);
       } else {
         touch[k] = 0;
       }
@@ -628,8 +682,8 @@ void build_candidates(PairList& L, size_t a, size_t b, size_t tile, const double
 // entry); returns their number. A candidate that was apart at the last evaluation starts
 // with a zero history: its spring and rolling torque are born at first contact.
 template <int H>
-size_t touching(PairList& L, const Candidates& C, size_t e0, size_t e1, const double* __restrict hot,
-                ContactBatch& B) {
+size_t touching(PairList& L, const Candidates& C, size_t e0, size_t e1,
+                const double* __restrict hot, ContactBatch& B) {
   const size_t cap = e1 - e0;
   if (B.i.size() < cap) B.reserve(cap + cap / 4 + 64);
   uint32_t* __restrict BI = B.i.data();
@@ -644,7 +698,7 @@ size_t touching(PairList& L, const Candidates& C, size_t e0, size_t e1, const do
   for (size_t e = e0; e < e1; ++e) {
     const uint32_t i = CI[e], j = CJ[e], k = CK[e];
     const double* pi = hot + kHot * size_t(i);
-    const double* pj = hot + kHot * size_t(j);   // one 32-byte block: x, y, z, r
+    const double* pj = hot + kHot * size_t(j);  // one 32-byte block: x, y, z, r
     const double dx = pi[0] - pj[0], dy = pi[1] - pj[1], dz = pi[2] - pj[2], rs = pi[3] + pj[3];
     const unsigned c = dx * dx + dy * dy + dz * dz < rs * rs;
     // (bitwise, not &&: whether a candidate touches is a coin toss for the branch
@@ -653,7 +707,9 @@ size_t touching(PairList& L, const Candidates& C, size_t e0, size_t e1, const do
       for (int q = 0; q < H; ++q) hist[size_t(H) * k + q] = 0.0;
     touch[k] = static_cast<uint8_t>(c);
     // branch-free compaction: the entry is written always, kept only if touching
-    BI[m] = i; BJ[m] = j; BK[m] = k;
+    BI[m] = i;
+    BJ[m] = j;
+    BK[m] = k;
     m += c;
   }
   return m;
@@ -675,28 +731,58 @@ void pack(ContactBatch& B, size_t nb, const double* hist, const double* __restri
   const uint32_t* __restrict BI = B.i.data();
   const uint32_t* __restrict BJ = B.j.data();
   const uint32_t* __restrict BK = B.k.data();
-  double* __restrict pdx = B.in[DX].data(); double* __restrict pdy = B.in[DY].data();
-  double* __restrict pdz = B.in[DZ].data(); double* __restrict pri = B.in[RI].data();
-  double* __restrict prj = B.in[RJ].data(); double* __restrict pmi = B.in[MI].data();
-  double* __restrict pmj = B.in[MJ].data(); double* __restrict pvx = B.in[DVX].data();
-  double* __restrict pvy = B.in[DVY].data(); double* __restrict pvz = B.in[DVZ].data();
-  double* __restrict pwix = B.in[WIX].data(); double* __restrict pwiy = B.in[WIY].data();
-  double* __restrict pwiz = B.in[WIZ].data(); double* __restrict pwjx = B.in[WJX].data();
-  double* __restrict pwjy = B.in[WJY].data(); double* __restrict pwjz = B.in[WJZ].data();
-  double* __restrict h0 = B.h[0].data(); double* __restrict h1 = B.h[1].data(); double* __restrict h2 = B.h[2].data();
-  double* __restrict h3 = B.h[3].data(); double* __restrict h4 = B.h[4].data(); double* __restrict h5 = B.h[5].data();
+  double* __restrict pdx = B.in[DX].data();
+  double* __restrict pdy = B.in[DY].data();
+  double* __restrict pdz = B.in[DZ].data();
+  double* __restrict pri = B.in[RI].data();
+  double* __restrict prj = B.in[RJ].data();
+  double* __restrict pmi = B.in[MI].data();
+  double* __restrict pmj = B.in[MJ].data();
+  double* __restrict pvx = B.in[DVX].data();
+  double* __restrict pvy = B.in[DVY].data();
+  double* __restrict pvz = B.in[DVZ].data();
+  double* __restrict pwix = B.in[WIX].data();
+  double* __restrict pwiy = B.in[WIY].data();
+  double* __restrict pwiz = B.in[WIZ].data();
+  double* __restrict pwjx = B.in[WJX].data();
+  double* __restrict pwjy = B.in[WJY].data();
+  double* __restrict pwjz = B.in[WJZ].data();
+  double* __restrict h0 = B.h[0].data();
+  double* __restrict h1 = B.h[1].data();
+  double* __restrict h2 = B.h[2].data();
+  double* __restrict h3 = B.h[3].data();
+  double* __restrict h4 = B.h[4].data();
+  double* __restrict h5 = B.h[5].data();
   for (size_t m = 0; m < nb; ++m) {
     const double* __restrict a = hot + kHot * size_t(BI[m]);
     const double* __restrict b = hot + kHot * size_t(BJ[m]);
-    pdx[m] = a[0] - b[0]; pdy[m] = a[1] - b[1]; pdz[m] = a[2] - b[2];
-    pri[m] = a[3]; prj[m] = b[3];
-    pvx[m] = a[4] - b[4]; pvy[m] = a[5] - b[5]; pvz[m] = a[6] - b[6];
-    pmi[m] = a[7]; pmj[m] = b[7];
-    pwix[m] = a[8]; pwiy[m] = a[9]; pwiz[m] = a[10];
-    pwjx[m] = b[8]; pwjy[m] = b[9]; pwjz[m] = b[10];
+    pdx[m] = a[0] - b[0];
+    pdy[m] = a[1] - b[1];
+    pdz[m] = a[2] - b[2];
+    pri[m] = a[3];
+    prj[m] = b[3];
+    pvx[m] = a[4] - b[4];
+    pvy[m] = a[5] - b[5];
+    pvz[m] = a[6] - b[6];
+    pmi[m] = a[7];
+    pmj[m] = b[7];
+    pwix[m] = a[8];
+    pwiy[m] = a[9];
+    pwiz[m] = a[10];
+    pwjx[m] = b[8];
+    pwjy[m] = b[9];
+    pwjz[m] = b[10];
     const double* hk = hist + size_t(H) * BK[m];
-    if (H > 0) { h0[m] = hk[0]; h1[m] = hk[1]; h2[m] = hk[2]; }
-    if (H > 3) { h3[m] = hk[3]; h4[m] = hk[4]; h5[m] = hk[5]; }
+    if (H > 0) {
+      h0[m] = hk[0];
+      h1[m] = hk[1];
+      h2[m] = hk[2];
+    }
+    if (H > 3) {
+      h3[m] = hk[3];
+      h4[m] = hk[4];
+      h5[m] = hk[5];
+    }
   }
 }
 
@@ -704,13 +790,24 @@ void pack(ContactBatch& B, size_t nb, const double* hist, const double* __restri
 template <int H>
 void unpack_history(const ContactBatch& B, size_t nb, double* hist) {
   const uint32_t* __restrict BK = B.k.data();
-  const double* __restrict h0 = B.h[0].data(); const double* __restrict h1 = B.h[1].data();
-  const double* __restrict h2 = B.h[2].data(); const double* __restrict h3 = B.h[3].data();
-  const double* __restrict h4 = B.h[4].data(); const double* __restrict h5 = B.h[5].data();
+  const double* __restrict h0 = B.h[0].data();
+  const double* __restrict h1 = B.h[1].data();
+  const double* __restrict h2 = B.h[2].data();
+  const double* __restrict h3 = B.h[3].data();
+  const double* __restrict h4 = B.h[4].data();
+  const double* __restrict h5 = B.h[5].data();
   for (size_t m = 0; m < nb; ++m) {
     double* hk = hist + size_t(H) * BK[m];
-    if (H > 0) { hk[0] = h0[m]; hk[1] = h1[m]; hk[2] = h2[m]; }
-    if (H > 3) { hk[3] = h3[m]; hk[4] = h4[m]; hk[5] = h5[m]; }
+    if (H > 0) {
+      hk[0] = h0[m];
+      hk[1] = h1[m];
+      hk[2] = h2[m];
+    }
+    if (H > 3) {
+      hk[3] = h3[m];
+      hk[4] = h4[m];
+      hk[5] = h5[m];
+    }
   }
 }
 
@@ -727,20 +824,39 @@ void eval_pairs(const Model& M, ContactBatch& B, size_t nb, double mu, double dt
   static_assert(H % 3 == 0 && H <= kMaxHist, "history in blocks of 3-vectors");
   // one named pointer per array (an array of pointers would be reloaded every iteration
   // once the loop stores to the history, and the loop would not vectorise)
-  const double* __restrict pdx = B.in[DX].data(); const double* __restrict pdy = B.in[DY].data();
-  const double* __restrict pdz = B.in[DZ].data(); const double* __restrict pri = B.in[RI].data();
-  const double* __restrict prj = B.in[RJ].data(); const double* __restrict pmi = B.in[MI].data();
-  const double* __restrict pmj = B.in[MJ].data(); const double* __restrict pvx = B.in[DVX].data();
-  const double* __restrict pvy = B.in[DVY].data(); const double* __restrict pvz = B.in[DVZ].data();
-  const double* __restrict pwix = B.in[WIX].data(); const double* __restrict pwiy = B.in[WIY].data();
-  const double* __restrict pwiz = B.in[WIZ].data(); const double* __restrict pwjx = B.in[WJX].data();
-  const double* __restrict pwjy = B.in[WJY].data(); const double* __restrict pwjz = B.in[WJZ].data();
-  double* __restrict h0 = B.h[0].data(); double* __restrict h1 = B.h[1].data(); double* __restrict h2 = B.h[2].data();
-  double* __restrict h3 = B.h[3].data(); double* __restrict h4 = B.h[4].data(); double* __restrict h5 = B.h[5].data();
-  double* __restrict o0 = B.f[0].data(); double* __restrict o1 = B.f[1].data(); double* __restrict o2 = B.f[2].data();
-  double* __restrict o3 = B.f[3].data(); double* __restrict o4 = B.f[4].data(); double* __restrict o5 = B.f[5].data();
-  double* __restrict o6 = B.f[6].data(); double* __restrict o7 = B.f[7].data(); double* __restrict o8 = B.f[8].data();
-  double* __restrict pov = B.overlap.data(); double* __restrict pap = B.approach.data();
+  const double* __restrict pdx = B.in[DX].data();
+  const double* __restrict pdy = B.in[DY].data();
+  const double* __restrict pdz = B.in[DZ].data();
+  const double* __restrict pri = B.in[RI].data();
+  const double* __restrict prj = B.in[RJ].data();
+  const double* __restrict pmi = B.in[MI].data();
+  const double* __restrict pmj = B.in[MJ].data();
+  const double* __restrict pvx = B.in[DVX].data();
+  const double* __restrict pvy = B.in[DVY].data();
+  const double* __restrict pvz = B.in[DVZ].data();
+  const double* __restrict pwix = B.in[WIX].data();
+  const double* __restrict pwiy = B.in[WIY].data();
+  const double* __restrict pwiz = B.in[WIZ].data();
+  const double* __restrict pwjx = B.in[WJX].data();
+  const double* __restrict pwjy = B.in[WJY].data();
+  const double* __restrict pwjz = B.in[WJZ].data();
+  double* __restrict h0 = B.h[0].data();
+  double* __restrict h1 = B.h[1].data();
+  double* __restrict h2 = B.h[2].data();
+  double* __restrict h3 = B.h[3].data();
+  double* __restrict h4 = B.h[4].data();
+  double* __restrict h5 = B.h[5].data();
+  double* __restrict o0 = B.f[0].data();
+  double* __restrict o1 = B.f[1].data();
+  double* __restrict o2 = B.f[2].data();
+  double* __restrict o3 = B.f[3].data();
+  double* __restrict o4 = B.f[4].data();
+  double* __restrict o5 = B.f[5].data();
+  double* __restrict o6 = B.f[6].data();
+  double* __restrict o7 = B.f[7].data();
+  double* __restrict o8 = B.f[8].data();
+  double* __restrict pov = B.overlap.data();
+  double* __restrict pap = B.approach.data();
   // (`GCC ivdep`, not `omp simd`: GCC 12 does not vectorise an `omp simd` loop whose body
   // keeps a local history array, and the max reductions are a loop of their own below,
   // since a max reduction inside this loop keeps it scalar without -ffast-math)
@@ -749,7 +865,9 @@ void eval_pairs(const Model& M, ContactBatch& B, size_t nb, double mu, double dt
     ContactIn c;
     const double dx = pdx[m], dy = pdy[m], dz = pdz[m];
     const double r = std::sqrt(dx * dx + dy * dy + dz * dz), ir = 1.0 / r;
-    c.nx = dx * ir; c.ny = dy * ir; c.nz = dz * ir;
+    c.nx = dx * ir;
+    c.ny = dy * ir;
+    c.nz = dz * ir;
     const double ri = pri[m], rj = prj[m], rs = ri + rj;
     c.delta = rs - r;
     // R* = ri rj / (ri + rj) and m* = mi mj / (mi + mj) with one division
@@ -765,18 +883,45 @@ void eval_pairs(const Model& M, ContactBatch& B, size_t nb, double mu, double dt
     c.vx = pvx[m] - (sy * c.nz - sz * c.ny);
     c.vy = pvy[m] - (sz * c.nx - sx * c.nz);
     c.vz = pvz[m] - (sx * c.ny - sy * c.nx);
-    if (Model::kRolling) { c.wx = wix - wjx; c.wy = wiy - wjy; c.wz = wiz - wjz; }
-    else c.wx = c.wy = c.wz = 0;
+    if (Model::kRolling) {
+      c.wx = wix - wjx;
+      c.wy = wiy - wjy;
+      c.wz = wiz - wjz;
+    } else
+      c.wx = c.wy = c.wz = 0;
     double h[kMaxHist];
-    if (H > 0) { h[0] = h0[m]; h[1] = h1[m]; h[2] = h2[m]; }
-    if (H > 3) { h[3] = h3[m]; h[4] = h4[m]; h[5] = h5[m]; }
+    if (H > 0) {
+      h[0] = h0[m];
+      h[1] = h1[m];
+      h[2] = h2[m];
+    }
+    if (H > 3) {
+      h[3] = h3[m];
+      h[4] = h4[m];
+      h[5] = h5[m];
+    }
     const ContactOut o = M.eval(c, mu, h, dt);
-    if (H > 0) { h0[m] = h[0]; h1[m] = h[1]; h2[m] = h[2]; }
-    if (H > 3) { h3[m] = h[3]; h4[m] = h[4]; h5[m] = h[5]; }
-    o0[m] = o.fx; o1[m] = o.fy; o2[m] = o.fz;
-    const double cx = c.ny * o.ftz - c.nz * o.fty, cy = c.nz * o.ftx - c.nx * o.ftz, cz = c.nx * o.fty - c.ny * o.ftx;
-    o3[m] = o.mx - ai * cx; o4[m] = o.my - ai * cy; o5[m] = o.mz - ai * cz;
-    o6[m] = -o.mx - aj * cx; o7[m] = -o.my - aj * cy; o8[m] = -o.mz - aj * cz;
+    if (H > 0) {
+      h0[m] = h[0];
+      h1[m] = h[1];
+      h2[m] = h[2];
+    }
+    if (H > 3) {
+      h3[m] = h[3];
+      h4[m] = h[4];
+      h5[m] = h[5];
+    }
+    o0[m] = o.fx;
+    o1[m] = o.fy;
+    o2[m] = o.fz;
+    const double cx = c.ny * o.ftz - c.nz * o.fty, cy = c.nz * o.ftx - c.nx * o.ftz,
+                 cz = c.nx * o.fty - c.ny * o.ftx;
+    o3[m] = o.mx - ai * cx;
+    o4[m] = o.my - ai * cy;
+    o5[m] = o.mz - ai * cz;
+    o6[m] = -o.mx - aj * cx;
+    o7[m] = -o.my - aj * cy;
+    o8[m] = -o.mz - aj * cz;
     pov[m] = c.delta / (ri < rj ? ri : rj);
     pap[m] = -o.vn;
   }
@@ -790,15 +935,23 @@ void eval_pairs(const Model& M, ContactBatch& B, size_t nb, double mu, double dt
   max_app = ma;
 }
 
-ContactRecord pair_record(const Particles& P, uint32_t i, uint32_t j, double fx, double fy, double fz) {
+ContactRecord pair_record(const Particles& P, uint32_t i, uint32_t j, double fx, double fy,
+                          double fz) {
   const double dx = P.x[i] - P.x[j], dy = P.y[i] - P.y[j], dz = P.z[i] - P.z[j];
   const double r = std::sqrt(dx * dx + dy * dy + dz * dz);
   const double ai = P.radius[i] - 0.5 * (P.radius[i] + P.radius[j] - r);
   ContactRecord c;
-  c.i = static_cast<int64_t>(P.id[i]); c.j = static_cast<int64_t>(P.id[j]);
-  c.f[0] = fx; c.f[1] = fy; c.f[2] = fz;
-  c.branch[0] = -dx; c.branch[1] = -dy; c.branch[2] = -dz;
-  c.point[0] = P.x[i] - ai * dx / r; c.point[1] = P.y[i] - ai * dy / r; c.point[2] = P.z[i] - ai * dz / r;
+  c.i = static_cast<int64_t>(P.id[i]);
+  c.j = static_cast<int64_t>(P.id[j]);
+  c.f[0] = fx;
+  c.f[1] = fy;
+  c.f[2] = fz;
+  c.branch[0] = -dx;
+  c.branch[1] = -dy;
+  c.branch[2] = -dz;
+  c.point[0] = P.x[i] - ai * dx / r;
+  c.point[1] = P.y[i] - ai * dy / r;
+  c.point[2] = P.z[i] - ai * dz / r;
   return c;
 }
 
@@ -813,16 +966,33 @@ void Engine::compute_forces() {
   using NT = NoTangential;
   using NR = NoRolling;
   using ER = EpsdRolling;
-  const int key = (prm_.law.normal == NormalKind::Hooke ? 4 : 0) | (friction_ ? 2 : 0) | (rolling_ ? 1 : 0);
+  const int key =
+      (prm_.law.normal == NormalKind::Hooke ? 4 : 0) | (friction_ ? 2 : 0) | (rolling_ ? 1 : 0);
   switch (key) {
-    case 0: forces<ContactModel<HN, NT, NR>>(); break;
-    case 1: forces<ContactModel<HN, NT, ER>>(); break;
-    case 2: forces<ContactModel<HN, MT, NR>>(); break;
-    case 3: forces<ContactModel<HN, MT, ER>>(); break;
-    case 4: forces<ContactModel<KN, NT, NR>>(); break;
-    case 5: forces<ContactModel<KN, NT, ER>>(); break;
-    case 6: forces<ContactModel<KN, MT, NR>>(); break;
-    case 7: forces<ContactModel<KN, MT, ER>>(); break;
+    case 0:
+      forces<ContactModel<HN, NT, NR>>();
+      break;
+    case 1:
+      forces<ContactModel<HN, NT, ER>>();
+      break;
+    case 2:
+      forces<ContactModel<HN, MT, NR>>();
+      break;
+    case 3:
+      forces<ContactModel<HN, MT, ER>>();
+      break;
+    case 4:
+      forces<ContactModel<KN, NT, NR>>();
+      break;
+    case 5:
+      forces<ContactModel<KN, NT, ER>>();
+      break;
+    case 6:
+      forces<ContactModel<KN, MT, NR>>();
+      break;
+    case 7:
+      forces<ContactModel<KN, MT, ER>>();
+      break;
   }
   record_ = false;
 }
@@ -850,20 +1020,31 @@ void Engine::forces() {
     poses_[k] = {std::cos(th), std::sin(th), walls_[k].omega};
   }
   std::vector<ThreadAcc> acc(T);
-  if (batch_.size() != size_t(T)) { batch_.resize(T); gbatch_.resize(T); }
+  if (batch_.size() != size_t(T)) {
+    batch_.resize(T);
+    gbatch_.resize(T);
+  }
   const size_t nall = P.size();
   if (hot_.size() < kHot * nall + 8) hot_.resize(kHot * nall + 8);
   constexpr size_t kTile = 256;
   const double s_in = inner_skin_;
   const bool cand_dirty = cand_dirty_ || x1_.size() != nall;
-  if (x1_.size() != nall) { x1_.resize(nall); y1_.resize(nall); z1_.resize(nall); }
-  if (cand_.size() != size_t(T)) { cand_.resize(T); gcand_.resize(T); }
+  if (x1_.size() != nall) {
+    x1_.resize(nall);
+    y1_.resize(nall);
+    z1_.resize(nall);
+  }
+  if (cand_.size() != size_t(T)) {
+    cand_.resize(T);
+    gcand_.resize(T);
+  }
   double* const X1 = x1_.data();
   double* const Y1 = y1_.data();
   double* const Z1 = z1_.data();
   double disp2 = 0;
   // 64-byte aligned, so that no 32-byte block of a record straddles two cache lines
-  double* const hot = reinterpret_cast<double*>((reinterpret_cast<uintptr_t>(hot_.data()) + 63) & ~uintptr_t(63));
+  double* const hot =
+      reinterpret_cast<double*>((reinterpret_cast<uintptr_t>(hot_.data()) + 63) & ~uintptr_t(63));
 
 #pragma omp parallel num_threads(T)
   {
@@ -874,9 +1055,18 @@ void Engine::forces() {
 #pragma omp for schedule(static) reduction(max : disp2)
     for (size_t r = 0; r < nall; ++r) {
       double* h = hot + kHot * r;
-      h[0] = P.x[r]; h[1] = P.y[r]; h[2] = P.z[r]; h[3] = P.radius[r];
-      h[4] = P.vx[r]; h[5] = P.vy[r]; h[6] = P.vz[r]; h[7] = P.mass[r];
-      h[8] = P.wx[r]; h[9] = P.wy[r]; h[10] = P.wz[r]; h[11] = 0.0;
+      h[0] = P.x[r];
+      h[1] = P.y[r];
+      h[2] = P.z[r];
+      h[3] = P.radius[r];
+      h[4] = P.vx[r];
+      h[5] = P.vy[r];
+      h[6] = P.vz[r];
+      h[7] = P.mass[r];
+      h[8] = P.wx[r];
+      h[9] = P.wy[r];
+      h[10] = P.wz[r];
+      h[11] = 0.0;
       if (!cand_dirty) {
         const double dx = P.x[r] - X1[r], dy = P.y[r] - Y1[r], dz = P.z[r] - Z1[r];
         const double d2 = dx * dx + dy * dy + dz * dz;
@@ -887,9 +1077,14 @@ void Engine::forces() {
     // closed a gap of s_in since the last build (every thread takes the same decision)
     if (cand_dirty || 4.0 * disp2 >= s_in * s_in) {
       build_candidates(pairs_, chunk_[t], chunk_[t + 1], kTile, hot, s_in, cand_[t]);
-      if (ghosts) build_candidates(ghost_pairs_, chunk_[t], chunk_[t + 1], kTile, hot, s_in, gcand_[t]);
+      if (ghosts)
+        build_candidates(ghost_pairs_, chunk_[t], chunk_[t + 1], kTile, hot, s_in, gcand_[t]);
 #pragma omp for schedule(static)
-      for (size_t r = 0; r < nall; ++r) { X1[r] = P.x[r]; Y1[r] = P.y[r]; Z1[r] = P.z[r]; }
+      for (size_t r = 0; r < nall; ++r) {
+        X1[r] = P.x[r];
+        Y1[r] = P.y[r];
+        Z1[r] = P.z[r];
+      }
 #pragma omp single nowait
       ++cand_builds_;
     }
@@ -898,19 +1093,30 @@ void Engine::forces() {
     const size_t a = chunk_[t], b = chunk_[t + 1];
     double *Fx, *Fy, *Fz, *Tx, *Ty, *Tz;
     if (T == 1) {
-      Fx = P.fx.data(); Fy = P.fy.data(); Fz = P.fz.data();
-      Tx = P.tx.data(); Ty = P.ty.data(); Tz = P.tz.data();
-      std::fill(P.fx.begin(), P.fx.begin() + n, 0.0); std::fill(P.fy.begin(), P.fy.begin() + n, 0.0);
-      std::fill(P.fz.begin(), P.fz.begin() + n, 0.0); std::fill(P.tx.begin(), P.tx.begin() + n, 0.0);
-      std::fill(P.ty.begin(), P.ty.begin() + n, 0.0); std::fill(P.tz.begin(), P.tz.begin() + n, 0.0);
+      Fx = P.fx.data();
+      Fy = P.fy.data();
+      Fz = P.fz.data();
+      Tx = P.tx.data();
+      Ty = P.ty.data();
+      Tz = P.tz.data();
+      std::fill(P.fx.begin(), P.fx.begin() + n, 0.0);
+      std::fill(P.fy.begin(), P.fy.begin() + n, 0.0);
+      std::fill(P.fz.begin(), P.fz.begin() + n, 0.0);
+      std::fill(P.tx.begin(), P.tx.begin() + n, 0.0);
+      std::fill(P.ty.begin(), P.ty.begin() + n, 0.0);
+      std::fill(P.tz.begin(), P.tz.begin() + n, 0.0);
     } else {
       // thread buffer covering rows [a, hi_t]; base pointers shifted so that F[j] is row j
       auto& Bf = buf_[t].f;
       std::fill(Bf.begin(), Bf.end(), 0.0);
       const size_t len = Bf.size() / 6;
       double* base = Bf.data();
-      Fx = base - a; Fy = base + len - a; Fz = base + 2 * len - a;
-      Tx = base + 3 * len - a; Ty = base + 4 * len - a; Tz = base + 5 * len - a;
+      Fx = base - a;
+      Fy = base + len - a;
+      Fz = base + 2 * len - a;
+      Tx = base + 3 * len - a;
+      Ty = base + 4 * len - a;
+      Tz = base + 5 * len - a;
     }
     double max_ov = 0, max_app = 0;
 
@@ -943,30 +1149,57 @@ void Engine::forces() {
           for (size_t m = 0; m < m_n; ++m) {
             const uint32_t i = BI[m], j = BJ[m];
             if (i != cur) {
-              Fx[cur] += s0; Fy[cur] += s1; Fz[cur] += s2;
-              if (Model::kTangential || Model::kRolling) { Tx[cur] += s3; Ty[cur] += s4; Tz[cur] += s5; }
+              Fx[cur] += s0;
+              Fy[cur] += s1;
+              Fz[cur] += s2;
+              if (Model::kTangential || Model::kRolling) {
+                Tx[cur] += s3;
+                Ty[cur] += s4;
+                Tz[cur] += s5;
+              }
               cur = i;
               s0 = s1 = s2 = s3 = s4 = s5 = 0;
             }
-            s0 += o0[m]; s1 += o1[m]; s2 += o2[m];
-            Fx[j] -= o0[m]; Fy[j] -= o1[m]; Fz[j] -= o2[m];
+            s0 += o0[m];
+            s1 += o1[m];
+            s2 += o2[m];
+            Fx[j] -= o0[m];
+            Fy[j] -= o1[m];
+            Fz[j] -= o2[m];
             if (Model::kTangential || Model::kRolling) {
-              s3 += o3[m]; s4 += o4[m]; s5 += o5[m];
-              Tx[j] += o6[m]; Ty[j] += o7[m]; Tz[j] += o8[m];
+              s3 += o3[m];
+              s4 += o4[m];
+              s5 += o5[m];
+              Tx[j] += o6[m];
+              Ty[j] += o7[m];
+              Tz[j] += o8[m];
             }
           }
           if (m_n) {
-            Fx[cur] += s0; Fy[cur] += s1; Fz[cur] += s2;
-            if (Model::kTangential || Model::kRolling) { Tx[cur] += s3; Ty[cur] += s4; Tz[cur] += s5; }
+            Fx[cur] += s0;
+            Fy[cur] += s1;
+            Fz[cur] += s2;
+            if (Model::kTangential || Model::kRolling) {
+              Tx[cur] += s3;
+              Ty[cur] += s4;
+              Tz[cur] += s5;
+            }
           }
           if (record)
-            for (size_t m = 0; m < m_n; ++m) A.rec.push_back(pair_record(P, BI[m], BJ[m], o0[m], o1[m], o2[m]));
+            for (size_t m = 0; m < m_n; ++m)
+              A.rec.push_back(pair_record(P, BI[m], BJ[m], o0[m], o1[m], o2[m]));
         } else {
           ng += m_n;
           for (size_t m = 0; m < m_n; ++m) {
             const uint32_t i = BI[m];
-            Fx[i] += o0[m]; Fy[i] += o1[m]; Fz[i] += o2[m];
-            if (Model::kTangential || Model::kRolling) { Tx[i] += o3[m]; Ty[i] += o4[m]; Tz[i] += o5[m]; }
+            Fx[i] += o0[m];
+            Fy[i] += o1[m];
+            Fz[i] += o2[m];
+            if (Model::kTangential || Model::kRolling) {
+              Tx[i] += o3[m];
+              Ty[i] += o4[m];
+              Tz[i] += o5[m];
+            }
             // each seam pair is evaluated from both sides; write it once (from the smaller
             // id; a particle touching its own image: from the image of shift 1), the branch
             // vector pointing to the image, as the contact is seen by i
@@ -991,8 +1224,12 @@ void Engine::forces() {
           const size_t len = Bf.size() / 6, o = i - chunk_[s];
           for (int c = 0; c < 6; ++c) s6[c] += Bf[c * len + o];
         }
-        P.fx[i] = s6[0]; P.fy[i] = s6[1]; P.fz[i] = s6[2];
-        P.tx[i] = s6[3]; P.ty[i] = s6[4]; P.tz[i] = s6[5];
+        P.fx[i] = s6[0];
+        P.fy[i] = s6[1];
+        P.fz[i] = s6[2];
+        P.tx[i] = s6[3];
+        P.ty[i] = s6[4];
+        P.tz[i] = s6[5];
       }
     }
     long nwall = 0;
@@ -1009,43 +1246,64 @@ void Engine::forces() {
           const WallHit hh = wall_query(w, ps, X[i], Y[i], Z[i]);
           const double ri = RAD[i];
           const double delta = ri - hh.D;
-          if (delta <= 0) { wall_list_.touch[k] = 0; continue; }
+          if (delta <= 0) {
+            wall_list_.touch[k] = 0;
+            continue;
+          }
           double* wh = whist + size_t(H) * k;
           if (H > 0 && !wall_list_.touch[k])
             for (int q = 0; q < H; ++q) wh[q] = 0.0;
           wall_list_.touch[k] = 1;
           ContactIn c;
-          c.nx = hh.nx; c.ny = hh.ny; c.nz = hh.nz;
+          c.nx = hh.nx;
+          c.ny = hh.ny;
+          c.nz = hh.nz;
           c.delta = delta;
           c.Rs = ri;
           c.ms = MASS[i];
           c.a = std::sqrt(ri * delta);
           c.q = std::sqrt(c.a * c.ms);
-          const double arm = hh.D;   // centre to contact point: -D n
+          const double arm = hh.D;  // centre to contact point: -D n
           const double vwx = -ps.omega * hh.qy, vwy = ps.omega * hh.qx;
           c.vx = P.vx[i] - arm * (P.wy[i] * c.nz - P.wz[i] * c.ny) - vwx;
           c.vy = P.vy[i] - arm * (P.wz[i] * c.nx - P.wx[i] * c.nz) - vwy;
           c.vz = P.vz[i] - arm * (P.wx[i] * c.ny - P.wy[i] * c.nx);
-          c.wx = P.wx[i]; c.wy = P.wy[i]; c.wz = P.wz[i] - ps.omega;
+          c.wx = P.wx[i];
+          c.wy = P.wy[i];
+          c.wz = P.wz[i] - ps.omega;
           const ContactOut o = model.eval(c, w.friction, wh, dt);
-          P.fx[i] += o.fx; P.fy[i] += o.fy; P.fz[i] += o.fz;
+          P.fx[i] += o.fx;
+          P.fy[i] += o.fy;
+          P.fz[i] += o.fz;
           if (Model::kTangential || Model::kRolling) {
-            const double cx = c.ny * o.ftz - c.nz * o.fty, cy = c.nz * o.ftx - c.nx * o.ftz, cz = c.nx * o.fty - c.ny * o.ftx;
-            P.tx[i] += o.mx - arm * cx; P.ty[i] += o.my - arm * cy; P.tz[i] += o.mz - arm * cz;
+            const double cx = c.ny * o.ftz - c.nz * o.fty, cy = c.nz * o.ftx - c.nx * o.ftz,
+                         cz = c.nx * o.fty - c.ny * o.ftx;
+            P.tx[i] += o.mx - arm * cx;
+            P.ty[i] += o.my - arm * cy;
+            P.tz[i] += o.mz - arm * cz;
           }
           // the reaction on the wall: -F at q, and the rolling torque -M
           WallLoad& wl = A.loads[wk];
-          wl.f[0] -= o.fx; wl.f[1] -= o.fy; wl.f[2] -= o.fz;
+          wl.f[0] -= o.fx;
+          wl.f[1] -= o.fy;
+          wl.f[2] -= o.fz;
           wl.torque_z -= hh.qx * o.fy - hh.qy * o.fx + o.mz;
           ++nwall;
           max_ov = std::max(max_ov, delta / ri);
           max_app = std::max(max_app, -o.vn);
           if (record) {
             ContactRecord cr;
-            cr.i = static_cast<int64_t>(P.id[i]); cr.j = -static_cast<int64_t>(wk) - 1;
-            cr.f[0] = o.fx; cr.f[1] = o.fy; cr.f[2] = o.fz;
-            cr.branch[0] = hh.qx - X[i]; cr.branch[1] = hh.qy - Y[i]; cr.branch[2] = hh.qz - Z[i];
-            cr.point[0] = hh.qx; cr.point[1] = hh.qy; cr.point[2] = hh.qz;
+            cr.i = static_cast<int64_t>(P.id[i]);
+            cr.j = -static_cast<int64_t>(wk) - 1;
+            cr.f[0] = o.fx;
+            cr.f[1] = o.fy;
+            cr.f[2] = o.fz;
+            cr.branch[0] = hh.qx - X[i];
+            cr.branch[1] = hh.qy - Y[i];
+            cr.branch[2] = hh.qz - Z[i];
+            cr.point[0] = hh.qx;
+            cr.point[1] = hh.qy;
+            cr.point[2] = hh.qz;
             A.rec.push_back(cr);
           }
         }
@@ -1102,7 +1360,8 @@ double Engine::potential_energy() const {
 bool Engine::state_finite() const {
   double s = 0;
   for (size_t i = 0; i < p_.n_real; ++i)
-    s += p_.x[i] + p_.y[i] + p_.z[i] + p_.vx[i] + p_.vy[i] + p_.vz[i] + p_.wx[i] + p_.wy[i] + p_.wz[i];
+    s += p_.x[i] + p_.y[i] + p_.z[i] + p_.vx[i] + p_.vy[i] + p_.vz[i] + p_.wx[i] + p_.wy[i] +
+         p_.wz[i];
   return std::isfinite(s);
 }
 

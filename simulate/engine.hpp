@@ -37,11 +37,11 @@
 namespace vc::sim {
 
 struct EngineParams {
-  ContactLaw law;          // particle-particle law (friction mu inside)
-  double dt = 0;           // time step / s
-  double skin = 0;         // Verlet skin / m
-  double gravity = 0;      // m s-2 along -z (0: off)
-  int threads = 1;         // OpenMP threads (>= 1)
+  ContactLaw law;      // particle-particle law (friction mu inside)
+  double dt = 0;       // time step / s
+  double skin = 0;     // Verlet skin / m
+  double gravity = 0;  // m s-2 along -z (0: off)
+  int threads = 1;     // OpenMP threads (>= 1)
 };
 
 /// One contact as written to /contacts: ids of i and j (j = -(k+1) for wall k), force on i,
@@ -85,17 +85,18 @@ class GhostLayer {
 inline constexpr int kMaxHist = 6;
 
 struct PairList {
-  std::vector<uint32_t> start;   // CSR offsets per particle i (size n_real + 1)
-  std::vector<uint32_t> j;       // partner rows
-  std::vector<double> hist;      // Model::kHist per entry: [xi of i relative to j | rolling torque on i]
-  std::vector<uint8_t> touch;    // 1 if the pair was in contact at the last evaluation
+  std::vector<uint32_t> start;  // CSR offsets per particle i (size n_real + 1)
+  std::vector<uint32_t> j;      // partner rows
+  std::vector<double>
+      hist;  // Model::kHist per entry: [xi of i relative to j | rolling torque on i]
+  std::vector<uint8_t> touch;  // 1 if the pair was in contact at the last evaluation
 };
 
 /// The touching pairs of one thread's rows, compacted from a neighbour list, their law
 /// inputs copied into one contiguous array per quantity, and the force and torques of each:
 /// the law then runs over contiguous memory, vectorised without gathers (engine.cpp).
 struct ContactBatch {
-  std::vector<uint32_t> i, j, k;          // rows and list entry of each touching pair
+  std::vector<uint32_t> i, j, k;  // rows and list entry of each touching pair
   // law inputs, by quantity (see the In enum in engine.cpp): x_i - x_j, radii, masses,
   // v_i - v_j, omega_i, omega_j
   static constexpr int kIn = 16;
@@ -116,15 +117,15 @@ struct Candidates {
 
 /// Statistics gathered during force evaluations since the last reset_stats().
 struct StepStats {
-  double max_overlap = 0;        // max overlap / smaller radius
-  double max_approach = 0;       // max normal approach speed of a contact / m s-1
-  long pair_contacts = 0;        // pair contacts at the last evaluation
-  long wall_contacts = 0;        // wall contacts at the last evaluation
-  long rebuilds = 0;             // neighbour-list rebuilds
-  long ghost_contacts = 0;       // real-ghost contacts at the last evaluation (each seen once
-                                 // from each side of the seam: a pair counts as 2 halves)
-  long wraps = 0;                // particles wrapped across a seam (periodic wedge)
-  long lost_springs = 0;         // springs dropped at a wrap (no image of the partner wall)
+  double max_overlap = 0;   // max overlap / smaller radius
+  double max_approach = 0;  // max normal approach speed of a contact / m s-1
+  long pair_contacts = 0;   // pair contacts at the last evaluation
+  long wall_contacts = 0;   // wall contacts at the last evaluation
+  long rebuilds = 0;        // neighbour-list rebuilds
+  long ghost_contacts = 0;  // real-ghost contacts at the last evaluation (each seen once
+                            // from each side of the seam: a pair counts as 2 halves)
+  long wraps = 0;           // particles wrapped across a seam (periodic wedge)
+  long lost_springs = 0;    // springs dropped at a wrap (no image of the partner wall)
 };
 
 /// The complete dynamic state of an engine between two steps (checkpoint and resume). It is
@@ -140,7 +141,7 @@ struct EngineState {
   Particles particles;                 // real rows only, in engine row order
   PairList pairs, ghost_pairs, walls;  // as in the engine
   std::vector<uint64_t> ghost_keys;
-  std::vector<double> x0, y0, z0;      // positions at the last rebuild
+  std::vector<double> x0, y0, z0;  // positions at the last rebuild
   double t_build = 0, max_disp2 = 0, rho_max_build = 0;
   StepStats stats;
   std::vector<WallLoad> loads;
@@ -211,7 +212,7 @@ class Engine {
   bool need_rebuild() const;
   void rebuild();
   void build_lists();
-  void configure();              // variant flags and per-wall arrays (part of setup)
+  void configure();  // variant flags and per-wall arrays (part of setup)
 
   EngineParams prm_;
   Particles p_;
@@ -221,23 +222,25 @@ class Engine {
   std::vector<uint64_t> ghost_keys_;
 
   PairList pairs_;
-  PairList ghost_pairs_;         // real i with ghost rows (full style)
-  PairList wall_list_;           // j = wall index
-  std::vector<double> x0_, y0_, z0_;   // positions at the last rebuild
+  PairList ghost_pairs_;              // real i with ghost rows (full style)
+  PairList wall_list_;                // j = wall index
+  std::vector<double> x0_, y0_, z0_;  // positions at the last rebuild
   double t_build_ = 0;
-  double max_disp2_ = 0;         // max squared displacement since the last rebuild
-  double rho_max_build_ = 0;     // max distance from the z axis at the last rebuild
+  double max_disp2_ = 0;      // max squared displacement since the last rebuild
+  double rho_max_build_ = 0;  // max distance from the z axis at the last rebuild
 
   // what the scene switches on (chosen in setup): the contact model is a compile-time
   // variant (ContactModel of its parts), gravity and walls are loops that run or not
   bool friction_ = false, rolling_ = false, gravity_ = false, walls_on_ = false;
-  int H_ = 0;                    // history doubles per contact: [tangential | rolling]
+  int H_ = 0;  // history doubles per contact: [tangential | rolling]
 
   // threading: thread t owns rows [chunk_[t], chunk_[t+1]) and a force buffer covering
   // rows [chunk_[t], hi_[t]] (its pairs' partners j > i)
   int nthreads_ = 1;
   std::vector<size_t> chunk_, hi_;
-  struct Buffer { std::vector<double> f; };  // 6 components x rows
+  struct Buffer {
+    std::vector<double> f;
+  };  // 6 components x rows
   std::vector<Buffer> buf_;
   // per thread: the touching pairs of its rows (pairs and seam ghosts)
   std::vector<ContactBatch> batch_, gbatch_;
@@ -249,7 +252,7 @@ class Engine {
   // x1_..z1_ (all rows)
   std::vector<Candidates> cand_, gcand_;
   std::vector<double> x1_, y1_, z1_;
-  double inner_skin_ = 0;        // m
+  double inner_skin_ = 0;  // m
   bool cand_dirty_ = true;
   long cand_builds_ = 0;
 

@@ -36,7 +36,9 @@ class LineReader {
     if (!gz_) throw Error(path + ": cannot open (missing or unreadable)");
     gzbuffer(gz_, 1 << 17);
   }
-  ~LineReader() { if (gz_) gzclose(gz_); }
+  ~LineReader() {
+    if (gz_) gzclose(gz_);
+  }
   LineReader(const LineReader&) = delete;
   LineReader& operator=(const LineReader&) = delete;
   /// Next line without its newline; false at the end of the file.
@@ -83,7 +85,9 @@ std::vector<std::string> words(const std::string& s) {
   return w;
 }
 
-bool starts_with(const std::string& s, const std::string& head) { return s.compare(0, head.size(), head) == 0; }
+bool starts_with(const std::string& s, const std::string& head) {
+  return s.compare(0, head.size(), head) == 0;
+}
 
 double number(LineReader& in, const std::string& tok) {
   char* end = nullptr;
@@ -96,7 +100,8 @@ double number(LineReader& in, const std::string& tok) {
 long integer(LineReader& in, const std::string& tok, const std::string& what) {
   char* end = nullptr;
   const long v = std::strtol(tok.c_str(), &end, 10);
-  if (end == tok.c_str() || *end != '\0') in.fail("expected an integer " + what + ", got '" + tok + "'");
+  if (end == tok.c_str() || *end != '\0')
+    in.fail("expected an integer " + what + ", got '" + tok + "'");
   return v;
 }
 
@@ -140,9 +145,13 @@ bool read_header(LineReader& in, Header& h, const std::string& kind) {
   const std::string want = kind == "ATOMS" ? "ITEM: NUMBER OF ATOMS" : "ITEM: NUMBER OF ENTRIES";
   if (!starts_with(l, want)) {
     if (kind == "ATOMS" && starts_with(l, "ITEM: NUMBER OF ENTRIES"))
-      in.fail("this is a local dump (dump local, e.g. of contacts); --dump expects a dump custom of the particles");
+      in.fail(
+          "this is a local dump (dump local, e.g. of contacts); --dump expects a dump custom of "
+          "the particles");
     if (kind == "ENTRIES" && starts_with(l, "ITEM: NUMBER OF ATOMS"))
-      in.fail("this is a particle dump (dump custom); --contacts expects a dump local of pair/gran/local or pair/local");
+      in.fail(
+          "this is a particle dump (dump custom); --contacts expects a dump local of "
+          "pair/gran/local or pair/local");
     in.fail("expected '" + want + "', got '" + l + "'");
   }
   {
@@ -160,7 +169,10 @@ bool read_header(LineReader& in, Header& h, const std::string& kind) {
   for (int c = 0; c < 3 && c < static_cast<int>(bw.size()); ++c) h.periodic[c] = bw[c] == "pp";
   for (int c = 0; c < 3; ++c) {
     const auto w = words(in.need("box bounds"));
-    if (w.size() == 3) in.fail("triclinic box (a tilt factor on the bounds line): only orthogonal boxes can be imported");
+    if (w.size() == 3)
+      in.fail(
+          "triclinic box (a tilt factor on the bounds line): only orthogonal boxes can be "
+          "imported");
     if (w.size() != 2) in.fail("expected 'lo hi' box bounds");
     h.lo[c] = number(in, w[0]);
     h.hi[c] = number(in, w[1]);
@@ -182,8 +194,9 @@ bool read_header(LineReader& in, Header& h, const std::string& kind) {
 // column is refused: a typo or a compute whose meaning the importer cannot know.
 const std::set<std::string>& ignorable_columns() {
   static const std::set<std::string> s = {
-      "type", "mol", "proc", "procp1", "element", "mass", "density", "q", "ix", "iy", "iz",
-      "fx", "fy", "fz", "tqx", "tqy", "tqz", "angmomx", "angmomy", "angmomz", "xs", "ys", "zs"};
+      "type", "mol",     "proc",    "procp1",  "element", "mass", "density", "q",
+      "ix",   "iy",      "iz",      "fx",      "fy",      "fz",   "tqx",     "tqy",
+      "tqz",  "angmomx", "angmomy", "angmomz", "xs",      "ys",   "zs"};
   return s;
 }
 
@@ -202,21 +215,36 @@ AtomColumns atom_columns(LineReader& in, const std::vector<std::string>& cols) {
     const std::string& n = cols[k];
     if (!seen.insert(n).second) in.fail("column '" + n + "' appears twice");
     const int i = static_cast<int>(k);
-    if (n == "id") c.id = i;
-    else if (n == "x" || n == "xu") c.x[0] = i;
-    else if (n == "y" || n == "yu") c.x[1] = i;
-    else if (n == "z" || n == "zu") c.x[2] = i;
-    else if (!has_x && (n == "xs" || n == "ys" || n == "zs")) { c.x[n[0] - 'x'] = i; c.scaled = true; }
-    else if (n == "vx") c.v[0] = i;
-    else if (n == "vy") c.v[1] = i;
-    else if (n == "vz") c.v[2] = i;
-    else if (n == "omegax") c.w[0] = i;
-    else if (n == "omegay") c.w[1] = i;
-    else if (n == "omegaz") c.w[2] = i;
-    else if (n == "radius") c.radius = i;
-    else if (n == "diameter") c.diameter = i;
+    if (n == "id")
+      c.id = i;
+    else if (n == "x" || n == "xu")
+      c.x[0] = i;
+    else if (n == "y" || n == "yu")
+      c.x[1] = i;
+    else if (n == "z" || n == "zu")
+      c.x[2] = i;
+    else if (!has_x && (n == "xs" || n == "ys" || n == "zs")) {
+      c.x[n[0] - 'x'] = i;
+      c.scaled = true;
+    } else if (n == "vx")
+      c.v[0] = i;
+    else if (n == "vy")
+      c.v[1] = i;
+    else if (n == "vz")
+      c.v[2] = i;
+    else if (n == "omegax")
+      c.w[0] = i;
+    else if (n == "omegay")
+      c.w[1] = i;
+    else if (n == "omegaz")
+      c.w[2] = i;
+    else if (n == "radius")
+      c.radius = i;
+    else if (n == "diameter")
+      c.diameter = i;
     else if (!ignorable_columns().count(n))
-      in.fail("unknown column '" + n + "' (the importer reads id x y z vx vy vz omegax omegay omegaz radius|diameter)");
+      in.fail("unknown column '" + n +
+              "' (the importer reads id x y z vx vy vz omegax omegay omegaz radius|diameter)");
   }
   std::vector<std::string> missing;
   if (c.id < 0) missing.push_back("id");
@@ -231,7 +259,9 @@ AtomColumns atom_columns(LineReader& in, const std::vector<std::string>& cols) {
     for (const auto& s : missing) m += (m.empty() ? "" : " ") + s;
     const bool atom_style = c.v[0] < 0 && c.v[1] < 0 && c.v[2] < 0;
     in.fail("missing column(s) " + m +
-            (atom_style ? " (a 'dump atom' or a dump without velocities; write 'dump custom ... id x y z vx vy vz omegax omegay omegaz radius')" : ""));
+            (atom_style ? " (a 'dump atom' or a dump without velocities; write 'dump custom ... id "
+                          "x y z vx vy vz omegax omegay omegaz radius')"
+                        : ""));
   }
   return c;
 }
@@ -246,24 +276,32 @@ void read_particle_file(const std::string& path, std::vector<DumpSnapshot>& out)
     const size_t n = static_cast<size_t>(h.count), nc = h.columns.size();
     std::vector<std::vector<double>> rows(n, std::vector<double>(nc));
     for (size_t r = 0; r < n; ++r) {
-      const auto w = words(in.need("atom " + std::to_string(r + 1) + " of " + std::to_string(n) + " of timestep " + std::to_string(h.timestep)));
+      const auto w = words(in.need("atom " + std::to_string(r + 1) + " of " + std::to_string(n) +
+                                   " of timestep " + std::to_string(h.timestep)));
       if (w.size() != nc)
-        in.fail("expected " + std::to_string(nc) + " values (the ITEM: ATOMS columns), got " + std::to_string(w.size()) +
-                (w.size() < nc ? " (truncated?)" : ""));
+        in.fail("expected " + std::to_string(nc) + " values (the ITEM: ATOMS columns), got " +
+                std::to_string(w.size()) + (w.size() < nc ? " (truncated?)" : ""));
       for (size_t k = 0; k < nc; ++k) rows[r][k] = number(in, w[k]);
     }
     std::vector<size_t> order(n);
     std::iota(order.begin(), order.end(), 0);
-    std::sort(order.begin(), order.end(), [&](size_t a, size_t b) { return rows[a][c.id] < rows[b][c.id]; });
+    std::sort(order.begin(), order.end(),
+              [&](size_t a, size_t b) { return rows[a][c.id] < rows[b][c.id]; });
     DumpSnapshot s;
     s.timestep = h.timestep;
-    for (int d = 0; d < 3; ++d) { s.lo[d] = h.lo[d]; s.hi[d] = h.hi[d]; s.periodic[d] = h.periodic[d]; }
+    for (int d = 0; d < 3; ++d) {
+      s.lo[d] = h.lo[d];
+      s.hi[d] = h.hi[d];
+      s.periodic[d] = h.periodic[d];
+    }
     for (size_t r : order) {
       const auto& v = rows[r];
       const double idv = v[c.id];
-      if (idv != std::floor(idv) || idv < 0) in.fail("particle id " + fmt("%g", idv) + " is not a non-negative integer");
+      if (idv != std::floor(idv) || idv < 0)
+        in.fail("particle id " + fmt("%g", idv) + " is not a non-negative integer");
       if (!s.id.empty() && static_cast<int64_t>(idv) == s.id.back())
-        in.fail("particle id " + fmt("%.0f", idv) + " appears twice in timestep " + std::to_string(h.timestep));
+        in.fail("particle id " + fmt("%.0f", idv) + " appears twice in timestep " +
+                std::to_string(h.timestep));
       s.id.push_back(static_cast<int64_t>(idv));
       for (int d = 0; d < 3; ++d) {
         double x = v[c.x[d]];
@@ -294,11 +332,16 @@ ContactColumns named_contact_columns(const std::vector<std::string>& names) {
   for (size_t k = 0; k < names.size(); ++k) {
     const std::string& n = names[k];
     const int i = static_cast<int>(k);
-    if (n == "id1" || n == "patom1") c.id1 = i;
-    else if (n == "id2" || n == "patom2") c.id2 = i;
-    else if (n == "fx") c.f[0] = i;
-    else if (n == "fy") c.f[1] = i;
-    else if (n == "fz") c.f[2] = i;
+    if (n == "id1" || n == "patom1")
+      c.id1 = i;
+    else if (n == "id2" || n == "patom2")
+      c.id2 = i;
+    else if (n == "fx")
+      c.f[0] = i;
+    else if (n == "fy")
+      c.f[1] = i;
+    else if (n == "fz")
+      c.f[2] = i;
   }
   return c;
 }
@@ -321,8 +364,11 @@ std::vector<std::string> split_commas(const std::string& s) {
   std::vector<std::string> v;
   std::string cur;
   for (char ch : s) {
-    if (ch == ',') { v.push_back(cur); cur.clear(); }
-    else if (ch != ' ') cur += ch;
+    if (ch == ',') {
+      v.push_back(cur);
+      cur.clear();
+    } else if (ch != ' ')
+      cur += ch;
   }
   v.push_back(cur);
   return v;
@@ -334,11 +380,13 @@ std::vector<std::string> split_commas(const std::string& s) {
 //    c_ID[1..12]: x1 y1 z1 x2 y2 z2 id1 id2 periodic fx fy fz), or `id force` (6 columns);
 //  * LAMMPS `compute P all property/local patom1 patom2` and `compute F all pair/local fx fy fz`
 //    dumped as c_P[1] c_P[2] c_F[1] c_F[2] c_F[3] (an `index` column may lead).
-ContactColumns contact_columns(LineReader& in, const std::vector<std::string>& cols, const std::string& spec) {
+ContactColumns contact_columns(LineReader& in, const std::vector<std::string>& cols,
+                               const std::string& spec) {
   if (spec != "auto") {
     const auto names = split_commas(spec);
     if (names.size() != cols.size())
-      in.fail("--contact-columns names " + std::to_string(names.size()) + " columns, the dump has " + std::to_string(cols.size()));
+      in.fail("--contact-columns names " + std::to_string(names.size()) +
+              " columns, the dump has " + std::to_string(cols.size()));
     ContactColumns c = named_contact_columns(names);
     if (!complete(c)) in.fail("--contact-columns must name id1, id2, fx, fy and fz");
     return c;
@@ -365,23 +413,39 @@ ContactColumns contact_columns(LineReader& in, const std::vector<std::string>& c
   };
   const int o = static_cast<int>(first);
   if (n == 12 && one_compute(0, 12)) {
-    c.id1 = o + 6; c.id2 = o + 7; c.f[0] = o + 9; c.f[1] = o + 10; c.f[2] = o + 11;
+    c.id1 = o + 6;
+    c.id2 = o + 7;
+    c.f[0] = o + 9;
+    c.f[1] = o + 10;
+    c.f[2] = o + 11;
     return c;
   }
   if (n == 6 && one_compute(0, 6)) {
-    c.id1 = o + 0; c.id2 = o + 1; c.f[0] = o + 3; c.f[1] = o + 4; c.f[2] = o + 5;
+    c.id1 = o + 0;
+    c.id2 = o + 1;
+    c.f[0] = o + 3;
+    c.f[1] = o + 4;
+    c.f[2] = o + 5;
     return c;
   }
   if (n == 5 && one_compute(0, 2) && one_compute(2, 3) && comp[0] != comp[2]) {
-    c.id1 = o + 0; c.id2 = o + 1; c.f[0] = o + 2; c.f[1] = o + 3; c.f[2] = o + 4;
+    c.id1 = o + 0;
+    c.id2 = o + 1;
+    c.f[0] = o + 2;
+    c.f[1] = o + 3;
+    c.f[2] = o + 4;
     return c;
   }
-  in.fail("cannot tell the meaning of the contact dump's columns; dump the whole compute pair/gran/local "
-          "'pos id force' (12 columns) or 'id force' (6), or LAMMPS property/local patom1 patom2 + pair/local fx fy fz, "
-          "or name every column with --contact-columns id1,id2,fx,fy,fz,...");
+  in.fail(
+      "cannot tell the meaning of the contact dump's columns; dump the whole compute "
+      "pair/gran/local "
+      "'pos id force' (12 columns) or 'id force' (6), or LAMMPS property/local patom1 patom2 + "
+      "pair/local fx fy fz, "
+      "or name every column with --contact-columns id1,id2,fx,fy,fz,...");
 }
 
-void read_contact_file(const std::string& path, const std::string& spec, std::vector<ContactSnapshot>& out) {
+void read_contact_file(const std::string& path, const std::string& spec,
+                       std::vector<ContactSnapshot>& out) {
   LineReader in(path);
   Header h;
   bool any = false;
@@ -392,10 +456,12 @@ void read_contact_file(const std::string& path, const std::string& spec, std::ve
     ContactSnapshot s;
     s.timestep = h.timestep;
     for (long r = 0; r < h.count; ++r) {
-      const auto w = words(in.need("contact " + std::to_string(r + 1) + " of " + std::to_string(h.count) + " of timestep " + std::to_string(h.timestep)));
+      const auto w =
+          words(in.need("contact " + std::to_string(r + 1) + " of " + std::to_string(h.count) +
+                        " of timestep " + std::to_string(h.timestep)));
       if (w.size() != nc)
-        in.fail("expected " + std::to_string(nc) + " values (the ITEM: ENTRIES columns), got " + std::to_string(w.size()) +
-                (w.size() < nc ? " (truncated?)" : ""));
+        in.fail("expected " + std::to_string(nc) + " values (the ITEM: ENTRIES columns), got " +
+                std::to_string(w.size()) + (w.size() < nc ? " (truncated?)" : ""));
       const double a = number(in, w[c.id1]), b = number(in, w[c.id2]);
       if (a != std::floor(a) || b != std::floor(b) || a < 0 || b < 0)
         in.fail("particle ids of a contact must be non-negative integers (are the columns right?)");
@@ -411,24 +477,27 @@ void read_contact_file(const std::string& path, const std::string& spec, std::ve
 // Files in timestep order, then every snapshot strictly increasing: a timestep repeated or
 // going backwards is an error naming the file.
 template <class Snap, class ReadFile>
-std::vector<Snap> read_all(const std::string& pattern, const std::string& what, ReadFile&& read_file) {
+std::vector<Snap> read_all(const std::string& pattern, const std::string& what,
+                           ReadFile&& read_file) {
   std::vector<std::pair<std::string, std::vector<Snap>>> files;
   for (const auto& p : expand(pattern, what)) {
     std::vector<Snap> v;
     read_file(p, v);
     for (size_t k = 1; k < v.size(); ++k)
       if (v[k].timestep <= v[k - 1].timestep)
-        throw Error(p + ": timestep " + std::to_string(v[k].timestep) + " after " + std::to_string(v[k - 1].timestep) +
-                    " (timesteps must increase)");
+        throw Error(p + ": timestep " + std::to_string(v[k].timestep) + " after " +
+                    std::to_string(v[k - 1].timestep) + " (timesteps must increase)");
     files.emplace_back(p, std::move(v));
   }
-  std::stable_sort(files.begin(), files.end(),
-                   [](const auto& a, const auto& b) { return a.second.front().timestep < b.second.front().timestep; });
+  std::stable_sort(files.begin(), files.end(), [](const auto& a, const auto& b) {
+    return a.second.front().timestep < b.second.front().timestep;
+  });
   std::vector<Snap> all;
   for (auto& [p, v] : files) {
     if (!all.empty() && v.front().timestep <= all.back().timestep)
-      throw Error(p + ": timestep " + std::to_string(v.front().timestep) + " repeats or goes back behind timestep " +
-                  std::to_string(all.back().timestep) + " of another file");
+      throw Error(p + ": timestep " + std::to_string(v.front().timestep) +
+                  " repeats or goes back behind timestep " + std::to_string(all.back().timestep) +
+                  " of another file");
     for (auto& s : v) all.push_back(std::move(s));
   }
   return all;
@@ -438,17 +507,19 @@ std::vector<Snap> read_all(const std::string& pattern, const std::string& what, 
 
 std::vector<DumpSnapshot> read_particle_dumps(const std::string& pattern) {
   std::vector<std::string> source;  // file of each snapshot, for messages
-  auto all = read_all<DumpSnapshot>(pattern, "particle dump", [&](const std::string& p, std::vector<DumpSnapshot>& v) {
-    read_particle_file(p, v);
-  });
+  auto all = read_all<DumpSnapshot>(
+      pattern, "particle dump",
+      [&](const std::string& p, std::vector<DumpSnapshot>& v) { read_particle_file(p, v); });
   for (size_t k = 1; k < all.size(); ++k) {
     const auto& a = all[0];
     const auto& b = all[k];
     const std::string at = pattern + ": timestep " + std::to_string(b.timestep) + ": ";
     if (b.id.size() != a.id.size())
-      throw Error(at + std::to_string(b.id.size()) + " particles, timestep " + std::to_string(a.timestep) + " has " +
-                  std::to_string(a.id.size()) + " (every snapshot must hold the same particles)");
-    if (b.id != a.id) throw Error(at + "other particle ids than timestep " + std::to_string(a.timestep));
+      throw Error(at + std::to_string(b.id.size()) + " particles, timestep " +
+                  std::to_string(a.timestep) + " has " + std::to_string(a.id.size()) +
+                  " (every snapshot must hold the same particles)");
+    if (b.id != a.id)
+      throw Error(at + "other particle ids than timestep " + std::to_string(a.timestep));
     for (size_t i = 0; i < a.radius.size(); ++i)
       if (b.radius[i] != a.radius[i])
         throw Error(at + "the radius of particle id " + std::to_string(a.id[i]) + " changed");
@@ -456,16 +527,19 @@ std::vector<DumpSnapshot> read_particle_dumps(const std::string& pattern) {
   return all;
 }
 
-std::vector<ContactSnapshot> read_contact_dumps(const std::string& pattern, const std::string& columns) {
-  return read_all<ContactSnapshot>(pattern, "contact dump", [&](const std::string& p, std::vector<ContactSnapshot>& v) {
-    read_contact_file(p, columns, v);
-  });
+std::vector<ContactSnapshot> read_contact_dumps(const std::string& pattern,
+                                                const std::string& columns) {
+  return read_all<ContactSnapshot>(pattern, "contact dump",
+                                   [&](const std::string& p, std::vector<ContactSnapshot>& v) {
+                                     read_contact_file(p, columns, v);
+                                   });
 }
 
 namespace {
 
 // The dump's box and particles must fit the scene's cell (kind box: the same walls).
-void check_against_scene(const Scene& s, const DumpSnapshot& snap, const std::string& dump, double vane_angle) {
+void check_against_scene(const Scene& s, const DumpSnapshot& snap, const std::string& dump,
+                         double vane_angle) {
   const double d = s.particles.d_mean;
   const std::string at = dump + ": timestep " + std::to_string(snap.timestep) + ": ";
   if (s.geometry.kind == "box") {
@@ -473,31 +547,38 @@ void check_against_scene(const Scene& s, const DumpSnapshot& snap, const std::st
       const double L = s.geometry.box.at(c) * d;
       const double tol = 1e-6 * d;
       if (std::fabs(snap.lo[c]) > tol || std::fabs(snap.hi[c] - L) > tol)
-        throw Error(at + "box bounds " + fmt("%g", snap.lo[c]) + " " + fmt("%g", snap.hi[c]) + " along " +
-                    std::string(1, char('x' + c)) + " do not match the scene (0 " + fmt("%g", L) +
-                    " m: geometry.box * particles.d_mean)");
+        throw Error(at + "box bounds " + fmt("%g", snap.lo[c]) + " " + fmt("%g", snap.hi[c]) +
+                    " along " + std::string(1, char('x' + c)) + " do not match the scene (0 " +
+                    fmt("%g", L) + " m: geometry.box * particles.d_mean)");
     }
   }
   // sizes: diameters within the scene's d_mean (1 -+ polydispersity) (1e-6 relative slack)
-  const double dlo = d * (1 - s.particles.polydispersity) * (1 - 1e-6), dhi = d * (1 + s.particles.polydispersity) * (1 + 1e-6);
+  const double dlo = d * (1 - s.particles.polydispersity) * (1 - 1e-6),
+               dhi = d * (1 + s.particles.polydispersity) * (1 + 1e-6);
   for (size_t i = 0; i < snap.radius.size(); ++i)
     if (2 * snap.radius[i] < dlo || 2 * snap.radius[i] > dhi)
-      throw Error(at + "particle id " + std::to_string(snap.id[i]) + " has diameter " + fmt("%g", 2 * snap.radius[i]) +
-                  " m, outside the scene's d_mean (1 -+ polydispersity) = " + fmt("%g", dlo) + " .. " + fmt("%g", dhi) + " m");
+      throw Error(at + "particle id " + std::to_string(snap.id[i]) + " has diameter " +
+                  fmt("%g", 2 * snap.radius[i]) +
+                  " m, outside the scene's d_mean (1 -+ polydispersity) = " + fmt("%g", dlo) +
+                  " .. " + fmt("%g", dhi) + " m");
   // positions: the cell's own check of an initial state (outside the box, the outer wall, ...)
   InitState st;
   for (size_t i = 0; i < snap.radius.size(); ++i) {
-    st.x.push_back(snap.pos[3 * i]); st.y.push_back(snap.pos[3 * i + 1]); st.z.push_back(snap.pos[3 * i + 2]);
-    st.vx.push_back(0); st.vy.push_back(0); st.vz.push_back(0);
-    st.wx.push_back(0); st.wy.push_back(0); st.wz.push_back(0);
+    st.x.push_back(snap.pos[3 * i]);
+    st.y.push_back(snap.pos[3 * i + 1]);
+    st.z.push_back(snap.pos[3 * i + 2]);
+    st.vx.push_back(0);
+    st.vy.push_back(0);
+    st.vz.push_back(0);
+    st.wx.push_back(0);
+    st.wy.push_back(0);
+    st.wz.push_back(0);
     st.radius.push_back(snap.radius[i]);
   }
   st.vane_angle = vane_angle;
   try {
     make_cell(s)->place_initial(st, s);
-  } catch (const Error& e) {
-    throw Error(at + e.what() + " (does the scene match the dump?)");
-  }
+  } catch (const Error& e) { throw Error(at + e.what() + " (does the scene match the dump?)"); }
 }
 
 double percentile_top(const DumpSnapshot& s) {
@@ -531,15 +612,16 @@ void import_stage(const Scene& s, const std::string& scene_toml, const ImportOpt
     for (const auto& sn : snaps) {
       auto it = by_step.find(sn.timestep);
       if (it == by_step.end())
-        throw Error(o.contacts + ": no contact snapshot of timestep " + std::to_string(sn.timestep) + " of the particle dumps");
+        throw Error(o.contacts + ": no contact snapshot of timestep " +
+                    std::to_string(sn.timestep) + " of the particle dumps");
       matched.push_back(std::move(contacts[it->second]));
     }
     if (contacts.size() != snaps.size())
       throw Error(o.contacts + ": " + std::to_string(contacts.size()) + " contact snapshots for " +
-                  std::to_string(snaps.size()) + " particle snapshots (timesteps must match one to one)");
+                  std::to_string(snaps.size()) +
+                  " particle snapshots (timesteps must match one to one)");
     contacts = std::move(matched);
   }
-
 
   // rows: particles in id order; the row of each id
   std::map<int64_t, int64_t> row;
@@ -556,7 +638,9 @@ void import_stage(const Scene& s, const std::string& scene_toml, const ImportOpt
   a.dt = dt;
 
   if (!with_contacts)
-    warn("simulate", "no --contacts: " + o.out + " holds no contacts, average will give the kinetic stress only (attribute contacts = none)");
+    warn("simulate", "no --contacts: " + o.out +
+                         " holds no contacts, average will give the kinetic stress only (attribute "
+                         "contacts = none)");
   AtomicOutput out(o.out);
   {
     h5::File f = h5::File::create(out.tmp_path());
@@ -573,7 +657,8 @@ void import_stage(const Scene& s, const std::string& scene_toml, const ImportOpt
     f.set_attr("/", L::attr_dt, a.dt);
     f.set_attr("/", "kind", a.kind);
     f.set_attr("/", "imported_from", o.dump);
-    f.set_attr("/", L::attr_contacts, with_contacts ? std::string(L::contacts_pairs) : std::string(L::contacts_none));
+    f.set_attr("/", L::attr_contacts,
+               with_contacts ? std::string(L::contacts_pairs) : std::string(L::contacts_none));
     if (with_contacts) f.set_attr("/", "imported_contacts", o.contacts);
     f.write(L::radius, snaps.front().radius);
     std::vector<uint64_t> ids(snaps.front().id.begin(), snaps.front().id.end());
@@ -603,8 +688,10 @@ void import_stage(const Scene& s, const std::string& scene_toml, const ImportOpt
         for (size_t q = 0; q < c.id1.size(); ++q) {
           auto a1 = row.find(c.id1[q]), a2 = row.find(c.id2[q]);
           if (a1 == row.end() || a2 == row.end())
-            throw Error(o.contacts + ": timestep " + std::to_string(c.timestep) + ": contact of particle id " +
-                        std::to_string(a1 == row.end() ? c.id1[q] : c.id2[q]) + ", which the particle dump does not hold");
+            throw Error(o.contacts + ": timestep " + std::to_string(c.timestep) +
+                        ": contact of particle id " +
+                        std::to_string(a1 == row.end() ? c.id1[q] : c.id2[q]) +
+                        ", which the particle dump does not hold");
           const int64_t i = a1->second, j = a2->second;
           double b[3], len2 = 0;
           for (int d = 0; d < 3; ++d) {
@@ -617,7 +704,9 @@ void import_stage(const Scene& s, const std::string& scene_toml, const ImportOpt
           }
           const double len = std::sqrt(len2);
           const double ri = sn.radius[i], rj = sn.radius[j];
-          if (!(len > 0)) throw Error(o.contacts + ": timestep " + std::to_string(c.timestep) + ": contact of coincident particles");
+          if (!(len > 0))
+            throw Error(o.contacts + ": timestep " + std::to_string(c.timestep) +
+                        ": contact of coincident particles");
           const double overlap = ri + rj - len;
           max_ov[k] = std::max(max_ov[k], overlap / std::min(ri, rj));
           const double ai = ri - 0.5 * overlap;
@@ -637,7 +726,10 @@ void import_stage(const Scene& s, const std::string& scene_toml, const ImportOpt
         const double r = sn.radius[i], m = s.particles.density * 4.0 / 3.0 * kPi * r * r * r;
         const double I = 0.4 * m * r * r;
         double v2 = 0, w2 = 0;
-        for (int d = 0; d < 3; ++d) { v2 += sn.vel[3 * i + d] * sn.vel[3 * i + d]; w2 += sn.ang[3 * i + d] * sn.ang[3 * i + d]; }
+        for (int d = 0; d < 3; ++d) {
+          v2 += sn.vel[3 * i + d] * sn.vel[3 * i + d];
+          w2 += sn.ang[3 * i + d] * sn.ang[3 * i + d];
+        }
         e += 0.5 * m * v2 + 0.5 * I * w2;
       }
       ke[k] = e;
@@ -664,8 +756,8 @@ void import_stage(const Scene& s, const std::string& scene_toml, const ImportOpt
   }
   out.commit();
   if (!o.quiet)
-    std::fprintf(stderr, "simulate: imported %zu snapshots of %zu particles%s into %s\n", snaps.size(), n,
-                 with_contacts ? " with contacts" : "", o.out.c_str());
+    std::fprintf(stderr, "simulate: imported %zu snapshots of %zu particles%s into %s\n",
+                 snaps.size(), n, with_contacts ? " with contacts" : "", o.out.c_str());
 }
 
 }  // namespace vc::sim

@@ -13,12 +13,12 @@
 namespace vc::sim {
 
 struct ImportOptions {
-  std::string dump;            // glob of the particle dumps ('dump.*.txt'), or one file
-  std::string contacts;        // glob of the contact dumps (empty: none, kinetic stress only)
+  std::string dump;      // glob of the particle dumps ('dump.*.txt'), or one file
+  std::string contacts;  // glob of the contact dumps (empty: none, kinetic stress only)
   std::string contact_columns = "auto";  // names of the contact dump's columns, or auto
-  std::string out;             // samples file to write
-  double speed = 0;            // dimensionless vane speed V of the run (kind vane)
-  double dt = 0;               // time step of the run / s (0: the scene's)
+  std::string out;                       // samples file to write
+  double speed = 0;                      // dimensionless vane speed V of the run (kind vane)
+  double dt = 0;                         // time step of the run / s (0: the scene's)
   bool quiet = false;
 };
 

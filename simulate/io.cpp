@@ -36,14 +36,22 @@ InitState read_table(const std::string& path) {
     }
     if (v.empty()) continue;
     if (v.size() != 10)
-      throw Error(path + ":" + std::to_string(lineno) + ": expected 10 columns (x y z vx vy vz wx wy wz radius), got " +
+      throw Error(path + ":" + std::to_string(lineno) +
+                  ": expected 10 columns (x y z vx vy vz wx wy wz radius), got " +
                   std::to_string(v.size()));
     for (double d : v)
-      if (!std::isfinite(d)) throw Error(path + ":" + std::to_string(lineno) + ": non-finite value");
+      if (!std::isfinite(d))
+        throw Error(path + ":" + std::to_string(lineno) + ": non-finite value");
     if (!(v[9] > 0)) throw Error(path + ":" + std::to_string(lineno) + ": radius must be > 0");
-    s.x.push_back(v[0]); s.y.push_back(v[1]); s.z.push_back(v[2]);
-    s.vx.push_back(v[3]); s.vy.push_back(v[4]); s.vz.push_back(v[5]);
-    s.wx.push_back(v[6]); s.wy.push_back(v[7]); s.wz.push_back(v[8]);
+    s.x.push_back(v[0]);
+    s.y.push_back(v[1]);
+    s.z.push_back(v[2]);
+    s.vx.push_back(v[3]);
+    s.vy.push_back(v[4]);
+    s.vz.push_back(v[5]);
+    s.wx.push_back(v[6]);
+    s.wy.push_back(v[7]);
+    s.wz.push_back(v[8]);
     s.radius.push_back(v[9]);
   }
   if (s.size() == 0) throw Error("particle table " + path + " holds no particles");
@@ -67,10 +75,17 @@ InitState read_samples(const std::string& path) {
   if (vel.size() != 3 * n) f.fail(L::velocity, "unexpected shape");
   if (ang.size() != 3 * n) f.fail(L::angular_velocity, "unexpected shape");
   for (size_t i = 0; i < n; ++i) {
-    s.x.push_back(pos[3 * i]); s.y.push_back(pos[3 * i + 1]); s.z.push_back(pos[3 * i + 2]);
-    s.vx.push_back(vel[3 * i]); s.vy.push_back(vel[3 * i + 1]); s.vz.push_back(vel[3 * i + 2]);
-    s.wx.push_back(ang[3 * i]); s.wy.push_back(ang[3 * i + 1]); s.wz.push_back(ang[3 * i + 2]);
-    for (double d : {pos[3 * i], pos[3 * i + 1], pos[3 * i + 2], vel[3 * i], ang[3 * i], s.radius[i]})
+    s.x.push_back(pos[3 * i]);
+    s.y.push_back(pos[3 * i + 1]);
+    s.z.push_back(pos[3 * i + 2]);
+    s.vx.push_back(vel[3 * i]);
+    s.vy.push_back(vel[3 * i + 1]);
+    s.vz.push_back(vel[3 * i + 2]);
+    s.wx.push_back(ang[3 * i]);
+    s.wy.push_back(ang[3 * i + 1]);
+    s.wz.push_back(ang[3 * i + 2]);
+    for (double d :
+         {pos[3 * i], pos[3 * i + 1], pos[3 * i + 2], vel[3 * i], ang[3 * i], s.radius[i]})
       if (!std::isfinite(d)) f.fail(L::position, "non-finite value");
     if (!(s.radius[i] > 0)) f.fail(L::radius, "radius must be > 0");
   }
@@ -126,8 +141,8 @@ MonitorRow monitor_row(const Engine& e) {
   return m;
 }
 
-SampleWriter::SampleWriter(const std::string& path, const std::string& scene_toml,
-                           const Engine& e, const SampleAttrs& a)
+SampleWriter::SampleWriter(const std::string& path, const std::string& scene_toml, const Engine& e,
+                           const SampleAttrs& a)
     : f_(h5::File::create(path)) {
   const Particles& p = e.particles();
   n_ = p.n_real;
@@ -171,23 +186,39 @@ SnapshotData gather_snapshot(const Engine& e) {
   if (!e.state_finite()) throw Error("internal: refusing to write a non-finite state");
   const size_t n_ = p.n_real;
   SnapshotData s;
-  auto& pos = s.pos; auto& vel = s.vel; auto& ang = s.ang;
-  pos.resize(3 * n_); vel.resize(3 * n_); ang.resize(3 * n_);
+  auto& pos = s.pos;
+  auto& vel = s.vel;
+  auto& ang = s.ang;
+  pos.resize(3 * n_);
+  vel.resize(3 * n_);
+  ang.resize(3 * n_);
   for (size_t i = 0; i < n_; ++i) {
     const size_t r = p.id[i];
-    pos[3 * r] = p.x[i]; pos[3 * r + 1] = p.y[i]; pos[3 * r + 2] = p.z[i];
-    vel[3 * r] = p.vx[i]; vel[3 * r + 1] = p.vy[i]; vel[3 * r + 2] = p.vz[i];
-    ang[3 * r] = p.wx[i]; ang[3 * r + 1] = p.wy[i]; ang[3 * r + 2] = p.wz[i];
+    pos[3 * r] = p.x[i];
+    pos[3 * r + 1] = p.y[i];
+    pos[3 * r + 2] = p.z[i];
+    vel[3 * r] = p.vx[i];
+    vel[3 * r + 1] = p.vy[i];
+    vel[3 * r + 2] = p.vz[i];
+    ang[3 * r] = p.wx[i];
+    ang[3 * r + 1] = p.wy[i];
+    ang[3 * r + 2] = p.wz[i];
   }
   s.time = e.time();
   const auto& c = e.contacts();
   const size_t nc = c.size();
-  s.ci.resize(nc); s.cj.resize(nc);
-  s.cf.resize(3 * nc); s.cb.resize(3 * nc); s.cp.resize(3 * nc);
+  s.ci.resize(nc);
+  s.cj.resize(nc);
+  s.cf.resize(3 * nc);
+  s.cb.resize(3 * nc);
+  s.cp.resize(3 * nc);
   for (size_t k = 0; k < nc; ++k) {
-    s.ci[k] = c[k].i; s.cj[k] = c[k].j;
+    s.ci[k] = c[k].i;
+    s.cj[k] = c[k].j;
     for (int d = 0; d < 3; ++d) {
-      s.cf[3 * k + d] = c[k].f[d]; s.cb[3 * k + d] = c[k].branch[d]; s.cp[3 * k + d] = c[k].point[d];
+      s.cf[3 * k + d] = c[k].f[d];
+      s.cb[3 * k + d] = c[k].branch[d];
+      s.cp[3 * k + d] = c[k].point[d];
     }
   }
   return s;
@@ -216,8 +247,12 @@ void SampleWriter::finish(double bed, const std::vector<std::pair<std::string, d
   const size_t m = mon_.size();
   std::vector<double> t(m), ke(m), vt(m), bh(m), mo(m), co(m), wt(m * nwalls_), wf(3 * m * nwalls_);
   for (size_t k = 0; k < m; ++k) {
-    t[k] = mon_[k].time; ke[k] = mon_[k].kinetic_energy; vt[k] = mon_[k].vane_torque;
-    bh[k] = mon_[k].bed_height; mo[k] = mon_[k].max_overlap; co[k] = mon_[k].coordination;
+    t[k] = mon_[k].time;
+    ke[k] = mon_[k].kinetic_energy;
+    vt[k] = mon_[k].vane_torque;
+    bh[k] = mon_[k].bed_height;
+    mo[k] = mon_[k].max_overlap;
+    co[k] = mon_[k].coordination;
     for (size_t w = 0; w < nwalls_; ++w) {
       wt[k * nwalls_ + w] = mon_[k].wall_torque[w];
       for (int c = 0; c < 3; ++c) wf[(k * nwalls_ + w) * 3 + c] = mon_[k].wall_force[3 * w + c];
@@ -233,7 +268,7 @@ void SampleWriter::finish(double bed, const std::vector<std::pair<std::string, d
   f_.write(L::monitor_wall_force, wf, {m, nwalls_, 3});
   f_.set_attr("/", L::attr_bed_height, bed);
   for (const auto& [k, v] : extra) f_.set_attr("/", k, v);
-  f_.close();   // a failed write (full disk) throws here, before the caller renames the file
+  f_.close();  // a failed write (full disk) throws here, before the caller renames the file
 }
 
 }  // namespace vc::sim

@@ -32,8 +32,8 @@ InitState read_init(const std::string& path);
 /// One row of the monitor series.
 struct MonitorRow {
   double time, kinetic_energy, vane_torque, bed_height, max_overlap, coordination;
-  std::vector<double> wall_torque;   // [K] torque about z on each wall / N m
-  std::vector<double> wall_force;    // [K*3] force on each wall / N
+  std::vector<double> wall_torque;  // [K] torque about z on each wall / N m
+  std::vector<double> wall_force;   // [K*3] force on each wall / N
 };
 
 /// Monitor quantities of the engine's current state (max_overlap: since the last
@@ -53,9 +53,9 @@ struct SampleAttrs {
 /// One snapshot in file order (row = particle id) with the contacts of its force evaluation.
 struct SnapshotData {
   double time = 0;
-  std::vector<double> pos, vel, ang;       // [N*3]
-  std::vector<int64_t> ci, cj;             // [C]
-  std::vector<double> cf, cb, cp;          // [C*3] force, branch, point
+  std::vector<double> pos, vel, ang;  // [N*3]
+  std::vector<int64_t> ci, cj;        // [C]
+  std::vector<double> cf, cb, cp;     // [C*3] force, branch, point
 };
 /// The engine's current state and recorded contacts as a snapshot (refuses non-finite data).
 SnapshotData gather_snapshot(const Engine& e);

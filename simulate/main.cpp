@@ -1,6 +1,7 @@
 // simulate: thin front end of the DEM engine (docs/DESIGN.md §5). Subcommands:
 //   simulate pack --scene S.toml --out pack.h5
-//   simulate run  --scene S.toml --init pack.h5|table.tsv --speed V --out samples.h5 [--steps N --sample-every K]
+//   simulate run  --scene S.toml --init pack.h5|table.tsv --speed V --out samples.h5 [--steps N
+//   --sample-every K]
 //                 [--checkpoint F [--resume]]
 //   simulate scene --scene S.toml --get SECTION.KEY   (one resolved key, for the Makefile)
 //   simulate import --scene S.toml --dump 'dump.*.txt' [--contacts 'pairs.*.txt'] --out samples.h5
@@ -11,8 +12,8 @@
 #include <type_traits>
 
 #include "driver.hpp"
-#include "import.hpp"
 #include "error.hpp"
+#include "import.hpp"
 #include "scene.hpp"
 
 namespace {
@@ -23,8 +24,8 @@ namespace {
 std::string text(double v) {
   char buf[400];
   const double a = std::fabs(v);
-  const auto form = a == 0 || (a >= 1e-4 && a < 1e16) ? std::chars_format::fixed
-                                                      : std::chars_format::scientific;
+  const auto form =
+      a == 0 || (a >= 1e-4 && a < 1e16) ? std::chars_format::fixed : std::chars_format::scientific;
   return std::string(buf, std::to_chars(buf, buf + sizeof buf, v, form).ptr);
 }
 template <class T>
@@ -43,13 +44,15 @@ std::string text(const T& v) {
 // Prints the resolved value of SECTION.KEY; an unknown key is a one-line error.
 void print_scene_key(const vc::Scene& scene, const std::string& key) {
   bool found = false;
-  vc::visit_scene(scene, [&](const char* section, const char* name, const auto& value, const char*) {
-    if (key == std::string(section) + "." + name) {
-      std::cout << text(value) << "\n";
-      found = true;
-    }
-  });
-  if (!found) throw vc::Error("scene --get: no scene key '" + key + "' (SECTION.KEY, e.g. pipeline.speeds)");
+  vc::visit_scene(scene,
+                  [&](const char* section, const char* name, const auto& value, const char*) {
+                    if (key == std::string(section) + "." + name) {
+                      std::cout << text(value) << "\n";
+                      found = true;
+                    }
+                  });
+  if (!found)
+    throw vc::Error("scene --get: no scene key '" + key + "' (SECTION.KEY, e.g. pipeline.speeds)");
 }
 
 }  // namespace
@@ -67,43 +70,90 @@ int main(int argc, char** argv) {
     app.fallthrough();
 
     auto* run = app.add_subcommand("run", "run a scene from an initial state, write samples");
-    run->add_option("--init", ro.init, "initial state: particle file (.h5) or table x y z vx vy vz wx wy wz radius")->required();
+    run->add_option("--init", ro.init,
+                    "initial state: particle file (.h5) or table x y z vx vy vz wx wy wz radius")
+        ->required();
     run->add_option("--out", ro.out, "particle file to write (HDF5)")->required();
-    run->add_option("--steps", ro.steps, "time steps to run (default: automatic schedule, spin-up to steady state then sampling)");
-    run->add_option("--sample-every", ro.sample_every, "time steps between snapshots (default: automatic, or steps/snapshots)");
-    run->add_option("--snapshots", ro.snapshots, "snapshots of the automatic schedule")->capture_default_str();
-    run->add_option("--strain", ro.strain, "strain gamma_dot*window next to the vane tip the snapshots must span")->capture_default_str();
-    run->add_option("--monitor-every", ro.monitor_every, "time steps between monitor rows (0: min(sample-every, 100))");
+    run->add_option(
+        "--steps", ro.steps,
+        "time steps to run (default: automatic schedule, spin-up to steady state then sampling)");
+    run->add_option("--sample-every", ro.sample_every,
+                    "time steps between snapshots (default: automatic, or steps/snapshots)");
+    run->add_option("--snapshots", ro.snapshots, "snapshots of the automatic schedule")
+        ->capture_default_str();
+    run->add_option("--strain", ro.strain,
+                    "strain gamma_dot*window next to the vane tip the snapshots must span")
+        ->capture_default_str();
+    run->add_option("--monitor-every", ro.monitor_every,
+                    "time steps between monitor rows (0: min(sample-every, 100))");
     run->add_option("--speed", ro.speed, "dimensionless vane speed V (Eq. 2)");
-    run->add_option("--steady-block", ro.steady_block, "steady-state block length / (d/(Omega Ri))")->capture_default_str();
-    run->add_option("--steady-agree", ro.steady_agree, "consecutive agreeing block pairs for steady state")->capture_default_str();
-    run->add_option("--steady-tol", ro.steady_tol, "relative tolerance of block agreement (besides 2 standard errors)")->capture_default_str();
-    run->add_option("--max-spinup-blocks", ro.max_spinup_blocks, "blocks after which sampling starts anyway (warning, steady_reached = 0)")->capture_default_str();
-    run->add_option("--spinup-blocks", ro.spinup_blocks, "fixed spin-up of exactly this many blocks (0: until steady; the criterion is still recorded)")->capture_default_str();
-    run->add_option("--window", ro.window, "fixed sampling window / (d/(Omega Ri)) instead of --strain (0: from --strain)")->capture_default_str();
-    run->add_option("--checkpoint", ro.checkpoint, "restart file, written periodically and atomically");
-    run->add_flag("--resume", ro.resume, "continue from --checkpoint (starts afresh if it does not exist yet)");
-    run->add_option("--checkpoint-every", ro.checkpoint_every, "time steps between checkpoints (0: every --checkpoint-wall seconds)")->capture_default_str();
-    run->add_option("--checkpoint-wall", ro.checkpoint_wall, "wall-clock seconds between checkpoints")->capture_default_str();
+    run->add_option("--steady-block", ro.steady_block, "steady-state block length / (d/(Omega Ri))")
+        ->capture_default_str();
+    run->add_option("--steady-agree", ro.steady_agree,
+                    "consecutive agreeing block pairs for steady state")
+        ->capture_default_str();
+    run->add_option("--steady-tol", ro.steady_tol,
+                    "relative tolerance of block agreement (besides 2 standard errors)")
+        ->capture_default_str();
+    run->add_option("--max-spinup-blocks", ro.max_spinup_blocks,
+                    "blocks after which sampling starts anyway (warning, steady_reached = 0)")
+        ->capture_default_str();
+    run->add_option("--spinup-blocks", ro.spinup_blocks,
+                    "fixed spin-up of exactly this many blocks (0: until steady; the criterion is "
+                    "still recorded)")
+        ->capture_default_str();
+    run->add_option("--window", ro.window,
+                    "fixed sampling window / (d/(Omega Ri)) instead of --strain (0: from --strain)")
+        ->capture_default_str();
+    run->add_option("--checkpoint", ro.checkpoint,
+                    "restart file, written periodically and atomically");
+    run->add_flag("--resume", ro.resume,
+                  "continue from --checkpoint (starts afresh if it does not exist yet)");
+    run->add_option("--checkpoint-every", ro.checkpoint_every,
+                    "time steps between checkpoints (0: every --checkpoint-wall seconds)")
+        ->capture_default_str();
+    run->add_option("--checkpoint-wall", ro.checkpoint_wall,
+                    "wall-clock seconds between checkpoints")
+        ->capture_default_str();
     run->add_flag("--quiet", ro.quiet, "no progress on stderr");
 
     auto* pack = app.add_subcommand("pack", "pour and settle a bed (kind box), write one snapshot");
     pack->add_option("--out", po.out, "particle file to write (HDF5)")->required();
-    pack->add_option("--max-time", po.max_time, "simulated time limit for settling / s")->capture_default_str();
-    pack->add_option("--settle-ke", po.settle_ke, "settled when KE < this * N m g d")->capture_default_str();
+    pack->add_option("--max-time", po.max_time, "simulated time limit for settling / s")
+        ->capture_default_str();
+    pack->add_option("--settle-ke", po.settle_ke, "settled when KE < this * N m g d")
+        ->capture_default_str();
     pack->add_flag("--quiet", po.quiet, "no progress on stderr");
 
     std::string get_key;
     auto* scene_cmd = app.add_subcommand("scene", "print the resolved scene, or one key of it");
-    scene_cmd->add_option("--get", get_key, "SECTION.KEY to print (e.g. pipeline.speeds); default: the whole scene as TOML");
+    scene_cmd->add_option(
+        "--get", get_key,
+        "SECTION.KEY to print (e.g. pipeline.speeds); default: the whole scene as TOML");
     vc::sim::ImportOptions io;
-    auto* imp = app.add_subcommand("import", "LIGGGHTS / LAMMPS text dumps (optionally gzipped) into a samples file");
-    imp->add_option("--dump", io.dump, "particle dumps (dump custom with id x y z vx vy vz omegax omegay omegaz radius, any order): a file or a quoted glob 'dump.*.txt'")->required();
-    imp->add_option("--contacts", io.contacts, "contact dumps (dump local of LIGGGHTS pair/gran/local, or LAMMPS property/local patom1 patom2 + pair/local fx fy fz), same timesteps; without: kinetic stress only");
-    imp->add_option("--contact-columns", io.contact_columns, "the contact dump's columns by name, comma-separated (id1,id2,fx,fy,fz; others ignored), or auto")->capture_default_str();
+    auto* imp = app.add_subcommand(
+        "import", "LIGGGHTS / LAMMPS text dumps (optionally gzipped) into a samples file");
+    imp->add_option("--dump", io.dump,
+                    "particle dumps (dump custom with id x y z vx vy vz omegax omegay omegaz "
+                    "radius, any order): a file or a quoted glob 'dump.*.txt'")
+        ->required();
+    imp->add_option(
+        "--contacts", io.contacts,
+        "contact dumps (dump local of LIGGGHTS pair/gran/local, or LAMMPS property/local patom1 "
+        "patom2 + pair/local fx fy fz), same timesteps; without: kinetic stress only");
+    imp->add_option("--contact-columns", io.contact_columns,
+                    "the contact dump's columns by name, comma-separated (id1,id2,fx,fy,fz; others "
+                    "ignored), or auto")
+        ->capture_default_str();
     imp->add_option("--out", io.out, "samples file to write (HDF5)")->required();
-    imp->add_option("--speed", io.speed, "dimensionless vane speed V (Eq. 2) the dumped run turned the vane at (kind vane)")->capture_default_str();
-    imp->add_option("--dt", io.dt, "time step of the dumped run / s (0: the scene's); snapshot time = timestep * dt")->capture_default_str();
+    imp->add_option(
+           "--speed", io.speed,
+           "dimensionless vane speed V (Eq. 2) the dumped run turned the vane at (kind vane)")
+        ->capture_default_str();
+    imp->add_option(
+           "--dt", io.dt,
+           "time step of the dumped run / s (0: the scene's); snapshot time = timestep * dt")
+        ->capture_default_str();
     imp->add_flag("--quiet", io.quiet, "no summary on stderr (warnings stay)");
 
     if (!vc::parse_cli(app, argc, argv)) return 0;
@@ -111,8 +161,10 @@ int main(int argc, char** argv) {
     if (*run) vc::sim::run_stage(scene, toml, ro);
     if (*pack) vc::sim::pack_stage(scene, toml, po);
     if (*scene_cmd) {
-      if (get_key.empty()) std::cout << toml;
-      else print_scene_key(scene, get_key);
+      if (get_key.empty())
+        std::cout << toml;
+      else
+        print_scene_key(scene, get_key);
     }
     if (*imp) vc::sim::import_stage(scene, toml, io);
     return 0;

@@ -9,19 +9,19 @@ namespace vc::sim {
 
 struct Particles {
   // State (SI). Rows [0, n_real) are real particles; rows [n_real, size()) are reserved for
-  // ghost images (rotational-periodic wedge, simulate/wedge.hpp): they are read by the force loop but
-  // never integrated and never receive forces (see Engine, "ghost layer").
-  std::vector<double> x, y, z;        // centre / m
-  std::vector<double> vx, vy, vz;     // velocity / m s-1
-  std::vector<double> wx, wy, wz;     // angular velocity / rad s-1
-  std::vector<double> fx, fy, fz;     // force / N
-  std::vector<double> tx, ty, tz;     // torque about the centre / N m
-  std::vector<double> radius;         // m
-  std::vector<double> mass;           // kg
-  std::vector<double> inv_mass;       // 1/kg
-  std::vector<double> inertia;        // kg m2 (solid sphere: 2/5 m R^2)
-  std::vector<double> inv_inertia;    // 1/(kg m2)
-  std::vector<uint64_t> id;           // stable id = row in every output file
+  // ghost images (rotational-periodic wedge, simulate/wedge.hpp): they are read by the force loop
+  // but never integrated and never receive forces (see Engine, "ghost layer").
+  std::vector<double> x, y, z;      // centre / m
+  std::vector<double> vx, vy, vz;   // velocity / m s-1
+  std::vector<double> wx, wy, wz;   // angular velocity / rad s-1
+  std::vector<double> fx, fy, fz;   // force / N
+  std::vector<double> tx, ty, tz;   // torque about the centre / N m
+  std::vector<double> radius;       // m
+  std::vector<double> mass;         // kg
+  std::vector<double> inv_mass;     // 1/kg
+  std::vector<double> inertia;      // kg m2 (solid sphere: 2/5 m R^2)
+  std::vector<double> inv_inertia;  // 1/(kg m2)
+  std::vector<uint64_t> id;         // stable id = row in every output file
   size_t n_real = 0;
 
   size_t size() const { return x.size(); }

@@ -24,32 +24,45 @@ namespace vc::sim {
 namespace {
 
 using Clock = std::chrono::steady_clock;
-double since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
+double since(Clock::time_point t) {
+  return std::chrono::duration<double>(Clock::now() - t).count();
+}
 
 bool file_exists(const std::string& p) { return std::ifstream(p).good(); }
 
 // Loop state beyond the engine, saved in checkpoints as one named value each (/loop/<name>).
 struct LoopState {
-  int phase = 0;             // 0 spin-up, 1 sampling, 2 done
-  long s_first = 0;          // step of the first snapshot
-  long every = 0;            // steps between snapshots
-  long S = 0;                // snapshots to write
-  long snaps = 0;            // snapshots written
-  long total = 0;            // last step (valid in phase >= 1)
+  int phase = 0;     // 0 spin-up, 1 sampling, 2 done
+  long s_first = 0;  // step of the first snapshot
+  long every = 0;    // steps between snapshots
+  long S = 0;        // snapshots to write
+  long snaps = 0;    // snapshots written
+  long total = 0;    // last step (valid in phase >= 1)
   int steady_reached = 0;
   double steady_time = 0, gamma = 0, gamma_samples = 0, window = 0, strain = 0;
-  double t_start = 0;        // simulated time at the start of the run
-  int warned = 0;            // the collision-resolution warning was given
-  long threads = 0;          // threads of the run that wrote the checkpoint
-  long nseg = 0;             // sealed segments (checkpointed runs)
+  double t_start = 0;  // simulated time at the start of the run
+  int warned = 0;      // the collision-resolution warning was given
+  long threads = 0;    // threads of the run that wrote the checkpoint
+  long nseg = 0;       // sealed segments (checkpointed runs)
 
   template <class F>
   void visit(F&& f) {
-    f("phase", phase); f("first_snapshot_step", s_first); f("sample_every", every);
-    f("snapshots_planned", S); f("snapshots_written", snaps); f("last_step", total);
-    f("steady_reached", steady_reached); f("steady_time", steady_time); f("gamma_dot", gamma);
-    f("gamma_dot_samples", gamma_samples); f("window", window); f("strain", strain);
-    f("t_start", t_start); f("warned", warned); f("threads", threads); f("segments", nseg);
+    f("phase", phase);
+    f("first_snapshot_step", s_first);
+    f("sample_every", every);
+    f("snapshots_planned", S);
+    f("snapshots_written", snaps);
+    f("last_step", total);
+    f("steady_reached", steady_reached);
+    f("steady_time", steady_time);
+    f("gamma_dot", gamma);
+    f("gamma_dot_samples", gamma_samples);
+    f("window", window);
+    f("strain", strain);
+    f("t_start", t_start);
+    f("warned", warned);
+    f("threads", threads);
+    f("segments", nseg);
   }
   std::map<std::string, double> save() {
     std::map<std::string, double> m;
@@ -59,7 +72,9 @@ struct LoopState {
   void restore(const std::map<std::string, double>& m) {
     visit([&](const char* k, auto& v) {
       const auto it = m.find(k);
-      if (it == m.end()) throw Error(std::string("checkpoint: no run-loop value '") + k + "' (a checkpoint of another version?)");
+      if (it == m.end())
+        throw Error(std::string("checkpoint: no run-loop value '") + k +
+                    "' (a checkpoint of another version?)");
       v = static_cast<std::decay_t<decltype(v)>>(it->second);
     });
   }
@@ -70,9 +85,9 @@ std::string fingerprint(const RunOptions& o) {
   f.precision(17);
   f << "steps=" << o.steps << " sample_every=" << o.sample_every << " snapshots=" << o.snapshots
     << " strain=" << o.strain << " monitor_every=" << o.monitor_every << " speed=" << o.speed
-    << " steady_block=" << o.steady_block << " steady_agree=" << o.steady_agree << " steady_tol=" << o.steady_tol
-    << " max_spinup_blocks=" << o.max_spinup_blocks << " spinup_blocks=" << o.spinup_blocks
-    << " window=" << o.window;
+    << " steady_block=" << o.steady_block << " steady_agree=" << o.steady_agree
+    << " steady_tol=" << o.steady_tol << " max_spinup_blocks=" << o.max_spinup_blocks
+    << " spinup_blocks=" << o.spinup_blocks << " window=" << o.window;
   return f.str();
 }
 
@@ -89,18 +104,25 @@ void check_options(const RunOptions& o, const Scene& s, bool automatic_ok) {
   if (!fixed && !(o.speed > 0)) throw Error("--speed must be > 0 for the automatic schedule");
   if (!fixed && o.snapshots < 2) throw Error("--snapshots must be >= 2 for the automatic schedule");
   if (!fixed && !(o.strain > 0)) throw Error("--strain must be > 0");
-  if (!(o.steady_block > 0) || o.steady_agree < 1 || !(o.steady_tol >= 0) || o.max_spinup_blocks < o.steady_agree + 1)
-    throw Error("invalid steady-state options (--steady-block > 0, --steady-agree >= 1, --steady-tol >= 0, "
-                "--max-spinup-blocks > --steady-agree)");
+  if (!(o.steady_block > 0) || o.steady_agree < 1 || !(o.steady_tol >= 0) ||
+      o.max_spinup_blocks < o.steady_agree + 1)
+    throw Error(
+        "invalid steady-state options (--steady-block > 0, --steady-agree >= 1, --steady-tol >= 0, "
+        "--max-spinup-blocks > --steady-agree)");
   if (o.spinup_blocks < 0) throw Error("--spinup-blocks must be >= 0 (0: until steady)");
   if (o.spinup_blocks > 0 && o.spinup_blocks < o.steady_agree + 1)
-    warn("simulate", "--spinup-blocks " + std::to_string(o.spinup_blocks) + " is shorter than the steady-state test (" +
+    warn("simulate", "--spinup-blocks " + std::to_string(o.spinup_blocks) +
+                         " is shorter than the steady-state test (" +
                          std::to_string(o.steady_agree + 1) + " blocks): steady_reached will be 0");
-  if (o.window < 0 || !std::isfinite(o.window)) throw Error("--window must be >= 0 (0: from --strain)");
+  if (o.window < 0 || !std::isfinite(o.window))
+    throw Error("--window must be >= 0 (0: from --strain)");
   if (fixed && (o.spinup_blocks > 0 || o.window > 0))
-    throw Error("--spinup-blocks and --window belong to the automatic schedule; they cannot be combined with --steps");
+    throw Error(
+        "--spinup-blocks and --window belong to the automatic schedule; they cannot be combined "
+        "with --steps");
   if (o.resume && o.checkpoint.empty()) throw Error("--resume needs --checkpoint FILE");
-  if (!(o.checkpoint_wall > 0) || o.checkpoint_every < 0) throw Error("--checkpoint-every and --checkpoint-wall must be > 0");
+  if (!(o.checkpoint_wall > 0) || o.checkpoint_every < 0)
+    throw Error("--checkpoint-every and --checkpoint-wall must be > 0");
 }
 
 // One run of the schedule: start (fresh or from a checkpoint), the steps with their monitor,
@@ -108,7 +130,13 @@ void check_options(const RunOptions& o, const Scene& s, bool automatic_ok) {
 class RunLoop {
  public:
   RunLoop(const Scene& s, const std::string& toml, const RunOptions& o, const RunHooks& h)
-      : s_(s), toml_(toml), o_(o), h_(h), fixed_(o.steps > 0), ckpt_(!o.checkpoint.empty()), fp_(fingerprint(o)) {}
+      : s_(s),
+        toml_(toml),
+        o_(o),
+        h_(h),
+        fixed_(o.steps > 0),
+        ckpt_(!o.checkpoint.empty()),
+        fp_(fingerprint(o)) {}
 
   long run() {
     // SIGINT/SIGTERM/SIGHUP from here on: recorded, acted on at the next step (poll())
@@ -116,15 +144,20 @@ class RunLoop {
       Deferred() { signals::defer(true); }
       ~Deferred() { signals::defer(false); }
     } deferred;
-    if (o_.resume && file_exists(o_.checkpoint)) resume();
-    else start_fresh();
+    if (o_.resume && file_exists(o_.checkpoint))
+      resume();
+    else
+      start_fresh();
     plan_schedule();
     open_output();
     t_wall0_ = last_ck_ = Clock::now();
     prog_ = std::make_unique<Progress>(o_.quiet);
     step0_ = e_->steps_done();
     while (ls_.phase < 2) {
-      if (ls_.phase == 1 && e_->steps_done() >= ls_.total) { ls_.phase = 2; break; }
+      if (ls_.phase == 1 && e_->steps_done() >= ls_.total) {
+        ls_.phase = 2;
+        break;
+      }
       advance();
     }
     return finish();
@@ -141,39 +174,43 @@ class RunLoop {
       throw Error(ck + " was written with other run options (" + c.fingerprint + ")");
     const std::string law = contact_law(s_).name();
     if (c.contact_law != law)
-      throw Error(ck + " belongs to another contact model (" + c.contact_law + ", this run: " + law + ")");
+      throw Error(ck + " belongs to another contact model (" + c.contact_law +
+                  ", this run: " + law + ")");
     if (c.n_particles != static_cast<long>(c.engine.particles.n_real))
-      throw Error(ck + " is corrupt: it lists " + std::to_string(c.n_particles) + " particles and holds " +
-                  std::to_string(c.engine.particles.n_real));
+      throw Error(ck + " is corrupt: it lists " + std::to_string(c.n_particles) +
+                  " particles and holds " + std::to_string(c.engine.particles.n_real));
     if (c.init_particles >= 0 && file_exists(o_.init)) {
       const long n_init = static_cast<long>(read_init(o_.init).size());
       if (n_init != c.init_particles)
-        throw Error(ck + " belongs to another particle count (" + std::to_string(c.init_particles) + " particles, --init " +
-                    o_.init + ": " + std::to_string(n_init) + ")");
+        throw Error(ck + " belongs to another particle count (" + std::to_string(c.init_particles) +
+                    " particles, --init " + o_.init + ": " + std::to_string(n_init) + ")");
     }
     if (c.engine_version != git_version())
-      warn("simulate", ck + " was written by simulate " + c.engine_version + ", this is " + git_version() +
-                           ": the result may differ from an uninterrupted run");
+      warn("simulate", ck + " was written by simulate " + c.engine_version + ", this is " +
+                           git_version() + ": the result may differ from an uninterrupted run");
     check_segments(c);
     seg_sums_ = c.segment_sums;
     init_n_ = c.init_particles;
     // the checkpoint's state as it is: no fresh-start check against the cell at t = 0 (the
     // vane has turned since; resume_engine checks the state against the cell at its time)
     e_ = h_.resume_engine(c.engine, "checkpoint " + o_.checkpoint);
-    if (e_->dt() != c.dt) throw Error("checkpoint " + o_.checkpoint + ": time step differs from the scene's");
+    if (e_->dt() != c.dt)
+      throw Error("checkpoint " + o_.checkpoint + ": time step differs from the scene's");
     if (!c.variant.empty() && c.variant != e_->variant())
-      throw Error(ck + " belongs to another engine variant (" + c.variant + ", this build: " + e_->variant() + ")");
+      throw Error(ck + " belongs to another engine variant (" + c.variant +
+                  ", this build: " + e_->variant() + ")");
     ls_.restore(c.loop);
     if (ls_.threads != e_->params().threads)
-      warn("simulate", "resuming with " + std::to_string(e_->params().threads) + " threads instead of " +
-                           std::to_string(ls_.threads) + ": the result will not be bit-identical to an uninterrupted run");
+      warn("simulate", "resuming with " + std::to_string(e_->params().threads) +
+                           " threads instead of " + std::to_string(ls_.threads) +
+                           ": the result will not be bit-identical to an uninterrupted run");
     det_rec_ = c.schedule.count("detector") ? c.schedule.at("detector") : std::vector<double>{};
     shear_rec_ = c.schedule.count("shear") ? c.schedule.at("shear") : std::vector<double>{};
     mon_ = std::move(c.monitor);
     wall_before_ = c.wall_seconds;
     if (!o_.quiet)
-      std::fprintf(stderr, "simulate: resuming from %s at step %ld, t = %.6g s\n", o_.checkpoint.c_str(), e_->steps_done(),
-                   e_->time());
+      std::fprintf(stderr, "simulate: resuming from %s at step %ld, t = %.6g s\n",
+                   o_.checkpoint.c_str(), e_->steps_done(), e_->time());
   }
 
   // The sealed segments a checkpoint lists must be there, unchanged (a segment of another run
@@ -186,22 +223,26 @@ class RunLoop {
     for (long k = 0; k < c.segments; ++k) {
       const std::string p = segment_path(o_.checkpoint, k);
       if (!file_exists(p))
-        throw Error(p + ": segment " + std::to_string(k) + " of " + ck + " is missing (the snapshots of that interval are lost; "
+        throw Error(p + ": segment " + std::to_string(k) + " of " + ck +
+                    " is missing (the snapshots of that interval are lost; "
                     "remove the checkpoint to start afresh)");
       uint64_t sum = 0;
       try {
         sum = segment_checksum(p, static_cast<size_t>(c.n_particles));
       } catch (const Error& e) {
-        throw Error(p + ": segment " + std::to_string(k) + " of " + ck + " cannot be read (" + e.what() + ")");
+        throw Error(p + ": segment " + std::to_string(k) + " of " + ck + " cannot be read (" +
+                    e.what() + ")");
       }
       if (sum != c.segment_sums[static_cast<size_t>(k)])
         throw Error(p + ": segment " + std::to_string(k) + " does not match " + ck +
-                    " (altered, or left by another run); remove the checkpoint and its segments to start afresh");
+                    " (altered, or left by another run); remove the checkpoint and its segments to "
+                    "start afresh");
     }
   }
 
   void start_fresh() {
-    if (o_.resume) warn("simulate", "no checkpoint " + o_.checkpoint + " yet: starting from the beginning");
+    if (o_.resume)
+      warn("simulate", "no checkpoint " + o_.checkpoint + " yet: starting from the beginning");
     InitState init = read_init(o_.init);
     init_n_ = static_cast<long>(init.size());
     e_ = h_.make_engine(init);
@@ -230,12 +271,13 @@ class RunLoop {
     sp_.block = o_.steady_block * d / (omega_ * Ri_);
     sp_.agree = o_.steady_agree;
     sp_.tol = o_.steady_tol;
-    det_ = std::make_unique<SteadyDetector>(sp_, std::vector<std::string>{"vane_torque", "kinetic_energy", "bed_height"},
-                                            ls_.t_start);
+    det_ = std::make_unique<SteadyDetector>(
+        sp_, std::vector<std::string>{"vane_torque", "kinetic_energy", "bed_height"}, ls_.t_start);
     shear_ = std::make_unique<ShearEstimator>(Ri_, d, s_.analysis.zmin * d);
     if (!det_rec_.empty()) det_->restore(det_rec_);
     if (!shear_rec_.empty()) shear_->restore(shear_rec_);
-    mon_every_ = o_.monitor_every > 0 ? o_.monitor_every : (fixed_ ? std::min(ls_.every, 100L) : 100L);
+    mon_every_ =
+        o_.monitor_every > 0 ? o_.monitor_every : (fixed_ ? std::min(ls_.every, 100L) : 100L);
     warned_ = ls_.warned != 0;
     if (e_->steps_done() == 0) check_stability(*e_, s_, &warned_);
   }
@@ -251,13 +293,15 @@ class RunLoop {
   // --- the steps ---------------------------------------------------------------------------
   void advance() {
     const long next = e_->steps_done() + 1;
-    const bool snap = ls_.phase == 1 && ls_.snaps < ls_.S && next >= ls_.s_first && (next - ls_.s_first) % ls_.every == 0;
+    const bool snap = ls_.phase == 1 && ls_.snaps < ls_.S && next >= ls_.s_first &&
+                      (next - ls_.s_first) % ls_.every == 0;
     if (snap) e_->record_next();
     e_->step(1);
     if (snap || next % mon_every_ == 0) monitor(next);
     if (snap) snapshot();
     progress(next);
-    if (ckpt_ && (o_.checkpoint_every > 0 ? next % o_.checkpoint_every == 0 : since(last_ck_) >= o_.checkpoint_wall))
+    if (ckpt_ && (o_.checkpoint_every > 0 ? next % o_.checkpoint_every == 0
+                                          : since(last_ck_) >= o_.checkpoint_wall))
       take_checkpoint();
     poll();
   }
@@ -267,13 +311,16 @@ class RunLoop {
   void poll() {
     const int sig = signals::pending();
     if (!sig) return;
-    const std::string at = "at step " + std::to_string(e_->steps_done()) + " (t = " + fmt("%.6g", e_->time()) + " s)";
+    const std::string at =
+        "at step " + std::to_string(e_->steps_done()) + " (t = " + fmt("%.6g", e_->time()) + " s)";
     if (!ckpt_)
       throw Interrupted("interrupted by " + signals::name(sig) + " " + at +
-                            ": no --checkpoint given, nothing saved (give --checkpoint FILE to make a run resumable)",
+                            ": no --checkpoint given, nothing saved (give --checkpoint FILE to "
+                            "make a run resumable)",
                         128 + sig);
     if (ls_.phase < 2 || !final_ck_) take_checkpoint();
-    throw Interrupted("interrupted by " + signals::name(sig) + " " + at + ": checkpoint " + o_.checkpoint +
+    throw Interrupted("interrupted by " + signals::name(sig) + " " + at + ": checkpoint " +
+                          o_.checkpoint +
                           " written; to continue, run the same command again with --resume",
                       kExitInterrupted);
   }
@@ -288,15 +335,17 @@ class RunLoop {
       const long b = det_->block_of(row.time);
       shear_->add(b, e_->particles());
       det_->add(row.time, {row.vane_torque, row.kinetic_energy, row.bed_height});
-      const bool done = o_.spinup_blocks > 0 ? det_->blocks() >= o_.spinup_blocks
-                                             : det_->steady() || det_->blocks() >= o_.max_spinup_blocks;
+      const bool done = o_.spinup_blocks > 0
+                            ? det_->blocks() >= o_.spinup_blocks
+                            : det_->steady() || det_->blocks() >= o_.max_spinup_blocks;
       if (done) start_sampling(next);
     }
     mon_.push_back(std::move(row));
   }
 
   void snapshot() {
-    if (writer_) writer_->snapshot(*e_);
+    if (writer_)
+      writer_->snapshot(*e_);
     else {
       if (!seg_) seg_ = std::make_unique<SegmentWriter>(segment_path(o_.checkpoint, ls_.nseg), n_);
       seg_->append(gather_snapshot(*e_));
@@ -317,14 +366,18 @@ class RunLoop {
       // no usable profile (no particles next to the tip?): a conservative rate, Omega Ri over
       // a 10 d wide shear band, gives a longer window than the real one
       ls_.gamma = 0.1 * omega_ * Ri_ / d;
-      warn("simulate", "could not estimate the shear rate next to the vane tip (no particles in r = Ri .. Ri + 2 d "
-                       "above analysis.zmin?); using the conservative gamma_dot = 0.1 Omega Ri / d = " +
-                           fmt("%.4g", ls_.gamma) + " 1/s");
+      warn("simulate",
+           "could not estimate the shear rate next to the vane tip (no particles in r = Ri .. Ri + "
+           "2 d "
+           "above analysis.zmin?); using the conservative gamma_dot = 0.1 Omega Ri / d = " +
+               fmt("%.4g", ls_.gamma) + " 1/s");
     }
     if (!det_->steady())
-      warn("simulate", "no steady state after " + std::to_string(nb) + " blocks (" + fmt("%.4g", e_->time() - ls_.t_start) +
+      warn("simulate", "no steady state after " + std::to_string(nb) + " blocks (" +
+                           fmt("%.4g", e_->time() - ls_.t_start) +
                            " s): sampling anyway (steady_reached = 0); " + det_->describe());
-    SamplePlan plan = o_.window > 0 ? plan_window(o_.window * d / (omega_ * Ri_), ls_.gamma, o_.snapshots, e_->dt())
+    SamplePlan plan = o_.window > 0 ? plan_window(o_.window * d / (omega_ * Ri_), ls_.gamma,
+                                                  o_.snapshots, e_->dt())
                                     : plan_sampling(ls_.gamma, o_.strain, o_.snapshots, e_->dt());
     if (o_.sample_every > 0) {
       plan.sample_every = o_.sample_every;
@@ -340,10 +393,11 @@ class RunLoop {
     ls_.phase = 1;
     if (!o_.quiet)
       std::fprintf(stderr,
-                   "simulate: %s at t = %.6g s; gamma_dot next to the tip = %.4g 1/s; sampling %ld snapshots every %ld steps "
+                   "simulate: %s at t = %.6g s; gamma_dot next to the tip = %.4g 1/s; sampling %ld "
+                   "snapshots every %ld steps "
                    "(window %.4g s, strain %.3g)\n",
-                   det_->steady() ? "steady" : "NOT steady", ls_.steady_time, ls_.gamma, ls_.S, ls_.every, ls_.window,
-                   ls_.strain);
+                   det_->steady() ? "steady" : "NOT steady", ls_.steady_time, ls_.gamma, ls_.S,
+                   ls_.every, ls_.window, ls_.strain);
   }
 
   void progress(long next) {
@@ -353,7 +407,8 @@ class RunLoop {
     if (ls_.phase == 0) {
       const auto m = det_->last_means();
       std::fprintf(stderr,
-                   "simulate: spin-up  t = %.6g s  block %ld (max %ld): torque %.4g N m, KE %.4g J, bed %.4g m  %.3g "
+                   "simulate: spin-up  t = %.6g s  block %ld (max %ld): torque %.4g N m, KE %.4g "
+                   "J, bed %.4g m  %.3g "
                    "particle-steps/s\n",
                    e_->time(), det_->blocks(), o_.max_spinup_blocks, m[0], m[1], m[2], rate);
     } else {
@@ -376,7 +431,10 @@ class RunLoop {
     c.engine = e_->save_state();
     ls_.warned = warned_;
     c.loop = ls_.save();
-    if (!fixed_) { c.schedule["detector"] = det_->save(); c.schedule["shear"] = shear_->save(); }
+    if (!fixed_) {
+      c.schedule["detector"] = det_->save();
+      c.schedule["shear"] = shear_->save();
+    }
     c.monitor = mon_;
     c.segments = ls_.nseg;
     c.wall_seconds = wall_before_ + since(t_wall0_);
@@ -396,10 +454,13 @@ class RunLoop {
     const long steps_here = e_->steps_done() - step0_;
     const double rate = since(t_wall0_) > 0 ? double(steps_here) * n_ / since(t_wall0_) : 0;
     if (!o_.quiet)
-      std::fprintf(stderr, "simulate: %ld steps of %zu particles (dt = %.4g s, %d threads, %s) in %.2f s: %.4g particle-steps/s\n",
-                   steps_here, n_, e_->dt(), e_->params().threads, e_->variant().c_str(), since(t_wall0_), rate);
+      std::fprintf(stderr,
+                   "simulate: %ld steps of %zu particles (dt = %.4g s, %d threads, %s) in %.2f s: "
+                   "%.4g particle-steps/s\n",
+                   steps_here, n_, e_->dt(), e_->params().threads, e_->variant().c_str(),
+                   since(t_wall0_), rate);
     if (ckpt_) {
-      take_checkpoint();   // phase 2: a resume from here only assembles the file
+      take_checkpoint();  // phase 2: a resume from here only assembles the file
       final_ck_ = true;
       poll();
       out_ = std::make_unique<AtomicOutput>(o_.out);
@@ -410,8 +471,8 @@ class RunLoop {
       }
     }
     if (writer_->snapshots() != ls_.snaps)
-      throw Error("internal: " + std::to_string(writer_->snapshots()) + " snapshots assembled, " + std::to_string(ls_.snaps) +
-                  " taken");
+      throw Error("internal: " + std::to_string(writer_->snapshots()) + " snapshots assembled, " +
+                  std::to_string(ls_.snaps) + " taken");
     for (const auto& r : mon_) writer_->monitor(r);
     h5::File& f = writer_->file();
     f.set_attr("/", "schedule", std::string(fixed_ ? "fixed" : "automatic"));
@@ -421,8 +482,9 @@ class RunLoop {
       f.set_attr("/", "steady_reached", static_cast<int64_t>(ls_.steady_reached));
       f.set_attr("/", "steady_time", ls_.steady_time);
       // a fixed spin-up ends at its block count, not when the criterion first fired
-      f.set_attr("/", "spinup_time", o_.spinup_blocks > 0 && ls_.every > 0 ? double(ls_.s_first - ls_.every) * e_->dt()
-                                                                          : ls_.steady_time - ls_.t_start);
+      f.set_attr("/", "spinup_time",
+                 o_.spinup_blocks > 0 && ls_.every > 0 ? double(ls_.s_first - ls_.every) * e_->dt()
+                                                       : ls_.steady_time - ls_.t_start);
       f.set_attr("/", "spinup_blocks_fixed", static_cast<int64_t>(o_.spinup_blocks));
       f.set_attr("/", "steady_criterion", det_->describe());
       f.set_attr("/", "steady_block", sp_.block);
@@ -434,9 +496,11 @@ class RunLoop {
       f.set_attr("/", "strain_requested", o_.strain);
     }
     const long ns = writer_->snapshots();
-    writer_->finish(bed_height(e_->particles()),
-                    {{"steps", double(e_->steps_done())}, {"wall_seconds", wall}, {"particle_steps_per_second", rate},
-                     {"threads", double(e_->params().threads)}, {"rebuilds", double(e_->stats().rebuilds)}});
+    writer_->finish(bed_height(e_->particles()), {{"steps", double(e_->steps_done())},
+                                                  {"wall_seconds", wall},
+                                                  {"particle_steps_per_second", rate},
+                                                  {"threads", double(e_->params().threads)},
+                                                  {"rebuilds", double(e_->stats().rebuilds)}});
     writer_.reset();
     out_->commit();
     write_xdmf(o_.out);
@@ -445,7 +509,7 @@ class RunLoop {
   }
 
   void remove_checkpoint() {
-    for (long k = 0;; ++k) {   // sealed segments, and any stale ones of a killed interval
+    for (long k = 0;; ++k) {  // sealed segments, and any stale ones of a killed interval
       const std::string p = segment_path(o_.checkpoint, k);
       const bool had = file_exists(p) || file_exists(p + ".tmp");
       std::remove(p.c_str());
@@ -465,9 +529,9 @@ class RunLoop {
   LoopState ls_;
   std::vector<MonitorRow> mon_;
   std::vector<double> det_rec_, shear_rec_;
-  std::vector<uint64_t> seg_sums_;   // checksums of the sealed segments
-  long init_n_ = -1;                 // particles of the --init file
-  bool final_ck_ = false;            // the phase-2 checkpoint is written
+  std::vector<uint64_t> seg_sums_;  // checksums of the sealed segments
+  long init_n_ = -1;                // particles of the --init file
+  bool final_ck_ = false;           // the phase-2 checkpoint is written
   double wall_before_ = 0;
   size_t n_ = 0;
   double omega_ = 0, Ri_ = 0;
@@ -486,7 +550,8 @@ class RunLoop {
 
 }  // namespace
 
-long run_loop(const Scene& s, const std::string& scene_toml, const RunOptions& o, const RunHooks& h) {
+long run_loop(const Scene& s, const std::string& scene_toml, const RunOptions& o,
+              const RunHooks& h) {
   check_options(o, s, h.automatic_schedule);
   // every output writable and not written by another process, before any work
   // (the checkpoint's lock covers its segments and its .tmp)

@@ -12,14 +12,16 @@
 namespace vc::sim {
 
 struct RunHooks {
-  std::function<std::unique_ptr<Engine>(const InitState&)> make_engine;  // fresh start, not yet set up
+  std::function<std::unique_ptr<Engine>(const InitState&)>
+      make_engine;  // fresh start, not yet set up
   // resume: an engine restored from a checkpoint's state (argument 2 names the file)
   std::function<std::unique_ptr<Engine>(const EngineState&, const std::string&)> resume_engine;
   std::function<SampleAttrs(const Engine&)> attrs;
-  bool automatic_schedule = false;   // the cell has a vane (the window is sized from its shear)
+  bool automatic_schedule = false;  // the cell has a vane (the window is sized from its shear)
 };
 
 /// Runs the schedule; returns the number of snapshots written.
-long run_loop(const Scene& s, const std::string& scene_toml, const RunOptions& o, const RunHooks& h);
+long run_loop(const Scene& s, const std::string& scene_toml, const RunOptions& o,
+              const RunHooks& h);
 
 }  // namespace vc::sim

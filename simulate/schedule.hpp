@@ -32,10 +32,10 @@
 namespace vc::sim {
 
 struct SteadyParams {
-  double block = 0;          // block length / s (> 0)
-  int agree = 3;             // K consecutive agreeing block pairs (plus block b vs b - K)
-  double tol = 0.02;         // relative tolerance besides two standard errors
-  int sub_blocks = 4;        // sub-blocks per block for the block standard error
+  double block = 0;    // block length / s (> 0)
+  int agree = 3;       // K consecutive agreeing block pairs (plus block b vs b - K)
+  double tol = 0.02;   // relative tolerance besides two standard errors
+  int sub_blocks = 4;  // sub-blocks per block for the block standard error
 };
 
 /// Block-averaged steadiness test over several monitor quantities.
@@ -69,11 +69,11 @@ class SteadyDetector {
   std::vector<std::string> names_;
   size_t nq_;
   double t0_;
-  long cur_ = 0;                        // block being filled
-  std::vector<double> sub_sum_, sub_n_; // [sub_blocks * nq], [sub_blocks]
-  std::vector<std::vector<double>> means_, se_;   // per completed block
+  long cur_ = 0;                                 // block being filled
+  std::vector<double> sub_sum_, sub_n_;          // [sub_blocks * nq], [sub_blocks]
+  std::vector<std::vector<double>> means_, se_;  // per completed block
   std::vector<double> dev_;
-  long run_ = 0;                        // consecutive agreeing pairs
+  long run_ = 0;  // consecutive agreeing pairs
   bool steady_ = false;
   double steady_time_ = 0;
 };
@@ -93,14 +93,14 @@ class ShearEstimator {
 
  private:
   double Ri_, d_, zmin_;
-  std::vector<std::vector<double>> acc_;   // per block: [kBins sum omega, kBins counts, kBins sum r]
+  std::vector<std::vector<double>> acc_;  // per block: [kBins sum omega, kBins counts, kBins sum r]
 };
 
 struct SamplePlan {
-  long sample_every = 0;     // steps between snapshots
+  long sample_every = 0;  // steps between snapshots
   long snapshots = 0;
-  double window = 0;         // time spanned by the snapshots / s
-  double strain = 0;         // gamma_dot * window
+  double window = 0;  // time spanned by the snapshots / s
+  double strain = 0;  // gamma_dot * window
 };
 /// Equally spaced snapshots whose span times gamma_dot reaches `strain`.
 SamplePlan plan_sampling(double gamma_dot, double strain, long snapshots, double dt);

@@ -14,7 +14,9 @@ namespace vc::sim {
 
 namespace {
 
-double r_max_of(const Scene& s) { return 0.5 * s.particles.d_mean * (1 + s.particles.polydispersity); }
+double r_max_of(const Scene& s) {
+  return 0.5 * s.particles.d_mean * (1 + s.particles.polydispersity);
+}
 
 // Blade k of the wedge at t = 0 (seam beta0 = 0): midway placement, see vane.hpp.
 double blade_angle(const Scene& s, int k) {
@@ -35,11 +37,12 @@ std::vector<Wall> vane_blades(const Scene& s) {
 
 void check_vane_scene(const Scene& s) {
   const auto& g = s.geometry;
-  const double d = s.particles.d_mean, dmax = 2 * r_max_of(s) / d;   // in d
+  const double d = s.particles.d_mean, dmax = 2 * r_max_of(s) / d;  // in d
   if (!(g.height > 0)) throw Error("geometry.height must be > 0");
   if (!(g.Hm > 0)) throw Error("geometry.Hm must be > 0");
   if (!(g.blade_thickness > 0)) throw Error("geometry.blade_thickness must be > 0");
-  if (!(g.Ri > g.shaft_radius)) throw Error("geometry.shaft_radius must be smaller than geometry.Ri");
+  if (!(g.Ri > g.shaft_radius))
+    throw Error("geometry.shaft_radius must be smaller than geometry.Ri");
   if (!(g.Ro - g.Ri >= 2 * dmax))
     throw Error("geometry.Ro - geometry.Ri = " + fmt("%g", g.Ro - g.Ri) +
                 " d leaves no gap for the particles (needs >= 2 largest diameters)");
@@ -49,10 +52,12 @@ void check_vane_scene(const Scene& s) {
                 " d: neighbouring blades overlap at the shaft (enlarge geometry.shaft_radius)");
   if (g.wedge_blades < g.blades) {
     // the image set of the wedge is complete only if no contact passes the axis
-    const double cut = 2 * dmax / 2 + s.run.skin;   // 2 r_max + skin, in d
+    const double cut = 2 * dmax / 2 + s.run.skin;  // 2 r_max + skin, in d
     if (g.shaft_radius < cut)
-      throw Error("a periodic wedge (geometry.wedge_blades < geometry.blades) needs geometry.shaft_radius >= " +
-                  fmt("%g", cut) + " d (2 r_max + skin) so that no contact reaches across the axis");
+      throw Error(
+          "a periodic wedge (geometry.wedge_blades < geometry.blades) needs geometry.shaft_radius "
+          ">= " +
+          fmt("%g", cut) + " d (2 r_max + skin) so that no contact reaches across the axis");
   }
 }
 
@@ -75,7 +80,7 @@ void add_vane_walls(Engine& e, const Scene& s, double omega) {
 
 void add_vane_wedge(Engine& e, const Scene& s, double omega, double r_max) {
   const auto& g = s.geometry;
-  if (g.wedge_blades >= g.blades) return;   // full cell: no seams
+  if (g.wedge_blades >= g.blades) return;  // full cell: no seams
   const double cutoff = 2 * r_max + s.run.skin * s.particles.d_mean;
   e.set_ghost_layer(std::make_unique<WedgeGhosts>(g.blades / g.wedge_blades, omega, 0.0, cutoff));
 }
@@ -88,10 +93,13 @@ void place_vane_init(InitState& in, const Scene& s, double angle) {
     auto rot = [&](std::vector<double>& x, std::vector<double>& y) {
       for (size_t i = 0; i < x.size(); ++i) {
         const double a = c * x[i] - sn * y[i], b = sn * x[i] + c * y[i];
-        x[i] = a; y[i] = b;
+        x[i] = a;
+        y[i] = b;
       }
     };
-    rot(in.x, in.y); rot(in.vx, in.vy); rot(in.wx, in.wy);
+    rot(in.x, in.y);
+    rot(in.vx, in.vy);
+    rot(in.wx, in.wy);
   }
   // every centre inside the cell: above the bottom, between shaft and outer wall, not deep
   // inside a blade (an overlap beyond 10 % of the radius would stop the run anyway)
@@ -99,14 +107,21 @@ void place_vane_init(InitState& in, const Scene& s, double angle) {
   for (size_t i = 0; i < in.size(); ++i) {
     const double rho = std::hypot(in.x[i], in.y[i]), r = in.radius[i], tol = 0.1 * r;
     std::string why;
-    if (in.z[i] < r - tol) why = "below the bottom";
-    else if (rho > g.Ro * d - r + tol) why = "outside the outer wall (r = " + fmt("%.4g", rho / d) + " d)";
-    else if (rho < g.shaft_radius * d + r - tol) why = "inside the shaft";
+    if (in.z[i] < r - tol)
+      why = "below the bottom";
+    else if (rho > g.Ro * d - r + tol)
+      why = "outside the outer wall (r = " + fmt("%.4g", rho / d) + " d)";
+    else if (rho < g.shaft_radius * d + r - tol)
+      why = "inside the shaft";
     else
       for (const auto& b : blades) {
         const double th = b.theta0;
-        const WallHit h = wall_query(b, WallPose{std::cos(th), std::sin(th), 0}, in.x[i], in.y[i], in.z[i]);
-        if (h.D < r - tol) { why = "inside a blade"; break; }
+        const WallHit h =
+            wall_query(b, WallPose{std::cos(th), std::sin(th), 0}, in.x[i], in.y[i], in.z[i]);
+        if (h.D < r - tol) {
+          why = "inside a blade";
+          break;
+        }
       }
     if (!why.empty())
       throw Error("particle " + std::to_string(i) + " of the initial state lies " + why +
@@ -158,16 +173,25 @@ InitState fill_lattice(const Scene& s, long n) {
       const long m = static_cast<long>(std::floor(alpha / step));
       if (m < 1) continue;
       for (long q = 0; q < m; ++q) {
-        const double th = alpha * (q + 0.5 + 0.5 * parity) / m, x = rho * std::cos(th), y = rho * std::sin(th);
+        const double th = alpha * (q + 0.5 + 0.5 * parity) / m, x = rho * std::cos(th),
+                     y = rho * std::sin(th);
         bool free = true;
         for (const auto& b : blades) {
-          const WallHit h = wall_query(b, WallPose{std::cos(b.theta0), std::sin(b.theta0), 0}, x, y, 0.5 * sp);
-          if (h.D < 0.5 * sp) { free = false; break; }
+          const WallHit h =
+              wall_query(b, WallPose{std::cos(b.theta0), std::sin(b.theta0), 0}, x, y, 0.5 * sp);
+          if (h.D < 0.5 * sp) {
+            free = false;
+            break;
+          }
         }
-        if (free) { sx[parity].push_back(x); sy[parity].push_back(y); }
+        if (free) {
+          sx[parity].push_back(x);
+          sy[parity].push_back(y);
+        }
       }
     }
-  if (sx[0].empty() || sx[1].empty()) throw Error("the vane cell has no room for a particle (check geometry)");
+  if (sx[0].empty() || sx[1].empty())
+    throw Error("the vane cell has no room for a particle (check geometry)");
   Rng rng(static_cast<uint64_t>(s.run.seed));
   InitState in;
   const double jit = 0.04 * dmax, v0 = 0.1 * std::sqrt(s.run.gravity * d);
@@ -181,7 +205,10 @@ InitState fill_lattice(const Scene& s, long n) {
     in.radius.push_back(0.5 * d * (1 - p + 2 * p * rng.uniform()));
     for (auto* v : {&in.vx, &in.vy, &in.vz}) v->push_back(v0 * (2 * rng.uniform() - 1));
     for (auto* v : {&in.wx, &in.wy, &in.wz}) v->push_back(0.0);
-    if (++site == sx[par].size()) { site = 0; ++layer; }
+    if (++site == sx[par].size()) {
+      site = 0;
+      ++layer;
+    }
   }
   if (in.z.back() + dmax > blade_top(s))
     throw Error("internal: pack lattice higher than the blades");
@@ -197,9 +224,15 @@ InitState state_of(const Engine& e, double zcut) {
   for (size_t k = 0; k < P.n_real; ++k) {
     const size_t i = row[k];
     if (P.z[i] > zcut) continue;
-    in.x.push_back(P.x[i]); in.y.push_back(P.y[i]); in.z.push_back(P.z[i]);
-    in.vx.push_back(P.vx[i]); in.vy.push_back(P.vy[i]); in.vz.push_back(P.vz[i]);
-    in.wx.push_back(P.wx[i]); in.wy.push_back(P.wy[i]); in.wz.push_back(P.wz[i]);
+    in.x.push_back(P.x[i]);
+    in.y.push_back(P.y[i]);
+    in.z.push_back(P.z[i]);
+    in.vx.push_back(P.vx[i]);
+    in.vy.push_back(P.vy[i]);
+    in.vz.push_back(P.vz[i]);
+    in.wx.push_back(P.wx[i]);
+    in.wy.push_back(P.wy[i]);
+    in.wz.push_back(P.wz[i]);
     in.radius.push_back(P.radius[i]);
   }
   return in;
@@ -214,8 +247,8 @@ void pack_vane(const Scene& s, const std::string& scene_toml, const PackOptions&
   const double alpha = wedge_angle(s);
   // particles for a settled bed of about 1.35 H at a solid fraction of 0.59 (minus blades)
   const double vcell = 0.5 * alpha * (g.Ro * g.Ro - g.shaft_radius * g.shaft_radius) -
-                       g.wedge_blades * (g.Ri - g.shaft_radius) * g.blade_thickness;   // / d^2
-  const double vmean = kPi / 6 * (1 + p * p);                                            // / d^3
+                       g.wedge_blades * (g.Ri - g.shaft_radius) * g.blade_thickness;  // / d^2
+  const double vmean = kPi / 6 * (1 + p * p);                                         // / d^3
   const long n_fill = static_cast<long>(std::ceil(0.59 * vcell * 1.35 * g.height / vmean));
   InitState init = fill_lattice(s, n_fill);
   const double omega = omega_from_speed(s, kPackSpeed);
@@ -253,8 +286,9 @@ void pack_vane(const Scene& s, const std::string& scene_toml, const PackOptions&
   const size_t n_poured = e->particles().n_real;
   const double bed_poured = bed_height(e->particles());
   if (bed_poured < H)
-    throw Error("pack: the settled bed (" + fmt("%.3g", bed_poured / d) + " d) is lower than geometry.height = " +
-                fmt("%g", g.height) + " d (internal: fill too small)");
+    throw Error("pack: the settled bed (" + fmt("%.3g", bed_poured / d) +
+                " d) is lower than geometry.height = " + fmt("%g", g.height) +
+                " d (internal: fill too small)");
   // 2. cut: delete the particles whose centre lies above H. The clock of the file starts at
   //    the cut (the pour has negative monitor times): the kept state, taken at vane angle
   //    omega t_cut, is turned back to the pose of t = 0 and settles again from there, so
@@ -273,7 +307,7 @@ void pack_vane(const Scene& s, const std::string& scene_toml, const PackOptions&
   mon.push_back(monitor_row(*e));
   const Particles& P = e->particles();
   const double bed = bed_height(P);
-  const double zlo = 2 * d, zhi = bed - 2 * d;   // away from the bottom layering and the surface
+  const double zlo = 2 * d, zhi = bed - 2 * d;  // away from the bottom layering and the surface
   const double phi = bulk_packing_fraction(P, s, zlo, zhi);
   double vol = 0;
   for (size_t i = 0; i < P.n_real; ++i) vol += 4.0 / 3.0 * kPi * std::pow(P.radius[i], 3);
@@ -281,11 +315,13 @@ void pack_vane(const Scene& s, const std::string& scene_toml, const PackOptions&
   const double wall = prog.elapsed();
   if (!o.quiet)
     std::fprintf(stderr,
-                 "simulate: packed %zu particles (%zu poured, %zu cut) in %.3g s simulated (%ld steps, %.1f s): "
-                 "bed height %.4g m = %.2f d, bulk packing fraction %.3f (r in [Ri+2d, Ro-2d], z in [%.3g, %.3g] d), "
+                 "simulate: packed %zu particles (%zu poured, %zu cut) in %.3g s simulated (%ld "
+                 "steps, %.1f s): "
+                 "bed height %.4g m = %.2f d, bulk packing fraction %.3f (r in [Ri+2d, Ro-2d], z "
+                 "in [%.3g, %.3g] d), "
                  "mean %.3f\n",
-                 P.n_real, n_poured, n_poured - P.n_real, e->time(), steps, wall, bed, bed / d, phi, zlo / d, zhi / d,
-                 phi_mean);
+                 P.n_real, n_poured, n_poured - P.n_real, e->time(), steps, wall, bed, bed / d, phi,
+                 zlo / d, zhi / d, phi_mean);
   SampleAttrs a;
   a.kind = g.kind;
   vane_attrs(a, s, kPackSpeed);

@@ -1,6 +1,6 @@
 // The vane shear cell of the paper (paper section 2; docs/DESIGN.md §3 scene keys, §5): flat
-// bottom z = 0, a stationary outer cylinder Ro, and the vane (shaft cylinder plus `blades` radial plates
-// from the shaft to Ri, z from 0 to blade_top) turning rigidly about z at Omega. Simulated
+// bottom z = 0, a stationary outer cylinder Ro, and the vane (shaft cylinder plus `blades` radial
+// plates from the shaft to Ri, z from 0 to blade_top) turning rigidly about z at Omega. Simulated
 // whole (wedge_blades = blades) or as a rotational-periodic wedge of wedge_blades blades
 // (wedge.hpp). Blade k of the wedge sits at angle beta(t) + alpha (k + 1/2) / wedge_blades,
 // beta(t) = Omega t the seam, alpha = 2 pi wedge_blades / blades, so the seams lie midway

@@ -13,8 +13,12 @@ Wall Wall::plane(std::string name, double px, double py, double pz, double nx, d
   w.kind = WallKind::Plane;
   const double l = std::sqrt(nx * nx + ny * ny + nz * nz);
   if (!(l > 0)) throw Error("wall " + w.name + ": plane normal must be nonzero");
-  w.px = px; w.py = py; w.pz = pz;
-  w.nx = nx / l; w.ny = ny / l; w.nz = nz / l;
+  w.px = px;
+  w.py = py;
+  w.pz = pz;
+  w.nx = nx / l;
+  w.ny = ny / l;
+  w.nz = nz / l;
   return w;
 }
 
@@ -28,15 +32,19 @@ Wall Wall::cylinder(std::string name, double R, bool inside) {
   return w;
 }
 
-Wall Wall::plate(std::string name, double theta0, double r0, double r1, double thickness,
-                 double z0, double z1) {
+Wall Wall::plate(std::string name, double theta0, double r0, double r1, double thickness, double z0,
+                 double z1) {
   Wall w;
   w.name = std::move(name);
   w.kind = WallKind::Plate;
   if (!(r1 > r0) || !(thickness > 0) || !(z1 > z0))
     throw Error("wall " + w.name + ": plate needs r1 > r0, thickness > 0, z1 > z0");
   w.theta0 = theta0;
-  w.r0 = r0; w.r1 = r1; w.half_thickness = 0.5 * thickness; w.z0 = z0; w.z1 = z1;
+  w.r0 = r0;
+  w.r1 = r1;
+  w.half_thickness = 0.5 * thickness;
+  w.z0 = z0;
+  w.z1 = z1;
   return w;
 }
 

@@ -12,7 +12,7 @@ namespace vc::sim {
 enum class WallKind { Plane, Cylinder, Plate };
 
 struct Wall {
-  std::string name;                 // written to /walls/name (bottom, outer, vane, ...)
+  std::string name;  // written to /walls/name (bottom, outer, vane, ...)
   WallKind kind = WallKind::Plane;
   // Plane: a point (px, py, pz) on it and the unit normal (nx, ny, nz) towards the particles,
   // both given at angle 0 (rotated about z by theta(t) when omega != 0).
@@ -26,8 +26,8 @@ struct Wall {
   double r0 = 0, r1 = 0, half_thickness = 0, z0 = 0, z1 = 0;
   // Rigid rotation about z: theta(t) = theta0 + omega t.
   double theta0 = 0, omega = 0;
-  bool vane = false;                // its torque about z is summed into monitor vane_torque
-  double friction = 0.2;            // sliding friction particle-wall
+  bool vane = false;      // its torque about z is summed into monitor vane_torque
+  double friction = 0.2;  // sliding friction particle-wall
 
   static Wall plane(std::string name, double px, double py, double pz, double nx, double ny,
                     double nz);
@@ -45,7 +45,7 @@ struct Wall {
 
 /// The wall's pose at one time step: rotation precomputed once per step.
 struct WallPose {
-  double c = 1, s = 0;              // cos, sin of theta(t)
+  double c = 1, s = 0;  // cos, sin of theta(t)
   double omega = 0;
 };
 
@@ -65,8 +65,12 @@ inline WallHit wall_query(const Wall& w, const WallPose& ps, double x, double y,
       const double ppx = ps.c * w.px - ps.s * w.py, ppy = ps.s * w.px + ps.c * w.py;
       const double nnx = ps.c * w.nx - ps.s * w.ny, nny = ps.s * w.nx + ps.c * w.ny;
       h.D = (x - ppx) * nnx + (y - ppy) * nny + (z - w.pz) * w.nz;
-      h.nx = nnx; h.ny = nny; h.nz = w.nz;
-      h.qx = x - h.D * nnx; h.qy = y - h.D * nny; h.qz = z - h.D * w.nz;
+      h.nx = nnx;
+      h.ny = nny;
+      h.nz = w.nz;
+      h.qx = x - h.D * nnx;
+      h.qy = y - h.D * nny;
+      h.qz = z - h.D * w.nz;
       break;
     }
     case WallKind::Cylinder: {
@@ -74,8 +78,12 @@ inline WallHit wall_query(const Wall& w, const WallPose& ps, double x, double y,
       const double ex = rho > 0 ? x / rho : 1.0, ey = rho > 0 ? y / rho : 0.0;
       h.D = w.inside ? w.R - rho : rho - w.R;
       const double sgn = w.inside ? -1.0 : 1.0;
-      h.nx = sgn * ex; h.ny = sgn * ey; h.nz = 0;
-      h.qx = w.R * ex; h.qy = w.R * ey; h.qz = z;
+      h.nx = sgn * ex;
+      h.ny = sgn * ey;
+      h.nz = 0;
+      h.qx = w.R * ex;
+      h.qy = w.R * ey;
+      h.qz = z;
       break;
     }
     case WallKind::Plate: {
@@ -88,23 +96,34 @@ inline WallHit wall_query(const Wall& w, const WallPose& ps, double x, double y,
       double D = std::sqrt(du * du + dv * dv + dz * dz);
       double lnu, lnv, lnz;
       if (D > 0) {
-        lnu = du / D; lnv = dv / D; lnz = dz / D;
+        lnu = du / D;
+        lnv = dv / D;
+        lnz = dz / D;
         h.D = D;
-        h.qx = ps.c * qu - ps.s * qv; h.qy = ps.s * qu + ps.c * qv; h.qz = qz;
+        h.qx = ps.c * qu - ps.s * qv;
+        h.qy = ps.s * qu + ps.c * qv;
+        h.qz = qz;
       } else {
         // centre inside the plate: push out through the nearest face (negative distance)
         const double f[6] = {u - w.r0, w.r1 - u, v + w.half_thickness, w.half_thickness - v,
                              z - w.z0, w.z1 - z};
         int k = 0;
-        for (int m = 1; m < 6; ++m) if (f[m] < f[k]) k = m;
+        for (int m = 1; m < 6; ++m)
+          if (f[m] < f[k]) k = m;
         const double nu[6] = {-1, 1, 0, 0, 0, 0}, nv[6] = {0, 0, -1, 1, 0, 0},
                      nz[6] = {0, 0, 0, 0, -1, 1};
-        lnu = nu[k]; lnv = nv[k]; lnz = nz[k];
+        lnu = nu[k];
+        lnv = nv[k];
+        lnz = nz[k];
         h.D = -f[k];
         const double su = u - h.D * lnu, sv = v - h.D * lnv;
-        h.qx = ps.c * su - ps.s * sv; h.qy = ps.s * su + ps.c * sv; h.qz = z - h.D * lnz;
+        h.qx = ps.c * su - ps.s * sv;
+        h.qy = ps.s * su + ps.c * sv;
+        h.qz = z - h.D * lnz;
       }
-      h.nx = ps.c * lnu - ps.s * lnv; h.ny = ps.s * lnu + ps.c * lnv; h.nz = lnz;
+      h.nx = ps.c * lnu - ps.s * lnv;
+      h.ny = ps.s * lnu + ps.c * lnv;
+      h.nz = lnz;
       break;
     }
   }

@@ -14,14 +14,17 @@ WedgeGhosts::WedgeGhosts(int period, double omega, double beta0, double cutoff)
     : period_(period), alpha_(kTwoPi / period), omega_(omega), beta0_(beta0), cutoff_(cutoff) {
   if (period < 2) throw Error("wedge: a periodic wedge needs at least 2 periods in the full cell");
   if (!(cutoff > 0)) throw Error("wedge: ghost cutoff must be > 0");
-  c_[0] = std::cos(alpha_); s_[0] = std::sin(alpha_);
-  c_[1] = c_[0]; s_[1] = -s_[0];
+  c_[0] = std::cos(alpha_);
+  s_[0] = std::sin(alpha_);
+  c_[1] = c_[0];
+  s_[1] = -s_[0];
 }
 
 void WedgeGhosts::transform_vector(int s, double* v) const {
   const double a = s * alpha_, c = std::cos(a), sn = std::sin(a);
   const double x = c * v[0] - sn * v[1], y = sn * v[0] + c * v[1];
-  v[0] = x; v[1] = y;
+  v[0] = x;
+  v[1] = y;
 }
 
 void WedgeGhosts::wrap(Particles& p, double time, std::vector<int>& shift) {
@@ -32,15 +35,17 @@ void WedgeGhosts::wrap(Particles& p, double time, std::vector<int>& shift) {
     // angle relative to the seam, reduced to [0, 2 pi)
     double phi = std::atan2(p.y[i], p.x[i]) - beta;
     phi -= kTwoPi * std::floor(phi / kTwoPi);
-    const long k = static_cast<long>(std::floor(phi / alpha_));   // 0 .. period-1 (k = period on rounding)
+    const long k =
+        static_cast<long>(std::floor(phi / alpha_));  // 0 .. period-1 (k = period on rounding)
     if (k == 0) continue;
     // rotate by -k alpha: image shift -k (mod period)
     int s = static_cast<int>(((-k) % period_ + period_) % period_);
-    if (s == 0) continue;   // phi rounded to 2 pi: already the seam at beta
+    if (s == 0) continue;  // phi rounded to 2 pi: already the seam at beta
     const double a = s * alpha_, c = std::cos(a), sn = std::sin(a);
     auto rot = [&](double& x, double& y) {
       const double xx = c * x - sn * y, yy = sn * x + c * y;
-      x = xx; y = yy;
+      x = xx;
+      y = yy;
     };
     rot(p.x[i], p.y[i]);
     rot(p.vx[i], p.vy[i]);
@@ -68,8 +73,11 @@ void WedgeGhosts::build(Particles& p, std::vector<uint64_t>& keys, double time) 
       near[q] = dist < cutoff_;
     }
     // near the seam at beta: image +alpha; near the seam at beta + alpha: image -alpha
-    if (near[0]) { owner_.push_back(static_cast<uint32_t>(i)); which_.push_back(0); }
-    if (near[1] && !(period_ == 2 && near[0])) {   // P = 2: +alpha and -alpha coincide
+    if (near[0]) {
+      owner_.push_back(static_cast<uint32_t>(i));
+      which_.push_back(0);
+    }
+    if (near[1] && !(period_ == 2 && near[0])) {  // P = 2: +alpha and -alpha coincide
       owner_.push_back(static_cast<uint32_t>(i));
       which_.push_back(period_ == 2 ? 0 : 1);
     }
@@ -78,10 +86,15 @@ void WedgeGhosts::build(Particles& p, std::vector<uint64_t>& keys, double time) 
   p.resize(n + ng);
   for (size_t g = 0; g < ng; ++g) {
     const size_t o = owner_[g], r = n + g;
-    p.radius[r] = p.radius[o]; p.mass[r] = p.mass[o]; p.inv_mass[r] = p.inv_mass[o];
-    p.inertia[r] = p.inertia[o]; p.inv_inertia[r] = p.inv_inertia[o];
+    p.radius[r] = p.radius[o];
+    p.mass[r] = p.mass[o];
+    p.inv_mass[r] = p.inv_mass[o];
+    p.inertia[r] = p.inertia[o];
+    p.inv_inertia[r] = p.inv_inertia[o];
     p.id[r] = p.id[o];
-    p.z[r] = p.z[o]; p.vz[r] = p.vz[o]; p.wz[r] = p.wz[o];
+    p.z[r] = p.z[o];
+    p.vz[r] = p.vz[o];
+    p.wz[r] = p.wz[o];
     const uint64_t s = which_[g] == 0 ? 1 : static_cast<uint64_t>(period_ - 1);
     keys.push_back((s << 32) | p.id[o]);
   }
@@ -93,9 +106,15 @@ void WedgeGhosts::update(Particles& p) {
   for (size_t g = 0; g < ng; ++g) {
     const size_t o = owner_[g], r = n + g;
     const double c = c_[which_[g]], s = s_[which_[g]];
-    p.x[r] = c * p.x[o] - s * p.y[o]; p.y[r] = s * p.x[o] + c * p.y[o]; p.z[r] = p.z[o];
-    p.vx[r] = c * p.vx[o] - s * p.vy[o]; p.vy[r] = s * p.vx[o] + c * p.vy[o]; p.vz[r] = p.vz[o];
-    p.wx[r] = c * p.wx[o] - s * p.wy[o]; p.wy[r] = s * p.wx[o] + c * p.wy[o]; p.wz[r] = p.wz[o];
+    p.x[r] = c * p.x[o] - s * p.y[o];
+    p.y[r] = s * p.x[o] + c * p.y[o];
+    p.z[r] = p.z[o];
+    p.vx[r] = c * p.vx[o] - s * p.vy[o];
+    p.vy[r] = s * p.vx[o] + c * p.vy[o];
+    p.vz[r] = p.vz[o];
+    p.wx[r] = c * p.wx[o] - s * p.wy[o];
+    p.wy[r] = s * p.wx[o] + c * p.wy[o];
+    p.wz[r] = p.wz[o];
   }
 }
 

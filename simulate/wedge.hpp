@@ -1,5 +1,6 @@
-// Rotational-periodic wedge (docs/DESIGN.md §5, scene key geometry.wedge_blades §3): the axisymmetric vane cell simulated as
-// a wedge of angle alpha = 2 pi m / B holding m of the B blades, with periodic seams.
+// Rotational-periodic wedge (docs/DESIGN.md §5, scene key geometry.wedge_blades §3): the
+// axisymmetric vane cell simulated as a wedge of angle alpha = 2 pi m / B holding m of the B
+// blades, with periodic seams.
 //
 // Design:
 // - The primary cell is the wedge phi in [beta(t), beta(t) + alpha), beta(t) = beta0 + Omega t:
@@ -49,9 +50,9 @@ class WedgeGhosts : public GhostLayer {
  private:
   int period_;
   double alpha_, omega_, beta0_, cutoff_;
-  double c_[2], s_[2];               // cos, sin of +alpha (index 0) and -alpha (index 1)
-  std::vector<uint32_t> owner_;      // owner row of each ghost
-  std::vector<uint8_t> which_;       // 0: +alpha, 1: -alpha
+  double c_[2], s_[2];           // cos, sin of +alpha (index 0) and -alpha (index 1)
+  std::vector<uint32_t> owner_;  // owner row of each ghost
+  std::vector<uint8_t> which_;   // 0: +alpha, 1: -alpha
 };
 
 }  // namespace vc::sim

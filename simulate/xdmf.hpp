@@ -14,6 +14,7 @@ std::string xdmf_path(const std::string& h5_path);
 /// (sidecar.tmp, then rename). Returns the sidecar's path.
 std::string write_xdmf(const std::string& h5_path);
 /// The sidecar text for a file of S snapshots of N particles at the given times.
-std::string xdmf_text(const std::string& h5_name, size_t S, size_t N, const std::vector<double>& times);
+std::string xdmf_text(const std::string& h5_name, size_t S, size_t N,
+                      const std::vector<double>& times);
 
 }  // namespace vc::sim

@@ -3,11 +3,11 @@
 
 #include <algorithm>
 #include <cerrno>
-#include <cstring>
 #include <cmath>
+#include <cstring>
 #include <fstream>
-#include <iostream>
 #include <iomanip>
+#include <iostream>
 
 #include "atomic.hpp"
 #include "closures.hpp"
@@ -76,7 +76,8 @@ DemProfile read_dem_profile(const std::string& path, double depth, double zmin, 
   const size_t nr = r.size(), nz = z.size();
   // The bins where the mean velocity and phi (group density) and T (kinetic) are valid,
   // sheared or not: Eq. 45 holds across the whole gap.
-  const std::vector<uint8_t> valid = f.valid({L::fields::group::density, L::fields::group::kinetic});
+  const std::vector<uint8_t> valid =
+      f.valid({L::fields::group::density, L::fields::group::kinetic});
   const std::vector<double> v = f.scalar(S::v_theta);
   const std::vector<double> T = f.scalar(S::T);
   std::vector<double> phi;
@@ -92,12 +93,12 @@ DemProfile read_dem_profile(const std::string& path, double depth, double zmin, 
   // Rows of the analysis depth.
   std::vector<size_t> rows;
   if (zmin >= 0 || zmax >= 0) {
-    if (!(zmin >= 0 && zmax > zmin))
-      throw Error("need 0 <= --zmin < --zmax (in d)");
+    if (!(zmin >= 0 && zmax > zmin)) throw Error("need 0 <= --zmin < --zmax (in d)");
     for (size_t j = 0; j < nz; ++j)
       if (z[j] / p.d >= zmin - 1e-9 && z[j] / p.d <= zmax + 1e-9) rows.push_back(j);
     if (rows.empty())
-      throw Error(path + ": no bin row between z = " + num(zmin, 6) + " d and " + num(zmax, 6) + " d");
+      throw Error(path + ": no bin row between z = " + num(zmin, 6) + " d and " + num(zmax, 6) +
+                  " d");
   } else {
     if (depth < 0) depth = p.Hm;
     const double zt = p.bed_height - depth;  // / d, height of the requested depth
@@ -110,7 +111,8 @@ DemProfile read_dem_profile(const std::string& path, double depth, double zmin, 
       if (std::fabs(z[j] / p.d - zt) <= best + 1e-9) rows.push_back(j);
     double dz = nz > 1 ? std::fabs(z[1] - z[0]) / p.d : 2.0;
     if (best > dz)
-      throw Error(path + ": no bin row near depth " + num(depth, 6) + " d (z = " + num(zt, 6) + " d)");
+      throw Error(path + ": no bin row near depth " + num(depth, 6) + " d (z = " + num(zt, 6) +
+                  " d)");
   }
   for (size_t j : rows) p.z_rows.push_back(z[j] / p.d);
 
@@ -145,7 +147,8 @@ DemProfile read_dem_profile(const std::string& path, double depth, double zmin, 
     throw Error(path + ": fewer than 3 valid radial bins between Ri and Ro at the analysis depth");
   // Standard errors are usable as weights only if every one is positive.
   for (size_t k = 0; k < p.r.size() && p.have_err; ++k)
-    if (!(p.T_err[k] > 0 && p.v_err[k] > 0 && std::isfinite(p.T_err[k]) && std::isfinite(p.v_err[k])))
+    if (!(p.T_err[k] > 0 && p.v_err[k] > 0 && std::isfinite(p.T_err[k]) &&
+          std::isfinite(p.v_err[k])))
       p.have_err = false;
   return p;
 }
@@ -161,8 +164,10 @@ int run(const Params& a) {
   if (no_dem && a.fit_L) throw Error("--fit-L needs DEM data (--fields)");
   if (!no_dem && !a.velocity_coeffs.empty())
     throw Error("give either --fields or --velocity-coeffs, not both");
-  if (a.DT <= 0 || !std::isfinite(a.DT)) throw Error("--DT must be positive (got " + num(a.DT, 6) + ")");
-  if (a.L <= 0 || !std::isfinite(a.L)) throw Error("--L must be positive (got " + num(a.L, 6) + ")");
+  if (a.DT <= 0 || !std::isfinite(a.DT))
+    throw Error("--DT must be positive (got " + num(a.DT, 6) + ")");
+  if (a.L <= 0 || !std::isfinite(a.L))
+    throw Error("--L must be positive (got " + num(a.L, 6) + ")");
   if (a.n < 0 || a.n == 1) throw Error("--n must be >= 2");
 
   pf::ProfileProblem pr;
@@ -195,11 +200,13 @@ int run(const Params& a) {
 
   if (no_dem) {
     if (a.velocity_coeffs.size() != 3)
-      throw Error("without --fields give --velocity-coeffs c0,c1,c2 --vref V "
-                  "--Ri RI --Ro RO --d D --T-inner T0");
+      throw Error(
+          "without --fields give --velocity-coeffs c0,c1,c2 --vref V "
+          "--Ri RI --Ro RO --d D --T-inner T0");
     if (a.vref < 0 || a.Ri < 0 || a.Ro < 0 || a.d < 0 || a.T_inner < 0)
-      throw Error("the no-DEM form needs --vref, --Ri, --Ro, --d and --T-inner "
-                  "(all >= 0)");
+      throw Error(
+          "the no-DEM form needs --vref, --Ri, --Ro, --d and --T-inner "
+          "(all >= 0)");
     pr.vel = {a.velocity_coeffs[0], a.velocity_coeffs[1], a.velocity_coeffs[2], a.vref};
     pr.Ri = a.Ri;
     pr.Ro = a.Ro;
@@ -222,9 +229,9 @@ int run(const Params& a) {
     pr.d = dem.d;
     if (!(dem.omega > 0)) throw Error(a.fields + ": /: omega must be positive for a shear profile");
     // Smooth shear rate: the exp-quadratic velocity fit of docs/DESIGN.md §7 with vref = Omega Ri.
-    pr.vel = pf::velocity_coeffs_from_dem(dem.r, dem.v,
-                                          dem.have_err ? dem.v_err : std::vector<double>{},
-                                          dem.Ri, dem.Ro, dem.omega * dem.Ri * dem.d);
+    pr.vel =
+        pf::velocity_coeffs_from_dem(dem.r, dem.v, dem.have_err ? dem.v_err : std::vector<double>{},
+                                     dem.Ri, dem.Ro, dem.omega * dem.Ri * dem.d);
     pr.r_dem = dem.r;
     pr.T_dem = dem.T;
     if (dem.have_err) pr.T_dem_err = dem.T_err;
@@ -288,8 +295,8 @@ int run(const Params& a) {
     pr.L = lf.L;
     L_source = "fit";
     s = lf.solution;
-    std::cerr << tool << ": L~ = " << num(lf.L, 6) << " +- " << num(lf.L_stderr, 6)
-              << " (chi2_red " << num(lf.chi2_red, 6) << ", " << lf.n_points << " points)\n";
+    std::cerr << tool << ": L~ = " << num(lf.L, 6) << " +- " << num(lf.L_stderr, 6) << " (chi2_red "
+              << num(lf.chi2_red, 6) << ", " << lf.n_points << " points)\n";
   } else {
     s = pf::solve_eq45(pr, o);
   }
@@ -299,58 +306,59 @@ int run(const Params& a) {
   {
     AtomicOutput out(a.out);
     {
-    h5::File f = h5::File::create(out.tmp_path());
-    write_provenance(f, L::profile::schema, tool, scene_toml);
-    std::vector<double> rm(s.r_over_d.size());
-    for (size_t i = 0; i < rm.size(); ++i) rm[i] = s.r_over_d[i] * pr.d;
-    f.write(L::profile::r, rm);
-    f.write(L::profile::T, s.T);
-    if (!pr.r_dem.empty()) {
-      std::vector<double> rd(pr.r_dem.size()), Tm(pr.r_dem.size());
-      for (size_t k = 0; k < rd.size(); ++k) {
-        rd[k] = pr.r_dem[k] * pr.d;
-        Tm[k] = pf::interpolate(s, pr.r_dem[k]);
+      h5::File f = h5::File::create(out.tmp_path());
+      write_provenance(f, L::profile::schema, tool, scene_toml);
+      std::vector<double> rm(s.r_over_d.size());
+      for (size_t i = 0; i < rm.size(); ++i) rm[i] = s.r_over_d[i] * pr.d;
+      f.write(L::profile::r, rm);
+      f.write(L::profile::T, s.T);
+      if (!pr.r_dem.empty()) {
+        std::vector<double> rd(pr.r_dem.size()), Tm(pr.r_dem.size());
+        for (size_t k = 0; k < rd.size(); ++k) {
+          rd[k] = pr.r_dem[k] * pr.d;
+          Tm[k] = pf::interpolate(s, pr.r_dem[k]);
+        }
+        f.write(L::profile::r_dem, rd);
+        f.write(L::profile::T_dem, pr.T_dem);
+        f.write(L::profile::T_at_dem, Tm);
+        if (!pr.T_dem_err.empty()) f.write(L::profile::T_dem_err, pr.T_dem_err);
       }
-      f.write(L::profile::r_dem, rd);
-      f.write(L::profile::T_dem, pr.T_dem);
-      f.write(L::profile::T_at_dem, Tm);
-      if (!pr.T_dem_err.empty()) f.write(L::profile::T_dem_err, pr.T_dem_err);
-    }
-    f.set_attr("/", "model", a.model);
-    f.set_attr("/", "equation", std::string(full ? "Eq. 21 with Eqs. 22, 27, 43, 44 (full)" : "Eq. 45"));
-    f.set_attr("/", "DT", pr.DT);
-    f.set_attr("/", "L_tilde", pr.L);
-    f.set_attr("/", "L_source", L_source);
-    if (a.fit_L) {
-      f.set_attr("/", "L_tilde_stderr", lf.L_stderr);
-      f.set_attr("/", "L_fit_chi2_red", lf.chi2_red);
-      f.set_attr("/", "L_fit_n_points", int64_t(lf.n_points));
-    }
-    f.set_attr("/", "T_inner", pr.T_inner);
-    f.set_attr("/", "d_mean", pr.d);
-    f.set_attr("/", "Ri", pr.Ri * pr.d);
-    f.set_attr("/", "Ro", pr.Ro * pr.d);
-    f.set_attr("/", "velocity_coeffs", std::vector<double>{pr.vel.c0, pr.vel.c1, pr.vel.c2});
-    f.set_attr("/", "vref", pr.vel.vref);
-    f.set_attr("/", "n_cells", int64_t(s.n));
-    f.set_attr("/", "grid_stretch", s.stretch);
-    f.set_attr("/", "est_error", s.est_error);
-    f.set_attr("/", "est_error_rel", s.est_error_rel);
-    f.set_attr("/", "extrapolated", int64_t(a.extrapolate ? 1 : 0));
-    f.set_attr("/", "boundary_layer_thickness", s.bl_thickness * pr.d);
-    f.set_attr("/", "boundary_layer_resolved", int64_t(s.boundary_layer_resolved ? 1 : 0));
-    if (full) {
-      f.set_attr("/", "newton_iterations", int64_t(s.newton_iterations));
-      f.set_attr("/", "e", e);
-      f.set_attr("/", "mu_p", mu_p);
-      f.set_attr("/", "closure_set", a.closure_set);
-    }
-    if (!no_dem) {
-      f.set_attr("/", "fields", a.fields);
-      f.set_attr("/", "z_rows", dem.z_rows);
-    }
-    f.close();   // a failed write (full disk) throws before the rename
-    }  // file closed before the rename
+      f.set_attr("/", "model", a.model);
+      f.set_attr("/", "equation",
+                 std::string(full ? "Eq. 21 with Eqs. 22, 27, 43, 44 (full)" : "Eq. 45"));
+      f.set_attr("/", "DT", pr.DT);
+      f.set_attr("/", "L_tilde", pr.L);
+      f.set_attr("/", "L_source", L_source);
+      if (a.fit_L) {
+        f.set_attr("/", "L_tilde_stderr", lf.L_stderr);
+        f.set_attr("/", "L_fit_chi2_red", lf.chi2_red);
+        f.set_attr("/", "L_fit_n_points", int64_t(lf.n_points));
+      }
+      f.set_attr("/", "T_inner", pr.T_inner);
+      f.set_attr("/", "d_mean", pr.d);
+      f.set_attr("/", "Ri", pr.Ri * pr.d);
+      f.set_attr("/", "Ro", pr.Ro * pr.d);
+      f.set_attr("/", "velocity_coeffs", std::vector<double>{pr.vel.c0, pr.vel.c1, pr.vel.c2});
+      f.set_attr("/", "vref", pr.vel.vref);
+      f.set_attr("/", "n_cells", int64_t(s.n));
+      f.set_attr("/", "grid_stretch", s.stretch);
+      f.set_attr("/", "est_error", s.est_error);
+      f.set_attr("/", "est_error_rel", s.est_error_rel);
+      f.set_attr("/", "extrapolated", int64_t(a.extrapolate ? 1 : 0));
+      f.set_attr("/", "boundary_layer_thickness", s.bl_thickness * pr.d);
+      f.set_attr("/", "boundary_layer_resolved", int64_t(s.boundary_layer_resolved ? 1 : 0));
+      if (full) {
+        f.set_attr("/", "newton_iterations", int64_t(s.newton_iterations));
+        f.set_attr("/", "e", e);
+        f.set_attr("/", "mu_p", mu_p);
+        f.set_attr("/", "closure_set", a.closure_set);
+      }
+      if (!no_dem) {
+        f.set_attr("/", "fields", a.fields);
+        f.set_attr("/", "z_rows", dem.z_rows);
+      }
+      f.close();  // a failed write (full disk) throws before the rename
+    }             // file closed before the rename
     out.commit();
   }
   // ---- TSV: the solver nodes (T_dem empty) merged with the DEM radii (T interpolated) ----
@@ -363,20 +371,22 @@ int run(const Params& a) {
       size_t k = 0;
       for (size_t i = 0; i < s.r_over_d.size(); ++i) {
         while (k < pr.r_dem.size() && pr.r_dem[k] <= s.r_over_d[i]) {
-          t << pr.r_dem[k] << '\t' << pf::interpolate(s, pr.r_dem[k]) << '\t' << pr.T_dem[k] << '\n';
+          t << pr.r_dem[k] << '\t' << pf::interpolate(s, pr.r_dem[k]) << '\t' << pr.T_dem[k]
+            << '\n';
           ++k;
         }
         t << s.r_over_d[i] << '\t' << s.T[i] << "\t\n";
       }
       for (; k < pr.r_dem.size(); ++k)
         t << pr.r_dem[k] << '\t' << pf::interpolate(s, pr.r_dem[k]) << '\t' << pr.T_dem[k] << '\n';
-      t.close();   // the last buffer is written here
+      t.close();  // the last buffer is written here
       if (!t) throw Error(a.tsv + ": write failed: " + std::strerror(errno));
     }
     out.commit();
   }
   std::cerr << tool << ": " << s.n << " cells, estimated discretisation error "
-            << num(s.est_error, 6) << " m^2/s^2 (" << num(100 * s.est_error_rel, 6) << "% of max T)\n";
+            << num(s.est_error, 6) << " m^2/s^2 (" << num(100 * s.est_error_rel, 6)
+            << "% of max T)\n";
   return 0;
 }
 

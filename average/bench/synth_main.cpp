@@ -35,7 +35,9 @@ int main(int argc, char** argv) {
     const int n = static_cast<int>(std::ceil(Ro / a)) + 1, nzl = static_cast<int>(H / a);
     std::vector<long> index(static_cast<size_t>(2 * n + 1) * (2 * n + 1) * nzl, -1);
     std::vector<double> base;
-    auto id = [&](int i, int j, int k) { return (static_cast<size_t>(i + n) * (2 * n + 1) + (j + n)) * nzl + k; };
+    auto id = [&](int i, int j, int k) {
+      return (static_cast<size_t>(i + n) * (2 * n + 1) + (j + n)) * nzl + k;
+    };
     for (int i = -n; i <= n; ++i)
       for (int j = -n; j <= n; ++j) {
         const double x = (i + 0.5) * a, y = (j + 0.5) * a, r = std::hypot(x, y);
@@ -75,7 +77,8 @@ int main(int argc, char** argv) {
           for (int k = 0; k < nzl; ++k) {
             const long p = index[id(i, j, k)];
             if (p < 0) continue;
-            const long nb[3] = {i < n ? index[id(i + 1, j, k)] : -1, j < n ? index[id(i, j + 1, k)] : -1,
+            const long nb[3] = {i < n ? index[id(i + 1, j, k)] : -1,
+                                j < n ? index[id(i, j + 1, k)] : -1,
                                 k + 1 < nzl ? index[id(i, j, k + 1)] : -1};
             for (long q : nb) {
               if (q < 0) continue;

@@ -96,8 +96,8 @@ inline vc::average::Params params(const std::string& in, double bin = 2.0) {
 inline double at(const vc::average::Fields& f, const std::string& n, size_t ir, size_t iz) {
   return f.scalar.at(n)[ir * f.nz + iz];
 }
-inline double tens(const vc::average::Fields& f, const std::string& n, size_t ir, size_t iz,
-                   int a, int b) {
+inline double tens(const vc::average::Fields& f, const std::string& n, size_t ir, size_t iz, int a,
+                   int b) {
   return f.tensor.at(n)[9 * (ir * f.nz + iz) + 3 * a + b];
 }
 

@@ -1,7 +1,7 @@
 // Black-box tests of bin/average: a good run writes a complete fields file (docs/DESIGN.md §2);
 // bad input gives one line "average: error: ...", a non-zero exit and no output file.
-#include <catch2/catch.hpp>
 #include <sys/wait.h>
+#include <catch2/catch.hpp>
 
 #include <algorithm>
 #include <fstream>
@@ -37,7 +37,8 @@ void couette_file(const std::string& path, int S) {
     vc::average::SnapshotData sd;
     sd.time = 0.5 * s;
     sd.position = pos;
-    sd.velocity = velocities(pos, azimuthal([](double r) { return 0.05 * 10e-3 / r - 0.05 * r * 10e-3 / 9e-4; }));
+    sd.velocity = velocities(
+        pos, azimuthal([](double r) { return 0.05 * 10e-3 / r - 0.05 * r * 10e-3 / 9e-4; }));
     // One wall contact per snapshot so contacts are present.
     sd.ci = {0};
     sd.cj = {-2};
@@ -48,7 +49,8 @@ void couette_file(const std::string& path, int S) {
   w.close();
 }
 
-void expect_clean_failure(const std::string& args, const std::string& out, const std::string& what) {
+void expect_clean_failure(const std::string& args, const std::string& out,
+                          const std::string& what) {
   Run r = run_average(args + " --out " + out + " --quiet");
   INFO(args << " -> rc " << r.code << " stderr: " << r.err);
   CHECK(r.code != 0);
@@ -64,7 +66,8 @@ void expect_clean_failure(const std::string& args, const std::string& out, const
 TEST_CASE("average writes a complete fields file with provenance", "[blackbox][average]") {
   const std::string in = tmp("bb_in.h5"), out = tmp("bb_out.h5");
   couette_file(in, 12);
-  Run r = run_average("--in " + in + " --out " + out + " --quiet --strain-min 1 --zmin 2 --blocks 4");
+  Run r =
+      run_average("--in " + in + " --out " + out + " --quiet --strain-min 1 --zmin 2 --blocks 4");
   INFO(r.err);
   REQUIRE(r.code == 0);
   auto f = vc::h5::File::open(out);
@@ -94,7 +97,8 @@ TEST_CASE("average writes a complete fields file with provenance", "[blackbox][a
         CHECK(std::isfinite(e[q]));
       }
   }
-  for (const auto& n : vc::average::tensor_field_names()) CHECK(f.shape(LF::fields_group + n) == vc::h5::Shape{nr, nz, 3, 3});
+  for (const auto& n : vc::average::tensor_field_names())
+    CHECK(f.shape(LF::fields_group + n) == vc::h5::Shape{nr, nz, 3, 3});
   for (auto v : valid) nvalid += v;
   CHECK(nvalid > 20);
   // Bins inside the vane (r < Ri) hold no particles: NaN and not valid.
@@ -117,7 +121,8 @@ TEST_CASE("average writes a complete fields file with provenance", "[blackbox][a
     // Bins of 1 d hold no strain-rate pair (Eq. 8 needs d..2d apart in each direction):
     // no bin is valid as a whole, but the density and temperature groups are.
     const std::string out1 = tmp("bb_out_bin1.h5");
-    Run r1 = run_average("--in " + in + " --out " + out1 + " --quiet --bin 1 --strain-min 1 --zmin 2 --blocks 4 --min-samples 5");
+    Run r1 = run_average("--in " + in + " --out " + out1 +
+                         " --quiet --bin 1 --strain-min 1 --zmin 2 --blocks 4 --min-samples 5");
     INFO(r1.err);
     REQUIRE(r1.code == 0);
     auto f1 = vc::h5::File::open(out1);
@@ -164,9 +169,12 @@ TEST_CASE("average writes a complete fields file with provenance", "[blackbox][a
     size_t finite_gd = 0, finite_phi = 0;
     const auto gd = g.read<double>(LF::fields_group + std::string("gamma_dot"), {nr5, nz5});
     const auto ph = g.read<double>(LF::fields_group + std::string("phi"), {nr5, nz5});
-    for (size_t q = 0; q < gd.size(); ++q) { finite_gd += std::isfinite(gd[q]); finite_phi += std::isfinite(ph[q]); }
+    for (size_t q = 0; q < gd.size(); ++q) {
+      finite_gd += std::isfinite(gd[q]);
+      finite_phi += std::isfinite(ph[q]);
+    }
     CHECK(finite_gd == 0);
-    CHECK(finite_phi > 100);   // the other fields are there
+    CHECK(finite_phi > 100);  // the other fields are there
     Run r6 = run_average("--in " + in + " --out " + out5 + " --quiet --bin 1.5");
     CHECK(vc::testing::lines_with(r6.err, "few pairs fit") == 1);
     Run r7 = run_average("--in " + in + " --out " + out5 + " --quiet --bin 2");
@@ -226,8 +234,12 @@ TEST_CASE("average writes a complete fields file with provenance", "[blackbox][a
       auto w = vc::h5::File::create(ws);
       vc::write_provenance(w, vc::layout::samples::schema, "test", vc::to_toml(vc::Scene{}));
       auto h = header(c);
-      for (auto [k, v] : {std::pair<const char*, double>{"d_mean", h.d_mean}, {"rho_p", h.rho_p}, {"Ri", h.Ri},
-                          {"Ro", h.Ro}, {"bed_height", h.bed_height}, {"wedge_angle", h.wedge_angle}})
+      for (auto [k, v] : {std::pair<const char*, double>{"d_mean", h.d_mean},
+                          {"rho_p", h.rho_p},
+                          {"Ri", h.Ri},
+                          {"Ro", h.Ro},
+                          {"bed_height", h.bed_height},
+                          {"wedge_angle", h.wedge_angle}})
         w.set_attr("/", k, v);
       w.write<double>(vc::layout::samples::radius, {0.5e-3});
       w.write<double>(vc::layout::samples::time, {0.0});

@@ -44,7 +44,8 @@ TEST_CASE("regular lattice: phi = pi/6 up to a bounded bin-edge error", "[physic
   std::vector<double> radius;
   std::vector<std::vector<double>> all;
   for (int s = 0; s < 8; ++s)
-    all.push_back(lattice(c, a, 5 * c.d, c.Ro - R, 2 * kPi * u(rng), a * u(rng), a * u(rng), 0, rng));
+    all.push_back(
+        lattice(c, a, 5 * c.d, c.Ro - R, 2 * kPi * u(rng), a * u(rng), a * u(rng), 0, rng));
   // Different placements have slightly different counts: use one file per placement and
   // average the phi fields (equivalent to one file with 8 snapshots of equal N).
   std::map<size_t, double> phi_sum;
@@ -64,10 +65,12 @@ TEST_CASE("regular lattice: phi = pi/6 up to a bounded bin-edge error", "[physic
       for (size_t iz = 0; iz < f.nz; ++iz) {
         double ph = at(f, "phi", ir, iz);
         if (std::isfinite(ph))
-          vol += ph * c.alpha * 0.5 * (f.r_edges[ir + 1] * f.r_edges[ir + 1] - f.r_edges[ir] * f.r_edges[ir]) *
+          vol += ph * c.alpha * 0.5 *
+                 (f.r_edges[ir + 1] * f.r_edges[ir + 1] - f.r_edges[ir] * f.r_edges[ir]) *
                  (f.z_edges[iz + 1] - f.z_edges[iz]);
       }
-    total_err = std::max(total_err, std::fabs(vol / (radius.size() * 4.0 / 3.0 * kPi * R * R * R) - 1));
+    total_err =
+        std::max(total_err, std::fabs(vol / (radius.size() * 4.0 / 3.0 * kPi * R * R * R) - 1));
     for (size_t q = 0; q < f.nr * f.nz; ++q) phi_sum[q] += f.scalar["phi"][q] / 8;
     f0 = f;
     std::remove(path.c_str());
@@ -103,7 +106,11 @@ TEST_CASE("rigid rotation: v_theta = Omega r, T = 0, D = 0, gamma_dot = 0", "[ph
       pos[3 * p + 1] = sa * pos0[3 * p] + ca * pos0[3 * p + 1];
       pos[3 * p + 2] = pos0[3 * p + 2];
     }
-    auto vel = velocities(pos, [&](const double* x, double* v) { v[0] = -Om * x[1]; v[1] = Om * x[0]; v[2] = 0; });
+    auto vel = velocities(pos, [&](const double* x, double* v) {
+      v[0] = -Om * x[1];
+      v[1] = Om * x[0];
+      v[2] = 0;
+    });
     snaps.push_back(snapshot(dt * s, pos, vel));
   }
   const std::string path = tmp("rigid.h5");
@@ -136,7 +143,8 @@ namespace {
 // Couette field v_theta = A r + B / r with v(Ro) = 0: -r d(v/r)/dr = 2B/r^2.
 struct Couette {
   double B, A;
-  Couette(double Ri, double Ro, double vin) : B(vin * Ri / (1 - Ri * Ri / (Ro * Ro))), A(-B / (Ro * Ro)) {}
+  Couette(double Ri, double Ro, double vin)
+      : B(vin * Ri / (1 - Ri * Ri / (Ro * Ro))), A(-B / (Ro * Ro)) {}
   double v(double r) const { return A * r + B / r; }
   double gdot(double r) const { return 2 * B / (r * r); }
 };
@@ -182,7 +190,8 @@ Fields couette_fields(const Cell& c, const Couette& cf, double bin, int S, unsig
 }
 }  // namespace
 
-TEST_CASE("Couette v_theta(r): both shear-rate estimators give -r d(v/r)/dr", "[physics][average]") {
+TEST_CASE("Couette v_theta(r): both shear-rate estimators give -r d(v/r)/dr",
+          "[physics][average]") {
   Cell c;
   Couette cf(c.Ri, c.Ro, 0.05);
   Fields f = couette_fields(c, cf, 2.0, 6, 3);
@@ -205,13 +214,16 @@ TEST_CASE("Couette v_theta(r): both shear-rate estimators give -r d(v/r)/dr", "[
     CHECK(std::fabs(tens(f, "D", ir, iz, 0, 0)) < 0.03 * g);
     ++n;
   });
-  INFO("bins " << n << " worst gamma_dot_v error / tolerance " << worst_v << ", worst pair error " << worst_p);
+  INFO("bins " << n << " worst gamma_dot_v error / tolerance " << worst_v << ", worst pair error "
+               << worst_p);
   CHECK(n > 20);
-  WARN("Couette: worst gamma_dot_v err/tol " << worst_v << ", worst pair-estimator rel. err " << worst_p);
+  WARN("Couette: worst gamma_dot_v err/tol " << worst_v << ", worst pair-estimator rel. err "
+                                             << worst_p);
 }
 
-TEST_CASE("Gaussian velocity noise: T recovered within its standard error; sigma_kin = rho phi <v'v'>",
-          "[physics][average]") {
+TEST_CASE(
+    "Gaussian velocity noise: T recovered within its standard error; sigma_kin = rho phi <v'v'>",
+    "[physics][average]") {
   Cell c;
   Couette cf(c.Ri, c.Ro, 0.05);
   const double s = 0.004;  // m/s per component
@@ -237,7 +249,8 @@ TEST_CASE("Gaussian velocity noise: T recovered within its standard error; sigma
     for (int a = 0; a < 3; ++a) {
       CHECK(tens(f, "sigma_kinetic", ir, iz, a, a) == Approx(rho * phi * s * s).epsilon(0.08));
       for (int b = 0; b < 3; ++b)
-        if (a != b) CHECK(std::fabs(tens(f, "sigma_kinetic", ir, iz, a, b)) < 0.08 * rho * phi * s * s);
+        if (a != b)
+          CHECK(std::fabs(tens(f, "sigma_kinetic", ir, iz, a, b)) < 0.08 * rho * phi * s * s);
     }
   });
   INFO("bins " << n << " mean z^2 " << chi2 / n << " worst |z| " << worst_z);
@@ -274,7 +287,8 @@ ContactSet pair_contacts(const Fields& grid, const Cell& c, int m, double f, dou
         const double er[2] = {std::cos(th), std::sin(th)}, et[2] = {-er[1], er[0]};
         for (int which = 0; which < 2; ++which) {
           const double sg = which == 0 ? 1 : -1, fs = which == 0 ? 1 : s2;
-          const double n[3] = {(er[0] + sg * et[0]) / std::sqrt(2.0), (er[1] + sg * et[1]) / std::sqrt(2.0), 0};
+          const double n[3] = {(er[0] + sg * et[0]) / std::sqrt(2.0),
+                               (er[1] + sg * et[1]) / std::sqrt(2.0), 0};
           // Segment centred on (r, th, z): start = centre - L/2 n.
           const double x0 = r * er[0] - 0.5 * L * n[0], y0 = r * er[1] - 0.5 * L * n[1];
           int64_t i = add_particle(x0, y0, z);
@@ -319,7 +333,8 @@ Fields contact_fields(const Cell& c, int m, double f, double s2, double L, doubl
 }
 }  // namespace
 
-TEST_CASE("static contacts: contact stress and P exact; pure shear: tau exact, P = 0", "[physics][average]") {
+TEST_CASE("static contacts: contact stress and P exact; pure shear: tau exact, P = 0",
+          "[physics][average]") {
   Cell c;
   c.H = 10e-3;
   const int m = 7;
@@ -330,7 +345,8 @@ TEST_CASE("static contacts: contact stress and P exact; pure shear: tau exact, P
     for (size_t ir = 0; ir < F.nr; ++ir)
       for (size_t iz = 0; iz < F.nz; ++iz) {
         if (F.r[ir] < c.Ri || F.r_edges[ir + 1] - F.r_edges[ir] < 1.5 * c.d) continue;
-        const double V = c.alpha * 0.5 * (F.r_edges[ir + 1] * F.r_edges[ir + 1] - F.r_edges[ir] * F.r_edges[ir]) *
+        const double V = c.alpha * 0.5 *
+                         (F.r_edges[ir + 1] * F.r_edges[ir + 1] - F.r_edges[ir] * F.r_edges[ir]) *
                          (F.z_edges[iz + 1] - F.z_edges[iz]);
         // n1 n1 + n2 n2 = e_r e_r + e_theta e_theta: sigma_rr = sigma_tt = m f L / V.
         const double s_rt = m * f * L / V, s_zz = fw * lw / V;
@@ -352,7 +368,8 @@ TEST_CASE("static contacts: contact stress and P exact; pure shear: tau exact, P
     for (size_t ir = 0; ir < F.nr; ++ir)
       for (size_t iz = 0; iz < F.nz; ++iz) {
         if (F.r[ir] < c.Ri || F.r_edges[ir + 1] - F.r_edges[ir] < 1.5 * c.d) continue;
-        const double V = c.alpha * 0.5 * (F.r_edges[ir + 1] * F.r_edges[ir + 1] - F.r_edges[ir] * F.r_edges[ir]) *
+        const double V = c.alpha * 0.5 *
+                         (F.r_edges[ir + 1] * F.r_edges[ir + 1] - F.r_edges[ir] * F.r_edges[ir]) *
                          (F.z_edges[iz + 1] - F.z_edges[iz]);
         // n1 n1 - n2 n2 = e_r e_theta + e_theta e_r: sigma_rtheta = m f L / V, P = 0.
         const double s = m * f * L / V;
@@ -417,7 +434,8 @@ TEST_CASE("compressed lattice: isotropic contact stress f/a^2 in the bulk, trace
   double tr = 0, worst = 0;
   for (size_t ir = 0; ir < F.nr; ++ir)
     for (size_t iz = 0; iz < F.nz; ++iz) {
-      const double V = c.alpha * 0.5 * (F.r_edges[ir + 1] * F.r_edges[ir + 1] - F.r_edges[ir] * F.r_edges[ir]) *
+      const double V = c.alpha * 0.5 *
+                       (F.r_edges[ir + 1] * F.r_edges[ir + 1] - F.r_edges[ir] * F.r_edges[ir]) *
                        (F.z_edges[iz + 1] - F.z_edges[iz]);
       const double P = at(F, "P", ir, iz);
       if (std::isfinite(P)) tr += 3 * P * V;
@@ -436,7 +454,8 @@ TEST_CASE("compressed lattice: isotropic contact stress f/a^2 in the bulk, trace
   WARN("compressed lattice: worst relative P error " << worst << " over " << n << " bins");
 }
 
-TEST_CASE("bin size 1.2 d and 2 d agree where the field is smooth (Appendix C)", "[physics][average]") {
+TEST_CASE("bin size 1.2 d and 2 d agree where the field is smooth (Appendix C)",
+          "[physics][average]") {
   Cell c;
   Couette cf(c.Ri, c.Ro, 0.05);
   Fields f2 = couette_fields(c, cf, 2.0, 8, 6, 0, 4);
@@ -447,7 +466,10 @@ TEST_CASE("bin size 1.2 d and 2 d agree where the field is smooth (Appendix C)",
     for (size_t ir = 0; ir < f.nr; ++ir) {
       int k = 0;
       for (size_t iz = 0; iz < f.nz; ++iz)
-        if (f.z_edges[iz] >= 2 * c.d && f.z_edges[iz + 1] <= c.H - 2 * c.d) { v[ir] += at(f, n, ir, iz); ++k; }
+        if (f.z_edges[iz] >= 2 * c.d && f.z_edges[iz + 1] <= c.H - 2 * c.d) {
+          v[ir] += at(f, n, ir, iz);
+          ++k;
+        }
       v[ir] /= k;
     }
     return v;

@@ -14,7 +14,8 @@ using namespace vt;
 
 namespace {
 
-const std::string kRewrite = "/usr/bin/python3 " + std::string(VANECELL_ROOT) + "/tests/support/h5py_rewrite.py ";
+const std::string kRewrite =
+    "/usr/bin/python3 " + std::string(VANECELL_ROOT) + "/tests/support/h5py_rewrite.py ";
 
 void couette(const std::string& path) {
   Cell c;
@@ -30,7 +31,8 @@ void couette(const std::string& path) {
     vc::average::SnapshotData sd;
     sd.time = 0.5 * s;
     sd.position = pos;
-    sd.velocity = velocities(pos, azimuthal([](double r) { return 0.05 * 10e-3 / r - 0.05 * r * 10e-3 / 9e-4; }));
+    sd.velocity = velocities(
+        pos, azimuthal([](double r) { return 0.05 * 10e-3 / r - 0.05 * r * 10e-3 / 9e-4; }));
     for (auto& v : sd.velocity) v += noise(rng);
     sd.ci = {0, 1};
     sd.cj = {-2, 2};
@@ -53,13 +55,16 @@ TEST_CASE("average reads samples rewritten by h5py in every string, attribute an
   INFO(r0.err);
   REQUIRE(r0.code == 0);
   auto R = vc::h5::File::open(ref);
-  struct Form { const char* args; bool exact; };
+  struct Form {
+    const char* args;
+    bool exact;
+  };
   const Form forms[] = {
-      {"--strings vlen-utf8", true},          // h5py's default for str: the reported failure
+      {"--strings vlen-utf8", true},  // h5py's default for str: the reported failure
       {"--strings vlen-ascii", true},
-      {"--strings fixed-ascii", true},        // numpy bytes
+      {"--strings fixed-ascii", true},  // numpy bytes
       {"--strings fixed-utf8", true},
-      {"--strings fixed-spacepad", true},     // Fortran style
+      {"--strings fixed-spacepad", true},  // Fortran style
       {"--strings vlen-utf8 --attrs array1", true},
       {"--strings fixed-ascii --attrs array1 --floats '>f8' --ints '>i4'", true},
       {"--floats '<f4'", false},
@@ -69,19 +74,26 @@ TEST_CASE("average reads samples rewritten by h5py in every string, attribute an
     DYNAMIC_SECTION(form.args) {
       const std::string f2 = tmp("foreign_rw.h5"), out = tmp("foreign_out.h5");
       REQUIRE(std::system((kRewrite + in + " " + f2 + " " + form.args).c_str()) == 0);
-      vc::testing::Result r = vc::testing::run_tool("average", "--in " + f2 + " --out " + out + opts);
+      vc::testing::Result r =
+          vc::testing::run_tool("average", "--in " + f2 + " --out " + out + opts);
       INFO(r.err);
       REQUIRE(r.code == 0);
       auto F = vc::h5::File::open(out);
       if (form.exact) CHECK(F.read<uint8_t>("/fields/valid") == R.read<uint8_t>("/fields/valid"));
       for (const char* n : {"phi", "v_theta", "P", "T"}) {
-        if (!form.exact && std::string(n) == "T") continue;  // T of 1e-4 m/s noise: float32 velocities shift it
-        const auto a = R.read<double>(std::string("/fields/") + n), b = F.read<double>(std::string("/fields/") + n);
+        if (!form.exact && std::string(n) == "T")
+          continue;  // T of 1e-4 m/s noise: float32 velocities shift it
+        const auto a = R.read<double>(std::string("/fields/") + n),
+                   b = F.read<double>(std::string("/fields/") + n);
         double scale = 0;
-        for (double v : a) if (std::isfinite(v)) scale = std::max(scale, std::fabs(v));
+        for (double v : a)
+          if (std::isfinite(v)) scale = std::max(scale, std::fabs(v));
         size_t bad = 0;
         for (size_t k = 0; k < a.size(); ++k) {
-          if (std::isnan(a[k]) || std::isnan(b[k])) { bad += std::isnan(a[k]) != std::isnan(b[k]) && form.exact; continue; }
+          if (std::isnan(a[k]) || std::isnan(b[k])) {
+            bad += std::isnan(a[k]) != std::isnan(b[k]) && form.exact;
+            continue;
+          }
           bad += !(std::fabs(a[k] - b[k]) <= (form.exact ? 0.0 : 1e-5 * scale));
         }
         INFO(n);

@@ -49,7 +49,8 @@ TEST_CASE("closures at phi = 0.3, paper set, by hand", "[unit][closures]") {
   CHECK(f_gidaspow(phi, p) == Approx(9.356198882).epsilon(1e-9));
   // H (Eq. 25) = 0.3*(1 + 2*1.8*1.185534277) = 0.3*5.267923397 = 1.580377019.
   CHECK(H(phi, p) == Approx(1.580377019).epsilon(1e-9));
-  // K (Eq. 38) = 12/sqrt(pi) * 0.09 * 3.951780923 * (1 - 0.64) = 6.770275 * 0.12803770 = 0.8668504526.
+  // K (Eq. 38) = 12/sqrt(pi) * 0.09 * 3.951780923 * (1 - 0.64) = 6.770275 * 0.12803770 =
+  // 0.8668504526.
   CHECK(K(phi, p) == Approx(0.8668504526).epsilon(1e-9));
   // J (Eq. 28): (1 - 0.3/0.64)^-1.367 = 0.53125^-1.367 = 2.374194775;
   // a H (.) = 0.0085*1.580377019*2.374194775 = 0.03189304432; phi f/sqrt(pi) =
@@ -80,18 +81,23 @@ TEST_CASE("dimensional laws are consistent with their parts", "[unit][closures]"
   const double phi = 0.5, T = 1e-4, rho = 2400, d = 1e-3;
   const double P = rho * H(phi, p) * T;  // Eq. 24
   // Eq. 15 with P = rho_p H T is Eq. 27.
-  CHECK(viscosity_eq15(phi, T, P, rho, d, p) == Approx(viscosity_eq27(phi, T, rho, d, p)).epsilon(1e-12));
+  CHECK(viscosity_eq15(phi, T, P, rho, d, p) ==
+        Approx(viscosity_eq27(phi, T, rho, d, p)).epsilon(1e-12));
   // Eq. 44: rho_p/(d L/d) J (1 - e_eff) T^1.5, and chi/eta = (1 - e_eff) T/(L d).
   double chi = dissipation_eq44(phi, T, rho, d, p);
   double L = correlation_length(phi, p);
-  CHECK(chi == Approx(rho / (d * L) * J(phi, p) * (1 - e_eff(p)) * std::pow(T, 1.5)).epsilon(1e-12));
-  CHECK(chi / viscosity_eq27(phi, T, rho, d, p) == Approx(dissipation_over_eta(T, d, L, p)).epsilon(1e-12));
+  CHECK(chi ==
+        Approx(rho / (d * L) * J(phi, p) * (1 - e_eff(p)) * std::pow(T, 1.5)).epsilon(1e-12));
+  CHECK(chi / viscosity_eq27(phi, T, rho, d, p) ==
+        Approx(dissipation_over_eta(T, d, L, p)).epsilon(1e-12));
   // Eq. 37 with Eq. 38.
-  CHECK(dissipation_eq37(phi, T, rho, d, p) == Approx(rho / d * K(phi, p) * std::pow(T, 1.5)).epsilon(1e-12));
+  CHECK(dissipation_eq37(phi, T, rho, d, p) ==
+        Approx(rho / d * K(phi, p) * std::pow(T, 1.5)).epsilon(1e-12));
   // Eq. 31 with gamma_dot d/sqrt(T) = I sqrt(H) reduces to J/H * gamma_dot d / sqrt(T) (Eq. 30).
   double gd = 0.05, I = gd / std::sqrt(H(phi, p));
   CHECK(muKT_eq31(phi, gd, I, p, g0_MA, g0_MA) ==
-        Approx(p.a * std::pow(1 - phi / p.phi_c, -p.b) * gd + phi * f_gidaspow(phi, p) / (std::sqrt(kPi) * H(phi, p)) * I));
+        Approx(p.a * std::pow(1 - phi / p.phi_c, -p.b) * gd +
+               phi * f_gidaspow(phi, p) / (std::sqrt(kPi) * H(phi, p)) * I));
   CHECK(scaled_viscosity_dense(phi, p) == Approx(0.0085 * std::pow(1 - 0.5 / 0.64, -1.367)));
 }
 
@@ -101,11 +107,11 @@ TEST_CASE("dilute limit phi -> 0", "[unit][closures][limits]") {
     CHECK(g0_MA(phi, p) == Approx(1.0).epsilon(1e-5));
     CHECK(g0_CSM(phi, p) == Approx(1.0).epsilon(1e-5));
     CHECK(g0_CS(phi, p) == Approx(1.0).epsilon(1e-5));
-    CHECK(H(phi, p) / phi == Approx(1.0).epsilon(1e-5));       // ideal gas P = rho phi T
+    CHECK(H(phi, p) / phi == Approx(1.0).epsilon(1e-5));  // ideal gas P = rho phi T
     CHECK(K(phi, p) / (phi * phi) == Approx(12 / std::sqrt(kPi) * (1 - 0.64)).epsilon(1e-5));
     // Chapman-Enskog: phi^2 f -> 1.016 (5 pi/96).
     CHECK(phi * phi * f_gidaspow(phi, p) == Approx(1.016 * 5 * kPi / 96).epsilon(1e-5));
-    CHECK(k_over_eta(phi, p) == Approx(4.0).epsilon(1e-5));     // G -> 0: 2 (pi/4)/(pi/8)
+    CHECK(k_over_eta(phi, p) == Approx(4.0).epsilon(1e-5));  // G -> 0: 2 (pi/4)/(pi/8)
   }
   // Literature set: eta -> 1.016 (5 pi/96) rho d sqrt(T/pi), independent of phi (no pressure).
   const double T = 1e-3, rho = 2400, d = 1e-3;
@@ -119,19 +125,25 @@ TEST_CASE("divergences as phi -> phi_c", "[unit][closures][limits]") {
   const auto p = paper();
   const double pc = p.phi_c;
   // (1 - (phi/phi_c)^3)^-0.67802 ~ (3 (phi_c - phi)/phi_c)^-0.67802
-  CHECK(log_slope([&](double x) { return g0_MA(x, p); }, pc, 1e-7) == Approx(-0.67802).epsilon(1e-4));
+  CHECK(log_slope([&](double x) { return g0_MA(x, p); }, pc, 1e-7) ==
+        Approx(-0.67802).epsilon(1e-4));
   CHECK(log_slope([&](double x) { return g0_CSM(x, p); }, pc, 1e-7) == Approx(-3.0).epsilon(1e-4));
-  CHECK(log_slope([&](double x) { return g0_CS_corrected(x, p); }, pc, 1e-8) == Approx(-1.5).epsilon(1e-4));
-  CHECK(log_slope([&](double x) { return scaled_viscosity_dense(x, p); }, pc, 1e-6) == Approx(-p.b).epsilon(1e-6));
-  CHECK(log_slope([&](double x) { return correlation_length(x, p); }, pc, 1e-6) == Approx(-0.5).epsilon(1e-6));
+  CHECK(log_slope([&](double x) { return g0_CS_corrected(x, p); }, pc, 1e-8) ==
+        Approx(-1.5).epsilon(1e-4));
+  CHECK(log_slope([&](double x) { return scaled_viscosity_dense(x, p); }, pc, 1e-6) ==
+        Approx(-p.b).epsilon(1e-6));
+  CHECK(log_slope([&](double x) { return correlation_length(x, p); }, pc, 1e-6) ==
+        Approx(-0.5).epsilon(1e-6));
   // J ~ a H (.)^-b with H ~ g0: exponent -(b + 0.67802)
-  CHECK(log_slope([&](double x) { return J(x, p); }, pc, 1e-9) == Approx(-(p.b + 0.67802)).epsilon(1e-3));
+  CHECK(log_slope([&](double x) { return J(x, p); }, pc, 1e-9) ==
+        Approx(-(p.b + 0.67802)).epsilon(1e-3));
   // mu_KT dense term vanishes like (phi_c - phi)^b2; its I-slope vanishes (H_CSM diverges).
   CHECK(muKT_dense(pc - 1e-12, p) < 0.68 * std::pow(1e-12, 0.233) * 1.0001);
   CHECK(muKT_slope(pc - 1e-6, p) < 1e-6);
   // k/eta -> 2 (1 + 9 pi/16)/(1 + pi/8) = 3.973788601 (G -> infinity).
   CHECK(k_over_eta(pc - 1e-12, p) == Approx(3.973788601).epsilon(1e-6));
-  // The literature g0 diverges at Ma-Ahmadi's 0.64356: with phi_c = 0.65 it is still an error there.
+  // The literature g0 diverges at Ma-Ahmadi's 0.64356: with phi_c = 0.65 it is still an error
+  // there.
   auto q = lit();
   q.phi_c = 0.65;
   CHECK_THROWS_WITH(g0_MA(0.644, q), Contains("0.64356"));
@@ -141,7 +153,7 @@ TEST_CASE("divergences as phi -> phi_c", "[unit][closures][limits]") {
 TEST_CASE("elastic limit e -> 1", "[unit][closures][limits]") {
   auto p = paper();
   p.e = 1.0;
-  CHECK(K(0.5, p) == 0.0);                         // no collisional dissipation
+  CHECK(K(0.5, p) == 0.0);  // no collisional dissipation
   p.mu_p = 0.0;
   CHECK(e_eff(p) == 1.0);
   CHECK(dissipation_eq44(0.5, 1e-4, 2400, 1e-3, p) == 0.0);
@@ -164,7 +176,8 @@ TEST_CASE("domain errors name the closure, never NaN", "[unit][closures][errors]
   CHECK_THROWS_WITH(correlation_length(0.64, p), Contains("Eq. 43"));
   CHECK_THROWS_WITH(muKT_dense(0.641, p), Contains("Eq. 33"));
   CHECK_THROWS_WITH(muKT_eq33(0.5, -1.0, p), Contains("Eq. 33"));
-  CHECK_THROWS_WITH(viscosity_eq15(0.5, 0.0, 1.0, 2400, 1e-3, p), Contains("Eq. 15") && Contains("T"));
+  CHECK_THROWS_WITH(viscosity_eq15(0.5, 0.0, 1.0, 2400, 1e-3, p),
+                    Contains("Eq. 15") && Contains("T"));
   CHECK_THROWS_WITH(viscosity_eq27(0.64, 1e-4, 2400, 1e-3, p), Contains("Eq. 2"));
   CHECK_THROWS_WITH(dissipation_eq44(0.5, -1, 2400, 1e-3, p), Contains("Eq. 44"));
   CHECK_THROWS_WITH(mu_I(-0.1, 0.3, 0.4, 0.5), Contains("Eq. 1"));
@@ -191,10 +204,11 @@ TEST_CASE("literature set: corrected forms", "[unit][closures]") {
   // Ma-Ahmadi g0 = 2.285052853/(1 - (0.3/0.64356)^3)^0.678021; (0.3/0.64356)^3 = 0.1012970120;
   // 0.8987029880^0.678021 = 0.9301378; g0 = 2.456662236. Z = 1 + 4 phi g0 ~ printed form.
   CHECK(g0_MA(phi, p) == Approx(2.456662236).epsilon(1e-9));
-  CHECK(g0_CS(phi, p) == Approx(2.741434880).epsilon(1e-9));   // (1 - phi)^3
-  CHECK(g0_CSM(phi, p) == Approx(g0_CSM(phi, paper())));        // same in both sets
+  CHECK(g0_CS(phi, p) == Approx(2.741434880).epsilon(1e-9));  // (1 - phi)^3
+  CHECK(g0_CSM(phi, p) == Approx(g0_CSM(phi, paper())));      // same in both sets
   // Collisional factor phi^2 f in J and the mu_KT slope.
   double f = f_gidaspow(phi, p);
-  CHECK(J(phi, p) == Approx(p.a * H(phi, p) * std::pow(1 - phi / 0.64, -1.367) + phi * phi * f / std::sqrt(kPi)));
+  CHECK(J(phi, p) == Approx(p.a * H(phi, p) * std::pow(1 - phi / 0.64, -1.367) +
+                            phi * phi * f / std::sqrt(kPi)));
   CHECK(muKT_slope(phi, p) == Approx(phi * phi * f / (std::sqrt(kPi) * H(phi, p, g0_CSM))));
 }

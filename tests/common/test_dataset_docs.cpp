@@ -1,8 +1,8 @@
 // Self-describing outputs (docs/DESIGN.md §2): datasets of the pipeline's schemas get `units`
 // and `description` when created; a dataset without an entry in common/dataset_docs.cpp
 // cannot be written into such a file; other files (checkpoints) are left alone.
-#include <catch2/catch.hpp>
 #include <unistd.h>
+#include <catch2/catch.hpp>
 
 #include <cstdio>
 
@@ -14,7 +14,9 @@
 using namespace vc;
 
 namespace {
-std::string tmpname(const std::string& stem) { return "/tmp/vanecell_docs_" + std::to_string(getpid()) + "_" + stem; }
+std::string tmpname(const std::string& stem) {
+  return "/tmp/vanecell_docs_" + std::to_string(getpid()) + "_" + stem;
+}
 }  // namespace
 
 TEST_CASE("datasets of pipeline files carry units and description", "[unit][h5][docs]") {
@@ -30,8 +32,8 @@ TEST_CASE("datasets of pipeline files carry units and description", "[unit][h5][
   }
   auto f = h5::File::open(path);
   CHECK(f.attr_string(layout::samples::monitor_vane_torque, docs::attr_units) == "N m");
-  CHECK(f.attr_string(layout::samples::monitor_vane_torque, docs::attr_description).find("negative when it resists") !=
-        std::string::npos);
+  CHECK(f.attr_string(layout::samples::monitor_vane_torque, docs::attr_description)
+            .find("negative when it resists") != std::string::npos);
   CHECK(f.attr_string(layout::samples::position, docs::attr_units) == "m");
   CHECK(f.attr_string(layout::samples::wall_name, docs::attr_units) == "1");
   std::remove(path.c_str());
@@ -43,18 +45,22 @@ TEST_CASE("the docs table covers fields, stderr, fit points and profiles", "[uni
   // every field average writes (the names of average/field_sets.hpp, from layout.hpp)
   namespace S = LF::scalar;
   namespace Tn = LF::tensor;
-  const char* scalar_names[] = {S::phi, S::v_r, S::v_theta, S::v_z, S::T, S::P, S::tau, S::gamma_dot,
-                                S::gamma_dot_v, S::eta, S::mu, S::I, S::strain};
+  const char* scalar_names[] = {S::phi, S::v_r, S::v_theta,   S::v_z,         S::T,
+                                S::P,   S::tau, S::gamma_dot, S::gamma_dot_v, S::eta,
+                                S::mu,  S::I,   S::strain};
   const char* tensor_names[] = {Tn::sigma, Tn::sigma_kinetic, Tn::sigma_contact, Tn::D};
   const char* normal_stress_names[] = {S::sigma_rr, S::sigma_thetatheta, S::sigma_zz};
-  for (const char* g : LF::group_names) CHECK(docs::lookup(LF::schema, std::string(LF::valid_group) + g, d));
+  for (const char* g : LF::group_names)
+    CHECK(docs::lookup(LF::schema, std::string(LF::valid_group) + g, d));
   for (const char* n : scalar_names) {
     REQUIRE(docs::lookup(LF::schema, std::string(LF::fields_group) + n, d));
     REQUIRE(docs::lookup(LF::schema, std::string(LF::stderr_group) + n, d));
     CHECK(d.description.rfind("standard error of", 0) == 0);
   }
-  for (const char* n : tensor_names) CHECK(docs::lookup(LF::schema, std::string(LF::fields_group) + n, d));
-  for (const char* n : normal_stress_names) CHECK(docs::lookup(LF::schema, std::string(LF::fields_group) + n, d));
+  for (const char* n : tensor_names)
+    CHECK(docs::lookup(LF::schema, std::string(LF::fields_group) + n, d));
+  for (const char* n : normal_stress_names)
+    CHECK(docs::lookup(LF::schema, std::string(LF::fields_group) + n, d));
   CHECK(docs::lookup(LF::schema, "/fields/T", d));
   CHECK(d.units == "m2/s2");
   CHECK(docs::lookup(layout::closures::schema, "/stress/V0.005_depth20/tau_over_Pm_stderr", d));

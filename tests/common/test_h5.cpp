@@ -1,8 +1,8 @@
 // Unit tests of the HDF5 wrapper, provenance and atomic outputs.
+#include <unistd.h>
 #include <catch2/catch.hpp>
 #include <cstdio>
 #include <fstream>
-#include <unistd.h>
 
 #include "atomic.hpp"
 #include "h5.hpp"
@@ -62,7 +62,10 @@ TEST_CASE("h5 round trip of datasets, rows and attributes", "[unit][h5]") {
 TEST_CASE("h5 rejects missing and corrupt files with their name", "[unit][h5]") {
   CHECK_THROWS_WITH(h5::File::open("/nonexistent/x.h5"), Catch::Contains("/nonexistent/x.h5"));
   const std::string path = tmpname("corrupt.h5");
-  { std::ofstream o(path); o << "this is not hdf5"; }
+  {
+    std::ofstream o(path);
+    o << "this is not hdf5";
+  }
   CHECK_THROWS_WITH(h5::File::open(path), Catch::Contains("not an HDF5 file"));
   std::remove(path.c_str());
 }
@@ -72,7 +75,10 @@ TEST_CASE("atomic output appears only on commit", "[unit][atomic]") {
   std::remove(path.c_str());
   {
     AtomicOutput out(path);
-    { auto f = h5::File::create(out.tmp_path()); f.write<double>("/x", {1.0}); }
+    {
+      auto f = h5::File::create(out.tmp_path());
+      f.write<double>("/x", {1.0});
+    }
     CHECK(access(out.tmp_path().c_str(), F_OK) == 0);
     CHECK(access(path.c_str(), F_OK) != 0);
     // not committed: destructor removes the temporary
@@ -81,7 +87,10 @@ TEST_CASE("atomic output appears only on commit", "[unit][atomic]") {
   CHECK(access(path.c_str(), F_OK) != 0);
   {
     AtomicOutput out(path);
-    { auto f = h5::File::create(out.tmp_path()); f.write<double>("/x", {2.0}); }
+    {
+      auto f = h5::File::create(out.tmp_path());
+      f.write<double>("/x", {2.0});
+    }
     out.commit();
   }
   CHECK(h5::File::open(path).read<double>("/x")[0] == 2.0);

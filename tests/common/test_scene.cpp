@@ -1,12 +1,12 @@
 // Scene loading: TOML through CLI11, command-line overrides, unknown keys, validation, and
 // the resolved-scene round trip stored as provenance.
-#include <catch2/catch.hpp>
-#include <CLI/CLI.hpp>
-#include <fstream>
 #include <unistd.h>
+#include <CLI/CLI.hpp>
+#include <catch2/catch.hpp>
+#include <fstream>
 
-#include "scene.hpp"
 #include "error.hpp"
+#include "scene.hpp"
 
 using namespace vc;
 
@@ -27,12 +27,13 @@ Scene parse_args(std::vector<std::string> args) {
 }  // namespace
 
 TEST_CASE("scene file sets keys and the command line overrides them", "[unit][scene]") {
-  auto path = write_toml("[geometry]\nkind = \"box\"\nbox = [10.0, 12.0, 30.0]\n"
-                         "[material]\nyoung = 5e7 # Pa\n[run]\nseed = 7\n");
+  auto path = write_toml(
+      "[geometry]\nkind = \"box\"\nbox = [10.0, 12.0, 30.0]\n"
+      "[material]\nyoung = 5e7 # Pa\n[run]\nseed = 7\n");
   Scene s = parse_args({"--scene", path, "--material.young", "2e8"});
   CHECK(s.geometry.kind == "box");
   CHECK(s.geometry.box == std::vector<double>{10.0, 12.0, 30.0});
-  CHECK(s.material.young == 2e8);   // command line wins over the file
+  CHECK(s.material.young == 2e8);  // command line wins over the file
   CHECK(s.run.seed == 7);
   CHECK(s.material.poisson == 0.22);  // default kept
   CHECK_NOTHROW(validate(s));

@@ -16,8 +16,10 @@
 #include "tests/support/tool_run.hpp"
 
 // Measured numbers of docs/LIMITS.md: printed when VANECELL_EXTREMES_VERBOSE is set.
-#define VERBOSE(...) \
-  do { if (std::getenv("VANECELL_EXTREMES_VERBOSE")) std::printf(__VA_ARGS__); } while (0)
+#define VERBOSE(...)                                                        \
+  do {                                                                      \
+    if (std::getenv("VANECELL_EXTREMES_VERBOSE")) std::printf(__VA_ARGS__); \
+  } while (0)
 
 namespace vc::extremes {
 

@@ -31,7 +31,8 @@ using vt::params;
 
 // A jittered cubic lattice (spacing 1.05 d) in the 120 degree wedge between Ri and Ro, sheared
 // as v_theta = 0.05 (Ro - r)/(Ro - Ri) m/s with Gaussian noise, S snapshots 0.1 s apart.
-std::vector<SnapshotData> sheared(size_t S, std::vector<double>& radius, bool contacts, int seed = 1) {
+std::vector<SnapshotData> sheared(size_t S, std::vector<double>& radius, bool contacts,
+                                  int seed = 1) {
   std::mt19937 rng(seed);
   std::normal_distribution<double> g(0, 0.003);
   std::uniform_real_distribution<double> u(-0.02 * d, 0.02 * d);
@@ -50,12 +51,13 @@ std::vector<SnapshotData> sheared(size_t S, std::vector<double>& radius, bool co
     SnapshotData sn;
     sn.time = 0.1 * s;
     for (size_t p = 0; p < N; ++p) {
-      const double x = pos[3 * p] + u(rng), y = pos[3 * p + 1] + u(rng), z = pos[3 * p + 2] + u(rng);
+      const double x = pos[3 * p] + u(rng), y = pos[3 * p + 1] + u(rng),
+                   z = pos[3 * p + 2] + u(rng);
       const double r = std::hypot(x, y), vt = 0.05 * (Ro - r) / (Ro - Ri);
       sn.position.insert(sn.position.end(), {x, y, z});
       sn.velocity.insert(sn.velocity.end(), {-vt * y / r + g(rng), vt * x / r + g(rng), g(rng)});
       sn.angular_velocity.insert(sn.angular_velocity.end(), {0, 0, 0});
-      if (contacts && p + 1 < N) {   // a compressive contact along z with the next sphere
+      if (contacts && p + 1 < N) {  // a compressive contact along z with the next sphere
         sn.ci.push_back(static_cast<int64_t>(p));
         sn.cj.push_back(static_cast<int64_t>(p + 1));
         sn.force.insert(sn.force.end(), {0, 0, -1e-4});
@@ -93,7 +95,7 @@ size_t check_contract(const std::string& path) {
         INFO(path << ": field " << n << " bin " << q << " (its group valid)");
         CHECK(std::isfinite(v[q]));
       }
-    for (size_t q = 0; q < valid.size(); ++q) {   // never an infinity, valid or not
+    for (size_t q = 0; q < valid.size(); ++q) {  // never an infinity, valid or not
       INFO(path << ": field " << n << " bin " << q << " (valid " << int(valid[q]) << ")");
       CHECK(!std::isinf(v[q]));
     }
@@ -111,7 +113,8 @@ size_t run_and_check(const Params& p) {
 
 }  // namespace
 
-TEST_CASE("one particle, all particles at one point, all on the axis: finite or not valid", "[extremes][average]") {
+TEST_CASE("one particle, all particles at one point, all on the axis: finite or not valid",
+          "[extremes][average]") {
   const std::string path = tmp("one.h5");
   // one particle, 3 snapshots
   {
@@ -130,7 +133,9 @@ TEST_CASE("one particle, all particles at one point, all on the axis: finite or 
     for (size_t q = 0; q < fl.nr * fl.nz; ++q) {
       const double ph = fl.scalar["phi"][q];
       if (std::isfinite(ph))
-        vol += ph * (2 * kPi / 3) * 0.5 * (fl.r_edges[q / fl.nz + 1] * fl.r_edges[q / fl.nz + 1] - fl.r_edges[q / fl.nz] * fl.r_edges[q / fl.nz]) *
+        vol += ph * (2 * kPi / 3) * 0.5 *
+               (fl.r_edges[q / fl.nz + 1] * fl.r_edges[q / fl.nz + 1] -
+                fl.r_edges[q / fl.nz] * fl.r_edges[q / fl.nz]) *
                (fl.z_edges[q % fl.nz + 1] - fl.z_edges[q % fl.nz]);
     }
     CHECK(vol == Approx(4.0 / 3.0 * kPi * std::pow(0.5 * d, 3)).epsilon(1e-12));
@@ -138,10 +143,11 @@ TEST_CASE("one particle, all particles at one point, all on the axis: finite or 
   }
   // 200 particles at the same point: phi far above 1 is reported as computed (no pairs at
   // separation >= d, so no strain rate and nothing valid), no crash, no infinity
-  for (double x : {20e-3, 0.0}) {   // and all of them on the axis r = 0
+  for (double x : {20e-3, 0.0}) {  // and all of them on the axis r = 0
     const size_t N = 200;
     SnapshotData a, b;
-    a.time = 0; b.time = 1;
+    a.time = 0;
+    b.time = 1;
     for (size_t k = 0; k < N; ++k) {
       for (auto* s : {&a, &b}) {
         s->position.insert(s->position.end(), {x, 0.0, 5e-3});
@@ -153,15 +159,19 @@ TEST_CASE("one particle, all particles at one point, all on the axis: finite or 
     auto p = params(path);
     Fields fl = compute_fields(p);
     double phimax = 0;
-    for (double v : fl.scalar["phi"]) if (std::isfinite(v)) phimax = std::max(phimax, v);
+    for (double v : fl.scalar["phi"])
+      if (std::isfinite(v)) phimax = std::max(phimax, v);
     VERBOSE("200 particles at r=%g: max phi %.3g\n", x, phimax);
-    CHECK(phimax > 0.3);   // garbage in, garbage out: average does not judge overlaps (on the axis phi = 12.5)
+    CHECK(
+        phimax >
+        0.3);  // garbage in, garbage out: average does not judge overlaps (on the axis phi = 12.5)
     CHECK(run_and_check(p) == 0);
   }
   std::remove(path.c_str());
 }
 
-TEST_CASE("snapshots without contacts; a single snapshot; block errors and valid", "[extremes][average]") {
+TEST_CASE("snapshots without contacts; a single snapshot; block errors and valid",
+          "[extremes][average]") {
   const std::string path = tmp("nocontact.h5");
   std::vector<double> radius;
   // no contacts at all: the stress is purely kinetic, P > 0, mu and I defined where sheared
@@ -212,7 +222,8 @@ TEST_CASE("bin size from 0.05 d to 100 d; zmin above the bed", "[extremes][avera
       const double ph = fl.scalar["phi"][q];
       const size_t ir = q / fl.nz, iz = q % fl.nz;
       if (std::isfinite(ph))
-        vol += ph * (2 * kPi / 3) * 0.5 * (fl.r_edges[ir + 1] * fl.r_edges[ir + 1] - fl.r_edges[ir] * fl.r_edges[ir]) *
+        vol += ph * (2 * kPi / 3) * 0.5 *
+               (fl.r_edges[ir + 1] * fl.r_edges[ir + 1] - fl.r_edges[ir] * fl.r_edges[ir]) *
                (fl.z_edges[iz + 1] - fl.z_edges[iz]);
     }
     CHECK(vol == Approx(radius.size() * 4.0 / 3.0 * kPi * std::pow(0.5 * d, 3)).epsilon(1e-10));
@@ -226,7 +237,8 @@ TEST_CASE("bin size from 0.05 d to 100 d; zmin above the bed", "[extremes][avera
   {
     auto p = params(path, 0.01);
     CHECK_THROWS_AS(compute_fields(p), vc::Error);
-    auto r = vc::extremes::run_tool("average", "--in " + path + " --out " + p.out + " --bin 0.01 --zmin 0 --quiet");
+    auto r = vc::extremes::run_tool(
+        "average", "--in " + path + " --out " + p.out + " --bin 0.01 --zmin 0 --quiet");
     INFO(r.err);
     CHECK(r.code == 1);
     CHECK(vc::extremes::count_lines(r.err) == 1);
@@ -237,12 +249,16 @@ TEST_CASE("bin size from 0.05 d to 100 d; zmin above the bed", "[extremes][avera
   // zmin above the bed: nothing is valid; the tool says so
   {
     const std::string out = tmp("zmin.fields.h5");
-    auto r = vc::extremes::run_tool("average", "--in " + path + " --out " + out + " --zmin 50 --strain-min 0 --min-samples 1 --quiet");
+    auto r =
+        vc::extremes::run_tool("average", "--in " + path + " --out " + out +
+                                              " --zmin 50 --strain-min 0 --min-samples 1 --quiet");
     INFO(r.err);
     VERBOSE("zmin 50 d: rc=%d stderr=%s\n", r.code, r.err.c_str());
     CHECK(r.err.find("valid") != std::string::npos);
-    if (r.code == 0) CHECK(check_contract(out) == 0);
-    else CHECK_FALSE(vc::extremes::exists(out));
+    if (r.code == 0)
+      CHECK(check_contract(out) == 0);
+    else
+      CHECK_FALSE(vc::extremes::exists(out));
     std::remove(out.c_str());
   }
   std::remove(path.c_str());

@@ -22,7 +22,7 @@ namespace {
 struct Law {
   const char* name;
   std::function<double(double, const ClosureParams&)> f;
-  int trend;   // +1 increasing towards phi_c, -1 decreasing, 0 not checked
+  int trend;  // +1 increasing towards phi_c, -1 decreasing, 0 not checked
 };
 
 // Each law as a function of phi (T, P, I at fixed values where the law needs them).
@@ -35,20 +35,27 @@ std::vector<Law> laws() {
       {"f (Eq. 14)", [](double x, const ClosureParams& p) { return f_gidaspow(x, p); }, 0},
       {"H (Eq. 25)", [](double x, const ClosureParams& p) { return H(x, p); }, +1},
       {"H_CSM", [](double x, const ClosureParams& p) { return H(x, p, g0_CSM); }, +1},
-      {"collisional factor", [](double x, const ClosureParams& p) { return collisional_factor(x, p); }, 0},
+      {"collisional factor",
+       [](double x, const ClosureParams& p) { return collisional_factor(x, p); }, 0},
       {"J (Eq. 28)", [](double x, const ClosureParams& p) { return J(x, p); }, +1},
       {"K (Eq. 38)", [](double x, const ClosureParams& p) { return K(x, p); }, +1},
-      {"eta Eq. 15", [=](double x, const ClosureParams& p) { return viscosity_eq15(x, T, P, rho, d, p); }, 0},
-      {"eta Eq. 27", [=](double x, const ClosureParams& p) { return viscosity_eq27(x, T, rho, d, p); }, +1},
-      {"scaled eta dense", [](double x, const ClosureParams& p) { return scaled_viscosity_dense(x, p); }, +1},
+      {"eta Eq. 15",
+       [=](double x, const ClosureParams& p) { return viscosity_eq15(x, T, P, rho, d, p); }, 0},
+      {"eta Eq. 27",
+       [=](double x, const ClosureParams& p) { return viscosity_eq27(x, T, rho, d, p); }, +1},
+      {"scaled eta dense",
+       [](double x, const ClosureParams& p) { return scaled_viscosity_dense(x, p); }, +1},
       {"muKT_dense", [](double x, const ClosureParams& p) { return muKT_dense(x, p); }, -1},
       {"muKT_slope", [](double x, const ClosureParams& p) { return muKT_slope(x, p); }, -1},
       {"muKT Eq. 33", [=](double x, const ClosureParams& p) { return muKT_eq33(x, I, p); }, -1},
       {"muKT Eq. 31", [=](double x, const ClosureParams& p) { return muKT_eq31(x, 0.5, I, p); }, 0},
       {"k/eta (Eq. 22)", [](double x, const ClosureParams& p) { return k_over_eta(x, p); }, 0},
-      {"L/d (Eq. 43)", [](double x, const ClosureParams& p) { return correlation_length(x, p); }, +1},
-      {"chi Eq. 44", [=](double x, const ClosureParams& p) { return dissipation_eq44(x, T, rho, d, p); }, 0},
-      {"chi Eq. 37", [=](double x, const ClosureParams& p) { return dissipation_eq37(x, T, rho, d, p); }, +1},
+      {"L/d (Eq. 43)", [](double x, const ClosureParams& p) { return correlation_length(x, p); },
+       +1},
+      {"chi Eq. 44",
+       [=](double x, const ClosureParams& p) { return dissipation_eq44(x, T, rho, d, p); }, 0},
+      {"chi Eq. 37",
+       [=](double x, const ClosureParams& p) { return dissipation_eq37(x, T, rho, d, p); }, +1},
   };
 }
 
@@ -60,7 +67,10 @@ ClosureParams set(ClosureSet s) {
 
 }  // namespace
 
-TEST_CASE("phi -> phi_c from below: every closure finite and monotone to phi_c - 1e-12; phi_c and beyond are errors", "[extremes][closures]") {
+TEST_CASE(
+    "phi -> phi_c from below: every closure finite and monotone to phi_c - 1e-12; phi_c and beyond "
+    "are errors",
+    "[extremes][closures]") {
   for (ClosureSet cs : {ClosureSet::paper, ClosureSet::literature}) {
     const ClosureParams p = set(cs);
     for (const Law& law : laws()) {
@@ -88,7 +98,8 @@ TEST_CASE("phi -> phi_c from below: every closure finite and monotone to phi_c -
   }
 }
 
-TEST_CASE("phi -> 0: finite down to 1e-12, and phi = 0 is finite or a clean error", "[extremes][closures]") {
+TEST_CASE("phi -> 0: finite down to 1e-12, and phi = 0 is finite or a clean error",
+          "[extremes][closures]") {
   for (ClosureSet cs : {ClosureSet::paper, ClosureSet::literature}) {
     const ClosureParams p = set(cs);
     for (const Law& law : laws()) {
@@ -103,9 +114,7 @@ TEST_CASE("phi -> 0: finite down to 1e-12, and phi = 0 is finite or a clean erro
       std::string msg;
       try {
         v0 = law.f(0.0, p);
-      } catch (const vc::Error& e) {
-        msg = e.what();
-      }
+      } catch (const vc::Error& e) { msg = e.what(); }
       CHECK(std::isfinite(v0));
       if (!msg.empty()) CHECK(msg.find("phi = 0 must be > 0") != std::string::npos);
       CHECK_THROWS_AS(law.f(-1e-12, p), vc::Error);
@@ -113,7 +122,8 @@ TEST_CASE("phi -> 0: finite down to 1e-12, and phi = 0 is finite or a clean erro
   }
 }
 
-TEST_CASE("restitution 0.05..1 and friction 0..1: every closure finite in the dense range", "[extremes][closures]") {
+TEST_CASE("restitution 0.05..1 and friction 0..1: every closure finite in the dense range",
+          "[extremes][closures]") {
   for (ClosureSet cs : {ClosureSet::paper, ClosureSet::literature})
     for (double e : {0.05, 0.2, 0.5, 0.8, 0.99, 1.0})
       for (double mu : {0.0, 0.2, 1.0}) {
@@ -123,7 +133,8 @@ TEST_CASE("restitution 0.05..1 and friction 0..1: every closure finite in the de
         REQUIRE_NOTHROW(validate(p));
         for (const Law& law : laws())
           for (double phi : {0.3, 0.55, 0.63, 0.6399}) {
-            INFO(closure_set_name(cs) << " e " << e << " mu_p " << mu << " " << law.name << " phi " << phi);
+            INFO(closure_set_name(cs)
+                 << " e " << e << " mu_p " << mu << " " << law.name << " phi " << phi);
             CHECK(std::isfinite(law.f(phi, p)));
           }
         // Eq. 44's e_eff = e - 1.5 mu_p exp(-3 mu_p) goes negative for e < 0.184 (its minimum
@@ -147,15 +158,18 @@ TEST_CASE("restitution 0.05..1 and friction 0..1: every closure finite in the de
   CHECK_THROWS_WITH(validate(p), Catch::Contains("mu_p"));
 }
 
-TEST_CASE("fit curves at the edges: phi_c - 1e-12 finite, phi_c and beyond a one-line error", "[extremes][closures][blackbox]") {
+TEST_CASE("fit curves at the edges: phi_c - 1e-12 finite, phi_c and beyond a one-line error",
+          "[extremes][closures][blackbox]") {
   using vc::extremes::run_tool;
   for (const char* set : {"paper", "literature"}) {
-    auto r = run_tool("fit", std::string("curves --phi-min 1e-9 --phi-max 0.639999999999 --n 40 --closure-set ") + set +
-                                 " --e 0.05 --mu_p 1");
+    auto r = run_tool(
+        "fit", std::string("curves --phi-min 1e-9 --phi-max 0.639999999999 --n 40 --closure-set ") +
+                   set + " --e 0.05 --mu_p 1");
     INFO(set << ": " << r.err);
     REQUIRE(r.code == 0);
     CHECK(vc::extremes::count_lines(r.out) == 41);
-    for (const char* bad : {"nan", "inf", "NaN", "Inf"}) CHECK(r.out.find(bad) == std::string::npos);
+    for (const char* bad : {"nan", "inf", "NaN", "Inf"})
+      CHECK(r.out.find(bad) == std::string::npos);
     // every number parses and is finite
     std::istringstream in(r.out);
     std::string line;
@@ -171,8 +185,9 @@ TEST_CASE("fit curves at the edges: phi_c - 1e-12 finite, phi_c and beyond a one
     }
     CHECK(cells == 40 * 14);
   }
-  for (const std::string args : {"--phi-max 0.64", "--phi-max 0.65", "--phi-max 0.9 --phi_c 0.9 --closure-set literature",
-                                 "--phi-min 0", "--phi-max 0.6 --phi_c 1.0", "--phi-max 0.6 --e 0"}) {
+  for (const std::string args :
+       {"--phi-max 0.64", "--phi-max 0.65", "--phi-max 0.9 --phi_c 0.9 --closure-set literature",
+        "--phi-min 0", "--phi-max 0.6 --phi_c 1.0", "--phi-max 0.6 --e 0"}) {
     auto r = run_tool("fit", "curves --phi-min 0.1 --n 5 " + args);
     INFO(args << ": " << r.err);
     CHECK(r.code != 0);

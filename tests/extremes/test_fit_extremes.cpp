@@ -21,7 +21,7 @@ using namespace vc::fit;
 
 namespace {
 
-constexpr double kMuS = 0.3659, kDmu = 0.4438, kI0 = 0.55;   // paper: tan 20.1 deg, 0.4438, 0.55
+constexpr double kMuS = 0.3659, kDmu = 0.4438, kI0 = 0.55;  // paper: tan 20.1 deg, 0.4438, 0.55
 
 double mu_of(double I) { return kMuS + kDmu * I / (kI0 + I); }
 
@@ -80,7 +80,9 @@ TEST_CASE("mu(I) on nearly degenerate data: clear error or honest error bars", "
     std::vector<double> I, mu, s;
     for (int k = 0; k < 20; ++k) {
       const double x = k % 2 ? 0.01 : 0.3;
-      I.push_back(x); mu.push_back(mu_of(x) + 0.005 * g(rng)); s.push_back(0.005);
+      I.push_back(x);
+      mu.push_back(mu_of(x) + 0.005 * g(rng));
+      s.push_back(0.005);
     }
     const Outcome o = attempt([&] { return fit_mu_I(I, mu, s); });
     VERBOSE("mu_I two x: %s\n", describe(o).c_str());
@@ -90,7 +92,11 @@ TEST_CASE("mu(I) on nearly degenerate data: clear error or honest error bars", "
   }
   SECTION("all points equal (mu constant, I spread)") {
     std::vector<double> I, mu, s;
-    for (int k = 0; k < 20; ++k) { I.push_back(0.001 * std::pow(1.4, k)); mu.push_back(0.4); s.push_back(0.01); }
+    for (int k = 0; k < 20; ++k) {
+      I.push_back(0.001 * std::pow(1.4, k));
+      mu.push_back(0.4);
+      s.push_back(0.01);
+    }
     const Outcome o = attempt([&] { return fit_mu_I(I, mu, s); });
     VERBOSE("mu_I flat: %s\n", describe(o).c_str());
     check_contract(o, "mu_I");
@@ -107,7 +113,9 @@ TEST_CASE("mu(I) on nearly degenerate data: clear error or honest error bars", "
     std::vector<double> I, mu, s;
     for (int k = 0; k < 30; ++k) {
       const double x = 0.001 * std::pow(1.3, k);
-      I.push_back(x); mu.push_back(mu_of(x) + 0.005 * g(rng)); s.push_back(0.005);
+      I.push_back(x);
+      mu.push_back(mu_of(x) + 0.005 * g(rng));
+      s.push_back(0.005);
     }
     mu[15] += 0.1;
     s[15] = 1e-6;
@@ -121,32 +129,38 @@ TEST_CASE("mu(I) on nearly degenerate data: clear error or honest error bars", "
     std::vector<double> I, mu, s;
     for (int k = 0; k < 20; ++k) {
       const double x = 1e-5 * std::pow(10.0, k / 19.0);
-      I.push_back(x); mu.push_back(mu_of(x) + 1e-4 * g(rng)); s.push_back(1e-4);
+      I.push_back(x);
+      mu.push_back(mu_of(x) + 1e-4 * g(rng));
+      s.push_back(1e-4);
     }
     const Outcome o = attempt([&] { return fit_mu_I(I, mu, s); });
     VERBOSE("mu_I I<<I0: %s\n", describe(o).c_str());
     check_contract(o, "mu_I");
     if (!o.threw) {
-      CHECK(std::fabs(o.r.value[0] - kMuS) < 4 * o.r.se[0]);   // mu_s still found
-      CHECK(o.r.se[2] > 0.5 * o.r.value[2]);                   // I0 not determined
+      CHECK(std::fabs(o.r.value[0] - kMuS) < 4 * o.r.se[0]);  // mu_s still found
+      CHECK(o.r.se[2] > 0.5 * o.r.value[2]);                  // I0 not determined
     }
   }
   SECTION("noise 100 times the signal") {
     std::vector<double> I, mu, s;
     for (int k = 0; k < 40; ++k) {
       const double x = 0.001 * std::pow(1.2, k);
-      I.push_back(x); mu.push_back(mu_of(x) + 40 * g(rng)); s.push_back(40);
+      I.push_back(x);
+      mu.push_back(mu_of(x) + 40 * g(rng));
+      s.push_back(40);
     }
     const Outcome o = attempt([&] { return fit_mu_I(I, mu, s); });
     VERBOSE("mu_I noise x100: %s\n", describe(o).c_str());
     check_contract(o, "mu_I");
-    if (!o.threw) CHECK((o.r.se[0] > 1 || o.r.se[1] > 1 || o.r.se[2] > 1));   // honest blow-up
+    if (!o.threw) CHECK((o.r.se[0] > 1 || o.r.se[1] > 1 || o.r.se[2] > 1));  // honest blow-up
   }
   SECTION("a falling mu(I): the optimum lies outside Eq. 1's domain (dmu < 0), refused") {
     std::vector<double> I, mu, s;
     for (int k = 0; k < 20; ++k) {
       const double x = 0.01 * std::pow(1.2, k);
-      I.push_back(x); mu.push_back(0.6 - 0.2 * x / (0.1 + x) + 0.002 * g(rng)); s.push_back(0.002);
+      I.push_back(x);
+      mu.push_back(0.6 - 0.2 * x / (0.1 + x) + 0.002 * g(rng));
+      s.push_back(0.002);
     }
     const Outcome o = attempt([&] { return fit_mu_I(I, mu, s); });
     VERBOSE("mu_I falling: %s\n", describe(o).c_str());
@@ -170,12 +184,14 @@ TEST_CASE("T scaling, viscosity, correlation length with phi crowding phi_c", "[
   SECTION("phi all within 1e-6 of phi_c, spread over three decades of phi_c - phi") {
     std::vector<double> phi, y, s, yv, sv;
     for (int k = 0; k < 20; ++k) {
-      const double w = 1e-9 * std::pow(10.0, 3.0 * k / 19.0);   // 1e-9 .. 1e-6
+      const double w = 1e-9 * std::pow(10.0, 3.0 * k / 19.0);  // 1e-9 .. 1e-6
       phi.push_back(pc - w);
       const double t = 1e-4 * std::pow(w, -3.2) * (1 + 0.02 * g(rng));
-      y.push_back(t); s.push_back(0.02 * t);
+      y.push_back(t);
+      s.push_back(0.02 * t);
       const double v = 0.0085 * std::pow(w / pc, -1.367) * (1 + 0.02 * g(rng));
-      yv.push_back(v); sv.push_back(0.02 * v);
+      yv.push_back(v);
+      sv.push_back(0.02 * v);
     }
     const Outcome o = attempt([&] { return fit_T_scaling(phi, y, s, pc); });
     VERBOSE("T_scaling near phi_c: %s\n", describe(o).c_str());
@@ -198,7 +214,8 @@ TEST_CASE("T scaling, viscosity, correlation length with phi crowding phi_c", "[
       const double w = k % 2 ? 0.01 : 0.04;
       phi.push_back(pc - w);
       const double t = 1e-4 * std::pow(w, -3.2) * (1 + 0.02 * g(rng));
-      y.push_back(t); s.push_back(0.02 * t);
+      y.push_back(t);
+      s.push_back(0.02 * t);
     }
     const Outcome o = attempt([&] { return fit_T_scaling(phi, y, s, pc); });
     VERBOSE("T_scaling two x: %s\n", describe(o).c_str());
@@ -212,7 +229,8 @@ TEST_CASE("T scaling, viscosity, correlation length with phi crowding phi_c", "[
       const double w = 1e-12 * std::pow(10.0, k);
       phi.push_back(pc - w);
       const double l = std::sqrt((pc - 0.45) / w);
-      L.push_back(l); s.push_back(0.02 * l);
+      L.push_back(l);
+      s.push_back(0.02 * l);
       I.push_back(0.01);
       mu.push_back(vc::closures::muKT_eq33(pc - w, 0.01, cp));
     }
@@ -220,7 +238,8 @@ TEST_CASE("T scaling, viscosity, correlation length with phi crowding phi_c", "[
     VERBOSE("correlation_length near phi_c: %s\n", describe(o).c_str());
     check_contract(o, "correlation_length");
     if (!o.threw) CHECK(std::fabs(o.r.value[1] - 0.5) < 1e-3);
-    const Outcome om = attempt([&] { return fit_muKT(phi, I, mu, std::vector<double>(10, 0.001), cp, false); });
+    const Outcome om =
+        attempt([&] { return fit_muKT(phi, I, mu, std::vector<double>(10, 0.001), cp, false); });
     VERBOSE("mu_KT near phi_c: %s\n", describe(om).c_str());
     check_contract(om, "mu_KT");
   }
@@ -233,15 +252,18 @@ TEST_CASE("stress and velocity fits on degenerate profiles", "[extremes][fit]") 
     REQUIRE(o.threw);
     CHECK(o.message.find("stress: no spread") == 0);
   }
-  SECTION("velocity: a flat profile (rigid rotation) and a profile spanning 30 decades, 0.1 % noise") {
+  SECTION(
+      "velocity: a flat profile (rigid rotation) and a profile spanning 30 decades, 0.1 % noise") {
     std::mt19937 rng(2);
     std::normal_distribution<double> g(0, 1);
     std::vector<double> x, u, s, u2, s2;
     for (int k = 0; k < 12; ++k) {
       x.push_back(k / 11.0);
-      u.push_back(0.66 * (1 + 1e-3 * g(rng))); s.push_back(0.66e-3);
-      const double v = std::exp(-70.0 * k / 11.0) * (1 + 1e-3 * g(rng));   // 1 .. 4e-31
-      u2.push_back(v); s2.push_back(1e-3 * v);
+      u.push_back(0.66 * (1 + 1e-3 * g(rng)));
+      s.push_back(0.66e-3);
+      const double v = std::exp(-70.0 * k / 11.0) * (1 + 1e-3 * g(rng));  // 1 .. 4e-31
+      u2.push_back(v);
+      s2.push_back(1e-3 * v);
     }
     const Outcome o = attempt([&] { return fit_velocity(x, u, s); });
     VERBOSE("velocity flat: %s\n", describe(o).c_str());
@@ -273,7 +295,7 @@ TEST_CASE("exact (noise-free) data are fitted, not refused", "[extremes][fit]") 
   CHECK(o.r.value[1] == Approx(-7.0).epsilon(1e-9));
   std::vector<double> r{1.0, 1.2, 1.5, 1.8, 2.0}, y, sy(5, 0.01);
   for (double v : r) y.push_back(0.45 / (v * v));
-  const Outcome os = attempt([&] { return fit_stress(r, y, sy); });   // linear in A: works
+  const Outcome os = attempt([&] { return fit_stress(r, y, sy); });  // linear in A: works
   INFO(describe(os));
   CHECK_FALSE(os.threw);
 }

@@ -31,12 +31,16 @@ void check_sound(const ProfileSolution& s, double T_inner) {
   }
   CHECK(s.T[0] == T_inner);
   CHECK(std::isfinite(s.est_error));
-  if (!s.boundary_layer_resolved) CHECK(warned(s, "boundary layer"));
-  else CHECK(s.first_cell <= 0.5 * s.bl_thickness * (1 + 1e-12));
+  if (!s.boundary_layer_resolved)
+    CHECK(warned(s, "boundary layer"));
+  else
+    CHECK(s.first_cell <= 0.5 * s.bl_thickness * (1 + 1e-12));
 }
 }  // namespace
 
-TEST_CASE("L~ 1e-3..1e3 x D_T 1e-2..1e4, grids 8 and 1000: finite, T >= 0, unresolved layers warned", "[extremes][profile]") {
+TEST_CASE(
+    "L~ 1e-3..1e3 x D_T 1e-2..1e4, grids 8 and 1000: finite, T >= 0, unresolved layers warned",
+    "[extremes][profile]") {
   int unresolved = 0, total = 0;
   for (int i = -3; i <= 3; ++i)
     for (int j = -2; j <= 4; ++j)
@@ -59,7 +63,8 @@ TEST_CASE("L~ 1e-3..1e3 x D_T 1e-2..1e4, grids 8 and 1000: finite, T >= 0, unres
         const double tmax = *std::max_element(s.T.begin(), s.T.end());
         CHECK(tmax <= std::max(p.T_inner, p.L * smax) * (1 + 1e-9) + s.est_error);
       }
-  VERBOSE("L x DT sweep: %d of %d solves with an unresolved boundary layer (warned)\n", unresolved, total);
+  VERBOSE("L x DT sweep: %d of %d solves with an unresolved boundary layer (warned)\n", unresolved,
+          total);
   CHECK(unresolved > 0);
 }
 
@@ -76,7 +81,7 @@ TEST_CASE("corners on 100,000 cells and with automatic refinement", "[extremes][
       INFO("L~ " << L << " D_T " << D);
       const ProfileSolution s = solve_eq45(p, o);
       check_sound(s, 0.0);
-      CHECK(s.boundary_layer_resolved);   // 1e5 cells resolve even sqrt(1e-5) = 0.003 d
+      CHECK(s.boundary_layer_resolved);  // 1e5 cells resolve even sqrt(1e-5) = 0.003 d
       // automatic refinement to 1e-6 either reaches it or says it did not
       SolverOptions a;
       a.tol = 1e-6;
@@ -92,7 +97,8 @@ TEST_CASE("corners on 100,000 cells and with automatic refinement", "[extremes][
     }
 }
 
-TEST_CASE("T_inner 0 and huge; a source concentrated at the tip; coarsest grids", "[extremes][profile]") {
+TEST_CASE("T_inner 0 and huge; a source concentrated at the tip; coarsest grids",
+          "[extremes][profile]") {
   for (double T0 : {0.0, 1e-12, 1e3, 1e12}) {
     ProfileProblem p;
     p.T_inner = T0;
@@ -121,7 +127,8 @@ TEST_CASE("T_inner 0 and huge; a source concentrated at the tip; coarsest grids"
       const ProfileSolution s = solve_eq45(p, o);
       check_sound(s, 0.0);
       VERBOSE("steep c1=%g n=%d: max T %.3g, est_rel %.2g, resolved %d, warnings %zu\n", c1, n,
-              *std::max_element(s.T.begin(), s.T.end()), s.est_error_rel, int(s.boundary_layer_resolved), s.warnings.size());
+              *std::max_element(s.T.begin(), s.T.end()), s.est_error_rel,
+              int(s.boundary_layer_resolved), s.warnings.size());
       if (s.est_error_rel > 0.01) CHECK(warned(s, "discretisation error"));
     }
   }
@@ -133,14 +140,19 @@ TEST_CASE("T_inner 0 and huge; a source concentrated at the tip; coarsest grids"
   CHECK_THROWS_WITH(solve_eq45(p, o), Catch::Contains("n >= 2"));
 }
 
-TEST_CASE("solve_profile (black box) at the corners: a file, no NaN, warnings on stderr", "[extremes][profile][blackbox]") {
+TEST_CASE("solve_profile (black box) at the corners: a file, no NaN, warnings on stderr",
+          "[extremes][profile][blackbox]") {
   using vc::extremes::run_tool;
   const std::string out = vc::extremes::tmp("prof.h5"), tsv = vc::extremes::tmp("prof.tsv");
-  for (const char* args : {"--L 1e-3 --DT 1e-2 --n 8", "--L 1e3 --DT 1e4 --n 8", "--L 1e-3 --DT 1e4",
-                           "--L 1e3 --DT 1e-2 --n 100000", "--L 0.522 --DT 4 --T-inner 1e6 --n 50"}) {
-    auto r = run_tool("solve_profile", std::string("--velocity-coeffs=-0.5,-9.054,-38.6 --vref 0.1 --Ri 27.5 --Ro 57.5 --d 1e-3 ") +
-                                           (std::string(args).find("T-inner") == std::string::npos ? "--T-inner 0 " : "") + args +
-                                           " --out " + out + " --tsv " + tsv);
+  for (const char* args :
+       {"--L 1e-3 --DT 1e-2 --n 8", "--L 1e3 --DT 1e4 --n 8", "--L 1e-3 --DT 1e4",
+        "--L 1e3 --DT 1e-2 --n 100000", "--L 0.522 --DT 4 --T-inner 1e6 --n 50"}) {
+    auto r = run_tool(
+        "solve_profile",
+        std::string(
+            "--velocity-coeffs=-0.5,-9.054,-38.6 --vref 0.1 --Ri 27.5 --Ro 57.5 --d 1e-3 ") +
+            (std::string(args).find("T-inner") == std::string::npos ? "--T-inner 0 " : "") + args +
+            " --out " + out + " --tsv " + tsv);
     INFO(args << ": " << r.err);
     REQUIRE(r.code == 0);
     auto f = vc::h5::File::open(out);
@@ -152,13 +164,19 @@ TEST_CASE("solve_profile (black box) at the corners: a file, no NaN, warnings on
     const std::string text = vc::extremes::slurp(tsv);
     CHECK(text.find("nan") == std::string::npos);
     CHECK(text.find("inf") == std::string::npos);
-    if (std::string(args) == "--L 1e-3 --DT 1e-2 --n 8") CHECK(r.err.find("boundary layer") != std::string::npos);
+    if (std::string(args) == "--L 1e-3 --DT 1e-2 --n 8")
+      CHECK(r.err.find("boundary layer") != std::string::npos);
     std::remove(out.c_str());
     std::remove(tsv.c_str());
   }
-  for (const char* args : {"--L 0 --DT 4", "--L 1 --DT 0", "--L 1 --DT 4 --T-inner -1", "--L 1 --DT 4 --n 1", "--L nan --DT 4"}) {
-    auto r = run_tool("solve_profile", std::string("--velocity-coeffs=-0.5,-9.054,-38.6 --vref 0.1 --Ri 27.5 --Ro 57.5 --d 1e-3 ") +
-                                           (std::string(args).find("T-inner") == std::string::npos ? "--T-inner 0 " : "") + args + " --out " + out);
+  for (const char* args : {"--L 0 --DT 4", "--L 1 --DT 0", "--L 1 --DT 4 --T-inner -1",
+                           "--L 1 --DT 4 --n 1", "--L nan --DT 4"}) {
+    auto r = run_tool(
+        "solve_profile",
+        std::string(
+            "--velocity-coeffs=-0.5,-9.054,-38.6 --vref 0.1 --Ri 27.5 --Ro 57.5 --d 1e-3 ") +
+            (std::string(args).find("T-inner") == std::string::npos ? "--T-inner 0 " : "") + args +
+            " --out " + out);
     INFO(args << ": " << r.err);
     CHECK(r.code != 0);
     CHECK(vc::extremes::count_lines(r.err) == 1);

@@ -49,19 +49,24 @@ vc::Scene pair_scene(double e_rest, double mu, double f, double young = 2e7, dou
 }
 
 void add(InitState& in, double x, double y, double z, double vx, double vy, double vz, double r) {
-  in.x.push_back(x); in.y.push_back(y); in.z.push_back(z);
-  in.vx.push_back(vx); in.vy.push_back(vy); in.vz.push_back(vz);
-  in.wx.push_back(0); in.wy.push_back(0); in.wz.push_back(0);
+  in.x.push_back(x);
+  in.y.push_back(y);
+  in.z.push_back(z);
+  in.vx.push_back(vx);
+  in.vy.push_back(vy);
+  in.vz.push_back(vz);
+  in.wx.push_back(0);
+  in.wy.push_back(0);
+  in.wz.push_back(0);
   in.radius.push_back(r);
 }
 
-
 struct Impact {
   bool done = false;
-  double vratio = 0;     // separation speed / impact speed
-  double duration = 0;   // s
-  double peak = 0;       // peak overlap / R
-  long steps = 0;        // time steps in contact
+  double vratio = 0;    // separation speed / impact speed
+  double duration = 0;  // s
+  double peak = 0;      // peak overlap / R
+  long steps = 0;       // time steps in contact
 };
 
 // Head-on pair of radius R at relative speed v, through make_engine; the stability guard of
@@ -82,7 +87,10 @@ Impact head_on(const vc::Scene& s, double v, double R = kR, double gap = 2e-7) {
     check_stability(*e, s, nullptr);
     const double d = ov();
     if (t_on < 0 && d > 0 && prev <= 0) t_on = e->time() - e->dt() * d / (d - prev);
-    if (t_on >= 0) { im.peak = std::max(im.peak, d / R); ++im.steps; }
+    if (t_on >= 0) {
+      im.peak = std::max(im.peak, d / R);
+      ++im.steps;
+    }
     if (t_on >= 0 && d <= 0 && prev > 0) {
       im.duration = e->time() - e->dt() * d / (d - prev) - t_on;
       im.vratio = (p.vx[1] - p.vx[0]) * (p.x[1] > p.x[0] ? 1 : -1) / v;
@@ -96,7 +104,8 @@ Impact head_on(const vc::Scene& s, double v, double R = kR, double gap = 2e-7) {
 
 }  // namespace
 
-TEST_CASE("dt_fraction up to the refusal limit: elastic pair energy error, worst phase", "[extremes][simulate][dt]") {
+TEST_CASE("dt_fraction up to the refusal limit: elastic pair energy error, worst phase",
+          "[extremes][simulate][dt]") {
   const double v = 0.1;  // m/s, a typical shear-band collision speed
   for (double f : {0.05, 0.1, 0.2, 0.35, 0.5, 0.8, 1.0}) {
     // The error depends on where the first contact step falls within dt: worst of 8 phases.
@@ -111,12 +120,13 @@ TEST_CASE("dt_fraction up to the refusal limit: elastic pair energy error, worst
       err = std::max(err, std::fabs(im.vratio * im.vratio - 1));  // relative KE error
       steps = im.steps;
     }
-    INFO("f = " << f << ": " << steps << " steps per contact, worst |KE_after/KE_before - 1| = " << err);
+    INFO("f = " << f << ": " << steps
+                << " steps per contact, worst |KE_after/KE_before - 1| = " << err);
     VERBOSE("dt f=%g steps/contact=%ld worst_KE_err=%.3g\n", f, steps, err);
     if (f <= 0.1) CHECK(err < 5e-4);
     if (f <= 0.2) CHECK(err < 3e-3);
     if (f <= 0.5) CHECK(err < 3e-2);
-    CHECK(err < 0.2);             // still a bounce, even at the limit
+    CHECK(err < 0.2);  // still a bounce, even at the limit
   }
   // (f > 1 is refused before anything runs: tests/simulate/test_extremes.cpp, "time step at
   // the stability edge")
@@ -125,7 +135,10 @@ TEST_CASE("dt_fraction up to the refusal limit: elastic pair energy error, worst
 // Beyond the refusal limit, through the engine directly (what f > 1 would do if the driver
 // let it through): the overlap guard alone does not catch a single over-stepped collision,
 // which gains energy silently. This is why check_scene refuses f > 1 (kMaxDtFraction).
-TEST_CASE("dt beyond the limit (engine API): over-stepped contacts gain energy, the f > 1 refusal is what protects", "[extremes][simulate][dt]") {
+TEST_CASE(
+    "dt beyond the limit (engine API): over-stepped contacts gain energy, the f > 1 refusal is "
+    "what protects",
+    "[extremes][simulate][dt]") {
   const double v = 0.1;
   double worst_gain_f3 = 0;
   for (double f : {1.5, 3.0, 6.0}) {
@@ -152,9 +165,9 @@ TEST_CASE("dt beyond the limit (engine API): over-stepped contacts gain energy, 
           check_stability(e, s, nullptr);
         }
       } catch (const vc::Error&) {
-        guard = true;   // overlap runaway caught: fine
+        guard = true;  // overlap runaway caught: fine
       }
-      REQUIRE(e.state_finite());   // never a NaN, guard or not
+      REQUIRE(e.state_finite());  // never a NaN, guard or not
       worst = std::max(worst, std::fabs(p.vx[1] - p.vx[0]) / v);
     }
     VERBOSE("beyond f=%g worst v_after/v=%.4g guard=%d\n", f, worst, int(guard));
@@ -166,7 +179,8 @@ TEST_CASE("dt beyond the limit (engine API): over-stepped contacts gain energy, 
   CHECK(worst_gain_f3 > 1.05);
 }
 
-TEST_CASE("a packed bed stays settled at dt_fraction 1.0 (the largest accepted)", "[extremes][simulate][dt][blackbox]") {
+TEST_CASE("a packed bed stays settled at dt_fraction 1.0 (the largest accepted)",
+          "[extremes][simulate][dt][blackbox]") {
   // pour 120 spheres into a 6 x 6 x 14 d box at f = 0.2 and f = 1.0, six seeds each: all
   // settle, without the guard firing, to the same mean packing fraction. One pour of 120
   // spheres scatters by ~0.016 from seed to seed (measured), so the means of six differ by
@@ -177,10 +191,13 @@ TEST_CASE("a packed bed stays settled at dt_fraction 1.0 (the largest accepted)"
   for (double f : {0.2, 1.0}) {
     for (int seed = 1; seed <= seeds; ++seed) {
       const std::string out = tmp("pack_f" + std::to_string(k) + ".h5");
-      const auto scene = vc::extremes::write_file("pack.toml",
-          "[geometry]\nkind = \"box\"\nbox = [6.0, 6.0, 14.0]\n[particles]\ncount = 120\n[run]\nthreads = 1\n");
-      auto r = vc::extremes::run_tool("simulate", "pack --scene " + scene + " --run.dt_fraction " + std::to_string(f) +
-                                                      " --run.seed " + std::to_string(seed) + " --out " + out);
+      const auto scene =
+          vc::extremes::write_file("pack.toml",
+                                   "[geometry]\nkind = \"box\"\nbox = [6.0, 6.0, "
+                                   "14.0]\n[particles]\ncount = 120\n[run]\nthreads = 1\n");
+      auto r = vc::extremes::run_tool("simulate", "pack --scene " + scene + " --run.dt_fraction " +
+                                                      std::to_string(f) + " --run.seed " +
+                                                      std::to_string(seed) + " --out " + out);
       INFO("f = " << f << " seed " << seed << " stderr: " << r.err);
       REQUIRE(r.code == 0);
       auto h = vc::h5::File::open(out);
@@ -196,20 +213,24 @@ TEST_CASE("a packed bed stays settled at dt_fraction 1.0 (the largest accepted)"
   CHECK(std::fabs(phi[0] - phi[1]) < 0.03);
 }
 
-TEST_CASE("restitution 0.05..1: pair restitution equals the non-attractive contact ODE; contacts end", "[extremes][simulate][restitution]") {
+TEST_CASE(
+    "restitution 0.05..1: pair restitution equals the non-attractive contact ODE; contacts end",
+    "[extremes][simulate][restitution]") {
   const double v = 0.1;
   for (double e_rest : {0.05, 0.1, 0.3, 0.6, 0.9, 0.99, 1.0}) {
     const vc::Scene s = pair_scene(e_rest, 0.0, 0.05);
     const Impact im = head_on(s, v);
-    REQUIRE(im.done);   // even at e = 0.05 the pair separates (the Fn >= 0 clamp)
+    REQUIRE(im.done);  // even at e = 0.05 the pair separates (the Fn >= 0 clamp)
     const ContactLaw L = ContactLaw::from_material(2e7, 0.22, e_rest, 0.0);
     double t_ref = 0;
     const double ref = reference_restitution(L, 0.5 * kR, 0.5 * sphere_mass(kR), v, &t_ref);
-    VERBOSE("e=%g DEM=%.5f ODE=%.5f duration/ODE=%.4f\n", e_rest, im.vratio, ref, im.duration / t_ref);
-    INFO("e = " << e_rest << ": DEM " << im.vratio << ", ODE " << ref << ", duration " << im.duration << " ODE " << t_ref);
+    VERBOSE("e=%g DEM=%.5f ODE=%.5f duration/ODE=%.4f\n", e_rest, im.vratio, ref,
+            im.duration / t_ref);
+    INFO("e = " << e_rest << ": DEM " << im.vratio << ", ODE " << ref << ", duration "
+                << im.duration << " ODE " << t_ref);
     CHECK(std::fabs(im.vratio - ref) < 0.004);
     CHECK(std::fabs(im.duration / t_ref - 1) < 0.01);
-    CHECK(im.vratio > 0);       // never sticks, never reverses
+    CHECK(im.vratio > 0);  // never sticks, never reverses
     CHECK(im.vratio <= 1.0 + 1e-3);
   }
   // e outside (0, 1] is refused by the scene
@@ -219,7 +240,7 @@ TEST_CASE("restitution 0.05..1: pair restitution equals the non-attractive conta
 
 namespace {
 struct Oblique {
-  double Jt_over_Jn, spin_ratio;   // tangential/normal impulse; R w / vt_after
+  double Jt_over_Jn, spin_ratio;  // tangential/normal impulse; R w / vt_after
   double vx, vz, wy;
 };
 // A sphere hits the floor of a box (kind box, wall friction mu) at angle.
@@ -241,14 +262,17 @@ Oblique oblique(double mu, double vt0, double vn0, double e_rest = 0.8) {
   }
   const double m = sphere_mass(kR);
   Oblique o;
-  o.vx = p.vx[0]; o.vz = p.vz[0]; o.wy = p.wy[0];
+  o.vx = p.vx[0];
+  o.vz = p.vz[0];
+  o.wy = p.wy[0];
   o.Jt_over_Jn = m * (vt0 - p.vx[0]) / (m * (p.vz[0] + vn0));
   o.spin_ratio = kR * p.wy[0] / p.vx[0];
   return o;
 }
 }  // namespace
 
-TEST_CASE("friction 0..1: gross sliding gives Jt/Jn = mu, large mu sticks", "[extremes][simulate][friction]") {
+TEST_CASE("friction 0..1: gross sliding gives Jt/Jn = mu, large mu sticks",
+          "[extremes][simulate][friction]") {
   // mu = 0: no tangential impulse and no spin at all (the frictionless variant)
   const Oblique o0 = oblique(0.0, 1.0, 0.1);
   CHECK(o0.vx == 1.0);
@@ -273,7 +297,9 @@ TEST_CASE("friction 0..1: gross sliding gives Jt/Jn = mu, large mu sticks", "[ex
   }
 }
 
-TEST_CASE("polydispersity 0..0.5: dt from the smallest particle; equal radii take either path alike", "[extremes][simulate][poly]") {
+TEST_CASE(
+    "polydispersity 0..0.5: dt from the smallest particle; equal radii take either path alike",
+    "[extremes][simulate][poly]") {
   const vc::Scene s0 = pair_scene(0.8, 0.2, 0.2, 2e7, 0.0);
   const double dt0 = time_step(s0, kR);
   for (double poly : {0.0, 0.1, 0.2, 0.35, 0.5}) {
@@ -283,7 +309,8 @@ TEST_CASE("polydispersity 0..0.5: dt from the smallest particle; equal radii tak
     // a particle smaller than the nominal range lowers it further
     CHECK(time_step(s, 0.1 * kR) == Approx(dt0 * 0.1).epsilon(1e-12));
   }
-  CHECK_THROWS_WITH(vc::validate(pair_scene(0.8, 0.2, 0.2, 2e7, 1.0)), Catch::Contains("polydispersity"));
+  CHECK_THROWS_WITH(vc::validate(pair_scene(0.8, 0.2, 0.2, 2e7, 1.0)),
+                    Catch::Contains("polydispersity"));
   // A 3x3x3 gas in a box, monodisperse, against the same gas with one radius 1 ulp larger:
   // trajectories agree to rounding (no special case for equal radii hides a discontinuity).
   auto gas = [&](bool perturb) {
@@ -294,14 +321,15 @@ TEST_CASE("polydispersity 0..0.5: dt from the smallest particle; equal radii tak
     Rng rng(3);
     for (int k = 0; k < 27; ++k)
       add(in, (1 + 2 * (k % 3)) * kD, (1 + 2 * ((k / 3) % 3)) * kD, (1 + 2 * (k / 9)) * kD,
-          0.4 * (rng.uniform() - 0.5), 0.4 * (rng.uniform() - 0.5), 0.4 * (rng.uniform() - 0.5), kR);
+          0.4 * (rng.uniform() - 0.5), 0.4 * (rng.uniform() - 0.5), 0.4 * (rng.uniform() - 0.5),
+          kR);
     if (perturb) in.radius[13] = std::nextafter(kR, 1.0);
     auto e = make_engine(s, in);
     e->setup();
     const std::string variant = e->variant();
     e->step(3000);
     check_stability(*e, s, nullptr);
-    return std::make_pair(variant, e->particles().x);   // rows may be sorted: compare sets below
+    return std::make_pair(variant, e->particles().x);  // rows may be sorted: compare sets below
   };
   auto [va, xa] = gas(false);
   auto [vb, xb] = gas(true);
@@ -315,7 +343,8 @@ TEST_CASE("polydispersity 0..0.5: dt from the smallest particle; equal radii tak
   CHECK(worst < 1e-12);
 }
 
-TEST_CASE("Young's modulus 1e5..1e10: dt ~ Y^-1/2, collisions resolved, soft limit by overlap", "[extremes][simulate][young]") {
+TEST_CASE("Young's modulus 1e5..1e10: dt ~ Y^-1/2, collisions resolved, soft limit by overlap",
+          "[extremes][simulate][young]") {
   const double dt_ref = time_step(pair_scene(1, 0, 0.2, 2e7), kR);
   for (double Y : {1e5, 1e6, 2e7, 1e8, 1e9, 1e10}) {
     const vc::Scene s = pair_scene(0.8, 0.0, 0.2, Y);
@@ -325,18 +354,24 @@ TEST_CASE("Young's modulus 1e5..1e10: dt ~ Y^-1/2, collisions resolved, soft lim
     REQUIRE(im.done);
     const ContactLaw L = ContactLaw::from_material(Y, 0.22, 0.8, 0.0);
     const double ref = reference_restitution(L, 0.5 * kR, 0.5 * sphere_mass(kR), v);
-    VERBOSE("Y=%g steps/contact=%ld peak=%.4g R e_DEM=%.4f e_ODE=%.4f\n", Y, im.steps, im.peak, im.vratio, ref);
-    INFO("Y = " << Y << ": " << im.steps << " steps per contact, peak " << im.peak << " R, e " << im.vratio << " ODE " << ref);
+    VERBOSE("Y=%g steps/contact=%ld peak=%.4g R e_DEM=%.4f e_ODE=%.4f\n", Y, im.steps, im.peak,
+            im.vratio, ref);
+    INFO("Y = " << Y << ": " << im.steps << " steps per contact, peak " << im.peak << " R, e "
+                << im.vratio << " ODE " << ref);
     // t_c/dt ~ Y^(1/10): from ~13 steps (Y = 1e5) to ~40 (1e10), all resolved
     CHECK(im.steps >= 10);
     CHECK(std::fabs(im.vratio - ref) < 0.01);
   }
   // Soft particles hit hard: at Y = 1e5 a 0.5 m/s impact overlaps by > 10 % of a radius and
   // the run stops with the overlap message (peak overlap ~ (v^2/Y)^(2/5)).
-  CHECK_THROWS_WITH(head_on(pair_scene(1.0, 0.0, 0.2, 1e5), 0.5), Catch::Contains("overlap") && Catch::Contains("limit"));
+  CHECK_THROWS_WITH(head_on(pair_scene(1.0, 0.0, 0.2, 1e5), 0.5),
+                    Catch::Contains("overlap") && Catch::Contains("limit"));
 }
 
-TEST_CASE("the paper's fastest vane speed (V = 0.4) with a stiffer material: the tip-speed wall impact stays under the overlap guard", "[extremes][simulate][speed]") {
+TEST_CASE(
+    "the paper's fastest vane speed (V = 0.4) with a stiffer material: the tip-speed wall impact "
+    "stays under the overlap guard",
+    "[extremes][simulate][speed]") {
   // V = 0.4 in the paper cell: Omega = V sqrt(g Hm)/d = 198 rad/s, tip speed Omega Ri = 5.45 m/s.
   // A sphere meeting the blade head-on at that speed (a plane wall; R* = R, m* = m): Y = 2e8
   // peaks at 8.5 % of R and runs. (With the default Y = 2e7 the overlap passes 10 % and the
@@ -369,10 +404,12 @@ TEST_CASE("the paper's fastest vane speed (V = 0.4) with a stiffer material: the
 
 TEST_CASE("one particle, no particle, gravity 0 (black box)", "[extremes][simulate][blackbox]") {
   using vc::extremes::run_tool;
-  const auto scene = vc::extremes::write_file("none1.toml", "[geometry]\nkind = \"none\"\n[run]\ngravity = 0.0\nthreads = 1\n");
+  const auto scene = vc::extremes::write_file(
+      "none1.toml", "[geometry]\nkind = \"none\"\n[run]\ngravity = 0.0\nthreads = 1\n");
   const auto one = vc::extremes::write_file("one.tsv", "0 0 0  0.01 0.02 -0.03  1 2 3  0.0005\n");
   const auto out = tmp("one.h5");
-  auto r = run_tool("simulate", "run --scene " + scene + " --init " + one + " --steps 1000 --sample-every 500 --out " + out + " --quiet");
+  auto r = run_tool("simulate", "run --scene " + scene + " --init " + one +
+                                    " --steps 1000 --sample-every 500 --out " + out + " --quiet");
   INFO(r.err);
   REQUIRE(r.code == 0);
   {
@@ -391,9 +428,11 @@ TEST_CASE("one particle, no particle, gravity 0 (black box)", "[extremes][simula
   }
   std::remove(out.c_str());
   // one particle in a box under gravity: falls, bounces, stays finite and inside
-  const auto box = vc::extremes::write_file("box1.toml", "[geometry]\nkind = \"box\"\nbox = [4.0, 4.0, 4.0]\n[run]\nthreads = 1\n");
+  const auto box = vc::extremes::write_file(
+      "box1.toml", "[geometry]\nkind = \"box\"\nbox = [4.0, 4.0, 4.0]\n[run]\nthreads = 1\n");
   const auto mid = vc::extremes::write_file("mid.tsv", "0.002 0.002 0.002 0 0 0 0 0 0 0.0005\n");
-  r = run_tool("simulate", "run --scene " + box + " --init " + mid + " --steps 20000 --sample-every 5000 --out " + out + " --quiet");
+  r = run_tool("simulate", "run --scene " + box + " --init " + mid +
+                               " --steps 20000 --sample-every 5000 --out " + out + " --quiet");
   INFO(r.err);
   REQUIRE(r.code == 0);
   {
@@ -406,7 +445,8 @@ TEST_CASE("one particle, no particle, gravity 0 (black box)", "[extremes][simula
   // no particle: a clean error, no file (the empty table is tested in tests/simulate; a table
   // with only comments and blank lines here)
   const auto none = vc::extremes::write_file("blank.tsv", "\n\n# x y z\n   \n");
-  r = run_tool("simulate", "run --scene " + scene + " --init " + none + " --steps 10 --sample-every 5 --out " + out);
+  r = run_tool("simulate", "run --scene " + scene + " --init " + none +
+                               " --steps 10 --sample-every 5 --out " + out);
   CHECK(r.code != 0);
   CHECK(vc::extremes::count_lines(r.err) == 1);
   CHECK(r.err.find("no particles") != std::string::npos);
@@ -414,16 +454,22 @@ TEST_CASE("one particle, no particle, gravity 0 (black box)", "[extremes][simula
   CHECK_FALSE(vc::extremes::exists(out + ".tmp"));
 }
 
-TEST_CASE("heavy initial overlap: refused at t = 0; a mild one is pushed apart with the stored energy", "[extremes][simulate][overlap]") {
+TEST_CASE(
+    "heavy initial overlap: refused at t = 0; a mild one is pushed apart with the stored energy",
+    "[extremes][simulate][overlap]") {
   using vc::extremes::run_tool;
-  const auto scene = vc::extremes::write_file("none3.toml",
-      "[geometry]\nkind = \"none\"\n[run]\ngravity = 0.0\nthreads = 1\n[material]\nrestitution = 1.0\nfriction = 0.0\n");
+  const auto scene =
+      vc::extremes::write_file("none3.toml",
+                               "[geometry]\nkind = \"none\"\n[run]\ngravity = 0.0\nthreads = "
+                               "1\n[material]\nrestitution = 1.0\nfriction = 0.0\n");
   const auto out = tmp("ov.h5");
-  for (double ov : {0.5, 0.15, 0.11}) {   // overlap / R
+  for (double ov : {0.5, 0.15, 0.11}) {  // overlap / R
     const double x = kR - 0.5 * ov * kR;
-    const auto tab = vc::extremes::write_file("ov.tsv", "-" + std::to_string(x) + " 0 0 0 0 0 0 0 0 0.0005\n" +
-                                                            std::to_string(x) + " 0 0 0 0 0 0 0 0 0.0005\n");
-    auto r = run_tool("simulate", "run --scene " + scene + " --init " + tab + " --steps 100 --sample-every 50 --out " + out);
+    const auto tab =
+        vc::extremes::write_file("ov.tsv", "-" + std::to_string(x) + " 0 0 0 0 0 0 0 0 0.0005\n" +
+                                               std::to_string(x) + " 0 0 0 0 0 0 0 0 0.0005\n");
+    auto r = run_tool("simulate", "run --scene " + scene + " --init " + tab +
+                                      " --steps 100 --sample-every 50 --out " + out);
     INFO("overlap " << ov << " R: " << r.err);
     CHECK(r.code != 0);
     CHECK(vc::extremes::count_lines(r.err) == 1);
@@ -447,6 +493,7 @@ TEST_CASE("heavy initial overlap: refused at t = 0; a mild one is pushed apart w
   const double Es = ContactLaw::from_material(2e7, 0.22, 1.0, 0).E_star;
   const double U = 8.0 / 15.0 * Es * std::sqrt(0.5 * kR) * std::pow(ov, 2.5);
   const double vrel = std::sqrt(2 * U / (0.5 * sphere_mass(kR)));
-  VERBOSE("5%% overlap: separation speed %.4g m/s, energy balance %.4g m/s\n", std::fabs(p.vx[1] - p.vx[0]), vrel);
+  VERBOSE("5%% overlap: separation speed %.4g m/s, energy balance %.4g m/s\n",
+          std::fabs(p.vx[1] - p.vx[0]), vrel);
   CHECK(std::fabs(p.vx[1] - p.vx[0]) == Approx(vrel).epsilon(0.01));
 }

@@ -48,9 +48,9 @@ using Tweak = std::function<void(std::vector<std::vector<double>>& f, std::vecto
 /// `groups` may edit each field group's mask /valid/<group> (initially /fields/valid);
 /// `version1` writes a vanecell.fields/1 file (no /valid/<group>).
 using GroupTweak = std::function<void(const std::string& group, std::vector<uint8_t>& mask)>;
-inline void write_fields(const std::string& path, size_t s, size_t ns, const Laws& L,
-                         unsigned seed, const Tweak& tweak = nullptr,
-                         const GroupTweak& groups = nullptr, bool version1 = false) {
+inline void write_fields(const std::string& path, size_t s, size_t ns, const Laws& L, unsigned seed,
+                         const Tweak& tweak = nullptr, const GroupTweak& groups = nullptr,
+                         bool version1 = false) {
   vc::Scene sc;
   const double d = sc.particles.d_mean, rho = sc.particles.density, g = sc.run.gravity;
   const double Ri = sc.geometry.Ri * d, Ro = sc.geometry.Ro * d, bed = 39.0 * d;
@@ -68,10 +68,11 @@ inline void write_fields(const std::string& path, size_t s, size_t ns, const Law
   std::mt19937 rng(seed);
   std::normal_distribution<double> N(0.0, 1.0);
 
-  const char* names[] = {"phi", "v_r", "v_theta", "v_z", "T", "P", "tau", "gamma_dot",
-                         "gamma_dot_v", "eta", "mu", "I", "strain"};
+  const char* names[] = {"phi",       "v_r",         "v_theta", "v_z", "T", "P",     "tau",
+                         "gamma_dot", "gamma_dot_v", "eta",     "mu",  "I", "strain"};
   enum { PHI, VR, VT, VZ, TT, PP, TAU, GD, GDV, ETA, MU, II, STRAIN, NF };
-  std::vector<std::vector<double>> F(NF, std::vector<double>(nr * nz, NAN)), S(NF, std::vector<double>(nr * nz, NAN));
+  std::vector<std::vector<double>> F(NF, std::vector<double>(nr * nz, NAN)),
+      S(NF, std::vector<double>(nr * nz, NAN));
   std::vector<uint8_t> valid(nr * nz, 0);
   const double vt = omega * Ri;
   // The row fit's FieldsData::row_at_depth picks for depth Hm (same arithmetic, first wins).
@@ -84,8 +85,8 @@ inline void write_fields(const std::string& path, size_t s, size_t ns, const Law
   for (size_t i = i0; i < nr; ++i)
     for (size_t j = 0; j < nz; ++j) {
       size_t id = i * nz + j, k = i - i0;
-      double phi = L.phi_lo + (L.phi_hi - L.phi_lo) *
-                                  (k + 0.37 * double(s) / ns + 0.11 * (j % 3)) / 14.5;
+      double phi =
+          L.phi_lo + (L.phi_hi - L.phi_lo) * (k + 0.37 * double(s) / ns + 0.11 * (j % 3)) / 14.5;
       double P = 0.6 * rho * g * (bed - z[j]);
       double u = (double(s) + (j + 0.5) / nz) / ns;
       double Itip = 0.003 * std::pow(0.25 / 0.003, u);

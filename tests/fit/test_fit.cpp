@@ -1,8 +1,8 @@
 // Tests of the fit stage: parameter recovery with honest standard errors, the paper's
 // numbers, failure modes, bad input files, `fit curves` (black box) and the whole tool on
 // synthetic fields files of 7 speeds.
-#include <catch2/catch.hpp>
 #include <unistd.h>
+#include <catch2/catch.hpp>
 
 #include <chrono>
 #include <cmath>
@@ -26,9 +26,9 @@
 #include "tests/support/tool_run.hpp"
 
 using namespace vc::fit;
+using Catch::Matchers::Contains;
 using vc::NlsProblem;  // the least-squares core (common/nls.hpp)
 using vc::solve_nls;
-using Catch::Matchers::Contains;
 namespace C = vc::closures;
 
 namespace {
@@ -62,7 +62,8 @@ void check_recovery(const std::vector<double>& truth, int draws, Fit fit) {
       est[q].push_back(r.value[q]);
       se[q].push_back(r.se[q]);
       if (k == 0) {
-        INFO(r.fit << " " << r.names[q] << " = " << r.value[q] << " +- " << r.se[q] << ", truth " << truth[q]);
+        INFO(r.fit << " " << r.names[q] << " = " << r.value[q] << " +- " << r.se[q] << ", truth "
+                   << truth[q]);
         CHECK(std::fabs(r.value[q] - truth[q]) < 2 * r.se[q]);
       }
     }
@@ -143,7 +144,7 @@ TEST_CASE("recovery: velocity profile and model comparison", "[physics][fit][rec
   FitResult r = fit_velocity(x, y, s);
   std::map<std::string, double> d;
   for (auto& row : r.derived) d[row.parameter] = row.value;
-  CHECK(d["gaussian_better"] == 1.0);        // the data are Gaussian: strongly preferred
+  CHECK(d["gaussian_better"] == 1.0);  // the data are Gaussian: strongly preferred
   CHECK(d["dAIC_exp_minus_gauss"] > 100);
   CHECK(d["F_test_p"] < 1e-6);
   CHECK(d["slip"] == Approx(0.66).epsilon(0.05));
@@ -190,8 +191,7 @@ TEST_CASE("fit and solve_profile get the same velocity coefficients for the same
       // reported fit with error bars.
       CHECK_THROWS_WITH(fit_velocity(x, u, s), Contains("velocity") && Contains("too few"));
       for (int k = 0; k < n; ++k)
-        CHECK(vref * std::exp(sp.c0 + x[k] * (sp.c1 + x[k] * sp.c2)) ==
-              Approx(v[k]).epsilon(1e-9));
+        CHECK(vref * std::exp(sp.c0 + x[k] * (sp.c1 + x[k] * sp.c2)) == Approx(v[k]).epsilon(1e-9));
       continue;
     }
     const FitResult f = fit_velocity(x, u, s);
@@ -250,7 +250,8 @@ TEST_CASE("recovery and the paper's numbers: viscosity a, b", "[physics][fit][re
   CHECK(r.value[1] == Approx(1.367).epsilon(1e-6));
 }
 
-TEST_CASE("recovery and the paper's numbers: mu_KT alpha3, b2 (Eq. 33)", "[physics][fit][recovery][paper]") {
+TEST_CASE("recovery and the paper's numbers: mu_KT alpha3, b2 (Eq. 33)",
+          "[physics][fit][recovery][paper]") {
   C::ClosureParams cp;  // alpha3 0.68, b2 0.233, alpha1 0.58
   std::vector<double> phi, I, t;
   for (double p : linspace(0.55, 0.635, 10))
@@ -290,12 +291,11 @@ TEST_CASE("D_T from Savage's k/eta over the dense range is about 4", "[physics][
   C::ClosureParams cp;
   FitResult r = diffusion_DT(linspace(0.49, 0.636, 50), cp);
   CHECK(r.value[0] == Approx(4.0).margin(0.1));  // paper section 6.3: D_T = 4, little variation
-  CHECK(r.derived[0].value < 0.05);               // spread
+  CHECK(r.derived[0].value < 0.05);              // spread
 }
 
 // ---------------------------------------------------------------------------------------------
-TEST_CASE("each fit takes the bins of the field groups it reads; version 1 files",
-          "[fit][valid]") {
+TEST_CASE("each fit takes the bins of the field groups it reads; version 1 files", "[fit][valid]") {
   // B: no strain rate anywhere (as bins of 1 d give). The profile fits (stress, velocity, L~
   // of Eq. 45) read no strain rate and must give A's numbers; the rheology fits have no
   // point. C: the same data as a version 1 file: /fields/valid stands for every group.
@@ -304,10 +304,12 @@ TEST_CASE("each fit takes the bins of the field groups it reads; version 1 files
   for (size_t s = 0; s < 3; ++s) {
     const std::string a = tmpname("grp_a.h5"), b = tmpname("grp_b.h5"), c = tmpname("grp_c.h5");
     synth::write_fields(a, s, 3, L, 40 + s);
-    synth::write_fields(b, s, 3, L, 40 + s, nullptr, [](const std::string& g, std::vector<uint8_t>& m) {
-      if (g == vc::layout::fields::group::strain_rate || g == vc::layout::fields::group::rheology)
-        std::fill(m.begin(), m.end(), 0);
-    });
+    synth::write_fields(b, s, 3, L, 40 + s, nullptr,
+                        [](const std::string& g, std::vector<uint8_t>& m) {
+                          if (g == vc::layout::fields::group::strain_rate ||
+                              g == vc::layout::fields::group::rheology)
+                            std::fill(m.begin(), m.end(), 0);
+                        });
     synth::write_fields(c, s, 3, L, 40 + s, nullptr, nullptr, true);
     A.push_back(read_fields(a));
     B.push_back(read_fields(b));
@@ -317,7 +319,8 @@ TEST_CASE("each fit takes the bins of the field groups it reads; version 1 files
   FitOptions opt;
   opt.skip_failed = true;
   opt.depths = {20, 30};
-  const auto ra = fits_from_fields(A, opt), rb = fits_from_fields(B, opt), rc = fits_from_fields(C, opt);
+  const auto ra = fits_from_fields(A, opt), rb = fits_from_fields(B, opt),
+             rc = fits_from_fields(C, opt);
   REQUIRE(ra.size() == rb.size());
   REQUIRE(ra.size() == rc.size());
   for (size_t k = 0; k < ra.size(); ++k) {
@@ -325,7 +328,8 @@ TEST_CASE("each fit takes the bins of the field groups it reads; version 1 files
     CHECK(ra[k].state == "ok");
     CHECK(rc[k].state == "ok");
     CHECK(rc[k].value == ra[k].value);
-    const bool profile = ra[k].fit == "stress" || ra[k].fit == "velocity" || ra[k].fit == "temperature";
+    const bool profile =
+        ra[k].fit == "stress" || ra[k].fit == "velocity" || ra[k].fit == "temperature";
     CHECK(rb[k].state == (profile ? "ok" : "failed"));
     if (profile) CHECK(rb[k].value == ra[k].value);
   }
@@ -335,15 +339,19 @@ TEST_CASE("failure modes give errors naming the fit", "[unit][fit][errors]") {
   std::vector<double> one{1.2}, y1{0.3}, s1{0.01};
   CHECK_THROWS_WITH(fit_stress(one, y1, s1), Contains("stress") && Contains("too few points"));
   std::vector<double> same(10, 0.6), y(10, 1.0), s(10, 0.1);
-  CHECK_THROWS_WITH(fit_T_scaling(same, y, s, 0.64), Contains("T_scaling") && Contains("no spread"));
+  CHECK_THROWS_WITH(fit_T_scaling(same, y, s, 0.64),
+                    Contains("T_scaling") && Contains("no spread"));
   auto phi = linspace(0.59, 0.63, 10);
   auto yneg = y;
   yneg[3] = -0.1;
-  CHECK_THROWS_WITH(fit_T_scaling(phi, yneg, s, 0.64), Contains("T_scaling") && Contains("non-positive") && Contains("logarithm"));
-  CHECK_THROWS_WITH(fit_viscosity(phi, yneg, s, 0.64), Contains("viscosity") && Contains("logarithm"));
+  CHECK_THROWS_WITH(fit_T_scaling(phi, yneg, s, 0.64),
+                    Contains("T_scaling") && Contains("non-positive") && Contains("logarithm"));
+  CHECK_THROWS_WITH(fit_viscosity(phi, yneg, s, 0.64),
+                    Contains("viscosity") && Contains("logarithm"));
   auto ynan = y;
   ynan[2] = NAN;
-  CHECK_THROWS_WITH(fit_viscosity(phi, ynan, s, 0.64), Contains("viscosity") && Contains("non-finite"));
+  CHECK_THROWS_WITH(fit_viscosity(phi, ynan, s, 0.64),
+                    Contains("viscosity") && Contains("non-finite"));
   auto szero = s;
   szero[1] = 0.0;
   CHECK_THROWS_WITH(fit_viscosity(phi, y, szero, 0.64), Contains("standard error"));
@@ -353,15 +361,24 @@ TEST_CASE("failure modes give errors naming the fit", "[unit][fit][errors]") {
   std::vector<double> I{0.01, 0.02}, mu{0.4, 0.41}, sm{0.01, 0.01};
   CHECK_THROWS_WITH(fit_mu_I(I, mu, sm), Contains("mu_I") && Contains("too few points"));
   CHECK_THROWS_WITH(fit_velocity(phi, yneg, s), Contains("velocity") && Contains("logarithm"));
-  CHECK_THROWS_WITH(diffusion_DT({0.5}, C::ClosureParams{}), Contains("diffusion") && Contains("too few"));
+  CHECK_THROWS_WITH(diffusion_DT({0.5}, C::ClosureParams{}),
+                    Contains("diffusion") && Contains("too few"));
   // No convergence: a hard problem with a budget of one iteration.
   auto x = linspace(0.0, 1.0, 20);
-  NlsProblem pr{"demo", {"k"}, {50.0}, {}, {}, [&](size_t i, const double* p) { return std::exp(-p[0] * x[i]); }};
-  for (double v : x) { pr.y.push_back(std::exp(-0.3 * v)); pr.sigma.push_back(1e-3); }
+  NlsProblem pr{"demo", {"k"}, {50.0},
+                {},     {},    [&](size_t i, const double* p) { return std::exp(-p[0] * x[i]); }};
+  for (double v : x) {
+    pr.y.push_back(std::exp(-0.3 * v));
+    pr.sigma.push_back(1e-3);
+  }
   pr.max_iter = 1;
   CHECK_THROWS_WITH(solve_nls(pr), Contains("demo") && Contains("no convergence"));
   // Unidentifiable parameters (the model ignores one): singular.
-  NlsProblem ps{"degenerate", {"a", "b"}, {1.0, 1.0}, std::vector<double>(20, 1.0), std::vector<double>(20, 0.1),
+  NlsProblem ps{"degenerate",
+                {"a", "b"},
+                {1.0, 1.0},
+                std::vector<double>(20, 1.0),
+                std::vector<double>(20, 0.1),
                 [&](size_t, const double* p) { return p[0]; }};
   CHECK_THROWS_WITH(solve_nls(ps), Contains("degenerate") && Contains("not determined"));
 }
@@ -374,8 +391,9 @@ TEST_CASE("fit curves: columns and values (black box)", "[blackbox][fit]") {
   std::ifstream f(out);
   std::string header, row;
   std::getline(f, header);
-  CHECK(header == "phi\tg0_MA\tg0_CS\tg0_CSM\tf\tH\tJ\tK\tH_CSM\tmuKT_dense\tmuKT_slope\t"
-                  "k_over_eta\tL_over_d\te_eff");
+  CHECK(header ==
+        "phi\tg0_MA\tg0_CS\tg0_CSM\tf\tH\tJ\tK\tH_CSM\tmuKT_dense\tmuKT_slope\t"
+        "k_over_eta\tL_over_d\te_eff");
   std::getline(f, row);
   std::vector<double> v;
   std::stringstream ss(row);
@@ -383,9 +401,9 @@ TEST_CASE("fit curves: columns and values (black box)", "[blackbox][fit]") {
   while (std::getline(ss, c, '\t')) v.push_back(std::stod(c));
   REQUIRE(v.size() == 14);
   // The hand-computed values of tests/common/test_closures.cpp at phi = 0.3.
-  const double want[] = {0.3, 3.951780923, 2.741434880, 3.806243209, 9.356198882, 1.580377019,
-                         1.615494030, 0.8668504526, 1.533222800, 0.5288633850, 1.032857707,
-                         4.551902554, 0.7475450016, 0.6353565092};
+  const double want[] = {0.3,         3.951780923, 2.741434880,  3.806243209, 9.356198882,
+                         1.580377019, 1.615494030, 0.8668504526, 1.533222800, 0.5288633850,
+                         1.032857707, 4.551902554, 0.7475450016, 0.6353565092};
   for (int k = 0; k < 14; ++k) CHECK(v[k] == Approx(want[k]).epsilon(1e-8));
   int n = 1;
   while (std::getline(f, row)) ++n;
@@ -421,7 +439,8 @@ TEST_CASE("fit curves: columns and values (black box)", "[blackbox][fit]") {
 }
 
 // ---------------------------------------------------------------------------------------------
-TEST_CASE("whole tool on 7 synthetic speeds recovers the paper's numbers", "[blackbox][fit][paper]") {
+TEST_CASE("whole tool on 7 synthetic speeds recovers the paper's numbers",
+          "[blackbox][fit][paper]") {
   synth::Laws L;
   std::vector<std::string> files;
   std::string list;
@@ -439,8 +458,14 @@ TEST_CASE("whole tool on 7 synthetic speeds recovers the paper's numbers", "[bla
   INFO(r.err);
   REQUIRE(r.code == 0);
   auto m = read_tsv(tsv);
-  auto val = [&](const std::string& k) { REQUIRE(m.count(k)); return std::stod(m[k][2]); };
-  auto se = [&](const std::string& k) { REQUIRE(m.count(k)); return std::stod(m[k][3]); };
+  auto val = [&](const std::string& k) {
+    REQUIRE(m.count(k));
+    return std::stod(m[k][2]);
+  };
+  auto se = [&](const std::string& k) {
+    REQUIRE(m.count(k));
+    return std::stod(m[k][3]);
+  };
   // Within 2.5 SE (several parameters are checked at once), and a useful SE.
   auto near = [&](const std::string& k, double truth, double max_rel_se = 0.1) {
     INFO(k << " = " << val(k) << " +- " << se(k) << " truth " << truth);
@@ -500,7 +525,8 @@ TEST_CASE("a failing fit stops the tool unless --skip-failed", "[blackbox][fit][
   CHECK(r.code == 1);
   CHECK_THAT(r.err, Contains("fit: error: T_scaling: too few points"));
   CHECK(!exists(out));
-  r = run_fit("--fields " + fin + others + " --out " + out + " --tsv " + tsv + " --depths 20,30 --skip-failed");
+  r = run_fit("--fields " + fin + others + " --out " + out + " --tsv " + tsv +
+              " --depths 20,30 --skip-failed");
   CHECK(r.code == 0);
   CHECK_THAT(r.err, Contains("warning: failed: T_scaling"));
   auto f = vc::h5::File::open(out);
@@ -536,7 +562,8 @@ TEST_CASE("a failing fit stops the tool unless --skip-failed", "[blackbox][fit][
   // the single middle speed alone: mu(I) is refused, not written with dmu < 0
   r = run_fit("--fields " + fin + " --out " + out + " --depths 20,30 --skip-failed");
   CHECK(r.code == 0);
-  CHECK_THAT(r.err, Contains("mu_I: fitted mu_s") && Contains("outside the physical domain of Eq. 1"));
+  CHECK_THAT(r.err,
+             Contains("mu_I: fitted mu_s") && Contains("outside the physical domain of Eq. 1"));
   for (auto p : {fin, slow, fast, out, tsv}) std::remove(p.c_str());
 }
 
@@ -566,15 +593,20 @@ TEST_CASE("bad input files give one-line errors and no output", "[blackbox][fit]
     const std::string m2 = tmpname("miss2.h5");
     auto f = vc::h5::File::create(m2);
     for (auto a : src.attr_names("/")) {
-      if (a == "schema" || a == "writer" || a == "scene") f.set_attr("/", a, src.attr_string("/", a));
-      else if (a == "blades" || a == "n_snapshots") f.set_attr("/", a, src.attr_int("/", a));
-      else f.set_attr("/", a, src.attr_double("/", a));
+      if (a == "schema" || a == "writer" || a == "scene")
+        f.set_attr("/", a, src.attr_string("/", a));
+      else if (a == "blades" || a == "n_snapshots")
+        f.set_attr("/", a, src.attr_int("/", a));
+      else
+        f.set_attr("/", a, src.attr_double("/", a));
     }
     f.write("/grid/r", src.read<double>("/grid/r"));
     f.write("/grid/z", src.read<double>("/grid/z"));
     for (auto n : {"phi", "v_theta", "T", "P", "tau", "gamma_dot", "mu", "I"}) {
-      f.write(std::string("/fields/") + n, src.read<double>(std::string("/fields/") + n), src.shape(std::string("/fields/") + n));
-      f.write(std::string("/stderr/") + n, src.read<double>(std::string("/stderr/") + n), src.shape(std::string("/stderr/") + n));
+      f.write(std::string("/fields/") + n, src.read<double>(std::string("/fields/") + n),
+              src.shape(std::string("/fields/") + n));
+      f.write(std::string("/stderr/") + n, src.read<double>(std::string("/stderr/") + n),
+              src.shape(std::string("/stderr/") + n));
     }
     f.write("/fields/valid", src.read<uint8_t>("/fields/valid"), src.shape("/fields/valid"));
     std::rename(m2.c_str(), miss.c_str());

@@ -14,7 +14,8 @@
 
 namespace {
 
-const std::string kRewrite = "/usr/bin/python3 " + std::string(VANECELL_ROOT) + "/tests/support/h5py_rewrite.py ";
+const std::string kRewrite =
+    "/usr/bin/python3 " + std::string(VANECELL_ROOT) + "/tests/support/h5py_rewrite.py ";
 // depth 24 d of the synthetic 39 d bed: the row at z = 15 d exactly (the default 25 d lies
 // half-way between two rows, where float32 rounding of z alone decides which is taken)
 const std::string kDepth = " --depth 24";
@@ -48,12 +49,16 @@ std::vector<double> profile_column(const std::string& path) {
   return v;
 }
 
-void compare(const std::map<std::string, double>& a, const std::map<std::string, double>& b, double rel) {
+void compare(const std::map<std::string, double>& a, const std::map<std::string, double>& b,
+             double rel) {
   CHECK(a.size() == b.size());
   size_t bad = 0;
   for (const auto& [k, v] : a) {
     auto it = b.find(k);
-    if (it == b.end()) { ++bad; continue; }
+    if (it == b.end()) {
+      ++bad;
+      continue;
+    }
     if (std::isnan(v) && std::isnan(it->second)) continue;
     if (!(std::fabs(v - it->second) <= rel * std::fabs(v) + 1e-300)) {
       if (bad < 5) WARN(k << ": " << v << " vs " << it->second);
@@ -77,20 +82,25 @@ TEST_CASE("fit and solve_profile read fields and closures rewritten by h5py in e
   }
   const std::string ref = tmpname("ref.h5"), ref_tsv = tmpname("ref.tsv");
   const std::string fit_opts = " --depths 20,30 --skip-failed";
-  auto r0 = vc::testing::run_tool("fit", "--fields" + list + " --out " + ref + " --tsv " + ref_tsv + fit_opts);
+  auto r0 = vc::testing::run_tool(
+      "fit", "--fields" + list + " --out " + ref + " --tsv " + ref_tsv + fit_opts);
   INFO(r0.err);
   REQUIRE(r0.code == 0);
   const auto want = tsv_values(ref_tsv);
   REQUIRE(want.size() > 20);
   const std::string prof_ref = tmpname("prof_ref.h5"), prof_ref_tsv = tmpname("prof_ref.tsv");
-  auto p0 = vc::testing::run_tool("solve_profile", "--fields " + files[3] + " --closures " + ref + " --out " +
-                                                       prof_ref + " --tsv " + prof_ref_tsv + kDepth);
+  auto p0 = vc::testing::run_tool("solve_profile", "--fields " + files[3] + " --closures " + ref +
+                                                       " --out " + prof_ref + " --tsv " +
+                                                       prof_ref_tsv + kDepth);
   INFO(p0.err);
   REQUIRE(p0.code == 0);
   const auto want_T = profile_column(prof_ref_tsv);
   REQUIRE(want_T.size() > 10);
 
-  struct Form { const char* args; double rel; };
+  struct Form {
+    const char* args;
+    double rel;
+  };
   // (fixed-ascii, vlen-ascii and the rest are covered per reader in tests/average)
   const Form forms[] = {
       {"--strings vlen-utf8", 0.0},
@@ -108,16 +118,19 @@ TEST_CASE("fit and solve_profile read fields and closures rewritten by h5py in e
         pairs += " " + files[s] + " " + rw.back();
       }
       const std::string cl = tmpname("cl_rw.h5");
-      REQUIRE(std::system((kRewrite + pairs + " " + ref + " " + cl + " " + form.args).c_str()) == 0);
+      REQUIRE(std::system((kRewrite + pairs + " " + ref + " " + cl + " " + form.args).c_str()) ==
+              0);
       const std::string out = tmpname("out.h5"), tsv = tmpname("out.tsv");
-      auto r = vc::testing::run_tool("fit", "--fields" + list2 + " --out " + out + " --tsv " + tsv + fit_opts);
+      auto r = vc::testing::run_tool(
+          "fit", "--fields" + list2 + " --out " + out + " --tsv " + tsv + fit_opts);
       INFO(r.err);
       REQUIRE(r.code == 0);
       compare(want, tsv_values(tsv), form.rel);
       // solve_profile: rewritten fields and closures (the closures of the originals, rewritten)
       const std::string prof = tmpname("prof.h5"), prof_tsv = tmpname("prof.tsv");
-      auto p = vc::testing::run_tool("solve_profile", "--fields " + rw[3] + " --closures " + cl + " --out " + prof +
-                                                          " --tsv " + prof_tsv + kDepth);
+      auto p = vc::testing::run_tool("solve_profile", "--fields " + rw[3] + " --closures " + cl +
+                                                          " --out " + prof + " --tsv " + prof_tsv +
+                                                          kDepth);
       INFO(p.err);
       REQUIRE(p.code == 0);
       const auto T = profile_column(prof_tsv);

@@ -45,7 +45,10 @@ struct Rng {
   }
   size_t below(size_t n) { return n ? static_cast<size_t>(next() % n) : 0; }
   double uniform() { return (next() >> 11) * (1.0 / 9007199254740992.0); }
-  template <class T> const T& pick(const std::vector<T>& v) { return v[below(v.size())]; }
+  template <class T>
+  const T& pick(const std::vector<T>& v) {
+    return v[below(v.size())];
+  }
 };
 
 std::string slurp(const std::string& p) {
@@ -54,21 +57,26 @@ std::string slurp(const std::string& p) {
   ss << in.rdbuf();
   return ss.str();
 }
-void spit(const std::string& p, const std::string& s) { std::ofstream(p, std::ios::binary | std::ios::trunc) << s; }
-bool exists(const std::string& p) { struct stat st; return ::stat(p.c_str(), &st) == 0; }
+void spit(const std::string& p, const std::string& s) {
+  std::ofstream(p, std::ios::binary | std::ios::trunc) << s;
+}
+bool exists(const std::string& p) {
+  struct stat st;
+  return ::stat(p.c_str(), &st) == 0;
+}
 
 // ------------------------------------------------------------------------------------------
 // A generic in-memory copy of an HDF5 file of the project (datasets and attributes).
 struct Dset {
   std::string name;
-  char kind;   // d f64, f f32, i i64, u u64, b u8, s strings
+  char kind;  // d f64, f f32, i i64, u u64, b u8, s strings
   vc::h5::Shape shape;
-  std::vector<double> v;          // numbers (all numeric kinds)
-  std::vector<std::string> s;     // strings
+  std::vector<double> v;       // numbers (all numeric kinds)
+  std::vector<std::string> s;  // strings
 };
 struct Attr {
   std::string obj, name;
-  char kind;   // d double, i int64, s string, v doubles
+  char kind;  // d double, i int64, s string, v doubles
   std::vector<double> v;
   std::string s;
 };
@@ -78,8 +86,10 @@ struct Model {
 };
 
 char int_kind(const std::string& name) {
-  if (name.find("valid") != std::string::npos || name.find("touch") != std::string::npos) return 'b';
-  if (name.find("offset") != std::string::npos || (name.size() >= 3 && name.compare(name.size() - 3, 3, "/id") == 0) ||
+  if (name.find("valid") != std::string::npos || name.find("touch") != std::string::npos)
+    return 'b';
+  if (name.find("offset") != std::string::npos ||
+      (name.size() >= 3 && name.compare(name.size() - 3, 3, "/id") == 0) ||
       name.find("checksum") != std::string::npos || name.find("ghost_keys") != std::string::npos)
     return 'u';
   return 'i';
@@ -109,7 +119,9 @@ void load_group(const vc::h5::File& f, const std::string& g, Model& m) {
     const std::string full = (g == "/" ? "" : g) + "/" + c;
     vc::h5::Shape sh;
     bool is_dset = true;
-    try { sh = f.shape(full); } catch (const std::exception&) { is_dset = false; }
+    try {
+      sh = f.shape(full);
+    } catch (const std::exception&) { is_dset = false; }
     if (!is_dset) {
       load_group(f, full, m);
       load_attrs(f, full, m);
@@ -148,13 +160,20 @@ std::vector<T> as(const std::vector<double>& v) {
     const double x = v[k];
     if (std::is_integral<T>::value) {
       // out-of-range and NaN become a fixed extreme (the conversion itself would be UB)
-      if (!(x == x)) o[k] = T(0);
-      else if (x >= 9.2e18) o[k] = std::numeric_limits<T>::max();
-      else if (x <= -9.2e18) o[k] = std::numeric_limits<T>::min();
-      else if (std::is_unsigned<T>::value && x < 0) o[k] = std::numeric_limits<T>::max();
-      else if (x > double(std::numeric_limits<T>::max())) o[k] = std::numeric_limits<T>::max();
-      else if (x < double(std::numeric_limits<T>::min())) o[k] = std::numeric_limits<T>::min();
-      else o[k] = static_cast<T>(x);
+      if (!(x == x))
+        o[k] = T(0);
+      else if (x >= 9.2e18)
+        o[k] = std::numeric_limits<T>::max();
+      else if (x <= -9.2e18)
+        o[k] = std::numeric_limits<T>::min();
+      else if (std::is_unsigned<T>::value && x < 0)
+        o[k] = std::numeric_limits<T>::max();
+      else if (x > double(std::numeric_limits<T>::max()))
+        o[k] = std::numeric_limits<T>::max();
+      else if (x < double(std::numeric_limits<T>::min()))
+        o[k] = std::numeric_limits<T>::min();
+      else
+        o[k] = static_cast<T>(x);
     } else {
       o[k] = static_cast<T>(x);
     }
@@ -166,27 +185,48 @@ void save(const Model& m, const std::string& path) {
   auto f = vc::h5::File::create(path);
   for (const auto& d : m.d) {
     switch (d.kind) {
-      case 'd': f.write(d.name, d.v, d.shape); break;
-      case 'f': f.write(d.name, as<float>(d.v), d.shape); break;
-      case 'i': f.write(d.name, as<int64_t>(d.v), d.shape); break;
-      case 'u': f.write(d.name, as<uint64_t>(d.v), d.shape); break;
-      case 'b': f.write(d.name, as<uint8_t>(d.v), d.shape); break;
-      case 's': f.write_strings(d.name, d.s); break;
+      case 'd':
+        f.write(d.name, d.v, d.shape);
+        break;
+      case 'f':
+        f.write(d.name, as<float>(d.v), d.shape);
+        break;
+      case 'i':
+        f.write(d.name, as<int64_t>(d.v), d.shape);
+        break;
+      case 'u':
+        f.write(d.name, as<uint64_t>(d.v), d.shape);
+        break;
+      case 'b':
+        f.write(d.name, as<uint8_t>(d.v), d.shape);
+        break;
+      case 's':
+        f.write_strings(d.name, d.s);
+        break;
     }
   }
   for (const auto& a : m.a) {
     if (!f.exists(a.obj)) continue;
     switch (a.kind) {
-      case 'd': f.set_attr(a.obj, a.name, a.v.empty() ? 0.0 : a.v[0]); break;
-      case 'i': f.set_attr(a.obj, a.name, a.v.empty() ? int64_t(0) : as<int64_t>(a.v)[0]); break;
-      case 's': f.set_attr(a.obj, a.name, a.s); break;
-      case 'v': f.set_attr(a.obj, a.name, a.v); break;
+      case 'd':
+        f.set_attr(a.obj, a.name, a.v.empty() ? 0.0 : a.v[0]);
+        break;
+      case 'i':
+        f.set_attr(a.obj, a.name, a.v.empty() ? int64_t(0) : as<int64_t>(a.v)[0]);
+        break;
+      case 's':
+        f.set_attr(a.obj, a.name, a.s);
+        break;
+      case 'v':
+        f.set_attr(a.obj, a.name, a.v);
+        break;
     }
   }
   f.close();
 }
 
-const std::vector<double> kOdd = {NAN, INFINITY, -INFINITY, 0.0, -1.0, 1e308, -1e308, 1e-308, 3.0, 1e18, -7.0, 0.5};
+const std::vector<double> kOdd = {NAN,    INFINITY, -INFINITY, 0.0,  -1.0, 1e308,
+                                  -1e308, 1e-308,   3.0,       1e18, -7.0, 0.5};
 
 // One mutation of an HDF5 model; returns its description.
 std::string mutate_model(Model& m, Rng& r) {
@@ -194,33 +234,37 @@ std::string mutate_model(Model& m, Rng& r) {
   if (m.d.empty()) return "nothing";
   Dset& d = m.d[r.below(m.d.size())];
   const size_t n = d.kind == 's' ? d.s.size() : d.v.size();
-  auto row = [&] { size_t x = 1; for (size_t k = 1; k < d.shape.size(); ++k) x *= d.shape[k]; return x; };
+  auto row = [&] {
+    size_t x = 1;
+    for (size_t k = 1; k < d.shape.size(); ++k) x *= d.shape[k];
+    return x;
+  };
   switch (kind) {
-    case 0: {   // dataset removed
+    case 0: {  // dataset removed
       const std::string name = d.name;
       m.d.erase(m.d.begin() + (&d - m.d.data()));
       return "remove " + name;
     }
-    case 1: {   // truncated rows (first dimension)
+    case 1: {  // truncated rows (first dimension)
       if (d.kind == 's' || d.shape.empty() || d.shape[0] == 0) return "noop";
       const size_t keep = r.below(d.shape[0]);
       d.shape[0] = keep;
       d.v.resize(keep * row());
       return "truncate " + d.name + " to " + std::to_string(keep) + " rows";
     }
-    case 2: {   // flattened (rank changed, same data)
+    case 2: {  // flattened (rank changed, same data)
       if (d.kind == 's') return "noop";
       d.shape = {static_cast<hsize_t>(d.v.size())};
       return "flatten " + d.name;
     }
-    case 3: {   // extra rows of odd values
+    case 3: {  // extra rows of odd values
       if (d.kind == 's' || d.shape.empty()) return "noop";
       const size_t add = 1 + r.below(3);
       d.shape[0] += add;
       for (size_t k = 0; k < add * row(); ++k) d.v.push_back(r.pick(kOdd));
       return "extend " + d.name;
     }
-    case 4: {   // retyped
+    case 4: {  // retyped
       const std::vector<char> kinds = {'d', 'f', 'i', 'u', 'b', 's'};
       const char to = r.pick(kinds);
       if (to == 's' && d.kind != 's') {
@@ -232,46 +276,66 @@ std::string mutate_model(Model& m, Rng& r) {
       d.kind = to;
       return std::string("retype ") + d.name + " as " + to;
     }
-    case 5: case 6: {   // NaN/Inf/odd values into some or all elements
+    case 5:
+    case 6: {  // NaN/Inf/odd values into some or all elements
       if (d.kind == 's' || d.v.empty()) return "noop";
       const double x = r.pick(kOdd);
       const bool all = r.below(3) == 0;
-      if (all) std::fill(d.v.begin(), d.v.end(), x);
-      else for (int k = 0; k < 3; ++k) d.v[r.below(d.v.size())] = x;
+      if (all)
+        std::fill(d.v.begin(), d.v.end(), x);
+      else
+        for (int k = 0; k < 3; ++k) d.v[r.below(d.v.size())] = x;
       return std::string(all ? "fill " : "poke ") + d.name + " with " + std::to_string(x);
     }
-    case 7: {   // empty dataset
-      if (d.kind == 's') { d.s.clear(); d.shape = {0}; }
-      else { d.v.clear(); d.shape.assign(std::max<size_t>(d.shape.size(), 1), 0); }
+    case 7: {  // empty dataset
+      if (d.kind == 's') {
+        d.s.clear();
+        d.shape = {0};
+      } else {
+        d.v.clear();
+        d.shape.assign(std::max<size_t>(d.shape.size(), 1), 0);
+      }
       return "empty " + d.name;
     }
-    case 8: case 9: {   // attribute altered or removed
+    case 8:
+    case 9: {  // attribute altered or removed
       if (m.a.empty()) return "noop";
       const size_t k = r.below(m.a.size());
       Attr& a = m.a[k];
       const std::string what = a.obj + "@" + a.name;
       switch (r.below(4)) {
-        case 0: m.a.erase(m.a.begin() + k); return "remove attr " + what;
+        case 0:
+          m.a.erase(m.a.begin() + k);
+          return "remove attr " + what;
         case 1:
           if (a.kind == 's') {
-            if (a.s.empty()) a.s = "x";
-            else a.s[r.below(a.s.size())] = "\"[]=#\n\\x"[r.below(9)];
+            if (a.s.empty())
+              a.s = "x";
+            else
+              a.s[r.below(a.s.size())] = "\"[]=#\n\\x"[r.below(9)];
           } else {
             for (auto& v : a.v) v = r.pick(kOdd);
           }
           return "alter attr " + what;
-        case 2: a.kind = 's'; a.s = "garbage"; return "attr as string " + what;
-        default: a.kind = 'v'; a.v = {1.0, 2.0, NAN}; return "attr as doubles " + what;
+        case 2:
+          a.kind = 's';
+          a.s = "garbage";
+          return "attr as string " + what;
+        default:
+          a.kind = 'v';
+          a.v = {1.0, 2.0, NAN};
+          return "attr as doubles " + what;
       }
     }
-    case 10: {   // integers out of range (row indices, offsets)
+    case 10: {  // integers out of range (row indices, offsets)
       if (d.kind == 's' || d.v.empty()) return "noop";
-      const std::vector<double> big = {-1.0, -5.0, 1e9, 9.3e18, double(d.v.size()), double(d.v.size() + 1)};
+      const std::vector<double> big = {
+          -1.0, -5.0, 1e9, 9.3e18, double(d.v.size()), double(d.v.size() + 1)};
       for (int k = 0; k < 2; ++k) d.v[r.below(d.v.size())] = r.pick(big);
       if (d.kind == 'd' || d.kind == 'f') d.kind = 'i';
       return "out-of-range integers in " + d.name;
     }
-    default: {   // a dimension changed
+    default: {  // a dimension changed
       if (d.kind == 's' || d.shape.size() < 2) return "noop";
       const size_t k = 1 + r.below(d.shape.size() - 1);
       d.shape[k] = d.shape[k] > 1 ? d.shape[k] - 1 : 2;
@@ -296,9 +360,32 @@ std::string damage_bytes(std::string& b, Rng& r) {
 
 // ------------------------------------------------------------------------------------------
 // Text mutations of scenes and tables.
-const std::vector<std::string> kTokens = {"", "-1", "0", "1e308", "-1e308", "nan", "inf", "-inf", "1e-320",
-                                          "\"x\"", "\"\"", "[1,2]", "[]", "true", "9999999999999999999", "[1e308, 1e308, 1e308]",
-                                          "\"vane\"", "\"box\"", "\"none\"", "0x10", "1_000", "'a'", "[", "\"", "=", "#"};
+const std::vector<std::string> kTokens = {"",
+                                          "-1",
+                                          "0",
+                                          "1e308",
+                                          "-1e308",
+                                          "nan",
+                                          "inf",
+                                          "-inf",
+                                          "1e-320",
+                                          "\"x\"",
+                                          "\"\"",
+                                          "[1,2]",
+                                          "[]",
+                                          "true",
+                                          "9999999999999999999",
+                                          "[1e308, 1e308, 1e308]",
+                                          "\"vane\"",
+                                          "\"box\"",
+                                          "\"none\"",
+                                          "0x10",
+                                          "1_000",
+                                          "'a'",
+                                          "[",
+                                          "\"",
+                                          "=",
+                                          "#"};
 
 std::vector<std::string> lines_of(const std::string& t) {
   std::vector<std::string> v;
@@ -320,48 +407,64 @@ std::string mutate_text(std::string& t, Rng& r, bool table) {
     if (L.empty()) L.push_back("");
     const size_t i = r.below(L.size());
     switch (r.below(table ? 8 : 9)) {
-      case 0: L.erase(L.begin() + i); what += " del-line"; break;
-      case 1: L.insert(L.begin() + i, L[i]); what += " dup-line"; break;
-      case 2: {   // a value or a column replaced
+      case 0:
+        L.erase(L.begin() + i);
+        what += " del-line";
+        break;
+      case 1:
+        L.insert(L.begin() + i, L[i]);
+        what += " dup-line";
+        break;
+      case 2: {  // a value or a column replaced
         auto& l = L[i];
         const size_t eq = table ? l.find(' ', r.below(l.size() + 1)) : l.find('=');
-        if (eq == std::string::npos) { l += " " + r.pick(kTokens); what += " append-token"; break; }
-        l = l.substr(0, eq + 1) + " " + r.pick(kTokens) + (table ? l.substr(std::min(l.size(), l.find(' ', eq + 1))) : "");
+        if (eq == std::string::npos) {
+          l += " " + r.pick(kTokens);
+          what += " append-token";
+          break;
+        }
+        l = l.substr(0, eq + 1) + " " + r.pick(kTokens) +
+            (table ? l.substr(std::min(l.size(), l.find(' ', eq + 1))) : "");
         what += " value";
         break;
       }
-      case 3: {   // a character replaced
+      case 3: {  // a character replaced
         auto& l = L[i];
         const std::string junk = std::string("\0\x01\xff\xfe[]\"=#.,-+eE \t\\", 18);
         if (!l.empty()) l[r.below(l.size())] = junk[r.below(junk.size())];
         what += " char";
         break;
       }
-      case 4: {   // a character inserted
+      case 4: {  // a character inserted
         auto& l = L[i];
         l.insert(r.below(l.size() + 1), 1, "[]\"=#x9.-\xc3\0"[r.below(11)]);
         what += " insert";
         break;
       }
-      case 5: {   // cut at a random byte
+      case 5: {  // cut at a random byte
         std::string s = join(L);
         s.resize(r.below(s.size() + 1));
         L = lines_of(s);
         what += " truncate";
         break;
       }
-      case 6: {   // a number made extreme
+      case 6: {  // a number made extreme
         auto& l = L[i];
         const size_t p = l.find_first_of("0123456789");
-        if (p != std::string::npos) l = l.substr(0, p) + r.pick(kTokens) + l.substr(std::min(l.size(), p + 1));
+        if (p != std::string::npos)
+          l = l.substr(0, p) + r.pick(kTokens) + l.substr(std::min(l.size(), p + 1));
         what += " number";
         break;
       }
-      case 7: {   // a column removed or added (tables), a key renamed (scenes)
+      case 7: {  // a column removed or added (tables), a key renamed (scenes)
         auto& l = L[i];
         if (table) {
-          if (r.below(2)) l += " 1.0";
-          else { const size_t sp = l.rfind(' '); if (sp != std::string::npos) l.resize(sp); }
+          if (r.below(2))
+            l += " 1.0";
+          else {
+            const size_t sp = l.rfind(' ');
+            if (sp != std::string::npos) l.resize(sp);
+          }
           what += " column";
         } else {
           const size_t p = l.find('=');
@@ -370,8 +473,9 @@ std::string mutate_text(std::string& t, Rng& r, bool table) {
         }
         break;
       }
-      default: {   // section header altered (scenes)
-        L.insert(L.begin() + i, r.pick(std::vector<std::string>{"[geometry]", "[run]", "[bogus]", "[", "[[run]]", "[particles]"}));
+      default: {  // section header altered (scenes)
+        L.insert(L.begin() + i, r.pick(std::vector<std::string>{"[geometry]", "[run]", "[bogus]",
+                                                                "[", "[[run]]", "[particles]"}));
         what += " section";
       }
     }
@@ -399,7 +503,8 @@ std::vector<std::string> split(const std::string& s) {
 std::string g_work, g_bin;
 double g_timeout = 30;
 
-Outcome run_case(const std::string& tool, const std::string& args, const std::vector<std::string>& outputs) {
+Outcome run_case(const std::string& tool, const std::string& args,
+                 const std::vector<std::string>& outputs) {
   Outcome o;
   for (const auto& p : outputs)
     for (const char* suf : {"", ".tmp", ".lock"}) std::remove((p + suf).c_str());
@@ -436,22 +541,31 @@ Outcome run_case(const std::string& tool, const std::string& args, const std::ve
   o.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   const std::string e = slurp(err);
   auto fail = [&](const std::string& why) {
-    if (o.ok) { o.ok = false; o.why = why; }
+    if (o.ok) {
+      o.ok = false;
+      o.why = why;
+    }
   };
-  if (hung) fail("hang (over " + std::to_string(static_cast<int>(g_timeout)) + " s)");
-  else if (WIFSIGNALED(status)) fail("killed by signal " + std::to_string(WTERMSIG(status)));
+  if (hung)
+    fail("hang (over " + std::to_string(static_cast<int>(g_timeout)) + " s)");
+  else if (WIFSIGNALED(status))
+    fail("killed by signal " + std::to_string(WTERMSIG(status)));
   const int code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
   o.code = code;
-  if (e.find("AddressSanitizer") != std::string::npos || e.find("LeakSanitizer") != std::string::npos)
+  if (e.find("AddressSanitizer") != std::string::npos ||
+      e.find("LeakSanitizer") != std::string::npos)
     fail("AddressSanitizer report");
   if (e.find("runtime error:") != std::string::npos) fail("UndefinedBehaviorSanitizer report");
-  if (!hung && WIFEXITED(status) && code != 0 && code != 1 && code != 2) fail("exit status " + std::to_string(code));
+  if (!hung && WIFEXITED(status) && code != 0 && code != 1 && code != 2)
+    fail("exit status " + std::to_string(code));
   if (!hung && code != 0) {
     // the error: exactly one line "tool: error: ...", warnings aside
     long errors = 0, other = 0;
     for (const auto& l : lines_of(e)) {
-      if (l.rfind(tool + ": error: ", 0) == 0) ++errors;
-      else if (l.rfind(tool + ": warning: ", 0) != 0) ++other;
+      if (l.rfind(tool + ": error: ", 0) == 0)
+        ++errors;
+      else if (l.rfind(tool + ": warning: ", 0) != 0)
+        ++other;
     }
     if (errors != 1 || other != 0) fail("not a clean one-line error");
     for (const auto& p : outputs)
@@ -467,16 +581,20 @@ Outcome run_case(const std::string& tool, const std::string& args, const std::ve
 // ------------------------------------------------------------------------------------------
 // Base inputs (valid), made once per corpus run.
 const char* kScene =
-    "[geometry]\nkind = \"box\"\nbox = [6.0, 6.0, 12.0]\n\n[particles]\nd_mean = 1.0e-3\npolydispersity = 0.1\n"
-    "density = 2400.0\ncount = 30\n\n[material]\nyoung = 2.0e7\npoisson = 0.22\nrestitution = 0.8\nfriction = 0.2\n"
-    "wall_friction = 0.2\n\n[run]\ngravity = 9.81\ndt_fraction = 0.2\nskin = 0.2\nseed = 1\nthreads = 1\n\n"
+    "[geometry]\nkind = \"box\"\nbox = [6.0, 6.0, 12.0]\n\n[particles]\nd_mean = "
+    "1.0e-3\npolydispersity = 0.1\n"
+    "density = 2400.0\ncount = 30\n\n[material]\nyoung = 2.0e7\npoisson = 0.22\nrestitution = "
+    "0.8\nfriction = 0.2\n"
+    "wall_friction = 0.2\n\n[run]\ngravity = 9.81\ndt_fraction = 0.2\nskin = 0.2\nseed = "
+    "1\nthreads = 1\n\n"
     "[analysis]\nzmin = 0.0\nbin = 2.0\nstrain_min = 0.0\n";
 
 std::string bed_table() {
   std::ostringstream o;
   o << "# x y z vx vy vz wx wy wz radius\n";
   for (int k = 0; k < 27; ++k)
-    o << (k % 3 + 1) * 1.5e-3 << " " << (k / 3 % 3 + 1) * 1.5e-3 << " " << (k / 9 + 1) * 1.5e-3 << " 0 0 0.01 0 0 0 0.0005\n";
+    o << (k % 3 + 1) * 1.5e-3 << " " << (k / 3 % 3 + 1) * 1.5e-3 << " " << (k / 9 + 1) * 1.5e-3
+      << " 0 0 0.01 0 0 0 0.0005\n";
   return o.str();
 }
 
@@ -517,7 +635,8 @@ void samples_file(const std::string& path, const std::string& scene_path) {
     d.velocity.resize(pos.size());
     d.angular_velocity.assign(pos.size(), 0.0);
     for (size_t i = 0; i < pos.size() / 3; ++i) {
-      const double x = pos[3 * i], y = pos[3 * i + 1], rr = std::hypot(x, y), v = 0.02 * 4e-3 / rr * (1 + 0.01 * ((i * 7 + s) % 5));
+      const double x = pos[3 * i], y = pos[3 * i + 1], rr = std::hypot(x, y),
+                   v = 0.02 * 4e-3 / rr * (1 + 0.01 * ((i * 7 + s) % 5));
       d.velocity[3 * i] = -v * y / rr;
       d.velocity[3 * i + 1] = v * x / rr;
       d.velocity[3 * i + 2] = 1e-4 * (((i + s) % 3) - 1.0);
@@ -545,15 +664,22 @@ int main(int argc, char** argv) {
   long ncases = 1000, only = -1;
   for (int k = 1; k + 1 < argc; k += 2) {
     const std::string a = argv[k], v = argv[k + 1];
-    if (a == "--bin") g_bin = v;
-    else if (a == "--work") g_work = v;
-    else if (a == "--seed-file") seed_file = v;
-    else if (a == "--cases") ncases = std::atol(v.c_str());
-    else if (a == "--timeout") g_timeout = std::atof(v.c_str());
-    else if (a == "--only") only = std::atol(v.c_str());
+    if (a == "--bin")
+      g_bin = v;
+    else if (a == "--work")
+      g_work = v;
+    else if (a == "--seed-file")
+      seed_file = v;
+    else if (a == "--cases")
+      ncases = std::atol(v.c_str());
+    else if (a == "--timeout")
+      g_timeout = std::atof(v.c_str());
+    else if (a == "--only")
+      only = std::atol(v.c_str());
   }
   if (g_bin.empty() || g_work.empty()) {
-    std::cerr << "usage: corpus --bin DIR --work DIR [--seed-file F] [--cases N] [--timeout S] [--only K]\n";
+    std::cerr << "usage: corpus --bin DIR --work DIR [--seed-file F] [--cases N] [--timeout S] "
+                 "[--only K]\n";
     return 2;
   }
   const uint64_t seed = std::strtoull(slurp(seed_file).c_str(), nullptr, 10);
@@ -569,8 +695,10 @@ int main(int argc, char** argv) {
   samples_file(samples, vane_scene);
   // the base files every mutation starts from must themselves pass
   auto base = [&](const std::string& tool, const std::string& args, const std::string& product) {
-    if (system((g_bin + "/" + tool + " " + args + " --out " + product + " 2>" + W + "base.err").c_str()) != 0) {
-      std::cerr << "corpus: base input " << product << " could not be made: " << slurp(W + "base.err");
+    if (system((g_bin + "/" + tool + " " + args + " --out " + product + " 2>" + W + "base.err")
+                   .c_str()) != 0) {
+      std::cerr << "corpus: base input " << product
+                << " could not be made: " << slurp(W + "base.err");
       std::exit(1);
     }
   };
@@ -597,7 +725,8 @@ int main(int argc, char** argv) {
       const std::string keep = W + "failed";
       ::mkdir(keep.c_str(), 0755);
       for (const auto& w : split(c.args))
-        if (w.rfind(W + "m_", 0) == 0) spit(keep + "/" + c.name + "_" + w.substr(W.size()), slurp(w));
+        if (w.rfind(W + "m_", 0) == 0)
+          spit(keep + "/" + c.name + "_" + w.substr(W.size()), slurp(w));
     }
   };
   for (size_t k = 0; k < regressions.size(); ++k) {
@@ -605,20 +734,26 @@ int main(int argc, char** argv) {
     report(c, run_case(c.tool, c.args, c.outputs));
   }
   for (long k = 0; k < ncases; ++k) {
-    Rng r(rng.next());   // one generator per case: a case is reproducible alone (--only K)
+    Rng r(rng.next());  // one generator per case: a case is reproducible alone (--only K)
     if (only >= 0 && k != only) continue;
     Case c;
     const std::string id = std::to_string(k);
     const size_t family = k % 10;
     std::string what;
-    if (family <= 2) {   // scenes (30 %): simulate run, or pack with a short time limit
+    if (family <= 2) {  // scenes (30 %): simulate run, or pack with a short time limit
       std::string t = scene_text;
       what = mutate_text(t, r, false);
       const std::string p = W + "m_" + id + ".toml";
       spit(p, t);
-      if (r.below(5) == 0) c = {"scene-pack", "simulate", "pack --scene " + p + " --max-time 0.002 --quiet --out " + out, outs};
-      else c = {"scene-run", "simulate", "run --scene " + p + " --init " + bed + " --steps 20 --sample-every 10 --quiet --out " + out, outs};
-    } else if (family == 3) {   // particle tables (10 %)
+      if (r.below(5) == 0)
+        c = {"scene-pack", "simulate",
+             "pack --scene " + p + " --max-time 0.002 --quiet --out " + out, outs};
+      else
+        c = {"scene-run", "simulate",
+             "run --scene " + p + " --init " + bed +
+                 " --steps 20 --sample-every 10 --quiet --out " + out,
+             outs};
+    } else if (family == 3) {  // particle tables (10 %)
       std::string t = bed_text;
       what = mutate_text(t, r, true);
       const std::string p = W + "m_" + id + ".tsv";
@@ -627,10 +762,17 @@ int main(int argc, char** argv) {
     } else {
       const Model* base_m = nullptr;
       std::string p = W + "m_" + id + ".h5", kind;
-      if (family <= 5) { base_m = &m_samples; kind = "samples"; }
-      else if (family <= 7) { base_m = &m_fields; kind = "fields"; }
-      else { base_m = &m_closures; kind = "closures"; }
-      if (r.below(6) == 0) {   // byte-level damage of the whole file
+      if (family <= 5) {
+        base_m = &m_samples;
+        kind = "samples";
+      } else if (family <= 7) {
+        base_m = &m_fields;
+        kind = "fields";
+      } else {
+        base_m = &m_closures;
+        kind = "closures";
+      }
+      if (r.below(6) == 0) {  // byte-level damage of the whole file
         std::string b = slurp(kind == "samples" ? samples : kind == "fields" ? fields : closures);
         what = damage_bytes(b, r);
         spit(p, b);
@@ -641,14 +783,23 @@ int main(int argc, char** argv) {
         save(m, p);
       }
       if (kind == "samples") {
-        if (family == 4) c = {"samples-average", "average", "--in " + p + " --quiet --out " + out, outs};
-        else c = {"samples-init", "simulate", "run --scene " + vane_scene + " --init " + p +
-                                                  " --speed 0.05 --steps 10 --sample-every 5 --quiet --out " + out, outs};
+        if (family == 4)
+          c = {"samples-average", "average", "--in " + p + " --quiet --out " + out, outs};
+        else
+          c = {"samples-init", "simulate",
+               "run --scene " + vane_scene + " --init " + p +
+                   " --speed 0.05 --steps 10 --sample-every 5 --quiet --out " + out,
+               outs};
       } else if (kind == "fields") {
-        if (family == 6) c = {"fields-fit", "fit", "--fields " + p + " --skip-failed --out " + out + " --tsv " + tsv, outs};
-        else c = {"fields-profile", "solve_profile", "--fields " + p + " --zmin 0 --zmax 6 --out " + out + " --tsv " + tsv, outs};
+        if (family == 6)
+          c = {"fields-fit", "fit",
+               "--fields " + p + " --skip-failed --out " + out + " --tsv " + tsv, outs};
+        else
+          c = {"fields-profile", "solve_profile",
+               "--fields " + p + " --zmin 0 --zmax 6 --out " + out + " --tsv " + tsv, outs};
       } else {
-        c = {"closures-profile", "solve_profile", "--fields " + fields + " --closures " + p + " --zmin 0 --zmax 6 --out " + out, outs};
+        c = {"closures-profile", "solve_profile",
+             "--fields " + fields + " --closures " + p + " --zmin 0 --zmax 6 --out " + out, outs};
       }
     }
     c.name = c.name + "-" + id;
@@ -658,9 +809,11 @@ int main(int argc, char** argv) {
     report(c, o);
     for (const char* ext : {".toml", ".tsv", ".h5"}) std::remove((W + "m_" + id + ext).c_str());
   }
-  const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_all).count();
-  std::cout << "corpus: " << done << " cases (" << regressions.size() << " named regressions), " << failures
-            << " failed, " << static_cast<long>(secs) << " s (exit 0: " << by_code[0] << ", exit 1: " << by_code[1]
-            << ", exit 2: " << by_code[2] << ", other: " << by_code[3] << ")\n";
+  const double secs =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - t_all).count();
+  std::cout << "corpus: " << done << " cases (" << regressions.size() << " named regressions), "
+            << failures << " failed, " << static_cast<long>(secs) << " s (exit 0: " << by_code[0]
+            << ", exit 1: " << by_code[1] << ", exit 2: " << by_code[2] << ", other: " << by_code[3]
+            << ")\n";
   return failures ? 1 : 0;
 }

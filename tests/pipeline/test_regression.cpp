@@ -9,14 +9,14 @@
 // machine whose rounding differs: DEM trajectories are chaotic). Under a Gaussian scatter a
 // 4 sd band is left by chance with probability 6e-5 per observable. The test also proves it
 // can fail: the same chain with particle friction 0.3 instead of 0.2 must leave the band.
-#include <catch2/catch.hpp>
 #include <sys/stat.h>
 #include <unistd.h>
+#include <catch2/catch.hpp>
 
 #include <cmath>
 #include <cstdlib>
-#include <functional>
 #include <fstream>
+#include <functional>
 #include <map>
 #include <numeric>
 #include <sstream>
@@ -90,12 +90,13 @@ Obs observe(const std::string& dir) {
   Obs o;
   {
     auto pack = vc::h5::File::open(dir + "/pack.h5");
-    o["pack_bed_height_over_d"] =
-        pack.attr_double("/", L::samples::attr_bed_height) / pack.attr_double("/", L::samples::attr_d_mean);
+    o["pack_bed_height_over_d"] = pack.attr_double("/", L::samples::attr_bed_height) /
+                                  pack.attr_double("/", L::samples::attr_d_mean);
   }
   auto f = vc::h5::File::open(dir + "/fields.h5");
   const double d = f.attr_double("/", L::samples::attr_d_mean);
-  const double Ri = f.attr_double("/", L::samples::attr_Ri), Ro = f.attr_double("/", L::samples::attr_Ro);
+  const double Ri = f.attr_double("/", L::samples::attr_Ri),
+               Ro = f.attr_double("/", L::samples::attr_Ro);
   const double omega = f.attr_double("/", L::samples::attr_omega);
   const double H = f.attr_double("/", L::samples::attr_bed_height);
   const double bin = f.attr_double("/", L::fields::attr_bin);
@@ -128,14 +129,19 @@ Obs observe(const std::string& dir) {
     double sum = 0;
     long n = 0;
     for (size_t k = 0; k < t.size(); ++k)
-      if (t[k] >= t0) { sum += tq[k]; ++n; }
+      if (t[k] >= t0) {
+        sum += tq[k];
+        ++n;
+      }
     REQUIRE(n > 0);
     o["vane_torque_scaled"] = -(sum / n) / (Pm * Ri * Ri * H * alpha);
   }
   return o;
 }
 
-struct Band { double value, sd, tol; };
+struct Band {
+  double value, sd, tol;
+};
 
 std::map<std::string, Band> read_baseline() {
   std::map<std::string, Band> b;
@@ -159,8 +165,8 @@ int outside(const Obs& o, const std::map<std::string, Band>& base, bool expect_i
     auto it = o.find(name);
     REQUIRE(it != o.end());
     const double dev = std::abs(it->second - band.value);
-    INFO(name << " = " << it->second << ", baseline " << band.value << " +- " << band.tol
-              << " (" << dev / std::max(band.sd, 1e-300) << " sd)");
+    INFO(name << " = " << it->second << ", baseline " << band.value << " +- " << band.tol << " ("
+              << dev / std::max(band.sd, 1e-300) << " sd)");
     if (expect_inside) CHECK(dev <= band.tol);
     if (dev > band.tol) ++n;
   }
@@ -220,7 +226,8 @@ TEST_CASE("write the regression baseline from several seeds", "[.baseline]") {
   out << "# Regression baseline of data/scenes/small.toml (tests/pipeline/test_regression.cpp)\n"
       << "# schedule: V = " << kSpeed << ", " << kRunFlags << "; written by\n"
       << "#   bin/test_pipeline \"[.baseline]\" (VANECELL_SEEDS=" << nseeds << ")\n"
-      << "# value = mean over seeds 1.." << all.begin()->second.size() << "; sd = seed-to-seed standard deviation;\n"
+      << "# value = mean over seeds 1.." << all.begin()->second.size()
+      << "; sd = seed-to-seed standard deviation;\n"
       << "# tolerance = 4 sd (chance of a false alarm ~6e-5 per observable, Gaussian).\n"
       << "# name\tvalue\tsd\ttolerance\tper-seed values\n";
   for (const auto& [k, v] : all) {

@@ -7,10 +7,12 @@
 
 #include "tests/support/tool_run.hpp"
 
-TEST_CASE("trade-off analysis: re-binning, observables and seed errors on known fields", "[pipeline][tradeoff]") {
+TEST_CASE("trade-off analysis: re-binning, observables and seed errors on known fields",
+          "[pipeline][tradeoff]") {
   const std::string out = vc::testing::tmp_path("trade", "selftest.txt");
-  const int st = std::system(("/usr/bin/python3 " + std::string(VANECELL_ROOT) + "/scripts/tradeoff.py --self-test > " + out +
-                              " 2>&1").c_str());
+  const int st = std::system(("/usr/bin/python3 " + std::string(VANECELL_ROOT) +
+                              "/scripts/tradeoff.py --self-test > " + out + " 2>&1")
+                                 .c_str());
   const std::string said = vc::testing::slurp(out);
   INFO(said);
   CHECK(WEXITSTATUS(st) == 0);

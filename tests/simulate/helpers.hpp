@@ -22,7 +22,9 @@ inline EngineParams params(double restitution, double mu, double dt_fraction, do
   return p;
 }
 
-inline double sphere_mass(double r) { return kRho * 4.0 / 3.0 * 3.14159265358979323846 * r * r * r; }
+inline double sphere_mass(double r) {
+  return kRho * 4.0 / 3.0 * 3.14159265358979323846 * r * r * r;
+}
 
 /// Classical RK4 of an impact's overlap d'' = acc(d, d') from first touch at speed v0, step h,
 /// until the overlap returns to zero: separation speed / impact speed (NaN if it never
@@ -41,7 +43,9 @@ double rk4_impact(Acc acc, double h, double v0, double* duration = nullptr) {
       if (duration) *duration = t + h * d / (d - dn);
       return -un / v0;
     }
-    d = dn; u = un; t += h;
+    d = dn;
+    u = un;
+    t += h;
   }
   return std::nan("");
 }
@@ -64,7 +68,8 @@ inline double reference_restitution(const ContactLaw& L, double Rs, double ms, d
 
 /// A sphere of radius R just above a floor with sliding friction mu, moving at (vt0, -vn0),
 /// set up (the oblique-impact tests of every law).
-inline Engine sphere_over_floor(const EngineParams& prm, double R, double vt0, double vn0, double mu) {
+inline Engine sphere_over_floor(const EngineParams& prm, double R, double vt0, double vn0,
+                                double mu) {
   Engine e(prm);
   Wall w = Wall::plane("floor", 0, 0, 0, 0, 0, 1);
   w.friction = mu;

@@ -1,8 +1,8 @@
 // bin/simulate from the outside: a working run and pack, the particle file layout, and every
 // rejected input of docs/DESIGN.md §10 that applies here (one-line error, non-zero exit, no file).
-#include <catch2/catch.hpp>
 #include <sys/wait.h>
 #include <unistd.h>
+#include <catch2/catch.hpp>
 
 #include <cmath>
 #include <cstdio>
@@ -23,7 +23,9 @@ using vc::testing::Result;
 std::string tmp(const std::string& name) { return vc::testing::tmp_path("sim", name); }
 Result sim(const std::string& args) { return vc::testing::run_tool("simulate", args); }
 long lines(const std::string& s) { return vc::testing::count_lines(s); }
-std::string write(const std::string& name, const std::string& text) { return vc::testing::write_file(tmp(name), text); }
+std::string write(const std::string& name, const std::string& text) {
+  return vc::testing::write_file(tmp(name), text);
+}
 
 const char* kNoneScene = "[geometry]\nkind = \"none\"\n[run]\ngravity = 0.0\nthreads = 1\n";
 // two spheres of d = 1 mm approaching head-on at 0.04 m/s, one spinning
@@ -37,28 +39,31 @@ TEST_CASE("simulate run writes the particle file (docs/DESIGN.md §2)", "[blackb
   const auto scene = write("none.toml", kNoneScene);
   const auto table = write("pair.tsv", kPairTable);
   const auto out = tmp("pair.h5");
-  const Result r = sim("run --scene " + scene + " --init " + table + " --steps 2000 --sample-every 100 --out " + out + " --quiet");
+  const Result r = sim("run --scene " + scene + " --init " + table +
+                       " --steps 2000 --sample-every 100 --out " + out + " --quiet");
   INFO(r.err);
   REQUIRE(r.code == 0);
-  CHECK(r.err.empty());   // --quiet
+  CHECK(r.err.empty());  // --quiet
   CHECK(!exists(out + ".tmp"));
   auto f = vc::h5::File::open(out);
   CHECK(f.attr_string("/", "schema") == L::schema);
-  for (const char* a : {L::attr_speed, L::attr_omega, L::attr_d_mean, L::attr_rho_p, L::attr_gravity, L::attr_Ri,
-                        L::attr_Ro, L::attr_bed_height, L::attr_wedge_angle, L::attr_dt})
+  for (const char* a :
+       {L::attr_speed, L::attr_omega, L::attr_d_mean, L::attr_rho_p, L::attr_gravity, L::attr_Ri,
+        L::attr_Ro, L::attr_bed_height, L::attr_wedge_angle, L::attr_dt})
     CHECK(f.has_attr("/", a));
   CHECK(f.has_attr("/", L::attr_blades));
   CHECK(f.has_attr("/", "writer"));
   CHECK(f.has_attr("/", "scene"));
   const double dt = f.attr_double("/", L::attr_dt);
-  CHECK(dt == Approx(0.2 * 3.14159265358979 * 0.4e-3 * std::sqrt(2400 / (2e7 / 2.44)) / (0.1631 * 0.22 + 0.8766)));
+  CHECK(dt == Approx(0.2 * 3.14159265358979 * 0.4e-3 * std::sqrt(2400 / (2e7 / 2.44)) /
+                     (0.1631 * 0.22 + 0.8766)));
   CHECK(f.shape(L::time) == vc::h5::Shape{20});
   CHECK(f.shape(L::position) == vc::h5::Shape{20, 2, 3});
   const auto off = f.read<uint64_t>(L::contact_offset);
   REQUIRE(off.size() == 21);
   const auto ci = f.read<int64_t>(L::contact_i), cj = f.read<int64_t>(L::contact_j);
   CHECK(off.back() == ci.size());
-  CHECK(off.back() > 0);   // the spheres touch during some snapshots
+  CHECK(off.back() > 0);  // the spheres touch during some snapshots
   for (size_t k = 0; k < ci.size(); ++k) CHECK((ci[k] == 0 && cj[k] == 1));
   // the pair conserves momentum exactly up to rounding
   const auto v = f.read_rows<double>(L::velocity, 19, 1);
@@ -67,9 +72,10 @@ TEST_CASE("simulate run writes the particle file (docs/DESIGN.md §2)", "[blackb
 }
 
 TEST_CASE("simulate pack pours a box bed, and run continues from it", "[blackbox]") {
-  const auto scene = write("box.toml",
-                           "[geometry]\nkind = \"box\"\nbox = [6.0, 6.0, 12.0]\n[particles]\ncount = 80\n"
-                           "[run]\nthreads = 2\nskin = 0.5\n");
+  const auto scene =
+      write("box.toml",
+            "[geometry]\nkind = \"box\"\nbox = [6.0, 6.0, 12.0]\n[particles]\ncount = 80\n"
+            "[run]\nthreads = 2\nskin = 0.5\n");
   const auto pack = tmp("pack.h5");
   Result r = sim("pack --scene " + scene + " --out " + pack + " --quiet");
   INFO(r.err);
@@ -88,28 +94,37 @@ TEST_CASE("simulate pack pours a box bed, and run continues from it", "[blackbox
   for (auto x : j) bottom += x == -5;
   CHECK(bottom > 10);
   const auto out = tmp("fromPack.h5");
-  r = sim("run --scene " + scene + " --init " + pack + " --steps 200 --sample-every 100 --out " + out + " --quiet");
+  r = sim("run --scene " + scene + " --init " + pack + " --steps 200 --sample-every 100 --out " +
+          out + " --quiet");
   CHECK(r.code == 0);
   CHECK(exists(out));
   std::remove(out.c_str());
   std::remove(pack.c_str());
 }
 
-TEST_CASE("two runs with the same threads and seed give bit-identical files", "[blackbox][determinism]") {
-  const auto scene = write("det.toml",
-                           "[geometry]\nkind = \"box\"\nbox = [6.0, 6.0, 20.0]\n[particles]\ncount = 150\n"
-                           "[run]\nthreads = 2\n");
+TEST_CASE("two runs with the same threads and seed give bit-identical files",
+          "[blackbox][determinism]") {
+  const auto scene =
+      write("det.toml",
+            "[geometry]\nkind = \"box\"\nbox = [6.0, 6.0, 20.0]\n[particles]\ncount = 150\n"
+            "[run]\nthreads = 2\n");
   // start from a generated lattice: a table of falling spheres
   std::ostringstream t;
   for (int k = 0; k < 150; ++k)
-    t << 0.8e-3 + 1.1e-3 * (k % 4) << " " << 0.8e-3 + 1.1e-3 * ((k / 4) % 4) << " " << 1e-3 + 1.2e-3 * (k / 16) << " "
-      << 0.01 * ((k * 7) % 5 - 2) << " 0 0 0 0 0 " << 0.45e-3 + 0.01e-3 * (k % 10) << "\n";
+    t << 0.8e-3 + 1.1e-3 * (k % 4) << " " << 0.8e-3 + 1.1e-3 * ((k / 4) % 4) << " "
+      << 1e-3 + 1.2e-3 * (k / 16) << " " << 0.01 * ((k * 7) % 5 - 2) << " 0 0 0 0 0 "
+      << 0.45e-3 + 0.01e-3 * (k % 10) << "\n";
   const auto table = write("det.tsv", t.str());
   const auto a = tmp("detA.h5"), b = tmp("detB.h5");
-  REQUIRE(sim("run --scene " + scene + " --init " + table + " --steps 3000 --sample-every 1000 --out " + a + " --quiet").code == 0);
-  REQUIRE(sim("run --scene " + scene + " --init " + table + " --steps 3000 --sample-every 1000 --out " + b + " --quiet").code == 0);
+  REQUIRE(sim("run --scene " + scene + " --init " + table +
+              " --steps 3000 --sample-every 1000 --out " + a + " --quiet")
+              .code == 0);
+  REQUIRE(sim("run --scene " + scene + " --init " + table +
+              " --steps 3000 --sample-every 1000 --out " + b + " --quiet")
+              .code == 0);
   auto fa = vc::h5::File::open(a), fb = vc::h5::File::open(b);
-  for (const char* d : {L::position, L::velocity, L::angular_velocity, L::contact_force, L::contact_point})
+  for (const char* d :
+       {L::position, L::velocity, L::angular_velocity, L::contact_force, L::contact_point})
     CHECK(fa.read<double>(d) == fb.read<double>(d));
   CHECK(fa.read<int64_t>(L::contact_j) == fb.read<int64_t>(L::contact_j));
   std::remove(a.c_str());
@@ -131,9 +146,11 @@ TEST_CASE("rejected inputs: one-line error, non-zero exit, no output file", "[bl
   const auto vane = write("vane.toml", "[geometry]\nkind = \"vane\"\n");
   const auto unknown = write("unknown.toml", "[geometry]\nkind = \"none\"\nRix = 3.0\n");
   const auto outside = write("outside.toml", "[geometry]\nkind = \"box\"\nbox = [5.0, 5.0, 5.0]\n");
-  const auto fast = write("fast.tsv", "-0.0006 0 0 10 0 0 0 0 0 0.0005\n0.0006 0 0 -10 0 0 0 0 0 0.0005\n");
+  const auto fast =
+      write("fast.tsv", "-0.0006 0 0 10 0 0 0 0 0 0.0005\n0.0006 0 0 -10 0 0 0 0 0 0.0005\n");
   const Case cases[] = {
-      {"--scene " + scene + " --material.restitution 1.5 --init " + table + " " + run, "restitution"},
+      {"--scene " + scene + " --material.restitution 1.5 --init " + table + " " + run,
+       "restitution"},
       {"--scene " + scene + " --material.young -1 --init " + table + " " + run, "young"},
       {"--scene " + scene + " --run.skin 0 --init " + table + " " + run, "skin"},
       {"--scene " + scene + " --run.dt_fraction 2 --init " + table + " " + run, "dt_fraction"},
@@ -142,10 +159,13 @@ TEST_CASE("rejected inputs: one-line error, non-zero exit, no output file", "[bl
       {"--scene " + scene + " --init " + bad_num + " " + run, "not a number"},
       {"--scene " + scene + " --init " + empty + " " + run, "no particles"},
       {"--scene " + scene + " --init " + corrupt + " " + run, "not an HDF5"},
-      {"--scene " + scene + " --init " + table + " run --steps 0 --sample-every 1 --out " + out, "steps"},
+      {"--scene " + scene + " --init " + table + " run --steps 0 --sample-every 1 --out " + out,
+       "steps"},
       {"--scene " + vane + " --init " + table + " " + run, "of the vane cell"},
       {"--scene " + outside + " --init " + table + " " + run, "outside the box"},
-      {"--scene " + scene + " --init " + fast + " run --steps 2000 --sample-every 1000 --out " + out, "overlap"},
+      {"--scene " + scene + " --init " + fast + " run --steps 2000 --sample-every 1000 --out " +
+           out,
+       "overlap"},
       {"--scene " + unknown + " --init " + table + " " + run, "Rix"},
   };
   for (const auto& c : cases) {
@@ -166,17 +186,23 @@ TEST_CASE("rejected inputs: one-line error, non-zero exit, no output file", "[bl
   }
 }
 
-TEST_CASE("a poorly resolved collision is said once; the default time step resolves a 0.1 m/s impact", "[blackbox][warning]") {
+TEST_CASE(
+    "a poorly resolved collision is said once; the default time step resolves a 0.1 m/s impact",
+    "[blackbox][warning]") {
   // head-on pair of d = 1 mm at 0.1 m/s relative: Hertz time 2.87 Rayleigh times of the pair
   // (about 22 steps at f = 0.2, 9 at f = 0.5; the warning fires below 15)
-  const auto table = write("pair_fast.tsv", "-0.0006 0 0  0.05 0 0  0 0 0  0.0005\n0.0006 0 0 -0.05 0 0  0 0 0  0.0005\n");
+  const auto table =
+      write("pair_fast.tsv",
+            "-0.0006 0 0  0.05 0 0  0 0 0  0.0005\n0.0006 0 0 -0.05 0 0  0 0 0  0.0005\n");
   const auto scene = write("none_fast.toml", kNoneScene);
   const auto out = tmp("fast.h5");
-  Result r = sim("run --scene " + scene + " --init " + table + " --steps 2000 --monitor-every 1 --out " + out + " --quiet");
+  Result r = sim("run --scene " + scene + " --init " + table +
+                 " --steps 2000 --monitor-every 1 --out " + out + " --quiet");
   INFO(r.err);
   REQUIRE(r.code == 0);
   CHECK(r.err.find("poorly resolved") == std::string::npos);
-  r = sim("run --scene " + scene + " --run.dt_fraction 0.5 --init " + table + " --steps 1000 --monitor-every 1 --out " + out + " --quiet");
+  r = sim("run --scene " + scene + " --run.dt_fraction 0.5 --init " + table +
+          " --steps 1000 --monitor-every 1 --out " + out + " --quiet");
   REQUIRE(r.code == 0);
   CHECK(vc::testing::lines_with(r.err, "poorly resolved") == 1);
   CHECK(r.err.find("(< 15)") != std::string::npos);

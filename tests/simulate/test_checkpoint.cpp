@@ -1,10 +1,10 @@
 // Checkpoint and resume (docs/DESIGN.md §5, §10): the engine state round trip is exact, and a
 // run killed with SIGKILL at an arbitrary moment and resumed writes datasets identical, bit
 // for bit, to an uninterrupted run with the same thread count.
-#include <catch2/catch.hpp>
 #include <signal.h>
 #include <sys/wait.h>
 #include <unistd.h>
+#include <catch2/catch.hpp>
 
 #include <chrono>
 #include <cmath>
@@ -26,7 +26,9 @@ namespace L = vc::layout::samples;
 using namespace vc::sim;
 
 namespace {
-std::string tmp(const std::string& name) { return "/tmp/vanecell_ck_" + std::to_string(getpid()) + "_" + name; }
+std::string tmp(const std::string& name) {
+  return "/tmp/vanecell_ck_" + std::to_string(getpid()) + "_" + name;
+}
 bool exists(const std::string& p) { return std::ifstream(p).good(); }
 
 // A polydisperse frictional bed falling into a box: many contacts, rebuilds, wall springs.
@@ -38,15 +40,17 @@ std::string write_bed(const std::string& name, int n, uint64_t seed) {
   for (int k = 0; k < n; ++k) {
     const int ix = k % 9, iy = (k / 9) % 9, iz = k / 81;
     const double r = 0.5 * d * (0.8 + 0.4 * rng.uniform());
-    o << (ix + 0.8) * 1.15 * d << " " << (iy + 0.8) * 1.15 * d << " " << (iz + 0.6) * 1.15 * d << " "
-      << 0.1 * (rng.uniform() - 0.5) << " " << 0.1 * (rng.uniform() - 0.5) << " 0  0 0 0  " << r << "\n";
+    o << (ix + 0.8) * 1.15 * d << " " << (iy + 0.8) * 1.15 * d << " " << (iz + 0.6) * 1.15 * d
+      << " " << 0.1 * (rng.uniform() - 0.5) << " " << 0.1 * (rng.uniform() - 0.5) << " 0  0 0 0  "
+      << r << "\n";
   }
   const std::string p = tmp(name);
   std::ofstream(p) << o.str();
   return p;
 }
 const char* kBoxScene =
-    "[geometry]\nkind = \"box\"\nbox = [11.0, 11.0, 30.0]\n[run]\nthreads = 2\nskin = 0.3\ndt_fraction = 0.15\n";
+    "[geometry]\nkind = \"box\"\nbox = [11.0, 11.0, 30.0]\n[run]\nthreads = 2\nskin = "
+    "0.3\ndt_fraction = 0.15\n";
 
 std::string write(const std::string& name, const std::string& text) {
   const std::string p = tmp(name);
@@ -57,10 +61,22 @@ std::string write(const std::string& name, const std::string& text) {
 // Every dataset of a particle file, compared element by element (exact equality).
 void require_same_datasets(const std::string& a, const std::string& b) {
   auto fa = vc::h5::File::open(a), fb = vc::h5::File::open(b);
-  const char* f64[] = {L::radius, L::time, L::position, L::velocity, L::angular_velocity, L::contact_force,
-                       L::contact_branch, L::contact_point, L::monitor_time, L::monitor_kinetic_energy,
-                       L::monitor_vane_torque, L::monitor_bed_height, L::monitor_max_overlap,
-                       L::monitor_coordination, L::monitor_wall_torque, L::monitor_wall_force};
+  const char* f64[] = {L::radius,
+                       L::time,
+                       L::position,
+                       L::velocity,
+                       L::angular_velocity,
+                       L::contact_force,
+                       L::contact_branch,
+                       L::contact_point,
+                       L::monitor_time,
+                       L::monitor_kinetic_energy,
+                       L::monitor_vane_torque,
+                       L::monitor_bed_height,
+                       L::monitor_max_overlap,
+                       L::monitor_coordination,
+                       L::monitor_wall_torque,
+                       L::monitor_wall_force};
   for (const char* d : f64) {
     INFO(d);
     REQUIRE(fa.shape(d) == fb.shape(d));
@@ -83,7 +99,8 @@ int shell(const std::string& cmd) {
 }
 }  // namespace
 
-TEST_CASE("engine state round trip: a restored engine continues bit for bit", "[unit][checkpoint]") {
+TEST_CASE("engine state round trip: a restored engine continues bit for bit",
+          "[unit][checkpoint]") {
   for (int threads : {1, 2}) {
     auto build = [&] {
       EngineParams prm = test::params(0.8, 0.3, 0.2, 0.4e-3, 9.81, 0.2e-3, threads);
@@ -103,7 +120,7 @@ TEST_CASE("engine state round trip: a restored engine continues bit for bit", "[
     };
     auto a = build();
     a->setup();
-    a->step(1500);   // a bed with contacts, springs and several rebuilds
+    a->step(1500);  // a bed with contacts, springs and several rebuilds
     const EngineState st = a->save_state();
     auto b = build();
     b->restore_state(st);
@@ -112,7 +129,7 @@ TEST_CASE("engine state round trip: a restored engine continues bit for bit", "[
     INFO("threads " << threads);
     const Particles &pa = a->particles(), &pb = b->particles();
     REQUIRE(pa.n_real == pb.n_real);
-    CHECK(a->stats().rebuilds > st.stats.rebuilds);   // the continuation rebuilt its lists
+    CHECK(a->stats().rebuilds > st.stats.rebuilds);  // the continuation rebuilt its lists
     CHECK(pa.id == pb.id);
     CHECK(pa.x == pb.x);
     CHECK(pa.vz == pb.vz);
@@ -164,12 +181,14 @@ TEST_CASE("checkpoint file round trip keeps every field", "[unit][checkpoint]") 
   CHECK_THROWS_WITH(read_checkpoint("/nonexistent/ck.h5"), Catch::Contains("cannot open"));
 }
 
-TEST_CASE("SIGKILL at arbitrary moments, then --resume: datasets identical to an uninterrupted run", "[blackbox][checkpoint]") {
+TEST_CASE("SIGKILL at arbitrary moments, then --resume: datasets identical to an uninterrupted run",
+          "[blackbox][checkpoint]") {
   const std::string sim = std::string(VANECELL_BIN_DIR) + "/simulate";
   const std::string scene = write("box.toml", kBoxScene), bed = write_bed("bed.tsv", 1200, 3);
   // passive OpenMP waits: the two threads share the machine's cores with other jobs
   const std::string env = "OMP_WAIT_POLICY=passive ";
-  const std::string args = " run --scene " + scene + " --init " + bed + " --steps 12000 --sample-every 600 --quiet";
+  const std::string args =
+      " run --scene " + scene + " --init " + bed + " --steps 12000 --sample-every 600 --quiet";
   const std::string ref = tmp("ref.h5");
   REQUIRE(shell(env + sim + args + " --out " + ref) == 0);
   REQUIRE(exists(ref));
@@ -179,7 +198,8 @@ TEST_CASE("SIGKILL at arbitrary moments, then --resume: datasets identical to an
     const std::string out = tmp("killed.h5"), ck = tmp("run.ck");
     std::remove(out.c_str());
     std::remove(ck.c_str());
-    const std::string cmd = env + "exec " + sim + args + " --out " + out + " --checkpoint " + ck + " --checkpoint-every 1500";
+    const std::string cmd = env + "exec " + sim + args + " --out " + out + " --checkpoint " + ck +
+                            " --checkpoint-every 1500";
     const pid_t pid = fork();
     REQUIRE(pid >= 0);
     if (pid == 0) {
@@ -195,11 +215,12 @@ TEST_CASE("SIGKILL at arbitrary moments, then --resume: datasets identical to an
     int status = 0;
     waitpid(pid, &status, 0);
     INFO("kill after +" << extra << " s");
-    REQUIRE(WIFSIGNALED(status));   // it really died mid-run
-    CHECK(!exists(out));            // no output that looks finished
-    REQUIRE(shell(env + sim + args + " --out " + out + " --checkpoint " + ck + " --checkpoint-every 1500 --resume") == 0);
+    REQUIRE(WIFSIGNALED(status));  // it really died mid-run
+    CHECK(!exists(out));           // no output that looks finished
+    REQUIRE(shell(env + sim + args + " --out " + out + " --checkpoint " + ck +
+                  " --checkpoint-every 1500 --resume") == 0);
     require_same_datasets(ref, out);
-    CHECK(!exists(ck));                       // removed once the output is committed
+    CHECK(!exists(ck));  // removed once the output is committed
     CHECK(!exists(segment_path(ck, 0)));
     CHECK(exists(tmp("killed.xdmf")));
     std::remove(out.c_str());
@@ -208,29 +229,36 @@ TEST_CASE("SIGKILL at arbitrary moments, then --resume: datasets identical to an
 
   // a checkpointed run that is never killed, checkpointing by wall time, equals it as well
   const std::string out2 = tmp("walltime.h5"), ck2 = tmp("wall.ck");
-  REQUIRE(shell(env + sim + args + " --out " + out2 + " --checkpoint " + ck2 + " --checkpoint-wall 0.05") == 0);
+  REQUIRE(shell(env + sim + args + " --out " + out2 + " --checkpoint " + ck2 +
+                " --checkpoint-wall 0.05") == 0);
   require_same_datasets(ref, out2);
 
   // resuming with other options is refused with one line, nothing written
   {
     const std::string out3 = tmp("other.h5"), ck3 = tmp("other.ck");
-    const std::string c3 = env + "exec " + sim + args + " --out " + out3 + " --checkpoint " + ck3 + " --checkpoint-every 1000";
+    const std::string c3 = env + "exec " + sim + args + " --out " + out3 + " --checkpoint " + ck3 +
+                           " --checkpoint-every 1000";
     const pid_t pid = fork();
     if (pid == 0) {
       execl("/bin/sh", "sh", "-c", c3.c_str(), static_cast<char*>(nullptr));
       _exit(127);
     }
-    for (int w = 0; w < 24000 && !exists(ck3); ++w) std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    for (int w = 0; w < 24000 && !exists(ck3); ++w)
+      std::this_thread::sleep_for(std::chrono::milliseconds(5));
     kill(pid, SIGKILL);
     waitpid(pid, nullptr, 0);
     const std::string errf = tmp("err.txt");
     const std::string bad = env + sim + " run --scene " + scene + " --init " + bed +
-                            " --steps 12000 --sample-every 400 --quiet --out " + out3 + " --checkpoint " + ck3 + " --resume 2>" + errf;
+                            " --steps 12000 --sample-every 400 --quiet --out " + out3 +
+                            " --checkpoint " + ck3 + " --resume 2>" + errf;
     CHECK(shell(bad) == 1);
     std::ifstream in(errf);
     std::string line, all;
     int nl = 0;
-    while (std::getline(in, line)) { all += line; ++nl; }
+    while (std::getline(in, line)) {
+      all += line;
+      ++nl;
+    }
     CHECK(nl == 1);
     CHECK(all.find("other run options") != std::string::npos);
     CHECK(!exists(out3));
@@ -238,7 +266,8 @@ TEST_CASE("SIGKILL at arbitrary moments, then --resume: datasets identical to an
     std::remove(ck3.c_str());
     std::remove(errf.c_str());
   }
-  for (const auto& p : {ref, out2, scene, bed, tmp("ref.xdmf"), tmp("walltime.xdmf")}) std::remove(p.c_str());
+  for (const auto& p : {ref, out2, scene, bed, tmp("ref.xdmf"), tmp("walltime.xdmf")})
+    std::remove(p.c_str());
 }
 
 namespace {
@@ -261,11 +290,11 @@ void require_same_schedule(const std::string& a, const std::string& b) {
     try {
       sa = fa.attr_string("/", k);
       sb = fb.attr_string("/", k);
-    } catch (const std::exception&) {
-      is_string = false;
-    }
-    if (is_string) CHECK(sa == sb);
-    else CHECK(fa.attr_doubles("/", k) == fb.attr_doubles("/", k));
+    } catch (const std::exception&) { is_string = false; }
+    if (is_string)
+      CHECK(sa == sb);
+    else
+      CHECK(fa.attr_doubles("/", k) == fb.attr_doubles("/", k));
   }
 }
 
@@ -274,9 +303,7 @@ long checkpoint_step(const std::string& path) {
   if (!exists(path)) return -1;
   try {
     return static_cast<long>(vc::h5::File::open(path).read<int64_t>("/engine/steps")[0]);
-  } catch (const std::exception&) {
-    return -1;
-  }
+  } catch (const std::exception&) { return -1; }
 }
 }  // namespace
 
@@ -287,37 +314,45 @@ long checkpoint_step(const std::string& path) {
 // and during sampling (sealed segments and a half-written one). The automatic schedule runs
 // with a fixed spin-up and window, so the steady-state detector, the shear estimate, the
 // sampling plan and the segment numbering all cross a resume.
-TEST_CASE("vane cell killed after the vane has turned, wedge and full cell: resume is byte-identical",
-          "[blackbox][checkpoint][vane]") {
+TEST_CASE(
+    "vane cell killed after the vane has turned, wedge and full cell: resume is byte-identical",
+    "[blackbox][checkpoint][vane]") {
   const std::string sim = std::string(VANECELL_BIN_DIR) + "/simulate";
   const std::string env = "OMP_WAIT_POLICY=passive ";
-  // the tiny cell of test_vane.cpp with a gap of 5 d: blades 2 d long (shaft 2 d, Ri 4 d), 1 d thick
-  const std::string cell = "[geometry]\nkind = \"vane\"\nRi = 4.0\nRo = 9.0\nheight = 6.0\nHm = 5.0\nblades = 6\n"
-                           "blade_thickness = 1.0\nshaft_radius = 2.0\n[analysis]\nzmin = 1\n";
+  // the tiny cell of test_vane.cpp with a gap of 5 d: blades 2 d long (shaft 2 d, Ri 4 d), 1 d
+  // thick
+  const std::string cell =
+      "[geometry]\nkind = \"vane\"\nRi = 4.0\nRo = 9.0\nheight = 6.0\nHm = 5.0\nblades = 6\n"
+      "blade_thickness = 1.0\nshaft_radius = 2.0\n[analysis]\nzmin = 1\n";
   for (int wedge : {2, 6}) {
     const std::string tag = wedge == 6 ? "full" : "wedge";
     DYNAMIC_SECTION(tag) {
       const int threads = wedge == 6 ? 2 : 1;
       const std::string scene = tmp(tag + ".toml");
-      std::ofstream(scene) << cell.substr(0, cell.find("[analysis]")) << "wedge_blades = " << wedge << "\n"
-                           << cell.substr(cell.find("[analysis]")) << "[run]\nthreads = " << threads << "\n";
+      std::ofstream(scene) << cell.substr(0, cell.find("[analysis]")) << "wedge_blades = " << wedge
+                           << "\n"
+                           << cell.substr(cell.find("[analysis]")) << "[run]\nthreads = " << threads
+                           << "\n";
       const std::string pack = tmp(tag + "_pack.h5");
       REQUIRE(shell(env + sim + " pack --scene " + scene + " --out " + pack + " --quiet") == 0);
       // V = 0.1: Omega = 22.1 rad/s, dt = 4.71e-6 s: 0.104 mrad per step; a blade is 0.25 rad
       // wide at the tip. Spin-up 2 blocks of 9,580 steps (2 rad), window ~9,600 steps.
-      const std::string args = " run --scene " + scene + " --init " + pack +
-                               " --speed 0.1 --snapshots 5 --steady-block 4 --spinup-blocks 2 --window 4 --quiet";
+      const std::string args =
+          " run --scene " + scene + " --init " + pack +
+          " --speed 0.1 --snapshots 5 --steady-block 4 --spinup-blocks 2 --window 4 --quiet";
       const std::string ref = tmp(tag + "_ref.h5");
       REQUIRE(shell(env + sim + args + " --out " + ref + " 2>/dev/null") == 0);
       const double omega = 0.1 * std::sqrt(9.81 * 5e-3) / 1e-3;  // Eq. 2, Hm = 5 d
       const double dt = vc::h5::File::open(ref).attr_double("/", "dt");
       // kill when the newest checkpoint has reached this step (-1: before any checkpoint)
       for (long at : {-1L, 12000L, 24000L}) {
-        INFO(tag << ": kill at checkpoint step " << at << " (vane turned " << (at > 0 ? at * dt * omega : 0) << " rad)");
+        INFO(tag << ": kill at checkpoint step " << at << " (vane turned "
+                 << (at > 0 ? at * dt * omega : 0) << " rad)");
         const std::string out = tmp(tag + "_killed.h5"), ck = tmp(tag + "_run.ck");
         std::remove(out.c_str());
         std::remove(ck.c_str());
-        const std::string opts = " --out " + out + " --checkpoint " + ck + " --checkpoint-every " + (at < 0 ? "40000" : "3000");
+        const std::string opts = " --out " + out + " --checkpoint " + ck + " --checkpoint-every " +
+                                 (at < 0 ? "40000" : "3000");
         const pid_t pid = fork();
         REQUIRE(pid >= 0);
         if (pid == 0) {
@@ -329,19 +364,21 @@ TEST_CASE("vane cell killed after the vane has turned, wedge and full cell: resu
           std::this_thread::sleep_for(std::chrono::milliseconds(600));
         } else {
           const auto t0 = std::chrono::steady_clock::now();
-          while (checkpoint_step(ck) < at && std::chrono::steady_clock::now() - t0 < std::chrono::seconds(300))
+          while (checkpoint_step(ck) < at &&
+                 std::chrono::steady_clock::now() - t0 < std::chrono::seconds(300))
             std::this_thread::sleep_for(std::chrono::milliseconds(40));
         }
         kill(pid, SIGKILL);
         int status = 0;
         waitpid(pid, &status, 0);
-        REQUIRE(WIFSIGNALED(status));   // it really died mid-run
+        REQUIRE(WIFSIGNALED(status));  // it really died mid-run
         CHECK(!exists(out));
         const long step = checkpoint_step(ck);
-        if (at < 0) CHECK(step == -1);
+        if (at < 0)
+          CHECK(step == -1);
         else {
           CHECK(step >= at);
-          CHECK(step * dt * omega > 1.0);   // the blades stand > 4 blade widths from their start
+          CHECK(step * dt * omega > 1.0);  // the blades stand > 4 blade widths from their start
         }
         const std::string err = tmp(tag + "_err.txt");
         REQUIRE(shell(env + sim + args + opts + " --resume 2>" + err) == 0);
@@ -358,23 +395,28 @@ TEST_CASE("vane cell killed after the vane has turned, wedge and full cell: resu
   }
 }
 
-TEST_CASE("a checkpoint whose particles lie inside a blade where it stands is refused with one line", "[unit][checkpoint][vane]") {
+TEST_CASE(
+    "a checkpoint whose particles lie inside a blade where it stands is refused with one line",
+    "[unit][checkpoint][vane]") {
   // an engine state of the tiny wedge, then one particle moved into blade 0 as it stands at
   // the state's time (turned by omega t): resume_engine refuses it naming the wall
-  const char* scene_text = "[geometry]\nkind = \"vane\"\nRi = 4.0\nRo = 12.0\nheight = 6.0\nHm = 5.0\nblades = 6\n"
-                           "blade_thickness = 1.0\nshaft_radius = 2.0\nwedge_blades = 2\n[run]\nthreads = 1\n";
+  const char* scene_text =
+      "[geometry]\nkind = \"vane\"\nRi = 4.0\nRo = 12.0\nheight = 6.0\nHm = 5.0\nblades = 6\n"
+      "blade_thickness = 1.0\nshaft_radius = 2.0\nwedge_blades = 2\n[run]\nthreads = 1\n";
   const vc::Scene s = vc::parse_scene(scene_text);
   InitState in;
   // a few particles in the outer region, clear of the blades at any angle
   for (int k = 0; k < 6; ++k) {
     const double th = 0.3 + 0.3 * k, rho = 8e-3;
-    in.x.push_back(rho * std::cos(th)); in.y.push_back(rho * std::sin(th)); in.z.push_back(1e-3);
+    in.x.push_back(rho * std::cos(th));
+    in.y.push_back(rho * std::sin(th));
+    in.z.push_back(1e-3);
     in.radius.push_back(5e-4);
     for (auto* v : {&in.vx, &in.vy, &in.vz, &in.wx, &in.wy, &in.wz}) v->push_back(0.0);
   }
   auto e = make_engine(s, in, 0.1);
   e->setup();
-  e->step(6000);   // the vane turns by 0.62 rad, 2.5 blade widths at the tip
+  e->step(6000);  // the vane turns by 0.62 rad, 2.5 blade widths at the tip
   EngineState st = e->save_state();
   // untouched: accepted (the particles are checked against the blades at t, not at 0)
   REQUIRE_NOTHROW(resume_engine(s, st, 0.1, "ck.h5"));

@@ -14,12 +14,12 @@ using namespace vc::sim::test;
 
 namespace {
 
-constexpr double R = 0.5e-3;   // sphere radius / m (d = 1 mm)
+constexpr double R = 0.5e-3;  // sphere radius / m (d = 1 mm)
 
 struct Impact {
-  double duration = 0;   // contact time / s
-  double peak = 0;       // peak overlap / m
-  double v_after = 0;    // normal separation speed after contact / m s-1
+  double duration = 0;  // contact time / s
+  double peak = 0;      // peak overlap / m
+  double v_after = 0;   // normal separation speed after contact / m s-1
   bool done = false;
 };
 
@@ -59,7 +59,8 @@ Engine two_spheres(double e_rest, double v, double dt_fraction) {
 
 }  // namespace
 
-TEST_CASE("head-on pair: contact time and peak overlap match Hertz theory (e -> 1)", "[physics][contact]") {
+TEST_CASE("head-on pair: contact time and peak overlap match Hertz theory (e -> 1)",
+          "[physics][contact]") {
   for (double v : {0.05, 0.5}) {
     Engine e = two_spheres(1.0, v, 0.01);
     const auto& p = e.particles();
@@ -74,7 +75,7 @@ TEST_CASE("head-on pair: contact time and peak overlap match Hertz theory (e -> 
                 << " theory " << dmax);
     CHECK(std::fabs(im.duration / tc - 1) < 0.01);
     CHECK(std::fabs(im.peak / dmax - 1) < 0.01);
-    CHECK(std::fabs(im.v_after / v - 1) < 1e-3);   // elastic: no energy lost
+    CHECK(std::fabs(im.v_after / v - 1) < 1e-3);  // elastic: no energy lost
   }
 }
 
@@ -85,7 +86,8 @@ TEST_CASE("head-on pair: contact time and peak overlap match Hertz theory (e -> 
 // dashpot would pull the spheres together while the spring is nearly relaxed), which lets
 // the spheres separate earlier and with a slightly different speed. The right reference is
 // therefore the same nonlinear, non-attractive law integrated accurately (RK4 above), not e.
-TEST_CASE("head-on pair: restitution equals that of the damped non-attractive contact ODE", "[physics][contact]") {
+TEST_CASE("head-on pair: restitution equals that of the damped non-attractive contact ODE",
+          "[physics][contact]") {
   for (double e_rest : {0.5, 0.8, 0.95}) {
     const double v = 0.5;
     Engine e = two_spheres(e_rest, v, 0.01);
@@ -98,11 +100,12 @@ TEST_CASE("head-on pair: restitution equals that of the damped non-attractive co
     const double meas = im.v_after / v;
     INFO("e = " << e_rest << ": DEM " << meas << ", ODE " << ref);
     CHECK(std::fabs(meas - ref) < 0.005);
-    CHECK(std::fabs(ref - e_rest) > 2e-4);   // the law's restitution is not exactly e
+    CHECK(std::fabs(ref - e_rest) > 2e-4);  // the law's restitution is not exactly e
   }
 }
 
-TEST_CASE("sphere on a plane and inside a cylinder: Hertz time, peak overlap, restitution", "[physics][contact][walls]") {
+TEST_CASE("sphere on a plane and inside a cylinder: Hertz time, peak overlap, restitution",
+          "[physics][contact][walls]") {
   const double v = 0.3;
   const double m = sphere_mass(R);
   for (int shape = 0; shape < 2; ++shape) {
@@ -120,7 +123,9 @@ TEST_CASE("sphere on a plane and inside a cylinder: Hertz time, peak overlap, re
         p.vx[0] = v;
       }
       e.setup();
-      auto overlap = [&] { return shape == 0 ? R - p.z[0] : R - (Rc - std::hypot(p.x[0], p.y[0])); };
+      auto overlap = [&] {
+        return shape == 0 ? R - p.z[0] : R - (Rc - std::hypot(p.x[0], p.y[0]));
+      };
       auto vsep = [&] { return shape == 0 ? p.vz[0] : -p.vx[0]; };
       const Impact im = run_impact(e, overlap, vsep);
       REQUIRE(im.done);
@@ -128,9 +133,10 @@ TEST_CASE("sphere on a plane and inside a cylinder: Hertz time, peak overlap, re
       // infinite wall radius and mass: R* = R, m* = m
       double t_ref = 0;
       const double e_ref = reference_restitution(e.params().law, R, m, v, &t_ref);
-      INFO((shape == 0 ? "plane" : "cylinder") << " e = " << e_rest << ": t_c " << im.duration
-                                               << " (ODE " << t_ref << ", Hertz " << hertz_time(m, R, Es, v)
-                                               << "), restitution " << im.v_after / v << " (ODE " << e_ref << ")");
+      INFO((shape == 0 ? "plane" : "cylinder")
+           << " e = " << e_rest << ": t_c " << im.duration << " (ODE " << t_ref << ", Hertz "
+           << hertz_time(m, R, Es, v) << "), restitution " << im.v_after / v << " (ODE " << e_ref
+           << ")");
       CHECK(std::fabs(im.v_after / v - e_ref) < 0.005);
       CHECK(std::fabs(im.duration / t_ref - 1) < 0.01);
       if (e_rest == 1.0) {
@@ -148,7 +154,8 @@ struct Oblique {
 Oblique oblique_dem(double vt0, double vn0, double mu, double e_rest) {
   Engine e = sphere_over_floor(params(e_rest, 0.0, 0.01, R), R, vt0, vn0, mu);
   auto& p = e.particles();
-  const Impact im = run_impact(e, [&] { return R - p.z[0]; }, [&] { return p.vz[0]; });
+  const Impact im = run_impact(
+      e, [&] { return R - p.z[0]; }, [&] { return p.vz[0]; });
   REQUIRE(im.done);
   return {p.vx[0], p.vz[0], p.wy[0]};
 }
@@ -160,16 +167,20 @@ Oblique oblique_dem(double vt0, double vn0, double mu, double e_rest) {
 Oblique oblique_reference(double vt0, double vn0, double mu, double e_rest) {
   const ContactLaw L = ContactLaw::from_material(kYoung, kNu, e_rest, mu);
   const double m = sphere_mass(R), I = 0.4 * m * R * R, sm = std::sqrt(m);
-  struct S { double d, u, vx, wy, xi; };
+  struct S {
+    double d, u, vx, wy, xi;
+  };
   auto forces = [&](const S& s, double& fn, double& ft, double& uc) {
     const double d = std::max(s.d, 0.0), sr = std::sqrt(R * d);
     const double a = R - d;
-    uc = s.vx - a * s.wy;   // contact-point slip velocity along x
+    uc = s.vx - a * s.wy;  // contact-point slip velocity along x
     const double sq = L.sqrt_2E * std::sqrt(sr) * sm;
     fn = std::max(0.0, L.kn43 * sr * d + L.c_damp * sq * s.u);
     const double kt = L.kt8 * sr, gt = L.c_damp * L.t_ratio * sq;
-    if (std::fabs(kt * s.xi) > mu * fn) ft = -std::copysign(mu * fn, s.xi);
-    else ft = std::clamp(-kt * s.xi - gt * uc, -mu * fn, mu * fn);
+    if (std::fabs(kt * s.xi) > mu * fn)
+      ft = -std::copysign(mu * fn, s.xi);
+    else
+      ft = std::clamp(-kt * s.xi - gt * uc, -mu * fn, mu * fn);
   };
   auto deriv = [&](const S& s) {
     double fn, ft, uc;
@@ -183,13 +194,17 @@ Oblique oblique_reference(double vt0, double vn0, double mu, double e_rest) {
     auto add = [](const S& a, const S& b, double c) {
       return S{a.d + c * b.d, a.u + c * b.u, a.vx + c * b.vx, a.wy + c * b.wy, a.xi + c * b.xi};
     };
-    const S k2 = deriv(add(s, k1, 0.5 * h)), k3 = deriv(add(s, k2, 0.5 * h)), k4 = deriv(add(s, k3, h));
-    S n{s.d + h / 6 * (k1.d + 2 * k2.d + 2 * k3.d + k4.d), s.u + h / 6 * (k1.u + 2 * k2.u + 2 * k3.u + k4.u),
-        s.vx + h / 6 * (k1.vx + 2 * k2.vx + 2 * k3.vx + k4.vx), s.wy + h / 6 * (k1.wy + 2 * k2.wy + 2 * k3.wy + k4.wy),
+    const S k2 = deriv(add(s, k1, 0.5 * h)), k3 = deriv(add(s, k2, 0.5 * h)),
+            k4 = deriv(add(s, k3, h));
+    S n{s.d + h / 6 * (k1.d + 2 * k2.d + 2 * k3.d + k4.d),
+        s.u + h / 6 * (k1.u + 2 * k2.u + 2 * k3.u + k4.u),
+        s.vx + h / 6 * (k1.vx + 2 * k2.vx + 2 * k3.vx + k4.vx),
+        s.wy + h / 6 * (k1.wy + 2 * k2.wy + 2 * k3.wy + k4.wy),
         s.xi + h / 6 * (k1.xi + 2 * k2.xi + 2 * k3.xi + k4.xi)};
     // Coulomb cap of the law: a spring beyond mu Fn / kt is rescaled onto it
     {
-      const double d = std::max(n.d, 0.0), sr = std::sqrt(R * d), sq = L.sqrt_2E * std::sqrt(sr) * sm;
+      const double d = std::max(n.d, 0.0), sr = std::sqrt(R * d),
+                   sq = L.sqrt_2E * std::sqrt(sr) * sm;
       const double fn = std::max(0.0, L.kn43 * sr * d + L.c_damp * sq * n.u);
       const double kt = L.kt8 * sr;
       if (kt > 0 && std::fabs(kt * n.xi) > mu * fn) n.xi = std::copysign(mu * fn / kt, n.xi);
@@ -202,7 +217,8 @@ Oblique oblique_reference(double vt0, double vn0, double mu, double e_rest) {
 }
 }  // namespace
 
-TEST_CASE("oblique impact with friction: sliding impulse ratio is mu, sticking spin is right", "[physics][contact][friction]") {
+TEST_CASE("oblique impact with friction: sliding impulse ratio is mu, sticking spin is right",
+          "[physics][contact][friction]") {
   const double m = sphere_mass(R), mu = 0.2;
   SECTION("sliding: tangential impulse = mu x normal impulse") {
     const double vt0 = 1.0, vn0 = 0.2;
@@ -221,7 +237,7 @@ TEST_CASE("oblique impact with friction: sliding impulse ratio is mu, sticking s
     const Oblique o = oblique_dem(vt0, vn0, mu, 0.8);
     const Oblique ref = oblique_reference(vt0, vn0, mu, 0.8);
     INFO("spin DEM " << o.wy << " reference " << ref.wy << " rolling " << 5.0 / 7.0 * vt0 / R);
-    CHECK(o.wy > 0);                               // rolls forward, as on a floor
+    CHECK(o.wy > 0);  // rolls forward, as on a floor
     CHECK(std::fabs(o.wy / ref.wy - 1) < 0.02);
     CHECK(std::fabs(o.vx / ref.vx - 1) < 0.02);
     // sticking: far below the gross-sliding spin, and the tangential impulse < mu Jn

@@ -19,8 +19,8 @@ constexpr double R = 0.5e-3;
 Engine gas(double dt_fraction, double e_rest, double mu, double gravity, int threads, bool poly) {
   Engine e(params(e_rest, mu, dt_fraction, poly ? 0.8 * R : R, gravity, 2e-4, threads));
   const double L = 8e-3;
-  const double n[6][6] = {{0, 0, 0, 1, 0, 0}, {L, 0, 0, -1, 0, 0}, {0, 0, 0, 0, 1, 0},
-                          {0, L, 0, 0, -1, 0}, {0, 0, 0, 0, 0, 1}, {0, 0, L, 0, 0, -1}};
+  const double n[6][6] = {{0, 0, 0, 1, 0, 0},  {L, 0, 0, -1, 0, 0}, {0, 0, 0, 0, 1, 0},
+                          {0, L, 0, 0, -1, 0}, {0, 0, 0, 0, 0, 1},  {0, 0, L, 0, 0, -1}};
   for (auto& w : n) {
     Wall wl = Wall::plane("w", w[0], w[1], w[2], w[3], w[4], w[5]);
     wl.friction = mu;
@@ -47,8 +47,11 @@ double total_energy(const Engine& e) {
   for (size_t i = 0; i < p.n_real; ++i) {
     for (size_t j = i + 1; j < p.n_real; ++j) {
       const double d = p.radius[i] + p.radius[j] -
-                       std::sqrt(std::pow(p.x[i] - p.x[j], 2) + std::pow(p.y[i] - p.y[j], 2) + std::pow(p.z[i] - p.z[j], 2));
-      if (d > 0) E += 8.0 / 15.0 * Es * std::sqrt(p.radius[i] * p.radius[j] / (p.radius[i] + p.radius[j])) * std::pow(d, 2.5);
+                       std::sqrt(std::pow(p.x[i] - p.x[j], 2) + std::pow(p.y[i] - p.y[j], 2) +
+                                 std::pow(p.z[i] - p.z[j], 2));
+      if (d > 0)
+        E += 8.0 / 15.0 * Es * std::sqrt(p.radius[i] * p.radius[j] / (p.radius[i] + p.radius[j])) *
+             std::pow(d, 2.5);
     }
     for (const auto& w : e.walls()) {
       const WallHit h = wall_query(w, WallPose{}, p.x[i], p.y[i], p.z[i]);
@@ -72,12 +75,14 @@ double energy_drift(double f) {
 }
 }  // namespace
 
-TEST_CASE("elastic frictionless gas in a box: energy drift bounded, second order in dt", "[physics][integrator]") {
+TEST_CASE("elastic frictionless gas in a box: energy drift bounded, second order in dt",
+          "[physics][integrator]") {
   const double e1 = energy_drift(0.2), e2 = energy_drift(0.1), e3 = energy_drift(0.05);
-  INFO("max relative energy error over 0.02 s: f=0.2 " << e1 << ", f=0.1 " << e2 << ", f=0.05 " << e3
-       << "; orders " << std::log2(e1 / e2) << ", " << std::log2(e2 / e3));
+  INFO("max relative energy error over 0.02 s: f=0.2 "
+       << e1 << ", f=0.1 " << e2 << ", f=0.05 " << e3 << "; orders " << std::log2(e1 / e2) << ", "
+       << std::log2(e2 / e3));
   CHECK(e1 < 2e-3);
-  CHECK(std::log2(e1 / e2) > 1.6);   // velocity Verlet: 2
+  CHECK(std::log2(e1 / e2) > 1.6);  // velocity Verlet: 2
   CHECK(std::log2(e2 / e3) > 1.6);
 }
 
@@ -97,14 +102,16 @@ TEST_CASE("free fall: height and velocity exact until contact", "[physics][integ
     worst_z = std::max(worst_z, std::fabs(p.z[0] - (z0 + v0 * t - 0.5 * g * t * t)));
     worst_v = std::max(worst_v, std::fabs(p.vz[0] - (v0 - g * t)));
   }
-  INFO("max deviation: z " << worst_z << " m, v " << worst_v << " m/s after " << e.steps_done() << " steps");
-  CHECK(worst_z < 1e-14);   // velocity Verlet is exact for a constant force (to rounding)
+  INFO("max deviation: z " << worst_z << " m, v " << worst_v << " m/s after " << e.steps_done()
+                           << " steps");
+  CHECK(worst_z < 1e-14);  // velocity Verlet is exact for a constant force (to rounding)
   CHECK(worst_v < 1e-13);
   CHECK(p.x[0] == 0.0);
   CHECK(p.wx[0] == 0.0);
 }
 
-TEST_CASE("a rotating cylinder drags a particle along until it rolls without slip", "[physics][walls]") {
+TEST_CASE("a rotating cylinder drags a particle along until it rolls without slip",
+          "[physics][walls]") {
   // A sphere bounced gently against the inside of a cylinder turning at omega. Friction
   // drags it along and spins it up; without rolling resistance the state it settles in is
   // rolling without slip against the wall: orbital speed + spin * arm = omega Rc (the
@@ -117,7 +124,7 @@ TEST_CASE("a rotating cylinder drags a particle along until it rolls without sli
   e.add_wall(w);
   auto& p = e.particles();
   p.add(Rc - R - 1e-4, 0, 0, R, kRho);
-  p.vx[0] = 0.02;   // gently towards the wall, no tangential motion, no spin
+  p.vx[0] = 0.02;  // gently towards the wall, no tangential motion, no spin
   e.setup();
   double torque = 0;
   long n = 0;
@@ -129,13 +136,14 @@ TEST_CASE("a rotating cylinder drags a particle along until it rolls without sli
   const double rho = std::hypot(p.x[0], p.y[0]);
   const double vt = (p.x[0] * p.vy[0] - p.y[0] * p.vx[0]) / rho;
   const double slip = vt + p.wz[0] * (Rc - rho) - omega * Rc;
-  INFO("orbital speed " << vt << " m/s, spin " << p.wz[0] << " rad/s, slip " << slip << " m/s (wall speed " << omega * Rc << ")");
-  CHECK(vt > 0.1 * omega * Rc);          // dragged along in the wall's direction
-  CHECK(p.wz[0] > 0);                    // and spun up the way rolling needs
+  INFO("orbital speed " << vt << " m/s, spin " << p.wz[0] << " rad/s, slip " << slip
+                        << " m/s (wall speed " << omega * Rc << ")");
+  CHECK(vt > 0.1 * omega * Rc);  // dragged along in the wall's direction
+  CHECK(p.wz[0] > 0);            // and spun up the way rolling needs
   CHECK(std::fabs(slip) < 1e-3 * omega * Rc);
-  CHECK(Rc - rho < R);                   // in contact with the wall
+  CHECK(Rc - rho < R);  // in contact with the wall
   CHECK(Rc - rho > 0.99 * R);
-  CHECK(torque / n < 0);                 // the particle resists the wall's rotation on average
+  CHECK(torque / n < 0);  // the particle resists the wall's rotation on average
 }
 
 TEST_CASE("a rotating plate (blade) sweeps particles around", "[physics][walls]") {
@@ -163,10 +171,11 @@ TEST_CASE("a rotating plate (blade) sweeps particles around", "[physics][walls]"
   double orbit = 0;
   for (size_t i = 0; i < p.n_real; ++i)
     orbit += (p.x[i] * p.vy[i] - p.y[i] * p.vx[i]) / (p.x[i] * p.x[i] + p.y[i] * p.y[i]) / p.n_real;
-  INFO("mean orbital angular speed " << orbit << " (blade " << omega << "), mean blade torque " << torque / n);
+  INFO("mean orbital angular speed " << orbit << " (blade " << omega << "), mean blade torque "
+                                     << torque / n);
   CHECK(orbit > 0.3 * omega);
   CHECK(orbit < 1.5 * omega);
-  CHECK(torque / n < 0);   // the blade works against the particles it pushes
+  CHECK(torque / n < 0);  // the blade works against the particles it pushes
   for (size_t i = 0; i < p.n_real; ++i) CHECK(std::hypot(p.x[i], p.y[i]) < Rc);
 }
 
@@ -179,18 +188,21 @@ TEST_CASE("tangential history survives neighbour-list rebuilds", "[unit][history
     Wall w = Wall::plane("floor", 0, 0, 0, 0, 0, 1);
     e.add_wall(w);
     auto& p = e.particles();
-    p.add(0, 0, R + 1e-7, R, kRho);                 // falls onto the floor, slightly sliding
-    p.add(3e-3, 0, 3 * R, R, kRho);                 // collides obliquely with the next one
+    p.add(0, 0, R + 1e-7, R, kRho);  // falls onto the floor, slightly sliding
+    p.add(3e-3, 0, 3 * R, R, kRho);  // collides obliquely with the next one
     p.add(3e-3 + 1.2e-3, 0.3e-3, 3 * R, R, kRho);
-    p.vz[0] = -0.2; p.vx[0] = 0.01;
-    p.vx[1] = 0.2; p.vy[1] = 0.005;
+    p.vz[0] = -0.2;
+    p.vx[0] = 0.01;
+    p.vx[1] = 0.2;
+    p.vy[1] = 0.005;
     e.setup();
     e.step(4000);
     *rebuilds = e.stats().rebuilds;
     std::vector<double> s;
     for (size_t id = 0; id < 3; ++id)
       for (size_t i = 0; i < 3; ++i)
-        if (p.id[i] == id) for (double v : {p.vx[i], p.vy[i], p.vz[i], p.wx[i], p.wy[i], p.wz[i]}) s.push_back(v);
+        if (p.id[i] == id)
+          for (double v : {p.vx[i], p.vy[i], p.vz[i], p.wx[i], p.wy[i], p.wz[i]}) s.push_back(v);
     return s;
   };
   long rb_small = 0, rb_big = 0;
@@ -203,7 +215,8 @@ TEST_CASE("tangential history survives neighbour-list rebuilds", "[unit][history
   CHECK(std::fabs(a[4]) > 1.0);
 }
 
-TEST_CASE("same thread count, same result: bit-identical runs with 2 threads", "[unit][determinism]") {
+TEST_CASE("same thread count, same result: bit-identical runs with 2 threads",
+          "[unit][determinism]") {
   auto run = [](int threads) {
     Engine e = gas(0.2, 0.8, 0.2, 9.81, threads, true);
     e.step(3000);
@@ -212,8 +225,12 @@ TEST_CASE("same thread count, same result: bit-identical runs with 2 threads", "
     s.resize(6 * p.n_real);
     for (size_t i = 0; i < p.n_real; ++i) {
       const size_t r = p.id[i];
-      s[6 * r] = p.x[i]; s[6 * r + 1] = p.y[i]; s[6 * r + 2] = p.z[i];
-      s[6 * r + 3] = p.vx[i]; s[6 * r + 4] = p.wy[i]; s[6 * r + 5] = p.wz[i];
+      s[6 * r] = p.x[i];
+      s[6 * r + 1] = p.y[i];
+      s[6 * r + 2] = p.z[i];
+      s[6 * r + 3] = p.vx[i];
+      s[6 * r + 4] = p.wy[i];
+      s[6 * r + 5] = p.wz[i];
     }
     return s;
   };

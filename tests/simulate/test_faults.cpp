@@ -3,12 +3,12 @@
 // truncated, altered or foreign checkpoint, and segments that do not match it, are refused
 // with one line saying which; a failing write (injected, or a real full tmpfs) leaves the
 // earlier checkpoint valid.
-#include <catch2/catch.hpp>
 #include <signal.h>
 #include <sys/mount.h>
 #include <sys/stat.h>
 #include <sys/wait.h>
 #include <unistd.h>
+#include <catch2/catch.hpp>
 
 #include <chrono>
 #include <cstdlib>
@@ -33,7 +33,8 @@ namespace {
 std::string tmp(const std::string& name) { return vc::testing::tmp_path("sfault", name); }
 
 const char* kScene =
-    "[geometry]\nkind = \"box\"\nbox = [9.0, 9.0, 24.0]\n[run]\nthreads = 2\nskin = 0.3\ndt_fraction = 0.15\n";
+    "[geometry]\nkind = \"box\"\nbox = [9.0, 9.0, 24.0]\n[run]\nthreads = 2\nskin = "
+    "0.3\ndt_fraction = 0.15\n";
 
 std::string write_bed(const std::string& name, int n, uint64_t seed) {
   Rng rng(seed);
@@ -43,19 +44,22 @@ std::string write_bed(const std::string& name, int n, uint64_t seed) {
   for (int k = 0; k < n; ++k) {
     const int ix = k % 7, iy = (k / 7) % 7, iz = k / 49;
     const double r = 0.5 * d * (0.8 + 0.4 * rng.uniform());
-    o << (ix + 0.8) * 1.15 * d << " " << (iy + 0.8) * 1.15 * d << " " << (iz + 0.6) * 1.15 * d << " "
-      << 0.1 * (rng.uniform() - 0.5) << " " << 0.1 * (rng.uniform() - 0.5) << " 0  0 0 0  " << r << "\n";
+    o << (ix + 0.8) * 1.15 * d << " " << (iy + 0.8) * 1.15 * d << " " << (iz + 0.6) * 1.15 * d
+      << " " << 0.1 * (rng.uniform() - 0.5) << " " << 0.1 * (rng.uniform() - 0.5) << " 0  0 0 0  "
+      << r << "\n";
   }
   return vc::testing::write_file(tmp(name), o.str());
 }
 
 std::string slurp(const std::string& p) { return vc::testing::slurp(p); }
-void copy(const std::string& a, const std::string& b) { std::ofstream(b, std::ios::binary) << slurp(a); }
+void copy(const std::string& a, const std::string& b) {
+  std::ofstream(b, std::ios::binary) << slurp(a);
+}
 
 void require_same_datasets(const std::string& a, const std::string& b) {
   auto fa = vc::h5::File::open(a), fb = vc::h5::File::open(b);
-  for (const char* d : {L::time, L::position, L::velocity, L::angular_velocity, L::contact_force, L::monitor_time,
-                        L::monitor_kinetic_energy, L::monitor_wall_force}) {
+  for (const char* d : {L::time, L::position, L::velocity, L::angular_velocity, L::contact_force,
+                        L::monitor_time, L::monitor_kinetic_energy, L::monitor_wall_force}) {
     INFO(d);
     const auto x = fa.read<double>(d), y = fb.read<double>(d);
     REQUIRE(x.size() == y.size());
@@ -69,9 +73,7 @@ long checkpoint_step(const std::string& path) {
   if (!exists(path)) return -1;
   try {
     return static_cast<long>(vc::h5::File::open(path).read<int64_t>("/engine/steps")[0]);
-  } catch (const std::exception&) {
-    return -1;
-  }
+  } catch (const std::exception&) { return -1; }
 }
 
 struct Fixture {
@@ -79,13 +81,16 @@ struct Fixture {
   std::string env = "OMP_WAIT_POLICY=passive ";
   std::string scene = vc::testing::write_file(tmp("box.toml"), kScene);
   std::string bed = write_bed("bed.tsv", 392, 5);
-  std::string args = " run --scene " + scene + " --init " + bed + " --steps 6000 --sample-every 500 --quiet";
+  std::string args =
+      " run --scene " + scene + " --init " + bed + " --steps 6000 --sample-every 500 --quiet";
   std::string ref = tmp("ref.h5");
   Fixture() {
     if (!exists(ref)) REQUIRE(std::system((env + sim + args + " --out " + ref).c_str()) == 0);
   }
-  // Starts a checkpointed run, sends sig once its checkpoint reaches `step`; exit status and stderr.
-  Result interrupted(const std::string& out, const std::string& ck, long step, int sig, const std::string& extra = "") {
+  // Starts a checkpointed run, sends sig once its checkpoint reaches `step`; exit status and
+  // stderr.
+  Result interrupted(const std::string& out, const std::string& ck, long step, int sig,
+                     const std::string& extra = "") {
     const std::string err = tmp("int.err");
     const pid_t pid = fork();
     REQUIRE(pid >= 0);
@@ -96,7 +101,8 @@ struct Fixture {
       _exit(127);
     }
     const auto t0 = std::chrono::steady_clock::now();
-    while (checkpoint_step(ck) < step && std::chrono::steady_clock::now() - t0 < std::chrono::seconds(120))
+    while (checkpoint_step(ck) < step &&
+           std::chrono::steady_clock::now() - t0 < std::chrono::seconds(120))
       std::this_thread::sleep_for(std::chrono::milliseconds(5));
     kill(pid, sig);
     int status = 0;
@@ -108,7 +114,8 @@ struct Fixture {
     return r;
   }
   Result resume(const std::string& out, const std::string& ck, const std::string& extra = "") {
-    return run(args + " --out " + out + " --checkpoint " + ck + " --checkpoint-every 1000 --resume" + extra);
+    return run(args + " --out " + out + " --checkpoint " + ck +
+               " --checkpoint-every 1000 --resume" + extra);
   }
   Result run(const std::string& a) {
     const std::string err = tmp("run.err");
@@ -141,8 +148,9 @@ void require_refused(const Result& r, const std::string& what, const std::string
 }
 }  // namespace
 
-TEST_CASE("SIGTERM writes a final checkpoint, exits 75 saying how to resume; --resume is byte-identical",
-          "[faults][signals][checkpoint]") {
+TEST_CASE(
+    "SIGTERM writes a final checkpoint, exits 75 saying how to resume; --resume is byte-identical",
+    "[faults][signals][checkpoint]") {
   Fixture fx;
   const std::string out = tmp("term.h5"), ck = tmp("term.ck");
   fx.clean(out, ck);
@@ -152,7 +160,8 @@ TEST_CASE("SIGTERM writes a final checkpoint, exits 75 saying how to resume; --r
     INFO("stderr: " << r.err);
     CHECK(r.code == 75);
     CHECK(vc::testing::count_lines(r.err) == 1);
-    CHECK(r.err.find(sig == SIGTERM ? "interrupted by SIGTERM" : "interrupted by SIGINT") != std::string::npos);
+    CHECK(r.err.find(sig == SIGTERM ? "interrupted by SIGTERM" : "interrupted by SIGINT") !=
+          std::string::npos);
     CHECK(r.err.find("--resume") != std::string::npos);
     CHECK(r.err.find(ck) != std::string::npos);
     CHECK_FALSE(exists(out));
@@ -160,7 +169,8 @@ TEST_CASE("SIGTERM writes a final checkpoint, exits 75 saying how to resume; --r
     CHECK_FALSE(exists(ck + ".tmp"));
     CHECK_FALSE(exists(ck + ".lock"));
     const long at = checkpoint_step(ck);
-    CHECK(at >= (sig == SIGTERM ? 1000 : 3000));   // the final checkpoint, at the step the signal came
+    CHECK(at >=
+          (sig == SIGTERM ? 1000 : 3000));  // the final checkpoint, at the step the signal came
     const Result res = fx.resume(out, ck);
     INFO("resume: " << res.err);
     REQUIRE(res.code == 0);
@@ -196,13 +206,15 @@ TEST_CASE("SIGTERM writes a final checkpoint, exits 75 saying how to resume; --r
 }
 
 TEST_CASE("simulate pack ended by SIGTERM leaves no .tmp and no lock", "[faults][signals]") {
-  const std::string scene = vc::testing::write_file(
-      tmp("pack.toml"), "[geometry]\nkind = \"box\"\nbox = [16.0, 16.0, 40.0]\n[particles]\ncount = 3000\n[run]\nthreads = 1\n");
+  const std::string scene =
+      vc::testing::write_file(tmp("pack.toml"),
+                              "[geometry]\nkind = \"box\"\nbox = [16.0, 16.0, "
+                              "40.0]\n[particles]\ncount = 3000\n[run]\nthreads = 1\n");
   const std::string out = tmp("pack.h5"), err = tmp("pack.err");
   const pid_t pid = fork();
   if (pid == 0) {
-    const std::string cmd = "exec " + std::string(VANECELL_BIN_DIR) + "/simulate pack --scene " + scene + " --out " +
-                            out + " --quiet 2>" + err;
+    const std::string cmd = "exec " + std::string(VANECELL_BIN_DIR) + "/simulate pack --scene " +
+                            scene + " --out " + out + " --quiet 2>" + err;
     execl("/bin/sh", "sh", "-c", cmd.c_str(), static_cast<char*>(nullptr));
     _exit(127);
   }
@@ -222,8 +234,10 @@ TEST_CASE("simulate pack ended by SIGTERM leaves no .tmp and no lock", "[faults]
   for (const auto& p : {scene, err}) std::remove(p.c_str());
 }
 
-TEST_CASE("truncated, bit-flipped and foreign checkpoints and mismatched segments are refused saying which",
-          "[faults][checkpoint][corrupt]") {
+TEST_CASE(
+    "truncated, bit-flipped and foreign checkpoints and mismatched segments are refused saying "
+    "which",
+    "[faults][checkpoint][corrupt]") {
   Fixture fx;
   const std::string out = tmp("c.h5"), ck = tmp("c.ck"), good = tmp("good.ck");
   fx.clean(out, ck);
@@ -245,7 +259,7 @@ TEST_CASE("truncated, bit-flipped and foreign checkpoints and mismatched segment
     const size_t at = bytes.find(pat);
     REQUIRE(at != std::string::npos);
     std::string b = bytes;
-    b[at + sizeof(double)] ^= 0x01;   // lowest mantissa bit of x[101]
+    b[at + sizeof(double)] ^= 0x01;  // lowest mantissa bit of x[101]
     std::ofstream(ck, std::ios::binary | std::ios::trunc) << b;
     require_refused(fx.resume(out, ck), "checksum mismatch", out);
   }
@@ -256,8 +270,9 @@ TEST_CASE("truncated, bit-flipped and foreign checkpoints and mismatched segment
     const std::string bed2 = write_bed("bed2.tsv", 343, 5);
     std::string a = fx.args;
     a.replace(a.find(fx.bed), fx.bed.size(), bed2);
-    require_refused(fx.run(a + " --out " + out + " --checkpoint " + ck + " --checkpoint-every 1000 --resume"),
-                    "another particle count", out);
+    require_refused(
+        fx.run(a + " --out " + out + " --checkpoint " + ck + " --checkpoint-every 1000 --resume"),
+        "another particle count", out);
     std::remove(bed2.c_str());
   }
   SECTION("another contact model") {
@@ -273,13 +288,13 @@ TEST_CASE("truncated, bit-flipped and foreign checkpoints and mismatched segment
       auto f = vc::h5::File::open(seg, true);
       auto t = f.read<double>(L::time);
       const auto p = f.read<double>(L::position);
-      f.write(L::position, std::vector<double>(p.size(), 0.0) , f.shape(L::position));
+      f.write(L::position, std::vector<double>(p.size(), 0.0), f.shape(L::position));
       (void)t;
     }
     require_refused(fx.resume(out, ck), "does not match", out);
     std::remove(seg.c_str());
     require_refused(fx.resume(out, ck), "is missing", out);
-    copy(segment_path(ck, 1), seg);   // the next segment put in its place
+    copy(segment_path(ck, 1), seg);  // the next segment put in its place
     require_refused(fx.resume(out, ck), "does not match", out);
     copy(seg_good, seg);
     std::remove(seg_good.c_str());
@@ -294,7 +309,8 @@ TEST_CASE("truncated, bit-flipped and foreign checkpoints and mismatched segment
   std::remove(good.c_str());
 }
 
-TEST_CASE("a failing write during a checkpointed run leaves the earlier checkpoint valid", "[faults][checkpoint][disk]") {
+TEST_CASE("a failing write during a checkpointed run leaves the earlier checkpoint valid",
+          "[faults][checkpoint][disk]") {
   Fixture fx;
   const std::string out = tmp("w.h5"), ck = tmp("w.ck");
   bool resumed = false;
@@ -302,7 +318,8 @@ TEST_CASE("a failing write during a checkpointed run leaves the earlier checkpoi
   for (int n = 60;; n += 90) {
     fx.clean(out, ck);
     setenv("VANECELL_FAIL_WRITE", std::to_string(n).c_str(), 1);
-    const Result r = fx.run(fx.args + " --out " + out + " --checkpoint " + ck + " --checkpoint-every 1000");
+    const Result r =
+        fx.run(fx.args + " --out " + out + " --checkpoint " + ck + " --checkpoint-every 1000");
     unsetenv("VANECELL_FAIL_WRITE");
     if (r.code == 0) break;
     ++failures;
@@ -310,12 +327,13 @@ TEST_CASE("a failing write during a checkpointed run leaves the earlier checkpoi
     REQUIRE(r.code == 1);
     CHECK(vc::testing::count_lines(r.err) == 1);
     CHECK(r.err.find("No space left on device") != std::string::npos);
-    CHECK((r.err.find(ck) != std::string::npos || r.err.find(out) != std::string::npos));   // names the file
+    CHECK((r.err.find(ck) != std::string::npos ||
+           r.err.find(out) != std::string::npos));  // names the file
     CHECK_FALSE(exists(out));
     CHECK_FALSE(exists(out + ".tmp"));
     CHECK_FALSE(exists(ck + ".tmp"));
     CHECK_FALSE(exists(ck + ".lock"));
-    if (!exists(ck)) continue;   // failed before the first checkpoint
+    if (!exists(ck)) continue;  // failed before the first checkpoint
     CHECK_NOTHROW(read_checkpoint(ck));
     if (!resumed && checkpoint_step(ck) >= 2000) {
       const Result res = fx.resume(out, ck);
@@ -330,8 +348,9 @@ TEST_CASE("a failing write during a checkpointed run leaves the earlier checkpoi
   fx.clean(out, ck);
 }
 
-TEST_CASE("a full tmpfs under the checkpoint: one line, the earlier checkpoint stays valid and resumes",
-          "[faults][checkpoint][disk]") {
+TEST_CASE(
+    "a full tmpfs under the checkpoint: one line, the earlier checkpoint stays valid and resumes",
+    "[faults][checkpoint][disk]") {
   Fixture fx;
   const std::string dir = tmp("ckfs");
   REQUIRE(mkdir(dir.c_str(), 0755) == 0);
@@ -340,12 +359,16 @@ TEST_CASE("a full tmpfs under the checkpoint: one line, the earlier checkpoint s
     WARN("cannot mount a tmpfs here: the injected write failures cover this case");
     return;
   }
-  struct Unmount {   // also when a REQUIRE below fails: no mount is left behind
+  struct Unmount {  // also when a REQUIRE below fails: no mount is left behind
     std::string d;
-    ~Unmount() { umount(d.c_str()); rmdir(d.c_str()); }
+    ~Unmount() {
+      umount(d.c_str());
+      rmdir(d.c_str());
+    }
   } unmount{dir};
   const std::string out = tmp("full.h5"), ck = dir + "/run.ck";
-  const Result r = fx.run(fx.args + " --out " + out + " --checkpoint " + ck + " --checkpoint-every 1000");
+  const Result r =
+      fx.run(fx.args + " --out " + out + " --checkpoint " + ck + " --checkpoint-every 1000");
   INFO(r.err);
   CHECK(r.code == 1);
   CHECK(vc::testing::count_lines(r.err) == 1);

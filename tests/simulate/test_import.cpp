@@ -82,11 +82,11 @@ void expect_clean_failure(const std::string& args, const std::string& out, const
 namespace {
 // Imports the dumps of `dir` (written by its in.box) and compares every value with the text.
 // Contact columns of the local dump: id1, id2 and the first force column.
-void check_read_back(const std::string& dir, const std::vector<long>& steps, int cid1, int cid2, int cf0,
-                     bool has_pos) {
+void check_read_back(const std::string& dir, const std::vector<long>& steps, int cid1, int cid2,
+                     int cf0, bool has_pos) {
   const std::string out = tmp("readback.h5");
-  Result r = sim("import --scene " + kScene + " --dt 4e-6 --dump '" + dir + "/dump.*.txt' --contacts '" + dir +
-                 "/pairs.*.txt' --out " + out + " --quiet");
+  Result r = sim("import --scene " + kScene + " --dt 4e-6 --dump '" + dir +
+                 "/dump.*.txt' --contacts '" + dir + "/pairs.*.txt' --out " + out + " --quiet");
   INFO(r.err);
   REQUIRE(r.code == 0);
   CHECK(r.err.empty());
@@ -107,7 +107,8 @@ void check_read_back(const std::string& dir, const std::vector<long>& steps, int
     CHECK(time[s] == steps[s] * 4e-6);
     const TextSnap d = read_text(dir + "/dump." + std::to_string(steps[s]) + ".txt");
     REQUIRE(d.rows.size() == radius.size());
-    const auto pos = f.read_rows<double>(L::position, s, 1), vel = f.read_rows<double>(L::velocity, s, 1),
+    const auto pos = f.read_rows<double>(L::position, s, 1),
+               vel = f.read_rows<double>(L::velocity, s, 1),
                ang = f.read_rows<double>(L::angular_velocity, s, 1);
     std::map<uint64_t, size_t> row;
     for (size_t i = 0; i < ids.size(); ++i) row[ids[i]] = i;
@@ -147,34 +148,39 @@ void check_read_back(const std::string& dir, const std::vector<long>& steps, int
 }
 }  // namespace
 
-TEST_CASE("import: LIGGGHTS dumps (pair/gran/local pos id force) read back exactly", "[blackbox][import]") {
+TEST_CASE("import: LIGGGHTS dumps (pair/gran/local pos id force) read back exactly",
+          "[blackbox][import]") {
   check_read_back(kData, {30500, 31000, 31500}, 6, 7, 9, true);
 }
 
-TEST_CASE("import: LAMMPS dumps (property/local patom1 patom2 + pair/local fx fy fz) read back exactly",
-          "[blackbox][import]") {
-  check_read_back(std::string(VANECELL_ROOT) + "/tests/data/lammps_box", {20000, 20500}, 0, 1, 2, false);
+TEST_CASE(
+    "import: LAMMPS dumps (property/local patom1 patom2 + pair/local fx fy fz) read back exactly",
+    "[blackbox][import]") {
+  check_read_back(std::string(VANECELL_ROOT) + "/tests/data/lammps_box", {20000, 20500}, 0, 1, 2,
+                  false);
 }
 
 TEST_CASE("import: gzipped dumps give the same file; no contacts: kinetic stress only, said twice",
           "[blackbox][import]") {
   const std::string dir = tmp("gz");
-  REQUIRE(sh("mkdir -p " + dir + " && cp " + kData + "/dump.*.txt " + kData + "/pairs.*.txt " + dir +
-             " && gzip -f " + dir + "/*.txt") == 0);
+  REQUIRE(sh("mkdir -p " + dir + " && cp " + kData + "/dump.*.txt " + kData + "/pairs.*.txt " +
+             dir + " && gzip -f " + dir + "/*.txt") == 0);
   const std::string plain = tmp("plain.h5"), gz = tmp("gz.h5"), none = tmp("none.h5");
-  REQUIRE(sim("import --scene " + kScene + " --dump '" + kData + "/dump.*.txt' --contacts '" + kData +
-              "/pairs.*.txt' --out " + plain + " --quiet").code == 0);
-  Result r = sim("import --scene " + kScene + " --dump '" + dir + "/dump.*.txt.gz' --contacts '" + dir +
-                 "/pairs.*.txt.gz' --out " + gz + " --quiet");
+  REQUIRE(sim("import --scene " + kScene + " --dump '" + kData + "/dump.*.txt' --contacts '" +
+              kData + "/pairs.*.txt' --out " + plain + " --quiet")
+              .code == 0);
+  Result r = sim("import --scene " + kScene + " --dump '" + dir + "/dump.*.txt.gz' --contacts '" +
+                 dir + "/pairs.*.txt.gz' --out " + gz + " --quiet");
   INFO(r.err);
   REQUIRE(r.code == 0);
   auto a = vc::h5::File::open(plain), b = vc::h5::File::open(gz);
-  for (const char* d : {L::radius, L::time, L::position, L::velocity, L::angular_velocity, L::contact_force,
-                        L::contact_branch, L::contact_point})
+  for (const char* d : {L::radius, L::time, L::position, L::velocity, L::angular_velocity,
+                        L::contact_force, L::contact_branch, L::contact_point})
     CHECK(a.read<double>(d) == b.read<double>(d));
   CHECK(a.read<int64_t>(L::contact_j) == b.read<int64_t>(L::contact_j));
 
-  Result n = sim("import --scene " + kScene + " --dump '" + kData + "/dump.*.txt' --out " + none + " --quiet");
+  Result n = sim("import --scene " + kScene + " --dump '" + kData + "/dump.*.txt' --out " + none +
+                 " --quiet");
   REQUIRE(n.code == 0);
   CHECK(n.err.rfind("simulate: warning: no --contacts", 0) == 0);
   CHECK(std::count(n.err.begin(), n.err.end(), '\n') == 1);
@@ -184,14 +190,16 @@ TEST_CASE("import: gzipped dumps give the same file; no contacts: kinetic stress
   CHECK(c.read<uint64_t>(L::contact_offset) == std::vector<uint64_t>{0, 0, 0, 0});
   // average runs on it: the contact stress is zero, the kinetic stress is there
   const std::string fields = tmp("none_fields.h5");
-  Result avg = vc::testing::run_tool("average", "--in " + none + " --out " + fields + " --quiet --zmin 0 --strain-min 0");
+  Result avg = vc::testing::run_tool(
+      "average", "--in " + none + " --out " + fields + " --quiet --zmin 0 --strain-min 0");
   INFO(avg.err);
   CHECK(avg.code == 0);
   for (auto p : {plain, gz, none, fields}) std::remove(p.c_str());
   sh("rm -rf " + dir);
 }
 
-TEST_CASE("import: the state simulate wrote, as a dump, averages to the same fields", "[blackbox][import][average]") {
+TEST_CASE("import: the state simulate wrote, as a dump, averages to the same fields",
+          "[blackbox][import][average]") {
   // simulate runs a few hundred steps from the LIGGGHTS state; its samples go out as
   // LIGGGHTS dumps (samples_to_dump.py) and come back through import
   const std::string dir = tmp("same"), table = dir + "/init.tsv", samples = dir + "/samples.h5",
@@ -202,29 +210,31 @@ TEST_CASE("import: the state simulate wrote, as a dump, averages to the same fie
     std::ofstream t(table);
     t.precision(17);
     for (size_t k = 0; k < d.rows.size(); ++k)
-      t << d.col(k, "x") << " " << d.col(k, "y") << " " << d.col(k, "z") << " " << d.col(k, "vx") << " "
-        << d.col(k, "vy") << " " << d.col(k, "vz") << " " << d.col(k, "omegax") << " " << d.col(k, "omegay") << " "
-        << d.col(k, "omegaz") << " " << d.col(k, "radius") << "\n";
+      t << d.col(k, "x") << " " << d.col(k, "y") << " " << d.col(k, "z") << " " << d.col(k, "vx")
+        << " " << d.col(k, "vy") << " " << d.col(k, "vz") << " " << d.col(k, "omegax") << " "
+        << d.col(k, "omegay") << " " << d.col(k, "omegaz") << " " << d.col(k, "radius") << "\n";
   }
-  Result run = sim("run --scene " + kScene + " --init " + table + " --steps 400 --sample-every 100 --out " +
-                   samples + " --quiet");
+  Result run = sim("run --scene " + kScene + " --init " + table +
+                   " --steps 400 --sample-every 100 --out " + samples + " --quiet");
   INFO(run.err);
   REQUIRE(run.code == 0);
   for (const std::string fmt : {"liggghts", "lammps"}) {
     DYNAMIC_SECTION("contacts as " << fmt) {
-      REQUIRE(sh(kPy + "samples_to_dump.py " + samples + " " + dir + "/" + fmt + " --pairs-h5 " + pairs +
-                 " --format " + fmt) == 0);
+      REQUIRE(sh(kPy + "samples_to_dump.py " + samples + " " + dir + "/" + fmt + " --pairs-h5 " +
+                 pairs + " --format " + fmt) == 0);
       const double dt = vc::h5::File::open(samples).attr_double("/", L::attr_dt);
       char dts[64];
       std::snprintf(dts, sizeof dts, "%.17g", dt);
       Result r = sim("import --scene " + kScene + " --dt " + dts + " --dump '" + dir + "/" + fmt +
-                     "/dump.*.txt' --contacts '" + dir + "/" + fmt + "/pairs.*.txt' --out " + imported + " --quiet");
+                     "/dump.*.txt' --contacts '" + dir + "/" + fmt + "/pairs.*.txt' --out " +
+                     imported + " --quiet");
       INFO(r.err);
       REQUIRE(r.code == 0);
       const std::string fa = dir + "/fa.h5", fb = dir + "/fb.h5";
       const std::string opts = " --quiet --zmin 0 --strain-min 0 --min-samples 1 --blocks 2";
       REQUIRE(vc::testing::run_tool("average", "--in " + pairs + " --out " + fa + opts).code == 0);
-      REQUIRE(vc::testing::run_tool("average", "--in " + imported + " --out " + fb + opts).code == 0);
+      REQUIRE(vc::testing::run_tool("average", "--in " + imported + " --out " + fb + opts).code ==
+              0);
       auto A = vc::h5::File::open(fa), B = vc::h5::File::open(fb);
       CHECK(A.read<uint8_t>("/fields/valid") == B.read<uint8_t>("/fields/valid"));
       size_t compared = 0, bad = 0;
@@ -248,7 +258,8 @@ TEST_CASE("import: the state simulate wrote, as a dump, averages to the same fie
       // the contact stress is there (not only the kinetic part)
       const auto sc = B.read<double>("/fields/sigma_contact");
       double m = 0;
-      for (double v : sc) if (std::isfinite(v)) m = std::max(m, std::fabs(v));
+      for (double v : sc)
+        if (std::isfinite(v)) m = std::max(m, std::fabs(v));
       CHECK(m > 0);
       for (auto p : {fa, fb, imported, pairs}) std::remove(p.c_str());
     }
@@ -256,22 +267,27 @@ TEST_CASE("import: the state simulate wrote, as a dump, averages to the same fie
   sh("rm -rf " + dir);
 }
 
-TEST_CASE("import: bad input is one line naming the file, no output", "[blackbox][import][errors]") {
+TEST_CASE("import: bad input is one line naming the file, no output",
+          "[blackbox][import][errors]") {
   const std::string dir = tmp("bad");
   REQUIRE(sh("mkdir -p " + dir) == 0);
-  const std::string out = dir + "/out.h5", d0 = kData + "/dump.30500.txt", d1 = kData + "/dump.31000.txt",
-                    p0 = kData + "/pairs.30500.txt";
+  const std::string out = dir + "/out.h5", d0 = kData + "/dump.30500.txt",
+                    d1 = kData + "/dump.31000.txt", p0 = kData + "/pairs.30500.txt";
   auto edit = [&](const std::string& name, const std::string& cmd) {
     const std::string p = dir + "/" + name;
     REQUIRE(sh(cmd + " > " + p) == 0);
     return p;
   };
   SECTION("triclinic box") {
-    auto p = edit("tri.txt", "sed 's/^ITEM: BOX BOUNDS ff ff ff/ITEM: BOX BOUNDS xy xz yz ff ff ff/' " + d0);
+    auto p = edit("tri.txt",
+                  "sed 's/^ITEM: BOX BOUNDS ff ff ff/ITEM: BOX BOUNDS xy xz yz ff ff ff/' " + d0);
     expect_clean_failure("--dump " + p, out, p, "triclinic");
   }
   SECTION("a dump atom without velocities") {
-    auto p = edit("atom.txt", "printf 'ITEM: TIMESTEP\\n0\\nITEM: NUMBER OF ATOMS\\n1\\nITEM: BOX BOUNDS ff ff ff\\n0 0.01\\n0 0.01\\n0 0.02\\nITEM: ATOMS id type xs ys zs\\n1 1 0.5 0.5 0.5\\n'");
+    auto p =
+        edit("atom.txt",
+             "printf 'ITEM: TIMESTEP\\n0\\nITEM: NUMBER OF ATOMS\\n1\\nITEM: BOX BOUNDS ff ff "
+             "ff\\n0 0.01\\n0 0.01\\n0 0.02\\nITEM: ATOMS id type xs ys zs\\n1 1 0.5 0.5 0.5\\n'");
     expect_clean_failure("--dump " + p, out, p, "without velocities");
   }
   SECTION("a local dump given as the particle dump") {
@@ -316,14 +332,17 @@ TEST_CASE("import: bad input is one line naming the file, no output", "[blackbox
     CHECK_FALSE(exists(out));
   }
   SECTION("a scene whose particles are another size") {
-    auto s = edit("scene2.toml", "sed 's/^d_mean = .*/d_mean = 2.0e-3/; s/^box = .*/box = [5.0, 5.0, 10.0]/' " + kScene);
+    auto s = edit(
+        "scene2.toml",
+        "sed 's/^d_mean = .*/d_mean = 2.0e-3/; s/^box = .*/box = [5.0, 5.0, 10.0]/' " + kScene);
     Result r = sim("import --scene " + s + " --dump " + d0 + " --out " + out + " --quiet");
     CHECK(r.code != 0);
     CHECK(r.err.find("outside the scene's d_mean") != std::string::npos);
     CHECK_FALSE(exists(out));
   }
   SECTION("contacts of other timesteps") {
-    expect_clean_failure("--dump " + d1 + " --contacts " + p0, out, p0, "no contact snapshot of timestep 31000");
+    expect_clean_failure("--dump " + d1 + " --contacts " + p0, out, p0,
+                         "no contact snapshot of timestep 31000");
   }
   SECTION("no file matches") {
     const std::string pat = dir + "/nothing.*.txt";
@@ -332,27 +351,34 @@ TEST_CASE("import: bad input is one line naming the file, no output", "[blackbox
   sh("rm -rf " + dir);
 }
 
-TEST_CASE("import: contact forces keep their sign: a settled bed is compressed", "[blackbox][import][average]") {
+TEST_CASE("import: contact forces keep their sign: a settled bed is compressed",
+          "[blackbox][import][average]") {
   // Both codes dump the force on the first particle of a pair from the second; with the
   // other sign the contact stress of a bed resting under gravity would come out tensile.
   for (const std::string& dir : {kData, std::string(VANECELL_ROOT) + "/tests/data/lammps_box"}) {
     DYNAMIC_SECTION(dir) {
       const std::string imported = tmp("sign.h5"), fields = tmp("sign_fields.h5");
-      Result r = sim("import --scene " + kScene + " --dt 4e-6 --dump '" + dir + "/dump.*.txt' --contacts '" + dir +
-                     "/pairs.*.txt' --out " + imported + " --quiet");
+      Result r =
+          sim("import --scene " + kScene + " --dt 4e-6 --dump '" + dir +
+              "/dump.*.txt' --contacts '" + dir + "/pairs.*.txt' --out " + imported + " --quiet");
       INFO(r.err);
       REQUIRE(r.code == 0);
-      Result a = vc::testing::run_tool("average", "--in " + imported + " --out " + fields +
-                                                      " --quiet --zmin 0 --strain-min 0 --min-samples 1 --blocks 2");
+      Result a = vc::testing::run_tool(
+          "average", "--in " + imported + " --out " + fields +
+                         " --quiet --zmin 0 --strain-min 0 --min-samples 1 --blocks 2");
       INFO(a.err);
       REQUIRE(a.code == 0);
       auto F = vc::h5::File::open(fields);
-      const auto sc = F.read<double>("/fields/sigma_contact"), n = F.read<double>("/samples/n_particles");
+      const auto sc = F.read<double>("/fields/sigma_contact"),
+                 n = F.read<double>("/samples/n_particles");
       // particle-weighted mean trace of the contact stress over the bins holding particles
       double tr = 0, w = 0;
       for (size_t b = 0; b < n.size(); ++b) {
         const double t = sc[9 * b] + sc[9 * b + 4] + sc[9 * b + 8];
-        if (n[b] > 0 && std::isfinite(t)) { tr += n[b] * t; w += n[b]; }
+        if (n[b] > 0 && std::isfinite(t)) {
+          tr += n[b] * t;
+          w += n[b];
+        }
       }
       REQUIRE(w > 0);
       // hydrostatic scale of a bed of ~6 d: rho_p phi g h ~ 2400 * 0.6 * 9.81 * 3e-3 ~ 40 Pa;

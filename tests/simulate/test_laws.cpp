@@ -5,9 +5,9 @@
 // tangential part: no tangential impulse), the sticking spin against an independent RK4 of
 // the normal law plus the Mindlin spring, and, for the rolling part, a sphere rolling on a
 // plane decelerating at (5/7) mu_r g and coming to rest. Bad law input is refused.
-#include <catch2/catch.hpp>
 #include <sys/wait.h>
 #include <unistd.h>
+#include <catch2/catch.hpp>
 
 #include <algorithm>
 #include <cmath>
@@ -24,7 +24,7 @@ using namespace vc::sim::test;
 
 namespace {
 
-constexpr double R = 0.5e-3;   // sphere radius / m (d = 1 mm)
+constexpr double R = 0.5e-3;  // sphere radius / m (d = 1 mm)
 
 struct LawCase {
   const char* name;
@@ -42,7 +42,8 @@ const LawCase kLaws[] = {
 
 ContactLaw law_of(const LawCase& c, double e_rest, double mu) {
   const double m = sphere_mass(R);
-  return ContactLaw::from_parts(c.normal, c.tangential, c.rolling, kYoung, kNu, e_rest, mu, c.mu_r, 0.0, 0.1, R, m);
+  return ContactLaw::from_parts(c.normal, c.tangential, c.rolling, kYoung, kNu, e_rest, mu, c.mu_r,
+                                0.0, 0.1, R, m);
 }
 
 // The normal force of each normal part, written out again from the formulas (not the
@@ -55,7 +56,8 @@ double normal_force(const ContactLaw& L, double d, double u, double ms, double R
     fn = L.kn * d + gamma * u;
   } else {
     const double E = L.E_star, a = std::sqrt(Rs * d), Sn = 2 * E * a;
-    fn = 4.0 / 3.0 * E * a * d + 2 * std::sqrt(5.0 / 6.0) * std::fabs(L.beta) * std::sqrt(Sn * ms) * u;
+    fn = 4.0 / 3.0 * E * a * d +
+         2 * std::sqrt(5.0 / 6.0) * std::fabs(L.beta) * std::sqrt(Sn * ms) * u;
   }
   return std::max(0.0, fn);
 }
@@ -76,7 +78,10 @@ EngineParams params_of(const ContactLaw& L, double dt, double gravity = 0) {
   return p;
 }
 
-struct Impact { double duration = 0, v_after = 0; bool done = false; };
+struct Impact {
+  double duration = 0, v_after = 0;
+  bool done = false;
+};
 
 // Head-on pair at closing speed v: crossing times interpolated between steps.
 Impact head_on(const ContactLaw& L, double v, double dt) {
@@ -105,7 +110,9 @@ Impact head_on(const ContactLaw& L, double v, double dt) {
   return im;
 }
 
-struct Oblique { double vx, vz, wy; };
+struct Oblique {
+  double vx, vz, wy;
+};
 // Sphere hitting a frictional floor at (vt0, -vn0).
 Oblique oblique(const ContactLaw& L, double vt0, double vn0, double mu, double dt) {
   Engine e = sphere_over_floor(params_of(L, dt), R, vt0, vn0, mu);
@@ -123,10 +130,13 @@ Oblique oblique(const ContactLaw& L, double vt0, double vn0, double mu, double d
 // the Coulomb cap as the law states (no rolling part), RK4 at 100,000 steps per contact.
 Oblique oblique_reference(const ContactLaw& L, double vt0, double vn0, double mu) {
   const double m = sphere_mass(R), I = 0.4 * m * R * R;
-  struct S { double d, u, vx, wy, xi; };
+  struct S {
+    double d, u, vx, wy, xi;
+  };
   auto ft_of = [&](const S& s, double fn, double uc) {
     const double d = std::max(s.d, 0.0), a = std::sqrt(R * d);
-    const double kt = 8 * L.G_star * a, gt = 2 * std::sqrt(5.0 / 6.0) * std::fabs(L.beta) * std::sqrt(kt * m);
+    const double kt = 8 * L.G_star * a,
+                 gt = 2 * std::sqrt(5.0 / 6.0) * std::fabs(L.beta) * std::sqrt(kt * m);
     if (std::fabs(kt * s.xi) > mu * fn) return -std::copysign(mu * fn, s.xi);
     return std::clamp(-kt * s.xi - gt * uc, -mu * fn, mu * fn);
   };
@@ -142,12 +152,16 @@ Oblique oblique_reference(const ContactLaw& L, double vt0, double vn0, double mu
     auto add = [](const S& a, const S& b, double c) {
       return S{a.d + c * b.d, a.u + c * b.u, a.vx + c * b.vx, a.wy + c * b.wy, a.xi + c * b.xi};
     };
-    const S k1 = deriv(s), k2 = deriv(add(s, k1, 0.5 * h)), k3 = deriv(add(s, k2, 0.5 * h)), k4 = deriv(add(s, k3, h));
-    S n{s.d + h / 6 * (k1.d + 2 * k2.d + 2 * k3.d + k4.d), s.u + h / 6 * (k1.u + 2 * k2.u + 2 * k3.u + k4.u),
-        s.vx + h / 6 * (k1.vx + 2 * k2.vx + 2 * k3.vx + k4.vx), s.wy + h / 6 * (k1.wy + 2 * k2.wy + 2 * k3.wy + k4.wy),
+    const S k1 = deriv(s), k2 = deriv(add(s, k1, 0.5 * h)), k3 = deriv(add(s, k2, 0.5 * h)),
+            k4 = deriv(add(s, k3, h));
+    S n{s.d + h / 6 * (k1.d + 2 * k2.d + 2 * k3.d + k4.d),
+        s.u + h / 6 * (k1.u + 2 * k2.u + 2 * k3.u + k4.u),
+        s.vx + h / 6 * (k1.vx + 2 * k2.vx + 2 * k3.vx + k4.vx),
+        s.wy + h / 6 * (k1.wy + 2 * k2.wy + 2 * k3.wy + k4.wy),
         s.xi + h / 6 * (k1.xi + 2 * k2.xi + 2 * k3.xi + k4.xi)};
     {
-      const double fn = normal_force(L, n.d, n.u, m, R), kt = 8 * L.G_star * std::sqrt(R * std::max(n.d, 0.0));
+      const double fn = normal_force(L, n.d, n.u, m, R),
+                   kt = 8 * L.G_star * std::sqrt(R * std::max(n.d, 0.0));
       if (kt > 0 && std::fabs(kt * n.xi) > mu * fn) n.xi = std::copysign(mu * fn / kt, n.xi);
     }
     if (n.d <= 0 && k > 0) return {n.vx, -n.u, n.wy};
@@ -158,7 +172,8 @@ Oblique oblique_reference(const ContactLaw& L, double vt0, double vn0, double mu
 
 }  // namespace
 
-TEST_CASE("every contact law: head-on contact time and restitution against its own ODE", "[physics][laws]") {
+TEST_CASE("every contact law: head-on contact time and restitution against its own ODE",
+          "[physics][laws]") {
   const double m = sphere_mass(R), ms = 0.5 * m, Rs = 0.5 * R, v = 0.1;
   for (const LawCase& lc : kLaws) {
     for (double e_rest : {1.0, 0.8, 0.5}) {
@@ -168,8 +183,8 @@ TEST_CASE("every contact law: head-on contact time and restitution against its o
       REQUIRE(im.done);
       double t_ref = 0;
       const double e_ref = ode_restitution(L, Rs, ms, v, &t_ref);
-      INFO(lc.name << " e = " << e_rest << ": restitution " << im.v_after / v << " (ODE " << e_ref << "), t_c "
-                   << im.duration << " (ODE " << t_ref << ")");
+      INFO(lc.name << " e = " << e_rest << ": restitution " << im.v_after / v << " (ODE " << e_ref
+                   << "), t_c " << im.duration << " (ODE " << t_ref << ")");
       CHECK(std::fabs(im.v_after / v - e_ref) < 0.003);
       CHECK(std::fabs(im.duration / t_ref - 1) < 0.005);
       if (L.normal == NormalKind::Hooke) {
@@ -195,7 +210,8 @@ TEST_CASE("every contact law: head-on contact time and restitution against its o
 // force has a kink at delta = 0 (order 2 survives, measured 2.0), Hertz's delta^(3/2) has an
 // unbounded second derivative there and the impact's energy error falls as dt^1.5 (measured
 // 1.49 between tc/25 and tc/50). A wrong integrator (first order) would give ~1.
-TEST_CASE("every contact law: energy error of an elastic impact falls with the integrator's order", "[physics][laws]") {
+TEST_CASE("every contact law: energy error of an elastic impact falls with the integrator's order",
+          "[physics][laws]") {
   const double ms = 0.5 * sphere_mass(R), Rs = 0.5 * R, v = 0.1;
   for (const LawCase& lc : kLaws) {
     const ContactLaw L = law_of(lc, 1.0, 0.0);
@@ -215,7 +231,8 @@ TEST_CASE("every contact law: energy error of an elastic impact falls with the i
   }
 }
 
-TEST_CASE("every contact law: oblique impact, sliding impulse ratio and sticking spin", "[physics][laws][friction]") {
+TEST_CASE("every contact law: oblique impact, sliding impulse ratio and sticking spin",
+          "[physics][laws][friction]") {
   const double m = sphere_mass(R), mu = 0.2;
   for (const LawCase& lc : kLaws) {
     const ContactLaw L = law_of(lc, 0.8, mu);
@@ -231,36 +248,43 @@ TEST_CASE("every contact law: oblique impact, sliding impulse ratio and sticking
     }
     INFO("Jt/Jn = " << Jt / Jn);
     CHECK(std::fabs(Jt / Jn / mu - 1) < 0.005);
-    if (L.rolling != RollingKind::None) continue;   // the reference has no rolling torque
+    if (L.rolling != RollingKind::None) continue;  // the reference has no rolling torque
     // sticking: a slow tangential speed; spin and tangential speed against the reference
     const Oblique s = oblique(L, 0.01, 0.2, mu, dt), ref = oblique_reference(L, 0.01, 0.2, mu);
-    INFO("sticking spin " << s.wy << " (reference " << ref.wy << "), vx " << s.vx << " (" << ref.vx << ")");
+    INFO("sticking spin " << s.wy << " (reference " << ref.wy << "), vx " << s.vx << " (" << ref.vx
+                          << ")");
     CHECK(s.wy > 0);
     CHECK(std::fabs(s.wy / ref.wy - 1) < 0.02);
     CHECK(std::fabs(s.vx / ref.vx - 1) < 0.02);
   }
 }
 
-TEST_CASE("rolling resistance epsd: a sphere rolling on a plane decelerates at (5/7) mu_r g and stops",
-          "[physics][laws][rolling]") {
+TEST_CASE(
+    "rolling resistance epsd: a sphere rolling on a plane decelerates at (5/7) mu_r g and stops",
+    "[physics][laws][rolling]") {
   const double g = 9.81, v0 = 0.05;
   for (const LawCase& lc : kLaws) {
     if (std::string(lc.tangential) != "mindlin") continue;
     const ContactLaw L = law_of(lc, 0.8, 0.5);
     const double m = sphere_mass(R);
-    Engine e(params_of(L, 0.2 * L.time_scale(R, kRho, kYoung, kNu) * (L.normal == NormalKind::Hooke ? 0.25 : 1.0), g));
+    Engine e(params_of(
+        L, 0.2 * L.time_scale(R, kRho, kYoung, kNu) * (L.normal == NormalKind::Hooke ? 0.25 : 1.0),
+        g));
     Wall w = Wall::plane("floor", 0, 0, 0, 0, 0, 1);
     w.friction = 0.5;
     e.add_wall(w);
     auto& p = e.particles();
     // resting on the floor at its static overlap, rolling without slip
-    const double d_static = L.normal == NormalKind::Hooke ? m * g / L.kn
-                                                          : std::pow(m * g / (L.kn43 * std::sqrt(R)), 2.0 / 3.0);
+    const double d_static = L.normal == NormalKind::Hooke
+                                ? m * g / L.kn
+                                : std::pow(m * g / (L.kn43 * std::sqrt(R)), 2.0 / 3.0);
     p.add(0, 0, R - d_static, R, kRho);
     p.vx[0] = v0;
     p.wy[0] = v0 / R;
     e.setup();
-    auto step_to = [&](double t) { while (e.time() < t) e.step(1); };
+    auto step_to = [&](double t) {
+      while (e.time() < t) e.step(1);
+    };
     step_to(0.01);
     const double t1 = e.time(), v1 = p.vx[0];
     const double a_ref = 5.0 / 7.0 * lc.mu_r * g, t_stop = v0 / std::max(a_ref, 1e-9);
@@ -268,7 +292,8 @@ TEST_CASE("rolling resistance epsd: a sphere rolling on a plane decelerates at (
     step_to(t2_target);
     const double t2 = e.time(), v2 = p.vx[0];
     const double a = (v1 - v2) / (t2 - t1);
-    INFO(lc.name << ": deceleration " << a << " m/s2 (analytic " << a_ref << "), v " << v1 << " -> " << v2);
+    INFO(lc.name << ": deceleration " << a << " m/s2 (analytic " << a_ref << "), v " << v1 << " -> "
+                 << v2);
     if (lc.mu_r > 0) {
       CHECK(std::fabs(a / a_ref - 1) < 0.03);
       // rolling, not sliding: the contact point stays (nearly) at rest
@@ -278,37 +303,51 @@ TEST_CASE("rolling resistance epsd: a sphere rolling on a plane decelerates at (
       CHECK(std::fabs(p.vx[0]) < 0.01 * v0);
       CHECK(std::fabs(p.wy[0] * R) < 0.01 * v0);
     } else {
-      CHECK(std::fabs(a) < 0.01 * 5.0 / 7.0 * 0.05 * g);   // without rolling resistance it keeps rolling
+      CHECK(std::fabs(a) <
+            0.01 * 5.0 / 7.0 * 0.05 * g);  // without rolling resistance it keeps rolling
     }
   }
 }
 
-TEST_CASE("bad law input: unknown part, parameter out of range, impossible combination", "[unit][laws]") {
+TEST_CASE("bad law input: unknown part, parameter out of range, impossible combination",
+          "[unit][laws]") {
   const double m = sphere_mass(R);
-  auto make = [&](const char* n, const char* t, const char* r, double mu_r, double kn = 0, double v = 0.1) {
+  auto make = [&](const char* n, const char* t, const char* r, double mu_r, double kn = 0,
+                  double v = 0.1) {
     return ContactLaw::from_parts(n, t, r, kYoung, kNu, 0.8, 0.2, mu_r, kn, v, R, m);
   };
-  CHECK_THROWS_WITH(make("hertzian", "mindlin", "none", 0), Catch::Contains("material.normal = 'hertzian'"));
-  CHECK_THROWS_WITH(make("hertz", "coulomb", "none", 0), Catch::Contains("material.tangential = 'coulomb'"));
-  CHECK_THROWS_WITH(make("hertz", "mindlin", "cdt", 0), Catch::Contains("material.rolling = 'cdt'"));
-  CHECK_THROWS_WITH(make("hertz", "mindlin", "epsd", -0.1), Catch::Contains("rolling_friction must be >= 0"));
-  CHECK_THROWS_WITH(make("hertz", "mindlin", "epsd", 0.0), Catch::Contains("needs material.rolling_friction > 0"));
-  CHECK_THROWS_WITH(make("hertz", "none", "epsd", 0.1), Catch::Contains("needs material.tangential = 'mindlin'"));
-  CHECK_THROWS_WITH(make("hooke", "mindlin", "none", 0, -5.0), Catch::Contains("hooke_kn must be > 0"));
-  CHECK_THROWS_WITH(make("hooke", "mindlin", "none", 0, 0.0, 0.0), Catch::Contains("hooke_velocity must be > 0"));
+  CHECK_THROWS_WITH(make("hertzian", "mindlin", "none", 0),
+                    Catch::Contains("material.normal = 'hertzian'"));
+  CHECK_THROWS_WITH(make("hertz", "coulomb", "none", 0),
+                    Catch::Contains("material.tangential = 'coulomb'"));
+  CHECK_THROWS_WITH(make("hertz", "mindlin", "cdt", 0),
+                    Catch::Contains("material.rolling = 'cdt'"));
+  CHECK_THROWS_WITH(make("hertz", "mindlin", "epsd", -0.1),
+                    Catch::Contains("rolling_friction must be >= 0"));
+  CHECK_THROWS_WITH(make("hertz", "mindlin", "epsd", 0.0),
+                    Catch::Contains("needs material.rolling_friction > 0"));
+  CHECK_THROWS_WITH(make("hertz", "none", "epsd", 0.1),
+                    Catch::Contains("needs material.tangential = 'mindlin'"));
+  CHECK_THROWS_WITH(make("hooke", "mindlin", "none", 0, -5.0),
+                    Catch::Contains("hooke_kn must be > 0"));
+  CHECK_THROWS_WITH(make("hooke", "mindlin", "none", 0, 0.0, 0.0),
+                    Catch::Contains("hooke_velocity must be > 0"));
   CHECK(make("hooke", "mindlin", "none", 0, 1234.0).kn == 1234.0);
 
   // through the tool: one line, exit 1, no output
   const std::string dir = "/tmp/vanecell_laws_" + std::to_string(getpid());
   std::system(("mkdir -p " + dir).c_str());
-  const std::string scene = dir + "/box.toml", table = dir + "/one.tsv", out = dir + "/out.h5", err = dir + "/err.txt";
+  const std::string scene = dir + "/box.toml", table = dir + "/one.tsv", out = dir + "/out.h5",
+                    err = dir + "/err.txt";
   std::ofstream(scene) << "[geometry]\nkind = \"box\"\nbox = [4.0, 4.0, 4.0]\n[run]\nthreads = 1\n";
   std::ofstream(table) << "2e-3 2e-3 1e-3 0 0 0 0 0 0 5e-4\n";
-  for (const std::string bad : {"--material.normal hertzian", "--material.rolling epsd --material.rolling_friction -1",
-                                "--material.normal hooke --material.hooke_kn -3",
-                                "--material.tangential none --material.rolling epsd --material.rolling_friction 0.1"}) {
-    const std::string cmd = std::string(VANECELL_BIN_DIR) + "/simulate run --scene " + scene + " --init " + table +
-                            " --steps 10 --out " + out + " " + bad + " 2>" + err;
+  for (const std::string bad :
+       {"--material.normal hertzian", "--material.rolling epsd --material.rolling_friction -1",
+        "--material.normal hooke --material.hooke_kn -3",
+        "--material.tangential none --material.rolling epsd --material.rolling_friction 0.1"}) {
+    const std::string cmd = std::string(VANECELL_BIN_DIR) + "/simulate run --scene " + scene +
+                            " --init " + table + " --steps 10 --out " + out + " " + bad + " 2>" +
+                            err;
     const int st = std::system(cmd.c_str());
     INFO(bad);
     CHECK(WEXITSTATUS(st) == 1);

@@ -1,8 +1,8 @@
 // The run schedule (schedule.hpp): steady-state detection on series with known behaviour,
 // the tip shear-rate estimate on a known profile, the sampling plan's strain, checkpoint
 // round trips of the schedule state, and the .xdmf sidecar (well-formed, right datasets).
-#include <catch2/catch.hpp>
 #include <unistd.h>
+#include <catch2/catch.hpp>
 
 #include <cmath>
 #include <cstdio>
@@ -20,7 +20,9 @@
 using namespace vc::sim;
 
 namespace {
-std::string tmp(const std::string& name) { return "/tmp/vanecell_run_" + std::to_string(getpid()) + "_" + name; }
+std::string tmp(const std::string& name) {
+  return "/tmp/vanecell_run_" + std::to_string(getpid()) + "_" + name;
+}
 
 // Gaussian noise from the project's portable generator (Box-Muller).
 struct Noise {
@@ -45,15 +47,27 @@ bool well_formed(const std::string& s, std::string* why) {
   std::vector<std::string> stack;
   int roots = 0;
   for (size_t k = 0; k < s.size();) {
-    if (s[k] != '<') { ++k; continue; }
+    if (s[k] != '<') {
+      ++k;
+      continue;
+    }
     const size_t e = s.find('>', k);
-    if (e == std::string::npos) { *why = "unterminated tag"; return false; }
+    if (e == std::string::npos) {
+      *why = "unterminated tag";
+      return false;
+    }
     const std::string tag = s.substr(k + 1, e - k - 1);
     k = e + 1;
-    if (tag.empty()) { *why = "empty tag"; return false; }
-    if (tag[0] == '?' || tag[0] == '!') continue;   // declaration, comment
+    if (tag.empty()) {
+      *why = "empty tag";
+      return false;
+    }
+    if (tag[0] == '?' || tag[0] == '!') continue;  // declaration, comment
     if (tag[0] == '/') {
-      if (stack.empty() || stack.back() != tag.substr(1)) { *why = "mismatched </" + tag.substr(1) + ">"; return false; }
+      if (stack.empty() || stack.back() != tag.substr(1)) {
+        *why = "mismatched </" + tag.substr(1) + ">";
+        return false;
+      }
       stack.pop_back();
       continue;
     }
@@ -61,12 +75,21 @@ bool well_formed(const std::string& s, std::string* why) {
     const std::string name = tag.substr(0, tag.find_first_of(" /"));
     size_t quotes = 0;
     for (char c : tag) quotes += c == '"';
-    if (quotes % 2) { *why = "unbalanced quotes in <" + name + ">"; return false; }
+    if (quotes % 2) {
+      *why = "unbalanced quotes in <" + name + ">";
+      return false;
+    }
     if (stack.empty()) ++roots;
     if (!self) stack.push_back(name);
   }
-  if (!stack.empty()) { *why = "unclosed <" + stack.back() + ">"; return false; }
-  if (roots != 1) { *why = "not exactly one root element"; return false; }
+  if (!stack.empty()) {
+    *why = "unclosed <" + stack.back() + ">";
+    return false;
+  }
+  if (roots != 1) {
+    *why = "not exactly one root element";
+    return false;
+  }
   return true;
 }
 size_t count(const std::string& s, const std::string& sub) {
@@ -76,7 +99,8 @@ size_t count(const std::string& s, const std::string& sub) {
 }
 }  // namespace
 
-TEST_CASE("steady detector: a relaxing series becomes steady once its change is below the noise", "[unit][schedule]") {
+TEST_CASE("steady detector: a relaxing series becomes steady once its change is below the noise",
+          "[unit][schedule]") {
   // x(t) = 1 - exp(-t/tau) + 0.01 noise; blocks of 1 s, tau = 2 s. The step between block
   // means is about exp(-t/tau) (1 - exp(-1/2)) ~ 0.4 exp(-t/tau); it falls below the larger of
   // 2 % and 2 SE (SE ~ 0.005) at t ~ tau ln(0.4/0.02) = 6 s; K = 3 more pairs plus the b vs
@@ -85,7 +109,8 @@ TEST_CASE("steady detector: a relaxing series becomes steady once its change is 
   p.block = 1.0;
   SteadyDetector d(p, {"torque", "ke", "bed"}, 0.0);
   Noise nz(1);
-  const double ts = feed(d, [&](double t) { return 1 - std::exp(-t / 2.0) + 0.01 * nz(); }, 0.01, 60);
+  const double ts = feed(
+      d, [&](double t) { return 1 - std::exp(-t / 2.0) + 0.01 * nz(); }, 0.01, 60);
   CHECK(ts >= 8.0);
   CHECK(ts <= 12.0);
   CHECK(d.steady());
@@ -93,19 +118,22 @@ TEST_CASE("steady detector: a relaxing series becomes steady once its change is 
   for (double v : d.deviation()) CHECK(v <= 1.0);
 }
 
-TEST_CASE("steady detector: stationary noise is steady after K + 1 blocks; a slow drift never is", "[unit][schedule]") {
+TEST_CASE("steady detector: stationary noise is steady after K + 1 blocks; a slow drift never is",
+          "[unit][schedule]") {
   SteadyParams p;
   p.block = 0.5;
   {
     SteadyDetector d(p, {"a", "b", "c"}, 0.0);
     Noise nz(2);
-    const double ts = feed(d, [&](double) { return 5.0 + nz(); }, 0.005, 20);   // 20 % noise
-    CHECK(ts == Approx(2.0));   // blocks 0..3 closed: 3 agreeing pairs + drift test
+    const double ts = feed(
+        d, [&](double) { return 5.0 + nz(); }, 0.005, 20);  // 20 % noise
+    CHECK(ts == Approx(2.0));  // blocks 0..3 closed: 3 agreeing pairs + drift test
   }
   {
     // a drift of 1.2 % per block passes every neighbour test (< 2 %) but not block b vs b-3
     SteadyDetector d(p, {"a", "b", "c"}, 0.0);
-    const double ts = feed(d, [&](double t) { return 1.0 + 0.024 * t; }, 0.005, 30);
+    const double ts = feed(
+        d, [&](double t) { return 1.0 + 0.024 * t; }, 0.005, 30);
     CHECK(ts < 0);
     CHECK(!d.steady());
     CHECK(d.blocks() > 50);
@@ -132,14 +160,16 @@ TEST_CASE("steady detector state survives a checkpoint mid-block", "[unit][sched
   CHECK(a.save() == b.save());
 }
 
-TEST_CASE("tip shear rate: -r d(omega)/dr of a known profile, restricted to the tip layer", "[unit][schedule]") {
+TEST_CASE("tip shear rate: -r d(omega)/dr of a known profile, restricted to the tip layer",
+          "[unit][schedule]") {
   const double d = 1e-3, Ri = 8e-3;
   // omega(r) = W (1 - (r - Ri)/L): -r d omega/dr = r W / L; at r_c = Ri + d: (Ri + d) W / L
   const double W = 2.0, Lw = 5e-3;
   Particles p;
   Rng rng(5);
   for (int k = 0; k < 20000; ++k) {
-    const double r = Ri - 3e-3 + 10e-3 * rng.uniform(), th = 2.0 * rng.uniform(), z = 5e-3 * rng.uniform();
+    const double r = Ri - 3e-3 + 10e-3 * rng.uniform(), th = 2.0 * rng.uniform(),
+                 z = 5e-3 * rng.uniform();
     const double om = W * (1 - (r - Ri) / Lw);
     const size_t i = p.add(r * std::cos(th), r * std::sin(th), z, 0.5e-3, 2400);
     p.vx[i] = -om * r * std::sin(th);
@@ -151,13 +181,14 @@ TEST_CASE("tip shear rate: -r d(omega)/dr of a known profile, restricted to the 
   double n = 0;
   CHECK(s.gamma_dot(0, 1, &n) == Approx((Ri + d) * W / Lw).epsilon(1e-9));
   CHECK(n > 0);
-  CHECK(s.gamma_dot(5, 9) == 0);   // no data: undetermined, not a guess
+  CHECK(s.gamma_dot(5, 9) == 0);  // no data: undetermined, not a guess
   ShearEstimator t(Ri, d, 2e-3);
   t.restore(s.save());
   CHECK(t.gamma_dot(0, 1) == s.gamma_dot(0, 1));
 }
 
-TEST_CASE("sampling plan: the snapshots span the requested strain, and not much more", "[unit][schedule]") {
+TEST_CASE("sampling plan: the snapshots span the requested strain, and not much more",
+          "[unit][schedule]") {
   const double dt = 4.7e-6;
   for (double g : {0.05, 2.3, 24.0, 400.0}) {
     const SamplePlan p = plan_sampling(g, 10, 100, dt);
@@ -165,7 +196,7 @@ TEST_CASE("sampling plan: the snapshots span the requested strain, and not much 
     CHECK(p.snapshots == 100);
     CHECK(p.window == Approx(99 * p.sample_every * dt));
     CHECK(p.strain >= 10.0);
-    CHECK(g * 99 * (p.sample_every - 1) * dt < 10.0);   // one step less per interval falls short
+    CHECK(g * 99 * (p.sample_every - 1) * dt < 10.0);  // one step less per interval falls short
   }
   CHECK_THROWS_WITH(plan_sampling(0, 10, 100, dt), Catch::Contains("shear rate"));
   CHECK_THROWS_WITH(plan_sampling(1, 10, 1, dt), Catch::Contains("snapshots"));
@@ -177,7 +208,10 @@ TEST_CASE("sampling plan: the snapshots span the requested strain, and not much 
   CHECK(vc::omega_from_speed(s, 0.04) * 1e-3 / std::sqrt(9.81 * 5e-3) == Approx(0.04));
 }
 
-TEST_CASE("xdmf sidecar: well-formed XDMF 3, one temporal grid per snapshot, hyperslabs of the right shapes", "[unit][xdmf]") {
+TEST_CASE(
+    "xdmf sidecar: well-formed XDMF 3, one temporal grid per snapshot, hyperslabs of the right "
+    "shapes",
+    "[unit][xdmf]") {
   const std::string x = xdmf_text("samples.h5", 3, 17, {0.1, 0.2, 0.3});
   std::string why;
   INFO(why);
@@ -191,21 +225,25 @@ TEST_CASE("xdmf sidecar: well-formed XDMF 3, one temporal grid per snapshot, hyp
   CHECK(count(x, "samples.h5:/snapshots/angular_velocity</DataItem>") == 3);
   CHECK(count(x, "samples.h5:/particles/radius</DataItem>") == 3);
   CHECK(count(x, "samples.h5:/particles/id</DataItem>") == 3);
-  CHECK(count(x, "Dimensions=\"3 17 3\"") == 9);             // the whole [S,N,3] datasets
+  CHECK(count(x, "Dimensions=\"3 17 3\"") == 9);  // the whole [S,N,3] datasets
   CHECK(count(x, "ItemType=\"HyperSlab\" Dimensions=\"1 17 3\"") == 9);
-  CHECK(x.find(">2 0 0 1 1 1 1 17 3<") != std::string::npos);   // start, stride, count of snapshot 2
-  for (const char* a : {"Name=\"radius\"", "Name=\"velocity\"", "Name=\"angular_velocity\"", "Name=\"id\""})
+  CHECK(x.find(">2 0 0 1 1 1 1 17 3<") != std::string::npos);  // start, stride, count of snapshot 2
+  for (const char* a :
+       {"Name=\"radius\"", "Name=\"velocity\"", "Name=\"angular_velocity\"", "Name=\"id\""})
     CHECK(count(x, a) == 3);
   CHECK(xdmf_path("out/V0.01/samples.h5") == "out/V0.01/samples.xdmf");
 }
 
-TEST_CASE("simulate run writes a matching sidecar; automatic schedule needs a vane", "[blackbox][xdmf]") {
+TEST_CASE("simulate run writes a matching sidecar; automatic schedule needs a vane",
+          "[blackbox][xdmf]") {
   const std::string scene = tmp("none.toml"), table = tmp("pair.tsv"), out = tmp("pair.h5");
   std::ofstream(scene) << "[geometry]\nkind = \"none\"\n[run]\ngravity = 0.0\nthreads = 1\n";
-  std::ofstream(table) << "-0.0006 0 0  0.02 0 0  0 0 5  0.0005\n0.0006 0.0001 0 -0.02 0 0  0 0 0  0.0005\n";
+  std::ofstream(table)
+      << "-0.0006 0 0  0.02 0 0  0 0 5  0.0005\n0.0006 0.0001 0 -0.02 0 0  0 0 0  0.0005\n";
   const std::string sim = std::string(VANECELL_BIN_DIR) + "/simulate";
-  REQUIRE(std::system((sim + " run --scene " + scene + " --init " + table + " --steps 1000 --sample-every 100 --out " + out +
-                       " --quiet").c_str()) == 0);
+  REQUIRE(std::system((sim + " run --scene " + scene + " --init " + table +
+                       " --steps 1000 --sample-every 100 --out " + out + " --quiet")
+                          .c_str()) == 0);
   const std::string xp = tmp("pair.xdmf");
   std::ifstream in(xp);
   REQUIRE(in.good());
@@ -222,7 +260,9 @@ TEST_CASE("simulate run writes a matching sidecar; automatic schedule needs a va
   CHECK(f.attr_string("/", "schedule") == "fixed");
   // without --steps, kind none has no shear rate to size a window: a clear one-line error
   const std::string err = tmp("err.txt");
-  const int st = std::system((sim + " run --scene " + scene + " --init " + table + " --out " + tmp("auto.h5") + " 2>" + err).c_str());
+  const int st = std::system((sim + " run --scene " + scene + " --init " + table + " --out " +
+                              tmp("auto.h5") + " 2>" + err)
+                                 .c_str());
   CHECK(WEXITSTATUS(st) == 1);
   std::ifstream e(err);
   std::string line;
@@ -231,16 +271,25 @@ TEST_CASE("simulate run writes a matching sidecar; automatic schedule needs a va
   for (const auto& p : {scene, table, out, xp, err}) std::remove(p.c_str());
 }
 
-TEST_CASE("fixed schedule in physical time: --spinup-blocks and --window set spin-up and window whatever the criterion says",
-          "[blackbox][schedule]") {
-  // the tiny vane cell of test_vane.cpp; V = 0.1: Omega = 22.1 rad/s, a block of 10 d/(Omega Ri) = 0.113 s
-  const std::string scene = tmp("tiny.toml"), pack = tmp("tiny_pack.h5"), out = tmp("tiny_run.h5"), err = tmp("tiny_err.txt");
-  std::ofstream(scene) << "[geometry]\nkind = \"vane\"\nRi = 4.0\nRo = 12.0\nheight = 6.0\nHm = 5.0\nblades = 6\n"
-                          "blade_thickness = 1.0\nshaft_radius = 2.0\nwedge_blades = 2\n[run]\nthreads = 1\n[analysis]\nzmin = 1\n";
+TEST_CASE(
+    "fixed schedule in physical time: --spinup-blocks and --window set spin-up and window whatever "
+    "the criterion says",
+    "[blackbox][schedule]") {
+  // the tiny vane cell of test_vane.cpp; V = 0.1: Omega = 22.1 rad/s, a block of 10 d/(Omega Ri) =
+  // 0.113 s
+  const std::string scene = tmp("tiny.toml"), pack = tmp("tiny_pack.h5"), out = tmp("tiny_run.h5"),
+                    err = tmp("tiny_err.txt");
+  std::ofstream(scene)
+      << "[geometry]\nkind = \"vane\"\nRi = 4.0\nRo = 12.0\nheight = 6.0\nHm = 5.0\nblades = 6\n"
+         "blade_thickness = 1.0\nshaft_radius = 2.0\nwedge_blades = 2\n[run]\nthreads = "
+         "1\n[analysis]\nzmin = 1\n";
   const std::string sim = std::string(VANECELL_BIN_DIR) + "/simulate";
-  REQUIRE(std::system((sim + " pack --scene " + scene + " --out " + pack + " --quiet").c_str()) == 0);
-  const std::string run = sim + " run --scene " + scene + " --init " + pack + " --speed 0.1 --snapshots 5 --out " + out;
-  REQUIRE(std::system((run + " --spinup-blocks 2 --window 4 --monitor-every 50 --quiet 2>" + err).c_str()) == 0);
+  REQUIRE(std::system((sim + " pack --scene " + scene + " --out " + pack + " --quiet").c_str()) ==
+          0);
+  const std::string run =
+      sim + " run --scene " + scene + " --init " + pack + " --speed 0.1 --snapshots 5 --out " + out;
+  REQUIRE(std::system((run + " --spinup-blocks 2 --window 4 --monitor-every 50 --quiet 2>" + err)
+                          .c_str()) == 0);
   auto f = vc::h5::File::open(out);
   const double d = 1e-3, Ri = 4e-3, omega = 0.1 * std::sqrt(9.81 * 5e-3) / d;  // Eq. 2, Hm = 5 d
   const double dt = f.attr_double("/", "dt"), block = 10 * d / (omega * Ri);
@@ -248,7 +297,8 @@ TEST_CASE("fixed schedule in physical time: --spinup-blocks and --window set spi
   // spin-up: exactly two blocks, to within the one monitor interval that detects the block end
   CHECK(f.attr_double("/", "spinup_time") >= 2 * block - 1e-12);
   CHECK(f.attr_double("/", "spinup_time") <= 2 * block + 50 * dt + 1e-12);
-  CHECK(f.attr_int("/", "steady_reached") == 0);   // two blocks are too few for the test of K = 3 pairs
+  CHECK(f.attr_int("/", "steady_reached") ==
+        0);  // two blocks are too few for the test of K = 3 pairs
   // window: 4 tip times d/(Omega Ri), rounded up to whole steps per snapshot interval
   const double W = 4 * d / (omega * Ri);
   CHECK(f.attr_double("/", "sample_window") >= W - 1e-12);
@@ -260,7 +310,8 @@ TEST_CASE("fixed schedule in physical time: --spinup-blocks and --window set spi
   ss << e.rdbuf();
   CHECK(ss.str().find("shorter than the steady-state test") != std::string::npos);
   // refused: negative values, and the combination with --steps (a fixed step count has no spin-up)
-  for (const std::string bad : {"--spinup-blocks -1", "--window -2", "--steps 100 --window 3", "--steps 100 --spinup-blocks 4"}) {
+  for (const std::string bad : {"--spinup-blocks -1", "--window -2", "--steps 100 --window 3",
+                                "--steps 100 --spinup-blocks 4"}) {
     const int st = std::system((run + " " + bad + " --quiet 2>" + err).c_str());
     INFO(bad);
     CHECK(WEXITSTATUS(st) == 1);
@@ -273,7 +324,9 @@ TEST_CASE("fixed schedule in physical time: --spinup-blocks and --window set spi
   for (const auto& p : {scene, pack, out, err, tmp("tiny_run.xdmf")}) std::remove(p.c_str());
 }
 
-TEST_CASE("window plan: the snapshots span at least the window, by less than one step per interval more", "[unit][schedule]") {
+TEST_CASE(
+    "window plan: the snapshots span at least the window, by less than one step per interval more",
+    "[unit][schedule]") {
   const double dt = 4.7e-6;
   for (double W : {1e-5, 0.05, 3.0}) {
     const SamplePlan p = plan_window(W, 20.0, 40, dt);

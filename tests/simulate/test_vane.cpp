@@ -1,9 +1,9 @@
 // The vane cell from the outside: simulate pack of a tiny wedge cell (packing fraction, bed
 // height, overlaps, determinism), a short run from it (torque balance in the monitor), and
 // the rejected scenes (Ro <= Ri, wedge_blades not dividing blades, a pack of another cell).
-#include <catch2/catch.hpp>
 #include <sys/wait.h>
 #include <unistd.h>
+#include <catch2/catch.hpp>
 
 #include <cmath>
 #include <cstdio>
@@ -22,7 +22,9 @@ using vc::testing::Result;
 std::string tmp(const std::string& name) { return vc::testing::tmp_path("vane", name); }
 Result sim(const std::string& args) { return vc::testing::run_tool("simulate", args); }
 long lines(const std::string& s) { return vc::testing::count_lines(s); }
-std::string write(const std::string& name, const std::string& text) { return vc::testing::write_file(tmp(name), text); }
+std::string write(const std::string& name, const std::string& text) {
+  return vc::testing::write_file(tmp(name), text);
+}
 // a tiny cell: 2 of 6 blades (120 degree wedge), gap of 8 d, bed of 6 d
 const char* kTiny =
     "[geometry]\nkind = \"vane\"\nRi = 4.0\nRo = 12.0\nheight = 6.0\nHm = 5.0\nblades = 6\n"
@@ -30,7 +32,9 @@ const char* kTiny =
 constexpr double kPi = 3.14159265358979323846;
 }  // namespace
 
-TEST_CASE("vane pack: dense bed of the asked height, no overlaps, deterministic; run balances torques", "[blackbox][vane]") {
+TEST_CASE(
+    "vane pack: dense bed of the asked height, no overlaps, deterministic; run balances torques",
+    "[blackbox][vane]") {
   const auto scene = write("tiny.toml", kTiny);
   const auto pack = tmp("pack.h5"), pack2 = tmp("pack2.h5");
   Result r = sim("pack --scene " + scene + " --out " + pack);
@@ -41,12 +45,14 @@ TEST_CASE("vane pack: dense bed of the asked height, no overlaps, deterministic;
   CHECK(f.attr_double("/", L::attr_Ri) == Approx(4e-3));
   CHECK(f.attr_double("/", L::attr_Ro) == Approx(12e-3));
   CHECK(f.attr_double("/", L::attr_wedge_angle) == Approx(alpha));
-  const double phi = f.attr_double("/", "packing_fraction"), bed = f.attr_double("/", L::attr_bed_height);
+  const double phi = f.attr_double("/", "packing_fraction"),
+               bed = f.attr_double("/", L::attr_bed_height);
   INFO("bulk packing fraction " << phi << ", bed height " << bed / d << " d");
   CHECK(phi > 0.58);
   CHECK(phi < 0.64);
   CHECK(std::fabs(bed - 6 * d) < d);
-  // overlaps after settling (pairs including the seam images, walls), relative to the smaller radius
+  // overlaps after settling (pairs including the seam images, walls), relative to the smaller
+  // radius
   const auto rad = f.read<double>(L::radius);
   const auto pos = f.read<double>(L::position);
   const size_t n = rad.size();
@@ -59,8 +65,10 @@ TEST_CASE("vane pack: dense bed of the asked height, no overlaps, deterministic;
       for (int k = -1; k <= 1; ++k) {
         if (j == i && k == 0) continue;
         const double c = std::cos(k * alpha), s = std::sin(k * alpha);
-        const double xj = c * pos[3 * j] - s * pos[3 * j + 1], yj = s * pos[3 * j] + c * pos[3 * j + 1];
-        const double dd = std::sqrt((x - xj) * (x - xj) + (y - yj) * (y - yj) + std::pow(z - pos[3 * j + 2], 2));
+        const double xj = c * pos[3 * j] - s * pos[3 * j + 1],
+                     yj = s * pos[3 * j] + c * pos[3 * j + 1];
+        const double dd =
+            std::sqrt((x - xj) * (x - xj) + (y - yj) * (y - yj) + std::pow(z - pos[3 * j + 2], 2));
         worst = std::max(worst, (rad[i] + rad[j] - dd) / std::min(rad[i], rad[j]));
       }
   }
@@ -72,7 +80,9 @@ TEST_CASE("vane pack: dense bed of the asked height, no overlaps, deterministic;
   CHECK(vc::h5::File::open(pack2).read<double>(L::position) == pos);
   // a run from it: torque on the vane balances the torques on outer wall and bottom
   const auto out = tmp("run.h5");
-  r = sim("run --scene " + scene + " --init " + pack + " --speed 0.02 --steps 30000 --sample-every 10000 --monitor-every 100 --out " + out + " --quiet");
+  r = sim("run --scene " + scene + " --init " + pack +
+          " --speed 0.02 --steps 30000 --sample-every 10000 --monitor-every 100 --out " + out +
+          " --quiet");
   REQUIRE(r.code == 0);
   auto g = vc::h5::File::open(out);
   CHECK(g.attr_double("/", L::attr_omega) == Approx(0.02 * std::sqrt(9.81 * 5e-3) / 1e-3));
@@ -88,8 +98,10 @@ TEST_CASE("vane pack: dense bed of the asked height, no overlaps, deterministic;
     double s = 0;
     for (size_t m = m0 + b * bl; m < m0 + (b + 1) * bl; ++m) {
       double o = 0;
-      for (size_t k = 0; k < K; ++k) if (names[k] == "outer" || names[k] == "bottom") o += wt[m * K + k];
-      sv += vt[m]; so += o;
+      for (size_t k = 0; k < K; ++k)
+        if (names[k] == "outer" || names[k] == "bottom") o += wt[m * K + k];
+      sv += vt[m];
+      so += o;
       s += vt[m] + o;
     }
     blocks.push_back(s / bl);
@@ -98,9 +110,11 @@ TEST_CASE("vane pack: dense bed of the asked height, no overlaps, deterministic;
   for (double b : blocks) mean += b / nb;
   for (double b : blocks) var += (b - mean) * (b - mean) / (nb - 1);
   const double se = std::sqrt(var / nb);
-  sv /= (nb * bl); so /= (nb * bl);
-  INFO("vane torque " << sv << " N m, outer + bottom " << so << " N m, sum " << mean << " +- " << se);
-  CHECK(sv < 0);   // the bed resists the vane: torque on it opposes Omega > 0
+  sv /= (nb * bl);
+  so /= (nb * bl);
+  INFO("vane torque " << sv << " N m, outer + bottom " << so << " N m, sum " << mean << " +- "
+                      << se);
+  CHECK(sv < 0);  // the bed resists the vane: torque on it opposes Omega > 0
   CHECK(std::fabs(mean) < 3 * se + 0.05 * std::fabs(sv));
   for (const auto& p : {pack, pack2, out}) std::remove(p.c_str());
 }
@@ -123,11 +137,13 @@ TEST_CASE("bad vane scenes and a pack of another cell fail cleanly", "[blackbox]
   const auto pack = tmp("small_like.h5");
   // a quick stand-in pack: a table of one particle run briefly in the small cell
   const auto table = write("one.tsv", "0.012 0.005 0.0006 0 0 0 0 0 0 0.0005\n");
-  Result r = sim("run --scene " + small + " --init " + table + " --speed 0.01 --steps 10 --sample-every 10 --out " + pack + " --quiet");
+  Result r = sim("run --scene " + small + " --init " + table +
+                 " --speed 0.01 --steps 10 --sample-every 10 --out " + pack + " --quiet");
   INFO(r.err);
   REQUIRE(r.code == 0);
   const auto out = tmp("other.h5");
-  r = sim("run --scene " + scene + " --init " + pack + " --speed 0.01 --steps 10 --sample-every 10 --out " + out);
+  r = sim("run --scene " + scene + " --init " + pack +
+          " --speed 0.01 --steps 10 --sample-every 10 --out " + out);
   INFO(r.err);
   CHECK(r.code == 1);
   CHECK(lines(r.err) == 1);

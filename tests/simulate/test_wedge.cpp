@@ -27,14 +27,16 @@ double Lz(const Engine& e) {
 // row of the particle with a given id
 size_t row_of(const Engine& e, uint64_t id) {
   const auto& p = e.particles();
-  for (size_t i = 0; i < p.n_real; ++i) if (p.id[i] == id) return i;
+  for (size_t i = 0; i < p.n_real; ++i)
+    if (p.id[i] == id) return i;
   FAIL("id not found");
   return 0;
 }
 
 // Distance between wedge particle (row i of w) and the nearest periodic copy of reference row
 // j of r (rotations by k alpha), and the k found.
-double image_distance(const Engine& w, size_t i, const Engine& r, size_t j, int period, int* kbest) {
+double image_distance(const Engine& w, size_t i, const Engine& r, size_t j, int period,
+                      int* kbest) {
   const auto& a = w.particles();
   const auto& b = r.particles();
   double best = 1e300;
@@ -42,13 +44,17 @@ double image_distance(const Engine& w, size_t i, const Engine& r, size_t j, int 
     const double t = kTwoPi * k / period, c = std::cos(t), s = std::sin(t);
     const double x = c * b.x[j] - s * b.y[j], y = s * b.x[j] + c * b.y[j];
     const double d = std::hypot(std::hypot(a.x[i] - x, a.y[i] - y), a.z[i] - b.z[j]);
-    if (d < best) { best = d; *kbest = k; }
+    if (d < best) {
+      best = d;
+      *kbest = k;
+    }
   }
   return best;
 }
 }  // namespace
 
-TEST_CASE("a contact crossing the seam keeps its tangential spring and conserves Lz", "[physics][wedge]") {
+TEST_CASE("a contact crossing the seam keeps its tangential spring and conserves Lz",
+          "[physics][wedge]") {
   // Two spheres collide obliquely (normal along the seam ray x, tangential slip along z, spin)
   // while both drift across the seam y = 0 at 1 m/s. A tiny skin forces rebuilds (and so
   // wraps) during the contact: first one sphere is wrapped to the far seam (the contact
@@ -57,12 +63,15 @@ TEST_CASE("a contact crossing the seam keeps its tangential spring and conserves
   const int P = 3;
   auto setup = [&](Engine& e) {
     auto& p = e.particles();
-    p.add(10.0e-3, 0.02e-3, 0, R, kRho);              // crosses y = 0 after ~5 steps
-    p.add(10.0e-3 + 1.9 * R - 1e-7, 0.06e-3, 0, 0.9 * R, kRho);   // touching; crosses after ~14
-    p.vx[0] = 0.05; p.vx[1] = -0.05;
+    p.add(10.0e-3, 0.02e-3, 0, R, kRho);                         // crosses y = 0 after ~5 steps
+    p.add(10.0e-3 + 1.9 * R - 1e-7, 0.06e-3, 0, 0.9 * R, kRho);  // touching; crosses after ~14
+    p.vx[0] = 0.05;
+    p.vx[1] = -0.05;
     p.vy[0] = p.vy[1] = -1.0;
-    p.vz[0] = 0.03; p.vz[1] = -0.02;
-    p.wy[0] = 20; p.wz[1] = -30;
+    p.vz[0] = 0.03;
+    p.vz[1] = -0.02;
+    p.wy[0] = 20;
+    p.wz[1] = -30;
   };
   Engine ref(params(0.8, 0.3, 0.2, 0.9 * R, 0, 2e-6));
   setup(ref);
@@ -89,21 +98,23 @@ TEST_CASE("a contact crossing the seam keeps its tangential spring and conserves
       const auto& b = ref.particles();
       const double t = kTwoPi * k / P, c = std::cos(t), sn = std::sin(t);
       const double fx = c * b.fx[j] - sn * b.fy[j], fy = sn * b.fx[j] + c * b.fy[j];
-      worst_f = std::max(worst_f, std::hypot(std::hypot(a.fx[i] - fx, a.fy[i] - fy), a.fz[i] - b.fz[j]));
+      worst_f =
+          std::max(worst_f, std::hypot(std::hypot(a.fx[i] - fx, a.fy[i] - fy), a.fz[i] - b.fz[j]));
       max_f = std::max(max_f, std::hypot(b.fx[j], b.fz[j]));
     }
     worst_L = std::max(worst_L, std::fabs(Lz(w) / L0 - 1));
   }
-  INFO("contact steps " << contact_steps << ", steps with a seam contact " << ghost_steps << ", wraps "
-       << w.stats().wraps << ", rebuilds " << w.stats().rebuilds << "; worst position error " << worst_pos
-       << " m, force error " << worst_f << " N of " << max_f << " N, Lz drift " << worst_L);
+  INFO("contact steps " << contact_steps << ", steps with a seam contact " << ghost_steps
+                        << ", wraps " << w.stats().wraps << ", rebuilds " << w.stats().rebuilds
+                        << "; worst position error " << worst_pos << " m, force error " << worst_f
+                        << " N of " << max_f << " N, Lz drift " << worst_L);
   REQUIRE(contact_steps > 10);
-  CHECK(ghost_steps > 3);                    // part of the contact was across the seam
-  CHECK(w.stats().wraps >= 2);               // both spheres were wrapped
+  CHECK(ghost_steps > 3);       // part of the contact was across the seam
+  CHECK(w.stats().wraps >= 2);  // both spheres were wrapped
   CHECK(w.stats().lost_springs == 0);
   CHECK(worst_pos < 1e-12);
-  CHECK(worst_f < 1e-9 * max_f);             // the spring survived the wraps
-  CHECK(worst_L < 1e-12);                    // z-angular momentum is the conserved quantity
+  CHECK(worst_f < 1e-9 * max_f);  // the spring survived the wraps
+  CHECK(worst_L < 1e-12);         // z-angular momentum is the conserved quantity
 
   SECTION("dropping the spring at a wrap would be seen") {
     // the same pair without friction gives forces that differ from the frictional ones by
@@ -116,8 +127,10 @@ TEST_CASE("a contact crossing the seam keeps its tangential spring and conserves
     rf.setup();
     double diff = 0;
     for (int s = 0; s < 400; ++s) {
-      nf.step(1); rf.step(1);
-      diff = std::max(diff, std::fabs(nf.particles().fz[row_of(nf, 0)] - rf.particles().fz[row_of(rf, 0)]));
+      nf.step(1);
+      rf.step(1);
+      diff = std::max(
+          diff, std::fabs(nf.particles().fz[row_of(nf, 0)] - rf.particles().fz[row_of(rf, 0)]));
     }
     CHECK(diff > 1e-3 * max_f);
   }
@@ -137,7 +150,9 @@ TEST_CASE("wedge with ghosts evolves as the full cell of its periodic copies", "
     for (int b = -3; b < 3; ++b)
       for (int c = 0; c < 3; ++c) {
         const double x = cx + (a - 1.5) * 1.1e-3, y = cy + (b + 0.5) * 1.1e-3, z = c * 1.1e-3;
-        X.push_back(x); Y.push_back(y); Z.push_back(z);
+        X.push_back(x);
+        Y.push_back(y);
+        Z.push_back(z);
         RR.push_back(R * (0.85 + 0.15 * rng.uniform()));
         // converging at 0.25 m/s per mm from the centre, plus noise
         VX.push_back(-250 * (x - cx) + 0.05 * (rng.uniform() - 0.5));
@@ -150,7 +165,8 @@ TEST_CASE("wedge with ghosts evolves as the full cell of its periodic copies", "
   for (int k = 0; k < P; ++k) {
     const double c = std::cos(k * alpha), s = std::sin(k * alpha);
     for (size_t i = 0; i < n; ++i) {
-      const size_t r = full.particles().add(c * X[i] - s * Y[i], s * X[i] + c * Y[i], Z[i], RR[i], kRho);
+      const size_t r =
+          full.particles().add(c * X[i] - s * Y[i], s * X[i] + c * Y[i], Z[i], RR[i], kRho);
       full.particles().vx[r] = c * VX[i] - s * VY[i];
       full.particles().vy[r] = s * VX[i] + c * VY[i];
       full.particles().vz[r] = VZ[i];
@@ -158,7 +174,9 @@ TEST_CASE("wedge with ghosts evolves as the full cell of its periodic copies", "
   }
   for (size_t i = 0; i < n; ++i) {
     w.particles().add(X[i], Y[i], Z[i], RR[i], kRho);
-    w.particles().vx[i] = VX[i]; w.particles().vy[i] = VY[i]; w.particles().vz[i] = VZ[i];
+    w.particles().vx[i] = VX[i];
+    w.particles().vy[i] = VY[i];
+    w.particles().vz[i] = VZ[i];
   }
   w.set_ghost_layer(std::make_unique<WedgeGhosts>(P, 0.0, 0.0, 2 * R + 1e-5));
   full.setup();
@@ -179,12 +197,13 @@ TEST_CASE("wedge with ghosts evolves as the full cell of its periodic copies", "
   }
   // full cell: the 3 copies hold 3 x the wedge's Lz
   INFO("max pair contacts " << max_contacts << ", max seam contacts " << seam_contacts << ", wraps "
-       << w.stats().wraps << ", worst position error " << worst << " m, Lz change " << worst_L
-       << " (Lz scale " << std::fabs(L0) << "), full/wedge Lz " << Lz(full) / Lz(w));
+                            << w.stats().wraps << ", worst position error " << worst
+                            << " m, Lz change " << worst_L << " (Lz scale " << std::fabs(L0)
+                            << "), full/wedge Lz " << Lz(full) / Lz(w));
   REQUIRE(max_contacts > 20);
   CHECK(seam_contacts > 4);
   CHECK(w.stats().wraps > 0);
-  CHECK(worst < 1e-9);                       // 1e-6 d after 1500 steps of collisions
+  CHECK(worst < 1e-9);  // 1e-6 d after 1500 steps of collisions
   CHECK(Lz(full) / Lz(w) == Approx(3.0).epsilon(1e-9));
   CHECK(worst_L < 1e-10 * (std::fabs(L0) + 1e-12));
 }

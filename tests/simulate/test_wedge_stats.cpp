@@ -4,9 +4,9 @@
 // velocity v_theta(r) and the solid fraction phi(r) must agree within their statistical
 // errors. Errors come from block averages over snapshots (blocks long compared with the
 // velocity correlation time), profile values from all particle centres in annuli of 1 d.
-#include <catch2/catch.hpp>
 #include <sys/wait.h>
 #include <unistd.h>
+#include <catch2/catch.hpp>
 
 #include <cmath>
 #include <cstdio>
@@ -26,7 +26,8 @@ std::string tmp(const std::string& name) {
   return "/tmp/vanecell_wstat_" + std::to_string(getpid()) + "_" + name;
 }
 int sim(const std::string& args) {
-  const std::string cmd = std::string(VANECELL_BIN_DIR) + "/simulate " + args + " --quiet 2>/dev/null >/dev/null";
+  const std::string cmd =
+      std::string(VANECELL_BIN_DIR) + "/simulate " + args + " --quiet 2>/dev/null >/dev/null";
   const int st = std::system(cmd.c_str());
   return WIFEXITED(st) ? WEXITSTATUS(st) : -1;
 }
@@ -37,13 +38,13 @@ std::string write(const std::string& name, const std::string& text) {
 }
 std::string scene(int wedge_blades) {
   return "[geometry]\nkind = \"vane\"\nRi = 4.0\nRo = 12.0\nheight = 6.0\nHm = 5.0\nblades = 6\n"
-         "blade_thickness = 1.0\nshaft_radius = 2.0\nwedge_blades = " + std::to_string(wedge_blades) +
-         "\n[run]\nthreads = 2\n";
+         "blade_thickness = 1.0\nshaft_radius = 2.0\nwedge_blades = " +
+         std::to_string(wedge_blades) + "\n[run]\nthreads = 2\n";
 }
 
 struct Profile {
   std::vector<double> v, v_se, phi, phi_se;
-  std::vector<double> phi_drift;   // |mean of the later half of the blocks - earlier half|
+  std::vector<double> phi_drift;  // |mean of the later half of the blocks - earlier half|
   // the same profiles per 120-degree sector (the full cell has three: nearly independent
   // realisations of the wedge once chaos has separated the copies)
   std::vector<std::vector<double>> v_sector, phi_sector;
@@ -78,7 +79,8 @@ Profile profiles(const std::string& path, double angle, size_t s0, int nblocks) 
         const int sec = std::min(nsec - 1, static_cast<int>(th / (2 * kPi / 3)));
         const double pv = 4.0 / 3.0 * kPi * std::pow(rad[i], 3);
         for (size_t k = 0; k < nb; ++k) {
-          const double lo = std::max(Ri + k * d, r - rad[i]), hi = std::min(Ri + (k + 1) * d, r + rad[i]);
+          const double lo = std::max(Ri + k * d, r - rad[i]),
+                       hi = std::min(Ri + (k + 1) * d, r + rad[i]);
           if (hi <= lo) continue;
           const double w = pv * (hi - lo) / (2 * rad[i]);
           vol[k] += w;
@@ -105,13 +107,17 @@ Profile profiles(const std::string& path, double angle, size_t s0, int nblocks) 
   p.phi_sector = p.v_sector;
   for (int q = 0; q < nsec; ++q)
     for (size_t k = 0; k < nb; ++k) {
-      const double r0 = Ri + k * d, r1 = r0 + d, shell = 0.5 * (2 * kPi / 3) * (r1 * r1 - r0 * r0) * 4 * d;
+      const double r0 = Ri + k * d, r1 = r0 + d,
+                   shell = 0.5 * (2 * kPi / 3) * (r1 * r1 - r0 * r0) * 4 * d;
       p.v_sector[q][k] = secv[q][k] / std::max(secc[q][k], 1.0) / (omega * Ri);
       p.phi_sector[q][k] = secp[q][k] / nsnap / shell;
     }
   for (size_t k = 0; k < nb; ++k) {
     double mv = 0, mp = 0, vv = 0, vp = 0;
-    for (int b = 0; b < nblocks; ++b) { mv += bv[b][k] / nblocks; mp += bp[b][k] / nblocks; }
+    for (int b = 0; b < nblocks; ++b) {
+      mv += bv[b][k] / nblocks;
+      mp += bp[b][k] / nblocks;
+    }
     for (int b = 0; b < nblocks; ++b) {
       vv += std::pow(bv[b][k] - mv, 2) / (nblocks - 1);
       vp += std::pow(bp[b][k] - mp, 2) / (nblocks - 1);
@@ -161,8 +167,10 @@ TEST_CASE("wedge and full cell give the same v_theta(r) and phi(r) within statis
   tf.close();
   // V = 0.1: tip speed 0.089 m/s; 0.47 s of flow, the first 0.19 s are spin-up.
   const std::string run = " --speed 0.1 --steps 100000 --sample-every 1000 --monitor-every 1000";
-  REQUIRE(sim("run --scene " + sw + " --init " + tmp("wedge.tsv") + run + " --out " + tmp("w.h5")) == 0);
-  REQUIRE(sim("run --scene " + sf + " --init " + tmp("full.tsv") + run + " --out " + tmp("f.h5")) == 0);
+  REQUIRE(sim("run --scene " + sw + " --init " + tmp("wedge.tsv") + run + " --out " +
+              tmp("w.h5")) == 0);
+  REQUIRE(sim("run --scene " + sf + " --init " + tmp("full.tsv") + run + " --out " + tmp("f.h5")) ==
+          0);
   const Profile pw = profiles(tmp("w.h5"), 2 * kPi / 3, 40, 6);
   const Profile pf = profiles(tmp("f.h5"), 2 * kPi, 40, 6);
   // Errors: block averages over time see the fluctuations of the flow, but not the frozen
@@ -180,8 +188,9 @@ TEST_CASE("wedge and full cell give the same v_theta(r) and phi(r) within statis
       return v2;
     };
     const double sv2 = scatter(pf.v_sector), sp2 = scatter(pf.phi_sector);
-    const double zv = (pw.v[k] - pf.v[k]) /
-                      std::sqrt(pw.v_se[k] * pw.v_se[k] + pf.v_se[k] * pf.v_se[k] + sv2 * 4 / 3 + 1e-12);
+    const double zv =
+        (pw.v[k] - pf.v[k]) /
+        std::sqrt(pw.v_se[k] * pw.v_se[k] + pf.v_se[k] * pf.v_se[k] + sv2 * 4 / 3 + 1e-12);
     // Non-stationarity: the packing starts looser than the sheared bed and the outer annuli
     // are still compacting while they are sampled (annulus 7 of one run: phi 0.534 in the
     // first tenth, 0.556 at the start of the window, 0.563 at its end). When that slow
@@ -191,13 +200,14 @@ TEST_CASE("wedge and full cell give the same v_theta(r) and phi(r) within statis
     // the drift between the window's halves is added for each run.
     const double dw = 0.5 * pw.phi_drift[k], df = 0.5 * pf.phi_drift[k];
     const double zp = (pw.phi[k] - pf.phi[k]) /
-                      std::sqrt(pw.phi_se[k] * pw.phi_se[k] + pf.phi_se[k] * pf.phi_se[k] + sp2 * 4 / 3 +
-                                dw * dw + df * df + 1e-12);
+                      std::sqrt(pw.phi_se[k] * pw.phi_se[k] + pf.phi_se[k] * pf.phi_se[k] +
+                                sp2 * 4 / 3 + dw * dw + df * df + 1e-12);
     INFO("sector scatter of phi " << std::sqrt(sp2) << ", of v " << std::sqrt(sv2));
     INFO("annulus " << k << ": v/(Omega Ri) wedge " << pw.v[k] << " +- " << pw.v_se[k] << ", full "
-                    << pf.v[k] << " +- " << pf.v_se[k] << " (z = " << zv << "); phi wedge " << pw.phi[k]
-                    << " +- " << pw.phi_se[k] << " (drift " << pw.phi_drift[k] << "), full " << pf.phi[k]
-                    << " +- " << pf.phi_se[k] << " (drift " << pf.phi_drift[k] << ") (z = " << zp << ")");
+                    << pf.v[k] << " +- " << pf.v_se[k] << " (z = " << zv << "); phi wedge "
+                    << pw.phi[k] << " +- " << pw.phi_se[k] << " (drift " << pw.phi_drift[k]
+                    << "), full " << pf.phi[k] << " +- " << pf.phi_se[k] << " (drift "
+                    << pf.phi_drift[k] << ") (z = " << zp << ")");
     CHECK(std::fabs(zv) < 4.0);
     CHECK(std::fabs(zp) < 4.0);
     chi2_v += zv * zv;

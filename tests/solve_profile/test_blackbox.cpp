@@ -33,7 +33,7 @@ struct Synthetic {
   VelocityCoeffs vel{-0.45, -9.054, -38.6, 0.0};
   double L_true = 0.522, DT = 4.0, T_inner = 0.0, noise = 0.03;
   double profile_zmin = -1, profile_zmax = -1;  // scene analysis.profile_zmin/zmax / d
-  std::vector<double> r, z;  // / d
+  std::vector<double> r, z;                     // / d
   ProfileSolution truth;
   Synthetic() {
     vel.vref = omega * Ri * d;
@@ -93,7 +93,11 @@ struct Synthetic {
         Tse[k] = noise * Tt + 1e-12;
         std::normal_distribution<double> g(0.0, Tse[k]);
         T[k] = (j == 6 && i > 0) ? Tt + g(rng) : Tt;  // noise on the analysed row only
-        if (i == nr - 1 && j == 6) { valid[k] = 0; T[k] = NAN; v[k] = NAN; }  // an empty bin
+        if (i == nr - 1 && j == 6) {
+          valid[k] = 0;
+          T[k] = NAN;
+          v[k] = NAN;
+        }  // an empty bin
       }
     const vc::h5::Shape sh{nr, nz};
     if (skip != "v_theta") f.write(std::string(L::fields::fields_group) + "v_theta", v, sh);
@@ -101,7 +105,8 @@ struct Synthetic {
     if (skip != "phi") f.write(std::string(L::fields::fields_group) + "phi", phi, sh);
     if (skip != "valid") f.write(L::fields::valid, valid, sh);
     if (skip != "valid")
-      for (const char* g : L::fields::group_names) f.write(std::string(L::fields::valid_group) + g, valid, sh);
+      for (const char* g : L::fields::group_names)
+        f.write(std::string(L::fields::valid_group) + g, valid, sh);
     f.write(std::string(L::fields::stderr_group) + "v_theta", vse, sh);
     f.write(std::string(L::fields::stderr_group) + "T", Tse, sh);
   }
@@ -172,7 +177,8 @@ TEST_CASE("the rows of T(r) default to the scene's analysis.profile_zmin..profil
   std::remove(out.c_str());
 }
 
-TEST_CASE("fields file: velocity fit, T_inner at Ri + d, --fit-L recovers L~", "[blackbox][physics]") {
+TEST_CASE("fields file: velocity fit, T_inner at Ri + d, --fit-L recovers L~",
+          "[blackbox][physics]") {
   Synthetic syn;
   const std::string in = tmp("fields.h5"), out = tmp("prof.h5"), tsv = tmp("prof.tsv");
   syn.write(in);
@@ -236,8 +242,10 @@ TEST_CASE("bad input: one-line errors, no output", "[blackbox]") {
     CHECK_FALSE(exists(out));
     CHECK_FALSE(exists(out + ".tmp"));
   };
-  bad("--velocity-coeffs -0.5,-9,-38 --vref 0.1 --Ri 57.5 --Ro 27.5 --d 1e-3 --T-inner 0", "Ro > Ri");
-  bad("--velocity-coeffs -0.5,-9,-38 --vref 0.1 --Ri 27.5 --Ro 27.5 --d 1e-3 --T-inner 0", "Ro > Ri");
+  bad("--velocity-coeffs -0.5,-9,-38 --vref 0.1 --Ri 57.5 --Ro 27.5 --d 1e-3 --T-inner 0",
+      "Ro > Ri");
+  bad("--velocity-coeffs -0.5,-9,-38 --vref 0.1 --Ri 27.5 --Ro 27.5 --d 1e-3 --T-inner 0",
+      "Ro > Ri");
   bad(kNoDem + "--T-inner 0 --DT -1", "DT");
   bad(kNoDem + "--T-inner 0 --L -0.5", "L");
   bad(kNoDem + "--T-inner -1", "T-inner");

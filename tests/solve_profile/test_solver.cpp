@@ -36,18 +36,19 @@ struct Manufactured {
 
 double max_err(const ProfileSolution& s, const std::function<double(double)>& exact) {
   double e = 0;
-  for (size_t i = 0; i < s.T.size(); ++i)
-    e = std::max(e, std::fabs(s.T[i] - exact(s.r_over_d[i])));
+  for (size_t i = 0; i < s.T.size(); ++i) e = std::max(e, std::fabs(s.T[i] - exact(s.r_over_d[i])));
   return e;
 }
 
 // Constant source S0: T = L S0 + A I0(r/lam) + B K0(r/lam), lam = sqrt(D L),
 // T(Ri) = T0, T'(Ro) = 0. Exponentially scaled Bessel functions avoid overflow.
 struct BesselExact {
-  double Ri, Ro, D, L, S0, T0, lam, a, b;  // T = L S0 + a I0s(r) e^{(r-Ro)/lam} + b K0s(r) e^{-(r-Ri)/lam}
+  double Ri, Ro, D, L, S0, T0, lam, a,
+      b;  // T = L S0 + a I0s(r) e^{(r-Ro)/lam} + b K0s(r) e^{-(r-Ri)/lam}
   BesselExact(double Ri_, double Ro_, double D_, double L_, double S0_, double T0_)
       : Ri(Ri_), Ro(Ro_), D(D_), L(L_), S0(S0_), T0(T0_), lam(std::sqrt(D_ * L_)) {
-    // I0(r/lam) = I0s(r/lam) e^{r/lam}; write A I0 = a I0s e^{(r-Ro)/lam}, B K0 = b K0s e^{-(r-Ri)/lam}.
+    // I0(r/lam) = I0s(r/lam) e^{r/lam}; write A I0 = a I0s e^{(r-Ro)/lam}, B K0 = b K0s
+    // e^{-(r-Ri)/lam}.
     const double xi = Ri / lam, xo = Ro / lam;
     // T'(Ro) = 0: (a/lam) I1s(xo) - (b/lam) K1s(xo) e^{-(Ro-Ri)/lam} = 0
     // T(Ri) = T0: L S0 + a I0s(xi) e^{-(Ro-Ri)/lam} + b K0s(xi) = T0
@@ -105,7 +106,9 @@ TEST_CASE("manufactured solution: observed order >= 2", "[unit][physics]") {
 }
 
 TEST_CASE("constant source vs the modified-Bessel closed form to 1e-8", "[unit][physics]") {
-  struct Case { double D, L, T0; };
+  struct Case {
+    double D, L, T0;
+  };
   for (Case c : {Case{4.0, 0.522, 3e-5}, Case{1.0, 5.0, 0.0}, Case{0.1, 0.05, 1e-4}}) {
     const double S0 = 2e-5;  // m^2/s^2
     ProfileProblem p;
@@ -165,7 +168,8 @@ TEST_CASE("extremes: no NaN, T >= 0, boundary layer resolved or warned", "[unit]
         if (s.first_cell > 0.5 * delta) {
           CHECK_FALSE(s.boundary_layer_resolved);
           bool warned = false;
-          for (auto& w : s.warnings) warned = warned || w.find("boundary layer") != std::string::npos;
+          for (auto& w : s.warnings)
+            warned = warned || w.find("boundary layer") != std::string::npos;
           CHECK(warned);
         } else {
           CHECK(s.boundary_layer_resolved);
@@ -345,10 +349,10 @@ TEST_CASE("full model: Newton converges, manufactured solution of order 2", "[un
     ProfileSolution s = solve_eq45(q, oq);
     for (double t : s.T) REQUIRE((std::isfinite(t) && t >= 0));
     const double rm = 0.5 * (q.Ri + q.Ro);
-    INFO("sink " << snk << " T(mid) " << interpolate(s, 42.5) << " S/sink " << shear_source(q, 42.5) / snk);
+    INFO("sink " << snk << " T(mid) " << interpolate(s, 42.5) << " S/sink "
+                 << shear_source(q, 42.5) / snk);
     // thin layer (delta = sqrt(K/sink) = 0.063 d): local balance S = sink T, up to the
     // diffusive correction delta^2 S''/S ~ 0.004 * 10 (S falls by e^-3.2 per d at mid-gap)
-    if (snk == 1e3)
-      CHECK(interpolate(s, rm) == Approx(shear_source(q, rm) / snk).epsilon(0.1));
+    if (snk == 1e3) CHECK(interpolate(s, rm) == Approx(shear_source(q, rm) / snk).epsilon(0.1));
   }
 }

@@ -30,8 +30,8 @@ inline std::string write_file(const std::string& path, const std::string& text) 
 }
 
 struct Result {
-  int code = -1;          // exit status (-1: did not exit normally)
-  std::string err, out;   // what it wrote on stderr and stdout
+  int code = -1;         // exit status (-1: did not exit normally)
+  std::string err, out;  // what it wrote on stderr and stdout
 };
 
 /// Runs bin/<tool> with args; stdout and stderr captured separately.
@@ -39,7 +39,8 @@ inline Result run_tool(const std::string& tool, const std::string& args) {
   static int k = 0;
   const std::string ef = tmp_path("run", tool + std::to_string(++k) + ".err");
   const std::string of = tmp_path("run", tool + std::to_string(k) + ".out");
-  const std::string cmd = std::string(VANECELL_BIN_DIR) + "/" + tool + " " + args + " 2>" + ef + " >" + of;
+  const std::string cmd =
+      std::string(VANECELL_BIN_DIR) + "/" + tool + " " + args + " 2>" + ef + " >" + of;
   const int st = std::system(cmd.c_str());
   Result r;
   r.code = WIFEXITED(st) ? WEXITSTATUS(st) : -1;
