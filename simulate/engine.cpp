@@ -455,7 +455,7 @@ void Engine::rebuild() {
     p_.resize(n);  // drop ghosts; they are rebuilt from the sorted owners
     p_.permute(order);
   }
-  // 3. ghosts (issue 3) from the sorted owners
+  // 3. ghosts (the wedge's periodic images) from the sorted owners
   ghost_keys_.clear();
   if (ghosts_) ghosts_->build(p_, ghost_keys_, time_);
   // 4. lists

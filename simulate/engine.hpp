@@ -1,6 +1,8 @@
-// The DEM engine (SPEC section 3): Hertz-Mindlin contacts with tangential history, analytic
-// rotating walls, gravity, velocity-Verlet for translation and rotation, linked cells plus
-// a half Verlet list with a skin and a displacement-based rebuild, OpenMP without races.
+// The DEM engine (docs/DESIGN.md §5): contact laws composed of parts (contact.hpp) with
+// their history, analytic rotating walls, gravity, velocity-Verlet for translation and
+// rotation, linked cells plus a half Verlet list with a skin and a displacement-based
+// rebuild, contact candidates inside it (an inner list, rebuilt from it), OpenMP without
+// races.
 //
 // Usage:
 //   Engine e(params);                       // law, dt, skin, gravity, threads
@@ -17,7 +19,7 @@
 //   side after the rebuild gets -xi.
 // - Particle-wall history lives beside the wall neighbour list (WallList), one entry per
 //   (particle, wall) pair within the skin, carried across rebuilds by (id, wall index).
-// - Ghost layer (issue 3, rotational-periodic wedge): rows [n_real, size()) of Particles are
+// - Ghost layer (rotational-periodic wedge, DESIGN §5): rows [n_real, size()) of Particles are
 //   ghosts. A GhostLayer creates them at every rebuild (after the spatial sort) and moves
 //   them every step (rotated images of their owners). The list builder pairs every real
 //   particle with the ghosts in range in a separate ghost list (GhostList), evaluated
@@ -57,7 +59,7 @@ struct WallLoad {
   double torque_z = 0;      // torque about the z axis / N m
 };
 
-/// Periodic images (issue 3, rotational-periodic wedge). An image is labelled by an integer
+/// Periodic images (rotational-periodic wedge, DESIGN §5). An image is labelled by an integer
 /// shift s modulo period() (the wedge: rotation about z by s * alpha); ghost g carries the key
 /// (s << 32) | owner id. The engine calls wrap() then build() at every rebuild (after it has
 /// gathered the contact springs, before the spatial sort) and update() at every other step.
