@@ -1141,48 +1141,21 @@ void Engine::forces() {
         const double *o6 = B.f[6].data(), *o7 = B.f[7].data(), *o8 = B.f[8].data();
         if (!gh) {
           nb += m_n;
-          // the batch is in row order: i's share is summed in registers and added once
-          // per row (adding to F[i] pair by pair chains every pair of a row through one
-          // store-to-load round trip)
-          uint32_t cur = m_n ? BI[0] : 0;
-          double s0 = 0, s1 = 0, s2 = 0, s3 = 0, s4 = 0, s5 = 0;
           for (size_t m = 0; m < m_n; ++m) {
             const uint32_t i = BI[m], j = BJ[m];
-            if (i != cur) {
-              Fx[cur] += s0;
-              Fy[cur] += s1;
-              Fz[cur] += s2;
-              if (Model::kTangential || Model::kRolling) {
-                Tx[cur] += s3;
-                Ty[cur] += s4;
-                Tz[cur] += s5;
-              }
-              cur = i;
-              s0 = s1 = s2 = s3 = s4 = s5 = 0;
-            }
-            s0 += o0[m];
-            s1 += o1[m];
-            s2 += o2[m];
+            Fx[i] += o0[m];
+            Fy[i] += o1[m];
+            Fz[i] += o2[m];
             Fx[j] -= o0[m];
             Fy[j] -= o1[m];
             Fz[j] -= o2[m];
             if (Model::kTangential || Model::kRolling) {
-              s3 += o3[m];
-              s4 += o4[m];
-              s5 += o5[m];
+              Tx[i] += o3[m];
+              Ty[i] += o4[m];
+              Tz[i] += o5[m];
               Tx[j] += o6[m];
               Ty[j] += o7[m];
               Tz[j] += o8[m];
-            }
-          }
-          if (m_n) {
-            Fx[cur] += s0;
-            Fy[cur] += s1;
-            Fz[cur] += s2;
-            if (Model::kTangential || Model::kRolling) {
-              Tx[cur] += s3;
-              Ty[cur] += s4;
-              Tz[cur] += s5;
             }
           }
           if (record)
