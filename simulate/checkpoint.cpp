@@ -407,11 +407,14 @@ void SegmentWriter::seal() {
     throw Error("cannot rename " + tmp_ + " to " + final_ + ": " + std::strerror(errno));
 }
 
-uint64_t segment_checksum(const std::string& seg_path, size_t n) {
+namespace {
+// Every snapshot of a segment file, in order, read as the writer wrote it (the checksum of a
+// resume and the final assembly of the samples file read segments the same way).
+template <class Fn>
+size_t for_each_segment_snapshot(const std::string& seg_path, size_t n, Fn&& fn) {
   h5::File f = h5::File::open(seg_path);
   const auto t = f.read<double>(L::time);
   const auto off = f.read<uint64_t>(L::contact_offset, {t.size() + 1});
-  Hasher H;
   for (size_t s = 0; s < t.size(); ++s) {
     SnapshotData d;
     d.time = t[s];
@@ -426,31 +429,21 @@ uint64_t segment_checksum(const std::string& seg_path, size_t n) {
     d.cf = f.read_rows<double>(L::contact_force, a, nc);
     d.cb = f.read_rows<double>(L::contact_branch, a, nc);
     d.cp = f.read_rows<double>(L::contact_point, a, nc);
-    hash_snapshot(H, d);
+    fn(d);
   }
+  return t.size();
+}
+}  // namespace
+
+uint64_t segment_checksum(const std::string& seg_path, size_t n) {
+  Hasher H;
+  for_each_segment_snapshot(seg_path, n, [&](const SnapshotData& d) { hash_snapshot(H, d); });
   return H.h;
 }
 
 long append_segment(SampleWriter& w, const std::string& seg_path, size_t n) {
-  h5::File f = h5::File::open(seg_path);
-  const auto t = f.read<double>(L::time);
-  const auto off = f.read<uint64_t>(L::contact_offset, {t.size() + 1});
-  for (size_t s = 0; s < t.size(); ++s) {
-    SnapshotData d;
-    d.time = t[s];
-    d.pos = f.read_rows<double>(L::position, s, 1);
-    d.vel = f.read_rows<double>(L::velocity, s, 1);
-    d.ang = f.read_rows<double>(L::angular_velocity, s, 1);
-    if (d.pos.size() != 3 * n) f.fail(L::position, "segment of another particle count");
-    const hsize_t a = off[s], nc = off[s + 1] - off[s];
-    d.ci = f.read_rows<int64_t>(L::contact_i, a, nc);
-    d.cj = f.read_rows<int64_t>(L::contact_j, a, nc);
-    d.cf = f.read_rows<double>(L::contact_force, a, nc);
-    d.cb = f.read_rows<double>(L::contact_branch, a, nc);
-    d.cp = f.read_rows<double>(L::contact_point, a, nc);
-    w.append(d);
-  }
-  return static_cast<long>(t.size());
+  return static_cast<long>(
+      for_each_segment_snapshot(seg_path, n, [&](const SnapshotData& d) { w.append(d); }));
 }
 
 }  // namespace vc::sim
