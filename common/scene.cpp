@@ -138,6 +138,14 @@ void validate(const Scene& s) {
   if (r.threads < 0) bad("run.threads must be >= 0");
   for (double v : s.pipeline.speeds)
     if (!(v > 0)) bad("pipeline.speeds must be > 0");
+  if (!(s.pack.soften >= 1 && s.pack.soften <= 1e4))
+    bad("pack.soften must be in [1, 1e4] (1: pour with the real material)");
+  if (!(s.pack.damping >= 0 && s.pack.damping <= 1e4))
+    bad("pack.damping must be in [0, 1e4] s-1 (0: none)");
+  if (!(s.pack.quench >= 0 && s.pack.quench <= 1e4))
+    bad("pack.quench must be in [0, 1e4] s-1 (0: none)");
+  if (s.pack.fill != "polar" && s.pack.fill != "fcc")
+    bad("pack.fill must be polar or fcc (got '" + s.pack.fill + "')");
   const auto& a = s.analysis;
   if (!(a.zmin >= 0)) bad("analysis.zmin must be >= 0");
   if (!(a.bin > 0)) bad("analysis.bin must be > 0");

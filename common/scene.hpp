@@ -75,6 +75,23 @@ struct AnalysisParams {
   double profile_zmin = -1.0, profile_zmax = -1.0;
 };
 
+/// How `simulate pack` builds the bed of a scene (docs/DESIGN.md §5 "Pack").
+struct PackParams {
+  // The pour runs with Young's modulus / soften (time step x soften^0.4 for Hertz); the bed is
+  // then relaxed with the real material before it is cut. 1: pour with the real material.
+  double soften = 1.0;
+  // the fill the pour starts from: "polar" (loose polar lattice, solid fraction ~0.24, to
+  // 1.35 x height) | "fcc" (face-centred cubic lattice cut to the cell, ~0.37, to 1.2 x
+  // height: a third of the fall and fewer particles to cut)
+  std::string fill = "polar";
+  // background drag / s-1 during the pour (caps the fall at g / damping, damps the bed's
+  // slow vertical modes); the bed relaxes without any drag before it is written. 0: none
+  double damping = 0.0;
+  // background drag / s-1 while the stiffened bed and the cut bed come to rest (their
+  // structure is made: the drag only takes out the released elastic energy); 0: none
+  double quench = 0.0;
+};
+
 struct Scene {
   GeometryParams geometry;
   ParticleParams particles;
@@ -82,6 +99,7 @@ struct Scene {
   RunParams run;
   PipelineParams pipeline;
   AnalysisParams analysis;
+  PackParams pack;
 };
 
 /// One visitor over every scene key: section, key, reference to the value, help text with
@@ -132,6 +150,13 @@ void visit_scene(S& s, F&& f) {
     "lowest row of solve_profile's T(r) / d (< 0: depth Hm)");
   f("analysis", "profile_zmax", s.analysis.profile_zmax,
     "highest row of solve_profile's T(r) / d (< 0: depth Hm)");
+  f("pack", "soften", s.pack.soften,
+    "pour with young / soften, then relax with the real material (1: real material)");
+  f("pack", "fill", s.pack.fill, "fill the pour starts from: polar | fcc");
+  f("pack", "damping", s.pack.damping,
+    "background drag during the pour / s-1 (bed relaxed without drag at the end; 0: none)");
+  f("pack", "quench", s.pack.quench,
+    "background drag after stiffening and after the cut / s-1 (then relaxed without; 0: none)");
 }
 
 /// Refuses an empty or whitespace-only scene file and one without a [geometry] section

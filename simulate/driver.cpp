@@ -59,8 +59,18 @@ void settle(Engine& e, const Scene& s, const PackOptions& o, const SettleSpec& s
   for (size_t i = 0; i < P.n_real; ++i) msum += P.mass[i];
   const double t_end = e.time() + o.max_time, t_start = e.time();
   const long check_every = 500;
+  // the drag acts every kDragEvery steps (a factor exp(-damping kDragEvery dt) of at most
+  // 1 - 1e-2 for the damping rates of a pack, so the splitting error is negligible)
+  const long kDragEvery = 10;
+  const double drag = std::exp(-spec.damping * kDragEvery * e.dt());
   while (true) {
-    e.step(check_every);
+    if (spec.damping > 0)
+      for (long k = 0; k < check_every; k += kDragEvery) {
+        e.step(kDragEvery);
+        e.scale_velocities(drag);
+      }
+    else
+      e.step(check_every);
     *steps += check_every;
     check_stability(e, s, warned);
     const MonitorRow m = monitor_row(e);

@@ -133,6 +133,9 @@ struct SettleSpec {
   // vane keeps up); empty: none
   std::function<double(const Engine&)> extra_tolerance;
   std::function<void(const MonitorRow&)> row;  // receives every monitor row
+  // background drag / s-1: velocities and spins decay as exp(-damping t) on top of the
+  // contact forces; 0: none
+  double damping = 0;
 };
 
 /// The settling loop of `simulate pack`: steps in chunks of 500 (guards and a monitor row

@@ -1315,6 +1315,13 @@ void Engine::forces() {
   cand_dirty_ = false;
 }
 
+void Engine::scale_velocities(double f) {
+  Particles& P = p_;
+  for (size_t i = 0; i < P.n_real; ++i)
+    for (auto* v : {P.vx.data(), P.vy.data(), P.vz.data(), P.wx.data(), P.wy.data(), P.wz.data()})
+      v[i] *= f;
+}
+
 double Engine::kinetic_energy() const {
   double e = 0;
   for (size_t i = 0; i < p_.n_real; ++i) {

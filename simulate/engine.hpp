@@ -181,6 +181,9 @@ class Engine {
   const EngineParams& params() const { return prm_; }
   const StepStats& stats() const { return stats_; }
   void reset_stats();
+  /// Multiplies the velocity and spin of every real particle by f (a drag applied between
+  /// steps: simulate pack's settling, never a run).
+  void scale_velocities(double f);
   /// Translational plus rotational kinetic energy of the real particles / J.
   double kinetic_energy() const;
   /// Gravitational potential energy m g z of the real particles / J.

@@ -1,9 +1,11 @@
 #include "vane.hpp"
 
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <limits>
 
 #include "atomic.hpp"
 #include "error.hpp"
@@ -215,6 +217,100 @@ InitState fill_lattice(const Scene& s, long n) {
   return in;
 }
 
+// Dense fill (pack.fill = "fcc"): a face-centred cubic lattice of nearest-neighbour distance
+// sp = 1.06 d_max, stacked as (001) planes (square lattice of spacing sp, every other plane
+// shifted by (sp/2, sp/2), planes sp/sqrt(2) apart: each site sits in a hollow of the plane
+// below), cut to the cell: sites inside the annulus and at least sp/2 from the walls and
+// blades, with polar angle in [0, alpha). Across a seam of the periodic wedge the lattice does
+// not continue, so a site within sp of a seam is dropped when it comes closer than sp to the
+// rotated image of a kept site (only sites near a seam can: any other site's image lies more
+// than sp outside the wedge). Solid fraction ~0.37 at polydispersity 0.2 against ~0.24 of the
+// polar lattice: the top of the fill falls about a third as far and lands at ~0.6 of the
+// speed. Sites are used bottom plane first; jitter and small random velocities as in the polar
+// fill break the symmetry.
+InitState fill_fcc(const Scene& s, long n) {
+  const auto& g = s.geometry;
+  const double d = s.particles.d_mean, p = s.particles.polydispersity;
+  const double dmax = d * (1 + p), sp = 1.06 * dmax, dz = sp / std::sqrt(2.0);
+  const double alpha = wedge_angle(s), Rs = g.shaft_radius * d, Ro = g.Ro * d;
+  const bool wedge = g.wedge_blades < g.blades;
+  const std::vector<Wall> blades = vane_blades(s);
+  auto clear_of_blades = [&](double x, double y) {
+    for (const auto& b : blades) {
+      const WallHit h =
+          wall_query(b, WallPose{std::cos(b.theta0), std::sin(b.theta0), 0}, x, y, 0.5 * sp);
+      if (h.D < 0.5 * sp) return false;
+    }
+    return true;
+  };
+  // distance of (x, y) to the seam at polar angle a (the half-line from the axis)
+  auto seam_distance = [](double x, double y, double a) {
+    const double ca = std::cos(a), sa = std::sin(a), along = x * ca + y * sa;
+    return along > 0 ? std::fabs(-x * sa + y * ca) : std::hypot(x, y);
+  };
+  // the in-plane sites of an even and an odd plane, ordered by angle then radius (the seam
+  // test below needs the kept near-seam sites of one plane before the next)
+  std::vector<double> px[2], py[2];
+  std::vector<char> near[2];
+  const long m = static_cast<long>(std::ceil(Ro / sp)) + 1;
+  for (int par = 0; par < 2; ++par)
+    for (long i = -m; i <= m; ++i)
+      for (long j = -m; j <= m; ++j) {
+        const double x = (i + 0.5 * par) * sp, y = (j + 0.5 * par) * sp, rho = std::hypot(x, y);
+        if (rho < Rs + 0.5 * sp || rho > Ro - 0.5 * sp) continue;
+        double th = std::atan2(y, x);
+        if (th < 0) th += 2 * kPi;
+        if (wedge && th >= alpha) continue;
+        if (!clear_of_blades(x, y)) continue;
+        px[par].push_back(x);
+        py[par].push_back(y);
+        near[par].push_back(wedge &&
+                            (seam_distance(x, y, 0) < sp || seam_distance(x, y, alpha) < sp));
+      }
+  if (px[0].empty() || px[1].empty())
+    throw Error("the vane cell has no room for a particle (check geometry)");
+  Rng rng(static_cast<uint64_t>(s.run.seed));
+  const double jit = 0.02 * dmax, v0 = 0.1 * std::sqrt(s.run.gravity * d);
+  const double ca = std::cos(alpha), sa = std::sin(alpha);
+  InitState in;
+  // kept near-seam sites of the previous and the current plane (x, y, z)
+  std::vector<std::array<double, 3>> prev, cur;
+  for (long layer = 0; static_cast<long>(in.size()) < n; ++layer) {
+    const int par = layer % 2;
+    const double z = 0.5 * sp + layer * dz;
+    prev.swap(cur);
+    cur.clear();
+    for (size_t k = 0; k < px[par].size() && static_cast<long>(in.size()) < n; ++k) {
+      const double x = px[par][k], y = py[par][k];
+      if (near[par][k]) {
+        bool ok = true;
+        for (int sgn = -1; sgn <= 1 && ok; sgn += 2) {
+          // the image of this site in the neighbouring copy of the wedge
+          const double ix = ca * x - sgn * sa * y, iy = sgn * sa * x + ca * y;
+          for (const auto* list : {&prev, &cur})
+            for (const auto& q : *list)
+              if (std::pow(ix - q[0], 2) + std::pow(iy - q[1], 2) + std::pow(z - q[2], 2) <
+                  sp * sp) {
+                ok = false;
+                break;
+              }
+        }
+        if (!ok) continue;
+        cur.push_back({x, y, z});
+      }
+      in.x.push_back(x + jit * (2 * rng.uniform() - 1));
+      in.y.push_back(y + jit * (2 * rng.uniform() - 1));
+      in.z.push_back(z + jit * (2 * rng.uniform() - 1));
+      in.radius.push_back(0.5 * d * (1 - p + 2 * p * rng.uniform()));
+      for (auto* v : {&in.vx, &in.vy, &in.vz}) v->push_back(v0 * (2 * rng.uniform() - 1));
+      for (auto* v : {&in.wx, &in.wy, &in.wz}) v->push_back(0.0);
+    }
+  }
+  if (in.z.back() + dmax > blade_top(s))
+    throw Error("internal: pack lattice higher than the blades");
+  return in;
+}
+
 InitState state_of(const Engine& e, double zcut) {
   const Particles& P = e.particles();
   // keep id order: the rows are sorted spatially, the ids are the stable order
@@ -240,17 +336,24 @@ InitState state_of(const Engine& e, double zcut) {
 
 }  // namespace
 
+namespace {
+constexpr double kFreeRelax = 0.03;  // s
+}
+
 void pack_vane(const Scene& s, const std::string& scene_toml, const PackOptions& o) {
   if (!(s.run.gravity > 0)) throw Error("simulate pack needs run.gravity > 0 to settle a bed");
   const auto& g = s.geometry;
   const double d = s.particles.d_mean, p = s.particles.polydispersity, H = g.height * d;
   const double alpha = wedge_angle(s);
-  // particles for a settled bed of about 1.35 H at a solid fraction of 0.59 (minus blades)
+  // particles for a settled bed of about 1.35 H (fcc: 1.2 H) at a solid fraction of 0.59
+  // (minus blades)
   const double vcell = 0.5 * alpha * (g.Ro * g.Ro - g.shaft_radius * g.shaft_radius) -
                        g.wedge_blades * (g.Ri - g.shaft_radius) * g.blade_thickness;  // / d^2
   const double vmean = kPi / 6 * (1 + p * p);                                         // / d^3
-  const long n_fill = static_cast<long>(std::ceil(0.59 * vcell * 1.35 * g.height / vmean));
-  InitState init = fill_lattice(s, n_fill);
+  const bool fcc = s.pack.fill == "fcc";
+  const double over = fcc ? 1.2 : 1.35;
+  const long n_fill = static_cast<long>(std::ceil(0.59 * vcell * over * g.height / vmean));
+  InitState init = fcc ? fill_fcc(s, n_fill) : fill_lattice(s, n_fill);
   const double omega = omega_from_speed(s, kPackSpeed);
   Progress prog(o.quiet);
   std::vector<MonitorRow> mon;
@@ -260,10 +363,13 @@ void pack_vane(const Scene& s, const std::string& scene_toml, const PackOptions&
   // settle: kinetic energy below settle_ke * M g d plus the kinetic energy of rigid rotation
   // with the vane of the particles inside the blade radius (the slow turning never stops),
   // after at least t_min
-  auto settle_phase = [&](Engine& e, double t_min, const char* phase) {
+  std::vector<std::pair<std::string, double>> phase_steps;  // steps of each phase (attributes)
+  auto settle_phase = [&](Engine& e, const Scene& sc, double t_min, const char* phase,
+                          double damping = 0) {
     SettleSpec spec;
     spec.t_min = t_min;
     spec.phase = phase;
+    spec.damping = damping;
     spec.row = [&](const MonitorRow& m) { mon.push_back(m); };
     spec.extra_tolerance = [&](const Engine& en) {
       const Particles& P = en.particles();
@@ -274,32 +380,72 @@ void pack_vane(const Scene& s, const std::string& scene_toml, const PackOptions&
       }
       return krot;
     };
-    settle(e, s, o, spec, prog, &steps, &warned);
+    const long before = steps;
+    settle(e, sc, o, spec, prog, &steps, &warned);
+    phase_steps.emplace_back(std::string("steps_") + phase, double(steps - before));
   };
 
-  // 1. pour from the lattice, settle with the vane turning slowly
-  auto e = make_engine(s, init, kPackSpeed);
+  // A new engine continues from the state of e (particles above zcut deleted) with the
+  // physics of scene sc. The kept state, taken at vane angle omega t, is turned back to the
+  // pose of t = 0 and continues from there, so the clock of the file starts at the last
+  // restart (earlier phases have negative monitor times) and the snapshot's vane angle is
+  // omega times its time, as in every particle file. Contact springs start afresh.
+  std::unique_ptr<Engine> e;
+  auto restart = [&](const Scene& sc, double zcut) {
+    InitState st = state_of(*e, zcut);
+    const double t = e->time();
+    for (auto& m : mon) m.time -= t;
+    st.vane_angle = omega * t;
+    e = make_engine(sc, st, kPackSpeed);
+    e->setup();
+  };
+
+  // 1. pour from the lattice, settle with the vane turning slowly. With pack.soften = F > 1
+  //    the pour runs on a material F times softer: the Hertz collision time, and with it the
+  //    time step, grows as F^(2/5) while the fall, the collapse and the creep of the bed take the
+  //    same simulated time, so the pour costs F^(2/5) times fewer steps. The peak overlap of an
+  //    impact grows as F^(2/5) and a static overlap as F^(2/3) (at the bottom of a bed of
+  //    height H about (rho g H / Y*)^(2/3) d), so F is bounded by the overlap guard; the drag
+  //    pack.damping = gamma, on from the start, caps the fall at the terminal speed g / gamma
+  //    (0.33 m/s at 30 s-1, where the real material's impact overlap is 2 % of a radius) and
+  //    damps the long, weakly damped vertical modes of a deep bed; creep at mm/s is hardly
+  //    slowed (gamma v << g).
+  const double F = s.pack.soften;
+  Scene pour = s;
+  pour.material.young = s.material.young / F;
+  // the time step follows the Rayleigh time (x F^(1/2)), a collision lasts F^(2/5) longer:
+  // keep the real material's steps per collision
+  pour.run.dt_fraction = s.run.dt_fraction * std::pow(F, -0.1);
+  e = make_engine(pour, init, kPackSpeed);
   e->setup();
   double ztop = 0;
   for (double z : init.z) ztop = std::max(ztop, z);
-  settle_phase(*e, std::sqrt(2 * ztop / s.run.gravity), "pour");
+  const double t_fall = std::sqrt(2 * ztop / s.run.gravity), damping = s.pack.damping;
+  settle_phase(*e, pour, t_fall, "pour", damping);
+  const double dt_pour = e->dt();
+  if (F > 1) {
+    // 1b. the real material from the soft bed: the stored elastic energy (F^(2/3) times
+    //     that of the stiff bed at the same load) is released as the contacts stiffen and
+    //     dissipated by the real restitution; the bed rises by the difference of the
+    //     overlaps, which is why it is relaxed before the cut.
+    restart(s, std::numeric_limits<double>::infinity());
+    settle_phase(*e, s, 0.01, "stiffen", s.pack.quench);
+  }
   const size_t n_poured = e->particles().n_real;
   const double bed_poured = bed_height(e->particles());
   if (bed_poured < H)
     throw Error("pack: the settled bed (" + fmt("%.3g", bed_poured / d) +
                 " d) is lower than geometry.height = " + fmt("%g", g.height) +
                 " d (internal: fill too small)");
-  // 2. cut: delete the particles whose centre lies above H. The clock of the file starts at
-  //    the cut (the pour has negative monitor times): the kept state, taken at vane angle
-  //    omega t_cut, is turned back to the pose of t = 0 and settles again from there, so
-  //    the snapshot's vane angle is omega times its time, as in every particle file.
-  InitState cut = state_of(*e, H);
-  const double t_cut = e->time();
-  for (auto& m : mon) m.time -= t_cut;
-  cut.vane_angle = omega * t_cut;
-  e = make_engine(s, cut, kPackSpeed);
-  e->setup();
-  settle_phase(*e, 0.01, "after cut");
+  // 2. cut: delete the particles whose centre lies above H, settle again. The overburden
+  //    removed, the bed expands elastically and rings; the structure is made, so a strong
+  //    drag (pack.quench, as in the stiffening) only takes the elastic energy out
+  restart(s, H);
+  settle_phase(*e, s, 0.01, "after_cut", s.pack.quench);
+  // 3. with a drag, the bed must also be at rest under the real dynamics alone: relaxed
+  //    without it for at least kFreeRelax (about one period of the lowest vertical mode of
+  //    the paper's 38 d bed, estimated at ~30 ms) until the same criterion holds
+  if (damping > 0 || s.pack.quench > 0) settle_phase(*e, s, kFreeRelax, "without_drag");
   e->record_next();
   e->step(1);
   ++steps;
@@ -333,13 +479,12 @@ void pack_vane(const Scene& s, const std::string& scene_toml, const PackOptions&
   auto writer = std::make_unique<SampleWriter>(out.tmp_path(), scene_toml, *e, a);
   for (const auto& m : mon) writer->monitor(m);
   writer->snapshot(*e);
-  writer->finish(bed, {{"steps", double(steps)},
-                       {"packing_fraction", phi},
-                       {"packing_fraction_mean", phi_mean},
-                       {"packing_zmin", zlo},
-                       {"packing_zmax", zhi},
-                       {"n_poured", double(n_poured)},
-                       {"wall_seconds", wall}});
+  std::vector<std::pair<std::string, double>> extra{
+      {"steps", double(steps)}, {"packing_fraction", phi}, {"packing_fraction_mean", phi_mean},
+      {"packing_zmin", zlo},    {"packing_zmax", zhi},     {"n_poured", double(n_poured)},
+      {"dt_pour", dt_pour},     {"wall_seconds", wall}};
+  extra.insert(extra.end(), phase_steps.begin(), phase_steps.end());
+  writer->finish(bed, extra);
   writer.reset();
   out.commit();
 }

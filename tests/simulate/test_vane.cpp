@@ -32,35 +32,45 @@ const char* kTiny =
 constexpr double kPi = 3.14159265358979323846;
 }  // namespace
 
-TEST_CASE(
-    "vane pack: dense bed of the asked height, no overlaps, deterministic; run balances torques",
-    "[blackbox][vane]") {
-  const auto scene = write("tiny.toml", kTiny);
-  const auto pack = tmp("pack.h5"), pack2 = tmp("pack2.h5");
-  Result r = sim("pack --scene " + scene + " --out " + pack);
-  INFO(r.err);
-  REQUIRE(r.code == 0);
+// The checks every vane pack must pass: a dense bulk (random close packing of frictional
+// spheres lies between ~0.58 and 0.64), the asked height within d (the cut leaves the centres
+// below H; the top layer sticks out by up to a radius), no overlap above 1 % of the smaller
+// radius (pairs including the seam images, walls), and at rest: kinetic energy below the
+// pack's own tolerance of 1e-5 M g d plus the rigid rotation with the vane of the particles
+// inside Ri. Returns the bulk packing fraction.
+struct Cell {
+  double Ri, Ro, H;  // / d
+};
+constexpr Cell kTinyCell{4, 12, 6}, kSmallCell{8, 18, 10};
+
+double check_pack(const std::string& pack, const Cell& c) {
   auto f = vc::h5::File::open(pack);
   const double d = 1e-3, alpha = 2 * kPi / 3;
-  CHECK(f.attr_double("/", L::attr_Ri) == Approx(4e-3));
-  CHECK(f.attr_double("/", L::attr_Ro) == Approx(12e-3));
+  CHECK(f.attr_double("/", L::attr_Ri) == Approx(c.Ri * d));
+  CHECK(f.attr_double("/", L::attr_Ro) == Approx(c.Ro * d));
   CHECK(f.attr_double("/", L::attr_wedge_angle) == Approx(alpha));
   const double phi = f.attr_double("/", "packing_fraction"),
                bed = f.attr_double("/", L::attr_bed_height);
   INFO("bulk packing fraction " << phi << ", bed height " << bed / d << " d");
   CHECK(phi > 0.58);
   CHECK(phi < 0.64);
-  CHECK(std::fabs(bed - 6 * d) < d);
-  // overlaps after settling (pairs including the seam images, walls), relative to the smaller
-  // radius
+  CHECK(std::fabs(bed - c.H * d) < d);
   const auto rad = f.read<double>(L::radius);
   const auto pos = f.read<double>(L::position);
+  const auto vel = f.read<double>(L::velocity);
+  const auto spin = f.read<double>(L::angular_velocity);
+  const double omega = f.attr_double("/", L::attr_omega), rho_p = 2400, g = 9.81;
   const size_t n = rad.size();
-  double worst = 0;
+  double worst = 0, ke = 0, krot = 0, mass = 0;
   for (size_t i = 0; i < n; ++i) {
     const double x = pos[3 * i], y = pos[3 * i + 1], z = pos[3 * i + 2];
+    const double m = rho_p * 4.0 / 3.0 * kPi * std::pow(rad[i], 3), I = 0.4 * m * rad[i] * rad[i];
+    mass += m;
+    for (int k = 0; k < 3; ++k)
+      ke += 0.5 * m * vel[3 * i + k] * vel[3 * i + k] + 0.5 * I * spin[3 * i + k] * spin[3 * i + k];
+    if (std::hypot(x, y) < c.Ri * d) krot += 0.5 * m * omega * omega * (x * x + y * y);
     worst = std::max(worst, (rad[i] - z) / rad[i]);
-    worst = std::max(worst, (std::hypot(x, y) + rad[i] - 12 * d) / rad[i]);
+    worst = std::max(worst, (std::hypot(x, y) + rad[i] - c.Ro * d) / rad[i]);
     for (size_t j = 0; j < n; ++j)
       for (int k = -1; k <= 1; ++k) {
         if (j == i && k == 0) continue;
@@ -74,6 +84,21 @@ TEST_CASE(
   }
   INFO("worst overlap " << 100 * worst << " % of the smaller radius, " << n << " particles");
   CHECK(worst < 0.01);
+  INFO("kinetic energy " << ke << " J, tolerance " << 1e-5 * mass * g * d + krot << " J");
+  CHECK(ke < 1e-5 * mass * g * d + krot);
+  return phi;
+}
+
+TEST_CASE(
+    "vane pack: dense bed of the asked height, no overlaps, deterministic; run balances torques",
+    "[blackbox][vane]") {
+  const auto scene = write("tiny.toml", kTiny);
+  const auto pack = tmp("pack.h5"), pack2 = tmp("pack2.h5");
+  Result r = sim("pack --scene " + scene + " --out " + pack);
+  INFO(r.err);
+  REQUIRE(r.code == 0);
+  check_pack(pack, kTinyCell);
+  const auto pos = vc::h5::File::open(pack).read<double>(L::position);
   // same seed, same packing
   r = sim("pack --scene " + scene + " --out " + pack2 + " --quiet");
   REQUIRE(r.code == 0);
@@ -117,6 +142,43 @@ TEST_CASE(
   CHECK(sv < 0);  // the bed resists the vane: torque on it opposes Omega > 0
   CHECK(std::fabs(mean) < 3 * se + 0.05 * std::fabs(sv));
   for (const auto& p : {pack, pack2, out}) std::remove(p.c_str());
+}
+
+TEST_CASE("the fast pack (fcc fill, soft pour, drag) makes the small cell's bed in fewer steps",
+          "[blackbox][vane]") {
+  // the paper wedge's method (data/scenes/paper-wedge.toml [pack]) on the small cell of the
+  // demo: the same checks as the default pour's bed, and the same material state to within
+  // the spread of packings (0.004 in phi between seeds of this cell; 0.015 is also far inside
+  // the range from random loose, ~0.58, to random close packing, ~0.64)
+  const std::string scene = std::string(VANECELL_ROOT) + "/data/scenes/small.toml";
+  const auto slow = tmp("small_default.h5"), fast = tmp("small_fast.h5");
+  Result r = sim("pack --scene " + scene + " --out " + slow + " --quiet");
+  REQUIRE(r.code == 0);
+  r = sim("pack --scene " + scene + " --out " + fast +
+          " --pack.fill fcc --pack.soften 10 --pack.damping 30 --pack.quench 300");
+  INFO(r.err);
+  REQUIRE(r.code == 0);
+  auto fs = vc::h5::File::open(slow), ff = vc::h5::File::open(fast);
+  // every phase of the method ran: the soft pour, the stiffening, the cut, the free relaxation
+  for (const char* phase : {"steps_pour", "steps_stiffen", "steps_after_cut", "steps_without_drag"})
+    CHECK(ff.attr_double("/", phase) > 0);
+  // the soft pour takes larger steps, as many per collision as the real material: soften 10
+  // makes the Hertz collision time 10^0.4 = 2.5 x longer
+  CHECK(ff.attr_double("/", "dt_pour") ==
+        Approx(ff.attr_double("/", "dt") * std::pow(10, 0.4)).epsilon(1e-3));
+  const double n_slow = fs.attr_double("/", "steps") * fs.read<double>(L::radius).size(),
+               n_fast = ff.attr_double("/", "steps") * ff.read<double>(L::radius).size();
+  INFO("steps: default " << fs.attr_double("/", "steps") << ", fast "
+                         << ff.attr_double("/", "steps"));
+  CHECK(n_fast < 0.9 * n_slow);
+  const double phi_slow = check_pack(slow, kSmallCell);
+  const double phi_fast = check_pack(fast, kSmallCell);
+  INFO("phi: default " << phi_slow << ", fast " << phi_fast);
+  CHECK(std::fabs(phi_fast - phi_slow) < 0.015);
+  // the method is stored with the pack (provenance), so a run knows how its bed was made
+  const auto toml = ff.attr_string("/", "scene");
+  CHECK(toml.find("fill = \"fcc\"") != std::string::npos);
+  for (const auto& p : {slow, fast}) std::remove(p.c_str());
 }
 
 TEST_CASE("bad vane scenes and a pack of another cell fail cleanly", "[blackbox][vane]") {
