@@ -96,6 +96,21 @@ endif
 $(SCENE_MK): bin/simulate $(SCENE_FILE)
 	@mkdir -p $(@D)
 	v=$$(bin/simulate scene --scene $(SCENE_FILE) --get pipeline.speeds) && echo "SCENE_SPEEDS := $$v" > $@
+# RESULTS=DIR (e.g. data/results/paper-wedge): fit and draw from committed results of a long
+# study instead of running it. The fields come from DIR/V<speed>/fields.h5, checked first
+# (schema, and made from this repository's scene file: scripts/results.py); SPEEDS defaults
+# to the speeds found there; outputs go to out/<scene>-results/. No rule runs simulate.
+ifdef RESULTS
+RESULTS_MK := $(B)/results/$(SCENE).mk
+ifneq ($(filter-out all tools tests test test-run deps demo bench bench-% clean tradeoff%,$(or $(MAKECMDGOALS),all)),)
+include $(RESULTS_MK)
+endif
+$(RESULTS_MK): bin/simulate $(SCENE_FILE) scripts/results.py $(wildcard $(RESULTS)/V*/fields.h5)
+	@mkdir -p $(@D)
+	v=$$($(PY) scripts/results.py check --results $(RESULTS) --scene $(SCENE_FILE) --simulate bin/simulate) && echo "RESULT_SPEEDS := $$v" > $@
+SPEEDS     ?= $(RESULT_SPEEDS)
+O          := $(OUT_DIR)/$(SCENE)-results
+endif
 SPEEDS     ?= $(SCENE_SPEEDS)
 # Extra options per stage, e.g. RUN_FLAGS="--snapshots 20 --strain 2" for a quick look.
 PACK_FLAGS ?=
@@ -116,16 +131,29 @@ $(O)/pack.h5: bin/simulate $(SCENE_FILE)
 	@mkdir -p $(@D)
 	bin/simulate pack --scene $(SCENE_FILE) --out $@ $(PACK_FLAGS)
 
+ifndef RESULTS
+# (the run's log goes beside its samples: the campaign keeps it)
 define speed_rules
 $(O)/V$(1)/samples.h5: bin/simulate $(O)/pack.h5 $(SCENE_FILE)
 	@mkdir -p $$(@D)
-	bin/simulate run --scene $(SCENE_FILE) --init $(O)/pack.h5 --speed $(1) --out $$@ $(RUN_FLAGS)
+	bin/simulate run --scene $(SCENE_FILE) --init $(O)/pack.h5 --speed $(1) --out $$@ $(RUN_FLAGS) 2> >(tee $(O)/V$(1)/run.log >&2)
 $(O)/V$(1)/fields.h5: bin/average $(O)/V$(1)/samples.h5
 	bin/average --in $(O)/V$(1)/samples.h5 --out $$@ $(AVG_FLAGS)
+endef
+else
+define speed_rules
+$(O)/V$(1)/fields.h5: $(RESULTS)/V$(1)/fields.h5 $(RESULTS_MK)
+	@mkdir -p $$(@D)
+	cp $(RESULTS)/V$(1)/fields.h5 $$@
+endef
+endif
+$(foreach v,$(SPEEDS),$(eval $(call speed_rules,$(v))))
+
+define profile_rules
 $(O)/V$(1)/profile.h5: bin/solve_profile $(O)/V$(1)/fields.h5 $(O)/closures.h5
 	bin/solve_profile --fields $(O)/V$(1)/fields.h5 --closures $(O)/closures.h5 --out $$@ --tsv $(O)/V$(1)/profile.tsv $(PROFILE_FLAGS)
 endef
-$(foreach v,$(SPEEDS),$(eval $(call speed_rules,$(v))))
+$(foreach v,$(SPEEDS),$(eval $(call profile_rules,$(v))))
 
 $(O)/closures.h5: bin/fit $(FIELDS)
 	bin/fit --fields $(FIELDS) --out $@ --tsv $(O)/closures.tsv $(FIT_FLAGS)
@@ -138,6 +166,8 @@ pipeline: $(O)/closures.h5 $(PROFILES)
 include tradeoff.mk
 # Faults: the sanitized fuzz corpus (`make test-sanitize`) and `make resume-study`.
 include faults.mk
+# The long study of a scene, kept as committed results (`make campaign`).
+include campaign.mk
 
 # Each area may add its own targets (benchmarks, data rules) in <area>/rules.mk; they are
 # part of this one Makefile, not recursive makes. BENCHES collects `make bench` parts.

@@ -8,15 +8,32 @@ $(FIGDIR)/%.png: $(FIG_DEPS)
 	$(PY) figures/figures.py $* --data $(O) --out $(FIGDIR)
 
 # Fig. C.1: the fastest speed averaged again with 1.2 d bins.
+ifndef RESULTS
 $(O)/bin1.2/V$(FAST_V)/fields.h5: bin/average $(O)/V$(FAST_V)/samples.h5
 	@mkdir -p $(@D)
 	bin/average --in $(O)/V$(FAST_V)/samples.h5 --bin 1.2 --out $@ $(AVG_FLAGS)
+else
+$(O)/bin1.2/V$(FAST_V)/fields.h5: $(RESULTS)/V$(FAST_V)/fields_bin1.2.h5 $(O)/V$(FAST_V)/fields.h5
+	@mkdir -p $(@D)
+	cp $< $@
+endif
 $(FIGDIR)/figC1.png: figures/figures.py $(O)/V$(FAST_V)/fields.h5 $(O)/bin1.2/V$(FAST_V)/fields.h5
 	@mkdir -p $(@D)
 	$(PY) figures/figures.py figC1 --data $(O) --variant $(O)/bin1.2 --out $(FIGDIR)
 
 # Fig. B.1: the fastest speed with a ten times stiffer material (kappa / 10^(1/3)).
 STIFF := $(O)/young2e8
+ifdef RESULTS
+# from committed results only where the study kept the stiff run
+$(STIFF)/V$(FAST_V)/fields.h5: $(RESULTS)/young2e8/V$(FAST_V)/fields.h5
+	@mkdir -p $(@D)
+	cp $< $@
+ifeq ($(FAST_V),)
+else ifeq ($(wildcard $(RESULTS)/young2e8/V$(FAST_V)/fields.h5),)
+FIGS := $(filter-out figB1,$(FIGS))
+$(info figures: no $(RESULTS)/young2e8/V$(FAST_V)/fields.h5, so Fig. B.1 is not drawn)
+endif
+else
 $(STIFF)/pack.h5: bin/simulate $(SCENE_FILE)
 	@mkdir -p $(@D)
 	bin/simulate pack --scene $(SCENE_FILE) --material.young 2e8 --out $@ $(PACK_FLAGS)
@@ -25,6 +42,7 @@ $(STIFF)/V$(FAST_V)/samples.h5: bin/simulate $(STIFF)/pack.h5
 	bin/simulate run --scene $(SCENE_FILE) --material.young 2e8 --init $(STIFF)/pack.h5 --speed $(FAST_V) --out $@ $(RUN_FLAGS)
 $(STIFF)/V$(FAST_V)/fields.h5: bin/average $(STIFF)/V$(FAST_V)/samples.h5
 	bin/average --in $(STIFF)/V$(FAST_V)/samples.h5 --out $@ $(AVG_FLAGS)
+endif
 $(FIGDIR)/figB1.png: figures/figures.py $(O)/V$(FAST_V)/fields.h5 $(STIFF)/V$(FAST_V)/fields.h5
 	@mkdir -p $(@D)
 	$(PY) figures/figures.py figB1 --data $(O) --variant $(STIFF) --out $(FIGDIR)

@@ -1,0 +1,18 @@
+# The long study of a scene at the paper's scale (`make campaign SCENE=paper-wedge
+# SPEEDS="0.04 0.02"`): each finished speed's small results (fields at 2 d and 1.2 d bins,
+# the run's monitor and attributes, its log; no particle data) are kept under
+# $(RESULTS_OUT)/V<speed>/ for a commit, so that `make figures RESULTS=$(RESULTS_OUT)` fits and
+# draws without the simulations (Makefile, scripts/results.py). Speeds run in the order given.
+RESULTS_OUT ?= data/results/$(SCENE)
+.PHONY: campaign
+ifndef RESULTS
+campaign: $(foreach v,$(SPEEDS),$(RESULTS_OUT)/V$(v)/fields.h5)
+$(RESULTS_OUT)/V%/fields.h5: scripts/results.py $(O)/V%/fields.h5 $(O)/V%/fields_bin1.2.h5
+	$(PY) scripts/results.py keep --samples $(O)/V$*/samples.h5 --fields $(O)/V$*/fields.h5 --fields-bin $(O)/V$*/fields_bin1.2.h5 --log $(O)/V$*/run.log --out $(@D)
+.PRECIOUS: $(O)/V%/fields_bin1.2.h5
+$(O)/V%/fields_bin1.2.h5: bin/average $(O)/V%/samples.h5
+	bin/average --in $(O)/V$*/samples.h5 --bin 1.2 --out $@ $(AVG_FLAGS)
+else
+campaign:
+	@echo "campaign: runs simulations; not with RESULTS=" >&2; exit 1
+endif

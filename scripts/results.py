@@ -1,0 +1,165 @@
+#!/usr/bin/python3
+"""Committed results of a long study (data/results/<scene>/): what a finished speed keeps, and the
+check that `make figures RESULTS=...` runs before it fits and draws anything.
+
+  results.py keep  --samples S --fields F [--fields-bin F12] --log L --out DIR
+      DIR/fields.h5 (and fields_bin1.2.h5), DIR/run.h5 (the run's monitor and root attributes,
+      no particle data) and DIR/run.log; the run's wall time and writer go into the attributes of
+      fields.h5 (run_wall_seconds, run_writer). Every file is written as .tmp, then renamed.
+  results.py check --results DIR --scene SCENE.toml --simulate BIN [--speeds V ...]
+      every DIR/V<speed>/fields.h5 exists, has the current fields schema, and was made from the
+      scene file of the repository (every section but [pipeline] equal, key by key, as the
+      simulate binary resolves it). Prints the speeds found (with --speeds: checks those).
+      A failure is one line naming the file, exit status 1.
+"""
+import argparse
+import os
+import shutil
+import subprocess
+import sys
+
+import h5py
+import numpy as np
+
+FIELDS_SCHEMA = "vanecell.fields/2"
+IGNORED_SECTIONS = {"pipeline"}  # which speeds a Makefile runs is not part of the experiment
+
+
+def fail(msg):
+    print("results: error: " + msg, file=sys.stderr)
+    sys.exit(1)
+
+
+def text(v):
+    if isinstance(v, bytes):
+        return v.decode()
+    if isinstance(v, np.ndarray) and v.size == 1:
+        return text(v.reshape(-1)[0])
+    return str(v)
+
+
+def strip_comment(line):
+    quoted = False
+    for i, ch in enumerate(line):
+        if ch == '"':
+            quoted = not quoted
+        elif ch == "#" and not quoted:
+            return line[:i]
+    return line
+
+
+def parse_toml(t):
+    """The resolved scene as {section: {key: value text}} (our own TOML: one key per line,
+    comments after '#', no nested tables); enough to compare two resolved scenes key by key."""
+    out, sec = {}, None
+    for line in t.splitlines():
+        line = strip_comment(line).strip()
+        if not line:
+            continue
+        if line.startswith("[") and line.endswith("]"):
+            sec = line[1:-1].strip()
+            out.setdefault(sec, {})
+        elif "=" in line and sec is not None:
+            k, v = line.split("=", 1)
+            out[sec][k.strip()] = v.strip()
+    return out
+
+
+def copy_atomic(src, dst):
+    tmp = dst + ".tmp"
+    shutil.copyfile(src, tmp)
+    os.replace(tmp, dst)
+
+
+def keep(a):
+    os.makedirs(a.out, exist_ok=True)
+    with h5py.File(a.samples, "r") as s:
+        attrs = {k: s.attrs[k] for k in s.attrs}
+        tmp = os.path.join(a.out, "run.h5.tmp")
+        with h5py.File(tmp, "w") as r:
+            for k, v in attrs.items():
+                r.attrs[k] = v
+            r.attrs["description"] = ("the run's root attributes and monitor, kept from " +
+                                      os.path.basename(a.samples) + " without its particle data")
+            if "monitor" in s:
+                s.copy(s["monitor"], r, "monitor")
+            if "walls" in s:
+                s.copy(s["walls"], r, "walls")
+        os.replace(tmp, os.path.join(a.out, "run.h5"))
+    for src, name in ((a.fields, "fields.h5"), (a.fields_bin, "fields_bin1.2.h5")):
+        if not src:
+            continue
+        tmp = os.path.join(a.out, name + ".tmp")
+        shutil.copyfile(src, tmp)
+        with h5py.File(tmp, "a") as f:
+            f.attrs["run_wall_seconds"] = float(text(attrs.get("wall_seconds", "nan")))
+            f.attrs["run_writer"] = text(attrs.get("writer", "unknown"))
+        os.replace(tmp, os.path.join(a.out, name))
+    if a.log:
+        copy_atomic(a.log, os.path.join(a.out, "run.log"))
+    print("results: kept %s (run wall time %.0f s)" % (a.out, float(text(attrs.get("wall_seconds", "nan")))))
+
+
+def check(a):
+    if not os.path.isdir(a.results):
+        fail(a.results + ": no such folder of results")
+    try:
+        resolved = subprocess.run([a.simulate, "scene", "--scene", a.scene], check=True,
+                                  capture_output=True, text=True).stdout
+    except subprocess.CalledProcessError as e:
+        fail(a.scene + ": " + e.stderr.strip().splitlines()[-1] if e.stderr else a.scene)
+    want = {k: v for k, v in parse_toml(resolved).items() if k not in IGNORED_SECTIONS}
+    if a.speeds:
+        speeds = list(a.speeds)
+    else:
+        speeds = sorted((d[1:] for d in os.listdir(a.results)
+                         if d.startswith("V") and os.path.isdir(os.path.join(a.results, d))),
+                        key=float)
+    if not speeds:
+        fail(a.results + ": no results (no V<speed>/fields.h5 in it)")
+    for v in speeds:
+        path = os.path.join(a.results, "V" + v, "fields.h5")
+        if not os.path.isfile(path):
+            fail(path + ": no such file (results of speed " + v + " missing)")
+        try:
+            with h5py.File(path, "r") as f:
+                schema = text(f.attrs.get("schema", ""))
+                scene = text(f.attrs.get("scene", ""))
+                writer = text(f.attrs.get("writer", ""))
+        except OSError as e:
+            fail(path + ": not a readable HDF5 file (" + str(e).split("(")[0].strip() + ")")
+        if schema != FIELDS_SCHEMA:
+            fail(path + ": fields schema '" + schema + "', this version reads " + FIELDS_SCHEMA +
+                 " (average the run again)")
+        if not writer:
+            fail(path + ": no writer attribute (not written by average)")
+        got = {k: v for k, v in parse_toml(scene).items() if k not in IGNORED_SECTIONS}
+        for sec in sorted(set(want) | set(got)):
+            for key in sorted(set(want.get(sec, {})) | set(got.get(sec, {}))):
+                w, g = want.get(sec, {}).get(key), got.get(sec, {}).get(key)
+                if w != g:
+                    fail(path + ": results of another scene: " + sec + "." + key + " = " +
+                         str(g) + " there, " + str(w) + " in " + a.scene)
+    print(" ".join(speeds))
+
+
+def main():
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    sub = p.add_subparsers(dest="cmd", required=True)
+    k = sub.add_parser("keep")
+    k.add_argument("--samples", required=True)
+    k.add_argument("--fields", required=True)
+    k.add_argument("--fields-bin")
+    k.add_argument("--log")
+    k.add_argument("--out", required=True)
+    c = sub.add_parser("check")
+    c.add_argument("--results", required=True)
+    c.add_argument("--scene", required=True)
+    c.add_argument("--simulate", default="bin/simulate")
+    c.add_argument("--speeds", nargs="*")
+    a = p.parse_args()
+    keep(a) if a.cmd == "keep" else check(a)
+
+
+if __name__ == "__main__":
+    main()
