@@ -34,13 +34,13 @@ struct Result {
   std::string err, out;  // what it wrote on stderr and stdout
 };
 
-/// Runs bin/<tool> with args; stdout and stderr captured separately.
-inline Result run_tool(const std::string& tool, const std::string& args) {
+/// Runs a shell command (one simple command; parenthesise a compound one); stdout and stderr
+/// captured separately.
+inline Result run_command(const std::string& command) {
   static int k = 0;
-  const std::string ef = tmp_path("run", tool + std::to_string(++k) + ".err");
-  const std::string of = tmp_path("run", tool + std::to_string(k) + ".out");
-  const std::string cmd =
-      std::string(VANECELL_BIN_DIR) + "/" + tool + " " + args + " 2>" + ef + " >" + of;
+  const std::string ef = tmp_path("run", "cmd" + std::to_string(++k) + ".err");
+  const std::string of = tmp_path("run", "cmd" + std::to_string(k) + ".out");
+  const std::string cmd = command + " 2>" + ef + " >" + of;
   const int st = std::system(cmd.c_str());
   Result r;
   r.code = WIFEXITED(st) ? WEXITSTATUS(st) : -1;
@@ -49,6 +49,11 @@ inline Result run_tool(const std::string& tool, const std::string& args) {
   std::remove(ef.c_str());
   std::remove(of.c_str());
   return r;
+}
+
+/// Runs bin/<tool> with args; stdout and stderr captured separately.
+inline Result run_tool(const std::string& tool, const std::string& args) {
+  return run_command(std::string(VANECELL_BIN_DIR) + "/" + tool + " " + args);
 }
 
 inline long count_lines(const std::string& s) {

@@ -1,0 +1,127 @@
+// Committed results of long studies (data/results/<scene>/, `make campaign`): every one was made
+// from the scene file of this repository, `make figures RESULTS=...` draws from them without
+// running a simulation, and results that are missing, of another scene or of an older fields
+// schema are refused with one line naming the file before anything is drawn.
+#include <dirent.h>
+#include <catch2/catch.hpp>
+
+#include <string>
+#include <vector>
+
+#include "tests/support/tool_run.hpp"
+
+using vc::testing::Result;
+
+namespace {
+const std::string kRoot = VANECELL_ROOT;
+std::string tmp(const std::string& name) { return vc::testing::tmp_path("results", name); }
+
+std::vector<std::string> entries(const std::string& dir) {
+  std::vector<std::string> out;
+  if (DIR* d = opendir(dir.c_str())) {
+    while (dirent* e = readdir(d))
+      if (e->d_name[0] != '.') out.push_back(e->d_name);
+    closedir(d);
+  }
+  return out;
+}
+
+Result check(const std::string& results, const std::string& scene) {
+  return vc::testing::run_command("cd " + kRoot + " && /usr/bin/python3 scripts/results.py check --results " +
+                                  results + " --scene " + scene + " --simulate " +
+                                  VANECELL_BIN_DIR + "/simulate");
+}
+
+// A fields file that carries only what the check reads: schema, writer and the scene (the
+// resolved TOML of `scene_file` with `edit` applied to it by sed).
+void fake_fields(const std::string& path, const std::string& scene_file, const std::string& schema,
+                 const std::string& edit = "") {
+  const std::string toml = tmp("scene.toml");
+  Result r = vc::testing::run_command(std::string(VANECELL_BIN_DIR) + "/simulate scene --scene " +
+                                      kRoot + "/" + scene_file);
+  REQUIRE(r.code == 0);
+  vc::testing::write_file(toml, r.out);
+  if (!edit.empty()) REQUIRE(std::system(("sed -i '" + edit + "' " + toml).c_str()) == 0);
+  const std::string py = "import h5py,sys; f=h5py.File(sys.argv[1],'w'); f.attrs['schema']=sys.argv[2]; "
+                         "f.attrs['writer']='average test'; f.attrs['scene']=open(sys.argv[3]).read()";
+  REQUIRE(std::system(("mkdir -p $(dirname " + path + ") && /usr/bin/python3 -c \"" + py + "\" " +
+                       path + " " + schema + " " + toml)
+                          .c_str()) == 0);
+}
+
+// `make figures` from results: refused with one line naming `what`, nothing drawn.
+void require_refused(const std::string& results, const std::string& what) {
+  const std::string out = tmp("out");
+  Result r = vc::testing::run_command("make -C " + kRoot + " --no-print-directory figures SCENE=paper-wedge RESULTS=" +
+                                      results + " OUT_DIR=" + out);
+  INFO(r.err);
+  CHECK(r.code != 0);
+  CHECK(vc::testing::lines_with(r.err, "results: error: ") == 1);
+  CHECK(r.err.find(what) != std::string::npos);
+  CHECK(!vc::testing::exists(out + "/paper-wedge-results/figures/fig5.png"));
+  CHECK(r.out.find("figures.py") == std::string::npos);
+  std::system(("rm -rf " + out).c_str());
+}
+}  // namespace
+
+TEST_CASE("every committed result was made from this repository's scene file", "[results]") {
+  const std::string base = kRoot + "/data/results";
+  for (const auto& scene : entries(base)) {
+    INFO("data/results/" << scene);
+    const std::string scene_file = "data/scenes/" + scene + ".toml";
+    REQUIRE(vc::testing::exists(kRoot + "/" + scene_file));
+    const Result r = check(base + "/" + scene, scene_file);
+    INFO(r.err);
+    CHECK(r.code == 0);
+    CHECK(!r.out.empty());  // the speeds found
+  }
+}
+
+TEST_CASE("make figures from committed results runs no simulation", "[results]") {
+  const std::string results = kRoot + "/data/results/paper-wedge";
+  if (entries(results).empty()) {
+    WARN("no committed results of the paper wedge yet");
+    return;
+  }
+  Result r = vc::testing::run_command("make -C " + kRoot + " --no-print-directory -n figures SCENE=paper-wedge RESULTS=" +
+                                      results + " OUT_DIR=" + tmp("out"));
+  INFO(r.out << r.err);
+  REQUIRE(r.code == 0);
+  CHECK(r.out.find("figures.py") != std::string::npos);  // it would draw
+  CHECK(r.out.find("bin/fit") != std::string::npos);     // and fit
+  CHECK(r.out.find("bin/simulate run") == std::string::npos);
+  CHECK(r.out.find("bin/simulate pack") == std::string::npos);
+  CHECK(r.out.find("bin/average") == std::string::npos);
+  std::system(("rm -rf " + tmp("out")).c_str());
+}
+
+TEST_CASE("results that are missing, of another scene or of an older schema are refused",
+          "[results]") {
+  // a folder without results
+  const std::string empty = tmp("empty");
+  REQUIRE(std::system(("mkdir -p " + empty).c_str()) == 0);
+  require_refused(empty, "no results");
+  require_refused(tmp("nowhere"), "no such folder");
+  // results of another scene (the small cell's), and of the same scene with another material
+  const std::string other = tmp("other");
+  fake_fields(other + "/V0.04/fields.h5", "data/scenes/small.toml", "vanecell.fields/2");
+  require_refused(other, "results of another scene");
+  require_refused(other, other + "/V0.04/fields.h5");
+  const std::string soft = tmp("soft");
+  fake_fields(soft + "/V0.04/fields.h5", "data/scenes/paper-wedge.toml", "vanecell.fields/2",
+              "s/^young = .*/young = 2e6/");
+  require_refused(soft, "material.young");
+  // a fields file of the first schema
+  const std::string old = tmp("old");
+  fake_fields(old + "/V0.04/fields.h5", "data/scenes/paper-wedge.toml", "vanecell.fields/1");
+  require_refused(old, "fields schema 'vanecell.fields/1'");
+  // the same file with the current schema passes the check (the refusals above are about
+  // what they name, not about the fake file)
+  const std::string good = tmp("good");
+  fake_fields(good + "/V0.04/fields.h5", "data/scenes/paper-wedge.toml", "vanecell.fields/2");
+  const Result r = check(good, "data/scenes/paper-wedge.toml");
+  INFO(r.err);
+  CHECK(r.code == 0);
+  CHECK(r.out == "0.04\n");
+  std::system(("rm -rf " + empty + " " + other + " " + soft + " " + old + " " + good).c_str());
+}
