@@ -409,6 +409,12 @@ void Engine::rebuild() {
     return x;
   };
   if (H > 0 && !pairs_.start.empty()) {
+    // sized once: growing it by doubling cost ~6 % of a paper-wedge run in copies
+    size_t touching = 0;
+    for (uint8_t c : pairs_.touch) touching += 2 * (c != 0);
+    for (uint8_t c : ghost_pairs_.touch) touching += c != 0;
+    for (uint8_t c : wall_list_.touch) touching += c != 0;
+    act.reserve(touching);
     for (size_t i = 0; i < n; ++i) {
       for (uint32_t k = pairs_.start[i]; k < pairs_.start[i + 1]; ++k) {
         if (!pairs_.touch[k]) continue;

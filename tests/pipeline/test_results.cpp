@@ -27,9 +27,9 @@ std::vector<std::string> entries(const std::string& dir) {
 }
 
 Result check(const std::string& results, const std::string& scene) {
-  return vc::testing::run_command("cd " + kRoot + " && /usr/bin/python3 scripts/results.py check --results " +
-                                  results + " --scene " + scene + " --simulate " +
-                                  VANECELL_BIN_DIR + "/simulate");
+  return vc::testing::run_command(
+      "cd " + kRoot + " && /usr/bin/python3 scripts/results.py check --results " + results +
+      " --scene " + scene + " --simulate " + VANECELL_BIN_DIR + "/simulate");
 }
 
 // A fields file that carries only what the check reads: schema, writer and the scene (the
@@ -42,8 +42,9 @@ void fake_fields(const std::string& path, const std::string& scene_file, const s
   REQUIRE(r.code == 0);
   vc::testing::write_file(toml, r.out);
   if (!edit.empty()) REQUIRE(std::system(("sed -i '" + edit + "' " + toml).c_str()) == 0);
-  const std::string py = "import h5py,sys; f=h5py.File(sys.argv[1],'w'); f.attrs['schema']=sys.argv[2]; "
-                         "f.attrs['writer']='average test'; f.attrs['scene']=open(sys.argv[3]).read()";
+  const std::string py =
+      "import h5py,sys; f=h5py.File(sys.argv[1],'w'); f.attrs['schema']=sys.argv[2]; "
+      "f.attrs['writer']='average test'; f.attrs['scene']=open(sys.argv[3]).read()";
   REQUIRE(std::system(("mkdir -p $(dirname " + path + ") && /usr/bin/python3 -c \"" + py + "\" " +
                        path + " " + schema + " " + toml)
                           .c_str()) == 0);
@@ -52,8 +53,9 @@ void fake_fields(const std::string& path, const std::string& scene_file, const s
 // `make figures` from results: refused with one line naming `what`, nothing drawn.
 void require_refused(const std::string& results, const std::string& what) {
   const std::string out = tmp("out");
-  Result r = vc::testing::run_command("make -C " + kRoot + " --no-print-directory figures SCENE=paper-wedge RESULTS=" +
-                                      results + " OUT_DIR=" + out);
+  Result r = vc::testing::run_command(
+      "make -C " + kRoot + " --no-print-directory figures SCENE=paper-wedge RESULTS=" + results +
+      " OUT_DIR=" + out);
   INFO(r.err);
   CHECK(r.code != 0);
   CHECK(vc::testing::lines_with(r.err, "results: error: ") == 1);
@@ -83,8 +85,9 @@ TEST_CASE("make figures from committed results runs no simulation", "[results]")
     WARN("no committed results of the paper wedge yet");
     return;
   }
-  Result r = vc::testing::run_command("make -C " + kRoot + " --no-print-directory -n figures SCENE=paper-wedge RESULTS=" +
-                                      results + " OUT_DIR=" + tmp("out"));
+  Result r = vc::testing::run_command(
+      "make -C " + kRoot + " --no-print-directory -n figures SCENE=paper-wedge RESULTS=" + results +
+      " OUT_DIR=" + tmp("out"));
   INFO(r.out << r.err);
   REQUIRE(r.code == 0);
   CHECK(r.out.find("figures.py") != std::string::npos);  // it would draw
