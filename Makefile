@@ -168,6 +168,8 @@ include tradeoff.mk
 include faults.mk
 # The long study of a scene, kept as committed results (`make campaign`).
 include campaign.mk
+# The cross-check against LIGGGHTS (`make crosscheck`).
+include crosscheck.mk
 
 # Each area may add its own targets (benchmarks, data rules) in <area>/rules.mk; they are
 # part of this one Makefile, not recursive makes. BENCHES collects `make bench` parts.

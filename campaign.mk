@@ -16,3 +16,4 @@ else
 campaign:
 	@echo "campaign: runs simulations; not with RESULTS=" >&2; exit 1
 endif
+
