@@ -101,11 +101,13 @@ $(SCENE_MK): bin/simulate $(SCENE_FILE)
 # (schema, and made from this repository's scene file: scripts/results.py); SPEEDS defaults
 # to the speeds found there; outputs go to out/<scene>-results/. No rule runs simulate.
 ifdef RESULTS
-RESULTS_MK := $(B)/results/$(SCENE).mk
+# (one generated file per scene and results folder; remade when the folder or a file in it
+# changes)
+RESULTS_MK := $(B)/results/$(SCENE)$(subst /,_,$(abspath $(RESULTS))).mk
 ifneq ($(filter-out all tools tests test test-run deps demo bench bench-% clean tradeoff%,$(or $(MAKECMDGOALS),all)),)
 include $(RESULTS_MK)
 endif
-$(RESULTS_MK): bin/simulate $(SCENE_FILE) scripts/results.py $(wildcard $(RESULTS)/V*/fields.h5)
+$(RESULTS_MK): bin/simulate $(SCENE_FILE) scripts/results.py $(wildcard $(RESULTS) $(RESULTS)/V*/fields.h5)
 	@mkdir -p $(@D)
 	v=$$($(PY) scripts/results.py check --results $(RESULTS) --scene $(SCENE_FILE) --simulate bin/simulate) && echo "RESULT_SPEEDS := $$v" > $@
 SPEEDS     ?= $(RESULT_SPEEDS)
