@@ -11,6 +11,9 @@ check that `make figures RESULTS=...` runs before it fits and draws anything.
       scene file of the repository (every section but [pipeline] equal, key by key, as the
       simulate binary resolves it). Prints the speeds found (with --speeds: checks those).
       A failure is one line naming the file, exit status 1.
+  results.py table --results DIR
+      a Markdown table of the kept runs: speed, steps, wall time, rate, steady state, window,
+      tip shear rate, bed height (the README's record of each speed).
 """
 import argparse
 import os
@@ -143,6 +146,24 @@ def check(a):
     print(" ".join(speeds))
 
 
+def table(a):
+    rows = []
+    for d in os.listdir(a.results):
+        path = os.path.join(a.results, d, "run.h5")
+        if d.startswith("V") and os.path.isfile(path):
+            with h5py.File(path, "r") as f:
+                g = lambda k: float(text(f.attrs[k]))
+                rows.append((g("speed"), int(g("steps")), g("wall_seconds"), g("particle_steps_per_second"),
+                             int(text(f.attrs["steady_reached"])), g("steady_time"), g("sample_window"),
+                             g("gamma_dot_estimate"), g("bed_height") / g("d_mean"), int(g("threads")),
+                             text(f.attrs["writer"])))
+    print("| V | steps | wall / s | particle-steps/s | steady | spin-up / s | window / s | tip shear rate / s-1 | bed / d | threads | writer |")
+    print("|---|---|---|---|---|---|---|---|---|---|---|")
+    for r in sorted(rows, reverse=True):
+        print("| %g | %d | %.0f | %.3g | %s | %.3g | %.3g | %.3g | %.2f | %d | %s |" %
+              (r[0], r[1], r[2], r[3], "yes" if r[4] else "no", r[5], r[6], r[7], r[8], r[9], r[10]))
+
+
 def main():
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     sub = p.add_subparsers(dest="cmd", required=True)
@@ -157,8 +178,10 @@ def main():
     c.add_argument("--scene", required=True)
     c.add_argument("--simulate", default="bin/simulate")
     c.add_argument("--speeds", nargs="*")
+    t = sub.add_parser("table")
+    t.add_argument("--results", required=True)
     a = p.parse_args()
-    keep(a) if a.cmd == "keep" else check(a)
+    {"keep": keep, "check": check, "table": table}[a.cmd](a)
 
 
 if __name__ == "__main__":
