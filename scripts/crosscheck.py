@@ -243,29 +243,47 @@ def main():
             os.path.join(lig, "pairs.*.txt"), "--speed", str(a.speed), "--dt", repr(dt), "--out",
             os.path.join(lig, "samples.h5")])
         sh([avg, "--in", os.path.join(lig, "samples.h5"), "--out", os.path.join(lig, "fields.h5")])
+    # a replica of our run: the same physics from the same pack on another thread count, so
+    # another trajectory (summation order). Its differences from our run are the scale of
+    # run-to-run scatter, which time-block standard errors miss where the bed barely moves
+    # (the frozen structure of a static region is one sample however long the window).
+    rep = os.path.join(out, "replica")
+    os.makedirs(rep, exist_ok=True)
+    if not os.path.exists(os.path.join(rep, "fields.h5")):
+        other = "1" if a.threads == 2 else "2"
+        sh([sim, "run", "--scene", scene, "--init", pack, "--speed", str(a.speed), "--out",
+            os.path.join(rep, "samples.h5"), "--spinup-blocks", str(a.spinup_blocks), "--window",
+            str(a.window), "--snapshots", str(a.snapshots), "--run.threads", other],
+           log=os.path.join(rep, "run.log"))
+        sh([avg, "--in", os.path.join(rep, "samples.h5"), "--out", os.path.join(rep, "fields.h5")])
     po, zo = profiles(os.path.join(ours, "fields.h5"), g["Hm"] * d)
     pl, _ = profiles(os.path.join(lig, "fields.h5"), g["Hm"] * d)
-    rows, worst, bad = [], 0.0, 0
+    pr, _ = profiles(os.path.join(rep, "fields.h5"), g["Hm"] * d)
+    rows, worst, bad, bad_rep = [], 0.0, 0, 0
+    def at(p, name, x):
+        xs, ys, ss = p[name]
+        k = int(np.argmin(abs(xs - x)))
+        return (ys[k], ss[k]) if abs(xs[k] - x) < 1e-6 else (float("nan"), float("nan"))
     for name in po:
-        xo, yo, so = po[name]
-        xl, yl, sl = pl[name]
-        for x in sorted(set(np.round(xo, 6)) & set(np.round(xl, 6))):
-            i, j = int(np.argmin(abs(xo - x))), int(np.argmin(abs(xl - x)))
-            se = math.hypot(so[i], sl[j])
-            z = (yo[i] - yl[j]) / se if se > 0 else float("nan")
+        for x in sorted(set(np.round(po[name][0], 6)) & set(np.round(pl[name][0], 6))):
+            (yo, so), (yl, sl), (yr, sr) = at(po, name, x), at(pl, name, x), at(pr, name, x)
+            z = (yo - yl) / math.hypot(so, sl)
+            zr = (yo - yr) / math.hypot(so, sr)
             worst = max(worst, abs(z))
             bad += abs(z) > 3
-            rows.append((name, x, yo[i], so[i], yl[j], sl[j], z))
+            bad_rep += abs(zr) > 3
+            rows.append((name, x, yo, so, yl, sl, z, yr, zr))
     tsv = os.path.join(out, "table.tsv")
     with open(tsv + ".tmp", "w") as f:
         f.write("# crosscheck: simulate vs LIGGGHTS, small vane cell whole, V = %g, depth Hm row z = %.1f d\n" % (a.speed, zo))
-        f.write("# quantity\tr_or_z_over_d\tsimulate\tse\tliggghts\tse\tz\n")
+        f.write("# z: simulate - liggghts over the combined standard error; z_replica: simulate - its replica (other thread count)\n")
+        f.write("# quantity\tr_or_z_over_d\tsimulate\tse\tliggghts\tse\tz\treplica\tz_replica\n")
         for row in rows:
-            f.write("%s\t%.3f\t%.6g\t%.3g\t%.6g\t%.3g\t%.2f\n" % row)
+            f.write("%s\t%.3f\t%.6g\t%.3g\t%.6g\t%.3g\t%.2f\t%.6g\t%.2f\n" % row)
     os.replace(tsv + ".tmp", tsv)
     print(open(tsv).read(), end="")
-    print("crosscheck: %d comparisons, largest |z| = %.2f, %d beyond 3 standard errors%s" %
-          (len(rows), worst, bad, "" if bad == 0 else " (DISAGREEMENT: see the table)"))
+    print("crosscheck: %d comparisons, largest |z| = %.2f, %d beyond 3 standard errors%s; our own "
+          "replica: %d beyond 3" % (len(rows), worst, bad, "" if bad == 0 else " (DISAGREEMENT: see the table)", bad_rep))
 
 
 if __name__ == "__main__":
