@@ -115,7 +115,7 @@ def liggghts_inputs(w, pack, g, dt, skin, omega, spin_steps, sample_every, n_sam
     inp = f"""# LIGGGHTS run of the small vane cell (whole), written by scripts/crosscheck.py
 atom_style    granular
 atom_modify   map array
-boundary      f f f
+boundary      f f m
 newton        off
 communicate   single vel yes
 units         si
@@ -186,7 +186,10 @@ def main():
     ap.add_argument("--spinup-blocks", type=int, default=6)
     ap.add_argument("--window", type=float, default=40.0, help="sampling window / (d / (Omega Ri))")
     ap.add_argument("--snapshots", type=int, default=40)
-    ap.add_argument("--threads", type=int, default=0)
+    ap.add_argument("--threads", type=int, default=0, help="threads of our run (0: all cores)")
+    # one rank is the configuration of the README's result; a smoke test at V = 0.4 on 2 ranks
+    # gave a bed far from the 1-rank run's (not investigated), so more ranks are opt-in
+    ap.add_argument("--liggghts-ranks", type=int, default=1)
     a = ap.parse_args()
     sim, avg = os.path.join(a.bin, "simulate"), os.path.join(a.bin, "average")
     if shutil.which("liggghts") is None:
@@ -234,7 +237,7 @@ def main():
         for old in glob.glob(os.path.join(lig, "*.txt")):
             os.remove(old)
         liggghts_inputs(lig, pack, g, dt, skin, omega, spin_steps, sample_every, n_samples)
-        np_ = a.threads if a.threads > 0 else os.cpu_count()
+        np_ = a.liggghts_ranks
         run = ["liggghts", "-in", "in.vane", "-log", "log.liggghts", "-echo", "none"]
         if np_ > 1:
             run = ["mpirun"] + (["--allow-run-as-root"] if os.geteuid() == 0 else []) + ["-np", str(np_)] + run
