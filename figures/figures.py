@@ -49,6 +49,10 @@ class Fields:
             self.t = {k: f["/fields/" + k][()] for k in f["/fields"] if f["/fields/" + k].ndim == 4}
             self.se = {k: f["/stderr/" + k][()] for k in f["/stderr"]}
         self.valid = self.f.pop("valid").astype(bool)
+        # schema 2: each group of fields has its own validity (/valid/<group>) and its fields
+        # are NaN where it is not valid, so a field is usable wherever it is finite (schema 1:
+        # one mask for every field)
+        self.per_group = schema == "vanecell.fields/2"
         self.d = float(self.attrs["d_mean"])
         self.speed = float(self.attrs["speed"])
         self.omega = float(self.attrs["omega"])
@@ -66,9 +70,14 @@ class Fields:
         """Index of the z bin closest to `depth_d` diameters below the free surface."""
         return int(np.argmin(np.abs(self.z - (self.H - depth_d * self.d))))
 
+    def usable(self, k, name):
+        """Mask over r of the bins at z row k in the gap Ri < r < Ro where `name` is valid."""
+        ok = np.isfinite(self.f[name][:, k]) if self.per_group else self.valid[:, k]
+        return ok & (self.r > self.Ri) & (self.r < self.Ro)
+
     def gap(self, k, name):
         """(r, value, stderr) in the gap Ri < r < Ro at z row k, valid bins only."""
-        m = self.valid[:, k] & (self.r > self.Ri) & (self.r < self.Ro)
+        m = self.usable(k, name)
         se = self.se.get(name, np.zeros_like(self.f[name]))
         return self.r[m], self.f[name][m, k], se[m, k]
 
@@ -180,7 +189,7 @@ def fig2(all_fields, data, out):
         ax[0].errorbar(r / fs.d, tau / fs.Pm, se / fs.Pm, fmt="o", ms=3, color=c, label=f"tau, depth {dd:g} d")
         rr, s_rt = r, None
         if "sigma" in fs.t:
-            m = fs.valid[:, k] & (fs.r > fs.Ri) & (fs.r < fs.Ro)
+            m = fs.usable(k, "tau")
             s_rt = np.abs(fs.t["sigma"][m, k, 0, 1])
             ax[0].plot(rr / fs.d, s_rt / fs.Pm, "o", mfc="none", color="k", ms=3)
         for name, at, ds in closure_groups(data, "stress"):
@@ -237,7 +246,7 @@ def fig4(all_fields, data, out):
     fig, ax = plt.subplots(figsize=(6, 4.5))
     dd = min(analysis_depths(fs), key=lambda v: abs(v * fs.d - fs.Hm))
     k = fs.row(dd)
-    m = fs.valid[:, k] & (fs.r > fs.Ri) & (fs.r < fs.Ro)
+    m = fs.usable(k, "P")
     for (i, lab), c in zip(((0, "sigma_rr"), (1, "sigma_thetatheta"), (2, "sigma_zz")), DEPTH_COLORS):
         ax.plot(fs.r[m] / fs.d, fs.t["sigma"][m, k, i, i] / fs.Pm, "o-", ms=3, color=c, label=lab)
     r, P, se = fs.gap(k, "P")
@@ -379,7 +388,7 @@ def fig8(all_fields, data, out):
         for fsv, c in zip(all_fields, plt.cm.viridis(np.linspace(0, 0.9, len(all_fields)))):
             k = fsv.row(dd)
             r, eta, se = fsv.gap(k, "eta")
-            m = fsv.valid[:, k] & (fsv.r > fsv.Ri) & (fsv.r < fsv.Ro)
+            m = fsv.usable(k, "eta")
             phi, T, P = fsv.f["phi"][m, k], fsv.f["T"][m, k], fsv.f["P"][m, k]
             axk.errorbar(r / fsv.d, eta, se, fmt="o", ms=3, color=c, label=f"DEM V = {fsv.speed:g}")
             ok = (phi < PAPER["phi_c"]) & (T > 0)
