@@ -215,7 +215,7 @@ TEST_CASE("simulate scene --get prints one resolved scene key", "[blackbox]") {
   Result r = sim("scene --scene " + scene + " --get pipeline.speeds");
   INFO(r.err);
   CHECK(r.code == 0);
-  CHECK(r.out == "0.02 0.04 0.08\n");  // the Makefile's V<speed> folder names
+  CHECK(r.out == "0.04 0.08 0.16 0.32\n");  // the Makefile's V<speed> folder names
   r = sim("scene --scene " + scene + " --get analysis.profile_zmax --analysis.profile_zmax 8.5");
   CHECK(r.out == "8.5\n");  // resolved: options win over the file
   r = sim("scene --scene " + scene + " --get geometry.kind");
