@@ -156,6 +156,30 @@ double bulk_packing_fraction(const Particles& p, const Scene& s, double z0, doub
 
 namespace {
 
+// True when a sphere of radius `clear` centred at (x, y) misses every blade at the pose of
+// t = 0 (the fills skip sites closer than that to a blade).
+bool clear_of_blades(const std::vector<Wall>& blades, double x, double y, double clear) {
+  for (const auto& b : blades) {
+    const WallHit h =
+        wall_query(b, WallPose{std::cos(b.theta0), std::sin(b.theta0), 0}, x, y, clear);
+    if (h.D < clear) return false;
+  }
+  return true;
+}
+
+// One particle of a fill at site (x, y, z): jitter of +-jit on each coordinate, a diameter
+// uniform in d (1 -+ p), a small random velocity of +-v0 per component, no spin (the random
+// draws in this order, so a seed gives the same fill).
+void add_fill_particle(InitState& in, Rng& rng, double x, double y, double z, double jit, double d,
+                       double p, double v0) {
+  in.x.push_back(x + jit * (2 * rng.uniform() - 1));
+  in.y.push_back(y + jit * (2 * rng.uniform() - 1));
+  in.z.push_back(z + jit * (2 * rng.uniform() - 1));
+  in.radius.push_back(0.5 * d * (1 - p + 2 * p * rng.uniform()));
+  for (auto* v : {&in.vx, &in.vy, &in.vz}) v->push_back(v0 * (2 * rng.uniform() - 1));
+  for (auto* v : {&in.wx, &in.wy, &in.wz}) v->push_back(0.0);
+}
+
 // Loose polar lattice in the wedge [0, alpha): rings of radial spacing sp, sites on a ring
 // at angular steps whose chord is >= sp (periodic across the seams), layers sp apart; odd
 // layers use rings offset by sp/2 and sites offset by half a step, so that no sphere lands
@@ -177,16 +201,7 @@ InitState fill_lattice(const Scene& s, long n) {
       for (long q = 0; q < m; ++q) {
         const double th = alpha * (q + 0.5 + 0.5 * parity) / m, x = rho * std::cos(th),
                      y = rho * std::sin(th);
-        bool free = true;
-        for (const auto& b : blades) {
-          const WallHit h =
-              wall_query(b, WallPose{std::cos(b.theta0), std::sin(b.theta0), 0}, x, y, 0.5 * sp);
-          if (h.D < 0.5 * sp) {
-            free = false;
-            break;
-          }
-        }
-        if (free) {
+        if (clear_of_blades(blades, x, y, 0.5 * sp)) {
           sx[parity].push_back(x);
           sy[parity].push_back(y);
         }
@@ -201,12 +216,7 @@ InitState fill_lattice(const Scene& s, long n) {
   size_t site = 0;
   for (long k = 0; k < n; ++k) {
     const int par = layer % 2;
-    in.x.push_back(sx[par][site] + jit * (2 * rng.uniform() - 1));
-    in.y.push_back(sy[par][site] + jit * (2 * rng.uniform() - 1));
-    in.z.push_back(0.5 * sp + layer * sp + jit * (2 * rng.uniform() - 1));
-    in.radius.push_back(0.5 * d * (1 - p + 2 * p * rng.uniform()));
-    for (auto* v : {&in.vx, &in.vy, &in.vz}) v->push_back(v0 * (2 * rng.uniform() - 1));
-    for (auto* v : {&in.wx, &in.wy, &in.wz}) v->push_back(0.0);
+    add_fill_particle(in, rng, sx[par][site], sy[par][site], 0.5 * sp + layer * sp, jit, d, p, v0);
     if (++site == sx[par].size()) {
       site = 0;
       ++layer;
@@ -235,14 +245,6 @@ InitState fill_fcc(const Scene& s, long n) {
   const double alpha = wedge_angle(s), Rs = g.shaft_radius * d, Ro = g.Ro * d;
   const bool wedge = g.wedge_blades < g.blades;
   const std::vector<Wall> blades = vane_blades(s);
-  auto clear_of_blades = [&](double x, double y) {
-    for (const auto& b : blades) {
-      const WallHit h =
-          wall_query(b, WallPose{std::cos(b.theta0), std::sin(b.theta0), 0}, x, y, 0.5 * sp);
-      if (h.D < 0.5 * sp) return false;
-    }
-    return true;
-  };
   // distance of (x, y) to the seam at polar angle a (the half-line from the axis)
   auto seam_distance = [](double x, double y, double a) {
     const double ca = std::cos(a), sa = std::sin(a), along = x * ca + y * sa;
@@ -261,7 +263,7 @@ InitState fill_fcc(const Scene& s, long n) {
         double th = std::atan2(y, x);
         if (th < 0) th += 2 * kPi;
         if (wedge && th >= alpha) continue;
-        if (!clear_of_blades(x, y)) continue;
+        if (!clear_of_blades(blades, x, y, 0.5 * sp)) continue;
         px[par].push_back(x);
         py[par].push_back(y);
         near[par].push_back(wedge &&
@@ -298,12 +300,7 @@ InitState fill_fcc(const Scene& s, long n) {
         if (!ok) continue;
         cur.push_back({x, y, z});
       }
-      in.x.push_back(x + jit * (2 * rng.uniform() - 1));
-      in.y.push_back(y + jit * (2 * rng.uniform() - 1));
-      in.z.push_back(z + jit * (2 * rng.uniform() - 1));
-      in.radius.push_back(0.5 * d * (1 - p + 2 * p * rng.uniform()));
-      for (auto* v : {&in.vx, &in.vy, &in.vz}) v->push_back(v0 * (2 * rng.uniform() - 1));
-      for (auto* v : {&in.wx, &in.wy, &in.wz}) v->push_back(0.0);
+      add_fill_particle(in, rng, x, y, z, jit, d, p, v0);
     }
   }
   if (in.z.back() + dmax > blade_top(s))
