@@ -90,7 +90,9 @@ O          := $(OUT_DIR)/$(SCENE)
 # that file first, then reads this Makefile again. Only goals that run the pipeline read it,
 # so `make`, `make test` or `make clean` never build simulate for it.
 SCENE_MK   := $(B)/scene/$(SCENE).mk
-ifneq ($(filter-out all tools tests test test-run deps demo bench bench-% clean tradeoff%,$(or $(MAKECMDGOALS),all)),)
+# (the goals given, less those that never run the pipeline; empty: none does)
+PIPELINE_GOALS := $(filter-out all tools tests test test-run deps demo bench bench-% clean tradeoff%,$(or $(MAKECMDGOALS),all))
+ifneq ($(PIPELINE_GOALS),)
 -include $(SCENE_MK)
 endif
 $(SCENE_MK): bin/simulate $(SCENE_FILE)
@@ -104,7 +106,7 @@ ifdef RESULTS
 # (one generated file per scene and results folder; remade when the folder or a file in it
 # changes)
 RESULTS_MK := $(B)/results/$(SCENE)$(subst /,_,$(abspath $(RESULTS))).mk
-ifneq ($(filter-out all tools tests test test-run deps demo bench bench-% clean tradeoff%,$(or $(MAKECMDGOALS),all)),)
+ifneq ($(PIPELINE_GOALS),)
 include $(RESULTS_MK)
 endif
 $(RESULTS_MK): bin/simulate $(SCENE_FILE) scripts/results.py $(wildcard $(RESULTS) $(RESULTS)/V*/fields.h5)
