@@ -640,6 +640,8 @@ namespace {
 // A list entry's partner is then one 32-byte block (touching) or three (pack), instead of
 // one cache line in each of up to eleven arrays.
 constexpr size_t kHot = 12;
+// How many candidates ahead pass 1 prefetches a partner's record (tuned on the paper wedge).
+constexpr size_t kAhead = 32;
 
 struct ThreadAcc {
   double max_overlap = 0, max_approach = 0;
@@ -702,6 +704,10 @@ size_t touching(PairList& L, const Candidates& C, size_t e0, size_t e1,
   double* __restrict hist = L.hist.data();
   size_t m = 0;
   for (size_t e = e0; e < e1; ++e) {
+    // the partner's record is the load that misses the cache in a large bed (partners lie
+    // up to a plane of cells away in memory): ask for it kAhead candidates early (+9 % on
+    // the 72,000-particle paper wedge, nothing measurable on the small cell)
+    if (e + kAhead < e1) __builtin_prefetch(hot + kHot * size_t(CJ[e + kAhead]));
     const uint32_t i = CI[e], j = CJ[e], k = CK[e];
     const double* pi = hot + kHot * size_t(i);
     const double* pj = hot + kHot * size_t(j);  // one 32-byte block: x, y, z, r
