@@ -2,7 +2,7 @@
 # One benchmark sitting of the engine against a previous build and LIGGGHTS (README,
 # "Engine v2"): the pour bench, box10k and the sheared small vane wedge alternately with the
 # previous engine (best of 3), hooke and frictionless variants, then the LIGGGHTS peer.
-# usage: BASE=/path/to/previous/bin/simulate SHEARED=sheared.h5 simulate/bench/sitting.sh
+# usage: BASE=/path/to/previous/bin/simulate SHEARED=sheared.h5 [PAPER_PACK=pack.h5] simulate/bench/sitting.sh
 #   SHEARED: a particle file of the small scene sheared at V = 0.02, written by the previous
 #   build (bin/simulate run --scene data/scenes/small.toml --init pack.h5 --speed 0.02
 #   --steps 60000 --sample-every 60000), so that both builds can read it.
@@ -19,6 +19,11 @@ done; done
 for t in 1 2; do for r in 1 2 3; do
   echo "vane small V=0.02 t=$t base $(rate $BASE run --scene $SC --init $SHEARED --speed 0.02 --steps 6000 --sample-every 6000 --run.threads $t --out /tmp/o.h5) new $(rate $root/bin/simulate run --scene $SC --init $SHEARED --speed 0.02 --steps 6000 --sample-every 6000 --run.threads $t --out /tmp/o.h5)"
 done; done
+# the paper wedge (72,686 particles) at V = 0.005 from its pack, if PAPER_PACK names one
+# (`make out/paper-wedge/pack.h5`, ~10-17 min)
+if [ -n "${PAPER_PACK:-}" ]; then for t in 1 2; do for r in 1 2; do
+  echo "paper wedge V=0.005 t=$t base $(rate $BASE run --scene $root/data/scenes/paper-wedge.toml --init $PAPER_PACK --speed 0.005 --steps 1000 --sample-every 1000 --run.threads $t --out /tmp/o.h5) new $(rate $root/bin/simulate run --scene $root/data/scenes/paper-wedge.toml --init $PAPER_PACK --speed 0.005 --steps 1000 --sample-every 1000 --run.threads $t --out /tmp/o.h5)"
+done; done; fi
 for t in 1 2; do
   echo "box10k hooke t=$t $(rate $root/bin/simulate run --scene $B/box10k.toml --run.threads $t --init $B/box10k.tsv --steps 5000 --sample-every 5000 --material.normal hooke --run.dt_fraction 0.045 --out /tmp/s.h5) frictionless hertz $(rate $root/bin/simulate run --scene $B/box10k.toml --run.threads $t --init $B/box10k.tsv --steps 5000 --sample-every 5000 --material.tangential none --out /tmp/s.h5) frictionless hooke $(rate $root/bin/simulate run --scene $B/box10k.toml --run.threads $t --init $B/box10k.tsv --steps 5000 --sample-every 5000 --material.tangential none --material.normal hooke --run.dt_fraction 0.045 --out /tmp/s.h5)"
 done
