@@ -1,9 +1,9 @@
 // The fuzzed input corpus of `make test-sanitize` (docs/DESIGN.md §10): deterministic mutations
 // (seed in tests/fuzz/corpus.seed) of every kind of input the tools read -- scene files (keys,
 // values, characters), particle tables (columns, numbers, bytes), particle files, fields files
-// and closures files (datasets removed, reshaped, retyped, truncated, NaN/Inf filled;
-// attributes altered; bytes truncated or flipped) -- each run through the tool that reads it,
-// built with AddressSanitizer and UndefinedBehaviorSanitizer. Every case must end with exit
+// closures files and checkpoints (datasets removed, reshaped, retyped, truncated, NaN/Inf
+// filled; attributes altered; bytes truncated or flipped) -- each run through the tool that reads
+// it, built with AddressSanitizer and UndefinedBehaviorSanitizer. Every case must end with exit
 // status 0 or a clean one-line error: no crash, no signal, no sanitizer report, no hang (time
 // limit per case) and no output left behind on error. The named regression cases (cases that
 // once found a defect) run first.
@@ -73,6 +73,7 @@ struct Dset {
   vc::h5::Shape shape;
   std::vector<double> v;       // numbers (all numeric kinds)
   std::vector<std::string> s;  // strings
+  std::vector<uint64_t> u;     // kind u as read: 64-bit checksums do not survive a double
 };
 struct Attr {
   std::string obj, name;
@@ -127,17 +128,25 @@ void load_group(const vc::h5::File& f, const std::string& g, Model& m) {
       load_attrs(f, full, m);
       continue;
     }
-    Dset d{full, 'd', sh, {}, {}};
+    Dset d{full, 'd', sh, {}, {}, {}};
+    // integers first: a float dataset cannot be read as integers, but integers can be read
+    // as doubles, and the readers check the element type (a checkpoint's counters)
     try {
-      d.v = f.read<double>(full);
-    } catch (const std::exception&) {
-      try {
-        d.s = f.read_strings(full);
-        d.kind = 's';
-      } catch (const std::exception&) {
+      d.kind = int_kind(full);
+      if (d.kind == 'u') {
+        d.u = f.read<uint64_t>(full);
+        d.v.assign(d.u.begin(), d.u.end());
+      } else {
         const auto iv = f.read<int64_t>(full);
         d.v.assign(iv.begin(), iv.end());
-        d.kind = int_kind(full);
+      }
+    } catch (const std::exception&) {
+      try {
+        d.kind = 'd';
+        d.v = f.read<double>(full);
+      } catch (const std::exception&) {
+        d.s = f.read_strings(full);
+        d.kind = 's';
       }
     }
     m.d.push_back(d);
@@ -194,9 +203,13 @@ void save(const Model& m, const std::string& path) {
       case 'i':
         f.write(d.name, as<int64_t>(d.v), d.shape);
         break;
-      case 'u':
-        f.write(d.name, as<uint64_t>(d.v), d.shape);
+      case 'u': {
+        auto u = as<uint64_t>(d.v);
+        for (size_t k = 0; k < u.size() && k < d.u.size(); ++k)
+          if (d.v[k] == static_cast<double>(d.u[k])) u[k] = d.u[k];  // unmutated: exact
+        f.write(d.name, u, d.shape);
         break;
+      }
       case 'b':
         f.write(d.name, as<uint8_t>(d.v), d.shape);
         break;
@@ -705,7 +718,29 @@ int main(int argc, char** argv) {
   base("average", "--in " + samples + " --quiet", fields);
   base("fit", "--fields " + fields + " --skip-failed", closures);
   const std::string sim_run = "run --scene " + scene + " --steps 20 --sample-every 10 --quiet";
+  // A checkpoint left by a run that stopped on a failed write after its first checkpoint (the
+  // injected ENOSPC of common/fault.hpp: deterministic, unlike a kill), with its segments.
+  const std::string ck = W + "ck.h5";
+  const std::string ck_run = "run --scene " + scene + " --init " + bed +
+                             " --steps 40 --sample-every 10 --checkpoint-every 10 --quiet";
+  std::vector<std::string> ck_segments;
+  for (int nfail = 1;; ++nfail) {
+    if (nfail > 2000) {
+      std::cerr << "corpus: no write failure left a checkpoint behind\n";
+      std::exit(1);
+    }
+    std::remove(ck.c_str());
+    const std::string cmd = "VANECELL_FAIL_WRITE=" + std::to_string(nfail) + " " + g_bin +
+                            "/simulate " + ck_run + " --checkpoint " + ck + " --out " + W +
+                            "ck_out.h5 2>" + W + "base.err";
+    if (system(cmd.c_str()) == 0) continue;  // the failing write came after the run
+    if (!exists(ck)) continue;
+    for (int k = 0; exists(ck + ".seg" + std::to_string(k)); ++k)
+      ck_segments.push_back(ck + ".seg" + std::to_string(k));
+    if (!ck_segments.empty()) break;
+  }
   const Model m_samples = load(samples), m_fields = load(fields), m_closures = load(closures);
+  const Model m_checkpoint = load(ck);
   const std::string scene_text = kScene, bed_text = bed_table();
 
   // The named regression cases: inputs that once found a defect (described in the README).
@@ -768,12 +803,18 @@ int main(int argc, char** argv) {
       } else if (family <= 7) {
         base_m = &m_fields;
         kind = "fields";
+      } else if (family == 9) {
+        base_m = &m_checkpoint;
+        kind = "checkpoint";
       } else {
         base_m = &m_closures;
         kind = "closures";
       }
       if (r.below(6) == 0) {  // byte-level damage of the whole file
-        std::string b = slurp(kind == "samples" ? samples : kind == "fields" ? fields : closures);
+        std::string b = slurp(kind == "samples"      ? samples
+                              : kind == "fields"     ? fields
+                              : kind == "checkpoint" ? ck
+                                                     : closures);
         what = damage_bytes(b, r);
         spit(p, b);
       } else {
@@ -797,6 +838,12 @@ int main(int argc, char** argv) {
         else
           c = {"fields-profile", "solve_profile",
                "--fields " + p + " --zmin 0 --zmax 6 --out " + out + " --tsv " + tsv, outs};
+      } else if (kind == "checkpoint") {
+        // the damaged checkpoint beside intact copies of its segments, resumed
+        for (size_t q = 0; q < ck_segments.size(); ++q)
+          spit(p + ".seg" + std::to_string(q), slurp(ck_segments[q]));
+        c = {"checkpoint-resume", "simulate",
+             ck_run + " --checkpoint " + p + " --resume --out " + out, outs};
       } else {
         c = {"closures-profile", "solve_profile",
              "--fields " + fields + " --closures " + p + " --zmin 0 --zmax 6 --out " + out, outs};
@@ -807,7 +854,13 @@ int main(int argc, char** argv) {
     if (!o.ok || getenv("CORPUS_VERBOSE"))
       std::cout << "(case " << id << " " << c.name << ": " << what << " -> rc " << o.code << ")\n";
     report(c, o);
-    for (const char* ext : {".toml", ".tsv", ".h5"}) std::remove((W + "m_" + id + ext).c_str());
+    for (const char* ext : {".toml", ".tsv", ".h5", ".h5.tmp", ".h5.lock"})
+      std::remove((W + "m_" + id + ext).c_str());
+    for (int q = 0; q < 64; ++q) {
+      const std::string seg = W + "m_" + id + ".h5.seg" + std::to_string(q);
+      std::remove(seg.c_str());
+      std::remove((seg + ".tmp").c_str());
+    }
   }
   const double secs =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - t_all).count();
