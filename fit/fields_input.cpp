@@ -42,12 +42,19 @@ size_t FieldsData::tip_column() const {
 }
 
 double FieldsData::velocity_profile(size_t j, std::vector<double>& x, std::vector<double>& u,
-                                    std::vector<double>& su) const {
+                                    std::vector<double>& su, size_t* cut) const {
   const double vt = omega * Ri;
   const auto valid = valid_in({L::fields::group::density});
+  bool ended = false;
+  if (cut) *cut = 0;
   for (size_t i = tip_column(); i < nr; ++i) {
     size_t id = idx(i, j);
     if (!valid[id]) continue;
+    if (ended || !(v_theta[id] > 0)) {
+      ended = true;
+      if (cut) ++*cut;
+      continue;
+    }
     x.push_back((r[i] - Ri) / (Ro - Ri));
     u.push_back(v_theta[id] / vt);
     su.push_back(se_v_theta[id] / vt);

@@ -38,10 +38,13 @@ struct FieldsData {
   size_t tip_column() const;
   /// The velocity profile of grid row j as the velocity fits take it: the bins from
   /// tip_column() outwards where the mean velocity (group density) is valid,
-  /// x = (r - Ri)/(Ro - Ri), u = v_theta/(Omega Ri) and its standard error su. Returns the tip
-  /// speed Omega Ri, m/s.
+  /// x = (r - Ri)/(Ro - Ri), u = v_theta/(Omega Ri) and its standard error su, up to the
+  /// first bin whose mean v_theta is not positive (the fits take its logarithm; beyond it
+  /// the creeping outer region is noise about zero, and cutting there, rather than
+  /// dropping single bins, keeps no upward-biased tail). Returns the tip speed Omega Ri,
+  /// m/s; *cut, if given, the number of valid bins left out beyond the cut.
   double velocity_profile(size_t j, std::vector<double>& x, std::vector<double>& u,
-                          std::vector<double>& su) const;
+                          std::vector<double>& su, size_t* cut = nullptr) const;
 };
 
 /// Reads and checks one fields file; every problem is a one-line vc::Error naming the file.

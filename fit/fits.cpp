@@ -469,11 +469,14 @@ std::vector<FitResult> fits_from_fields(const std::vector<FieldsData>& fields,
       run("velocity", "/velocity/" + tag, suffix, ctx, [&] {
         if (!(F.omega > 0)) throw Error("velocity: omega = " + num(F.omega, 6) + " must be > 0");
         std::vector<double> x, y, s;
-        const double vt = F.velocity_profile(j, x, y, s);
+        size_t cut = 0;
+        const double vt = F.velocity_profile(j, x, y, s, &cut);
         FitResult r = fit_velocity(x, y, s);
         r.attrs.push_back({"speed", F.speed});
         r.attrs.push_back({"depth", depths[q]});
         r.attrs.push_back({"v_ref", vt});
+        // valid bins beyond the first one with v_theta <= 0, left out of the log-space fit
+        r.attrs.push_back({"bins_cut", static_cast<double>(cut)});
         return r;
       });
     }

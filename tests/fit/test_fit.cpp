@@ -335,6 +335,41 @@ TEST_CASE("each fit takes the bins of the field groups it reads; version 1 files
   }
 }
 
+TEST_CASE("the velocity profile ends at its first bin with v_theta <= 0", "[fit][valid]") {
+  // Far from the vane the creeping flow is noise about zero, and the fits take log v: a bin
+  // whose mean is <= 0 made the whole depth fail (the paper wedge, V = 0.01, 25 d). The
+  // profile now stops there, and says how many valid bins it left out.
+  synth::Laws L;
+  const std::string a = tmpname("cut.h5");
+  synth::write_fields(a, 1, 3, L, 41);
+  FieldsData F = read_fields(a);
+  std::remove(a.c_str());
+  const size_t j = F.row_at_depth(20), i0 = F.tip_column();
+  std::vector<double> x0, u0, s0;
+  size_t cut0 = 99;
+  F.velocity_profile(j, x0, u0, s0, &cut0);
+  CHECK(cut0 == 0);
+  REQUIRE(x0.size() > 10);
+  F.v_theta[F.idx(i0 + 8, j)] = -1e-6;  // the ninth bin from the tip
+  std::vector<double> x, u, s;
+  size_t cut = 0;
+  F.velocity_profile(j, x, u, s, &cut);
+  CHECK(x.size() == 8);
+  CHECK(cut == x0.size() - 8);  // that bin and every valid bin beyond it
+  for (size_t k = 0; k < x.size(); ++k) CHECK(x[k] == x0[k]);
+  const FitResult r = fit_velocity(x, u, s);  // fits; with the bin kept it threw
+  CHECK(r.value.size() == 3);
+  CHECK_THROWS_WITH(fit_velocity(
+                        x0,
+                        [&] {
+                          auto v = u0;
+                          v[8] = -1e-6 / (F.omega * F.Ri);
+                          return v;
+                        }(),
+                        s0),
+                    Contains("under a logarithm"));
+}
+
 TEST_CASE("failure modes give errors naming the fit", "[unit][fit][errors]") {
   std::vector<double> one{1.2}, y1{0.3}, s1{0.01};
   CHECK_THROWS_WITH(fit_stress(one, y1, s1), Contains("stress") && Contains("too few points"));
