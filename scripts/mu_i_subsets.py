@@ -96,15 +96,19 @@ def main():
     relaxed = ([p for f in files for p in tip_points(f, a.zmin, a.strain_min)]
                if a.strain_min is not None else [])
     subsets = [
-        ("all tip-layer points (as fit)", lambda p: True),
-        ("I <= 0.25 (the paper's range)", lambda p: p[1] <= 0.25),
-        ("I <= 0.5", lambda p: p[1] <= 0.5),
-        ("depth >= 10 d", lambda p: p[4] >= 10),
-        ("depth >= 15 d", lambda p: p[4] >= 15),
+        ("all tip-layer points (as fit)", pts, lambda p: True),
+        ("I <= 0.25 (the paper's range)", pts, lambda p: p[1] <= 0.25),
+        ("I <= 0.5", pts, lambda p: p[1] <= 0.5),
+        ("depth >= 10 d", pts, lambda p: p[4] >= 10),
+        ("depth >= 15 d", pts, lambda p: p[4] >= 15),
     ]
+    if relaxed:
+        tag = f"strain > {a.strain_min:g}"
+        subsets += [(f"{tag}: all tip-layer points", relaxed, lambda p: True),
+                    (f"{tag}: depth >= 10 d", relaxed, lambda p: p[4] >= 10)]
     rows = ["subset\tn\tI_min\tI_max\tmu_s\tse\tdmu\tse\tI0\tse\tchi2_red\tnote"]
-    for name, keep in subsets:
-        r = fit([p for p in pts if keep(p)])
+    for name, points, keep in subsets:
+        r = fit([p for p in points if keep(p)])
         if r is None:
             rows.append(f"{name}\t-\t\t\t(no fit)")
             continue
@@ -112,18 +116,6 @@ def main():
         note = "saturation not determined (dmu, I0 on a bound)" if at_bound else ""
         rows.append(f"{name}\t{n}\t{lo:.3f}\t{hi:.3f}\t{p[0]:.3f}\t{s[0]:.3f}\t{p[1]:.3f}\t"
                     f"{s[1]:.3f}\t{p[2]:.3f}\t{s[2]:.3f}\t{chi2:.2f}\t{note}")
-    if relaxed:
-        tag = f"strain > {a.strain_min:g}"
-        for name, keep in [(f"{tag}: all tip-layer points", lambda p: True),
-                           (f"{tag}: depth >= 10 d", lambda p: p[4] >= 10)]:
-            r = fit([p for p in relaxed if keep(p)])
-            if r is None:
-                rows.append(f"{name}\t-\t\t\t(no fit)")
-                continue
-            p, s, chi2, n, lo, hi, at_bound = r
-            note = "saturation not determined (dmu, I0 on a bound)" if at_bound else ""
-            rows.append(f"{name}\t{n}\t{lo:.3f}\t{hi:.3f}\t{p[0]:.3f}\t{s[0]:.3f}\t{p[1]:.3f}\t"
-                        f"{s[1]:.3f}\t{p[2]:.3f}\t{s[2]:.3f}\t{chi2:.2f}\t{note}")
     speeds = sorted({p[0] for p in pts})
     out = "\n".join(rows) + "\n"
     sys.stdout.write(f"# {len(files)} speeds {speeds}, zmin {a.zmin} d; paper: mu_s 0.366, "
