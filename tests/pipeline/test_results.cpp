@@ -5,6 +5,9 @@
 #include <dirent.h>
 #include <catch2/catch.hpp>
 
+#include <fstream>
+#include <iterator>
+#include <sstream>
 #include <string>
 #include <vector>
 
@@ -127,4 +130,46 @@ TEST_CASE("results that are missing, of another scene or of an older schema are 
   CHECK(r.code == 0);
   CHECK(r.out == "0.04\n");
   std::system(("rm -rf " + empty + " " + other + " " + soft + " " + old + " " + good).c_str());
+}
+
+TEST_CASE("the mu(I) subset diagnostic reproduces fit on the committed results", "[results]") {
+  // scripts/mu_i_subsets.py backs the README's explanation of our mu(I) against the paper's:
+  // its first row must be fit's own mu(I) from the same files, and its rebuilt validity at
+  // the scene's strain threshold must be the stored one (the script refuses otherwise).
+  const std::string dir = kRoot + "/data/results/paper-wedge", tsv = tmp("closures.tsv");
+  std::string fields;
+  for (const auto& v : entries(dir))
+    if (v[0] == 'V') fields += " " + dir + "/" + v + "/fields.h5";
+  REQUIRE(!fields.empty());
+  Result f =
+      vc::testing::run_command(std::string(VANECELL_BIN_DIR) + "/fit --skip-failed --fields" +
+                               fields + " --out " + tmp("closures.h5") + " --tsv " + tsv);
+  INFO(f.err);
+  REQUIRE(f.code == 0);
+  Result d = vc::testing::run_command("/usr/bin/python3 " + kRoot +
+                                      "/scripts/mu_i_subsets.py --strain-min 10 --results " + dir);
+  INFO(d.err);
+  REQUIRE(d.code == 0);
+  auto value = [](const std::string& text, const std::string& key, int col) {
+    std::istringstream in(text);
+    for (std::string line; std::getline(in, line);)
+      if (line.rfind(key, 0) == 0) {
+        std::vector<std::string> c;
+        std::istringstream ls(line);
+        for (std::string x; std::getline(ls, x, '\t');) c.push_back(x);
+        return std::stod(c.at(col));
+      }
+    FAIL("no row " << key);
+    return 0.0;
+  };
+  std::ifstream in(tsv);
+  const std::string cl((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  const std::string all = "all tip-layer points";
+  // columns: n 1, mu_s 4, dmu 6, I0 8 (diagnostic); value 2, n 4 (closures.tsv)
+  CHECK(value(d.out, all, 1) == value(cl, "mu_I\tmu_s\t", 4));
+  CHECK(value(d.out, all, 4) == Approx(value(cl, "mu_I\tmu_s\t", 2)).margin(1e-3));
+  CHECK(value(d.out, all, 6) == Approx(value(cl, "mu_I\tdmu\t", 2)).margin(1e-3));
+  CHECK(value(d.out, all, 8) == Approx(value(cl, "mu_I\tI0\t", 2)).margin(1e-3));
+  // the rebuilt mask at the stored threshold is the stored mask: the same points
+  CHECK(value(d.out, "strain > 10: all", 1) == value(d.out, all, 1));
 }
