@@ -86,6 +86,35 @@ FitResult fit_stress(const std::vector<double>& r_over_Ri, const std::vector<dou
 }
 
 // ---- Fig. 3: velocity profile ----------------------------------------------------------------
+
+namespace {
+// The shear-band width: the distance from the vane tip over which the fitted profile falls
+// to 1 % of its value at Ri, c1 x + c2 x^2 = ln 0.01 (c0 cancels), in d; gap = (Ro - Ri)/d.
+// The paper reads "around 8-12 particle size width" off the same profiles (Fig. 3). Its
+// error is the covariance of (c1, c2) through the gradient of the root. Where the profile
+// does not fall that far inside the gap (or curves back up first) no width is recorded.
+double band_width_x(double c1, double c2) {
+  const double L = std::log(0.01), disc = c1 * c1 + 4.0 * c2 * L;
+  if (!(disc >= 0)) return NAN;
+  const double den = c1 - std::sqrt(disc);  // the positive root, without cancellation
+  if (!(den < 0)) return NAN;
+  const double x = 2.0 * L / den;
+  return x > 0 && x <= 1 ? x : NAN;
+}
+
+void add_band_width(FitResult& r, double gap) {
+  if (r.value.size() != 3 || r.cov.size() != 9) return;
+  const double c1 = r.value[1], c2 = r.value[2], x = band_width_x(c1, c2);
+  if (!std::isfinite(x)) return;
+  const double h1 = 1e-6 * std::max(1.0, std::fabs(c1)), h2 = 1e-6 * std::max(1.0, std::fabs(c2));
+  const double g1 = (band_width_x(c1 + h1, c2) - band_width_x(c1 - h1, c2)) / (2 * h1);
+  const double g2 = (band_width_x(c1, c2 + h2) - band_width_x(c1, c2 - h2)) / (2 * h2);
+  const double var = g1 * g1 * r.cov[4] + 2 * g1 * g2 * r.cov[5] + g2 * g2 * r.cov[8];
+  if (!(var >= 0) || !std::isfinite(var)) return;
+  r.derived.push_back({"band_width_d", x * gap, std::sqrt(var) * gap});
+  r.attrs.push_back({"band_width_d", x * gap});
+}
+}  // namespace
 FitResult fit_velocity(const std::vector<double>& x, const std::vector<double>& u,
                        const std::vector<double>& sigma) {
   const std::string fit = "velocity";
@@ -477,6 +506,7 @@ std::vector<FitResult> fits_from_fields(const std::vector<FieldsData>& fields,
         r.attrs.push_back({"v_ref", vt});
         // valid bins beyond the first one with v_theta <= 0, left out of the log-space fit
         r.attrs.push_back({"bins_cut", static_cast<double>(cut)});
+        add_band_width(r, (F.Ro - F.Ri) / F.d);
         return r;
       });
     }

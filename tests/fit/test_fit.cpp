@@ -522,6 +522,8 @@ TEST_CASE("whole tool on 7 synthetic speeds recovers the paper's numbers",
   near("stress A_over_Ri2[V=0.005,depth=20]", L.A(20));
   near("velocity c1[V=0.005,depth=30]", L.c1);
   near("velocity slip[V=0.04,depth=20]", 0.66);
+  // shear-band width: c1 x + c2 x^2 = ln 0.01 at x = 0.32415 of the 30 d gap (9.724 d)
+  near("velocity band_width_d[V=0.04,depth=20]", 9.724, 0.05);
   CHECK(val("velocity gaussian_better[V=0.04,depth=20]") == 1.0);
   CHECK(std::stoi(m["mu_I mu_s"][4]) == 7 * 14);  // tip layer, z >= 10 d: 14 rows x 7 speeds
   CHECK(val("diffusion DT") == Approx(4.0).margin(0.15));
