@@ -10,7 +10,8 @@ standard errors, weighted least squares with scipy) restricted by I or by depth 
 free surface, so that the effect of the range of I on mu_s, mu_g - mu_s and I0 is measured,
 not guessed.
 
-usage: scripts/mu_i_subsets.py --results data/results/paper-wedge [--zmin 10] [--tsv OUT]
+usage: scripts/mu_i_subsets.py --results data/results/paper-wedge [--strain-min S] [--zmin Z]
+       [--tsv OUT]
 """
 import argparse
 import glob
@@ -27,10 +28,15 @@ def eq1(I, mus, dmu, I0):
 
 
 def tip_points(path, zmin_d, strain_min=None):
+    """The tip-layer points (V, I, mu, se_mu, depth / d) of one fields file, as `fit` takes
+    them (stored validity, z >= zmin), and, if strain_min is given, those with the rheology
+    group's validity rebuilt for that strain threshold instead (else an empty list).
+    zmin_d None: the file's own zmin (the one `average` and `fit` used)."""
     with h5py.File(path, "r") as f:
         d = float(f.attrs["d_mean"])
         Ri = float(f.attrs["Ri"])
         bed = float(f.attrs["bed_height"])
+        zmin = zmin_d * d if zmin_d is not None else float(f.attrs["zmin"])
         r = f["grid/r"][:]
         z = f["grid/z"][:]
         i = int(np.argmax(r > Ri))
@@ -39,6 +45,7 @@ def tip_points(path, zmin_d, strain_min=None):
         mu = f["fields/mu"][i, :]
         se = f["stderr/mu"][i, :]
         V = float(f.attrs["speed"])
+        relaxed_ok = None
         if strain_min is not None:
             # the rheology group's validity with another strain threshold: stress and
             # density valid, enough samples, a strain rate and its error defined
@@ -54,10 +61,14 @@ def tip_points(path, zmin_d, strain_min=None):
                 again = base & (strain > own) & np.isfinite(mu) & np.isfinite(I)
                 if not np.array_equal(again, ok):
                     sys.exit(f"mu_i_subsets.py: error: {path}: cannot rebuild valid/rheology")
-                ok = base & (strain > strain_min) & np.isfinite(mu) & np.isfinite(I)
-    keep = ok & (z >= zmin_d * d) & np.isfinite(I) & np.isfinite(mu) & (se > 0)
-    depth = (bed - z[keep]) / d
-    return [(V, a, b, c, e) for a, b, c, e in zip(I[keep], mu[keep], se[keep], depth)]
+                relaxed_ok = base & (strain > strain_min) & np.isfinite(mu) & np.isfinite(I)
+
+    def points(mask):
+        keep = mask & (z >= zmin) & np.isfinite(I) & np.isfinite(mu) & (se > 0)
+        depth = (bed - z[keep]) / d
+        return [(V, a, b, c, e) for a, b, c, e in zip(I[keep], mu[keep], se[keep], depth)]
+
+    return points(ok), (points(relaxed_ok) if relaxed_ok is not None else [])
 
 
 def fit(points):
@@ -84,7 +95,8 @@ def fit(points):
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--results", required=True)
-    ap.add_argument("--zmin", type=float, default=10.0, help="lowest height / d (analysis.zmin)")
+    ap.add_argument("--zmin", type=float,
+                    help="lowest height / d (default: each file's own analysis.zmin)")
     ap.add_argument("--tsv", help="also write the table here")
     ap.add_argument("--strain-min", type=float,
                     help="also refit with this strain threshold instead of the stored validity")
@@ -92,9 +104,11 @@ def main():
     files = sorted(glob.glob(os.path.join(a.results, "V*", "fields.h5")))
     if not files:
         sys.exit("mu_i_subsets.py: error: no V*/fields.h5 under " + a.results)
-    pts = [p for f in files for p in tip_points(f, a.zmin)]
-    relaxed = ([p for f in files for p in tip_points(f, a.zmin, a.strain_min)]
-               if a.strain_min is not None else [])
+    pts, relaxed = [], []
+    for f in files:
+        strict, rel = tip_points(f, a.zmin, a.strain_min)
+        pts += strict
+        relaxed += rel
     subsets = [
         ("all tip-layer points (as fit)", pts, lambda p: True),
         ("I <= 0.25 (the paper's range)", pts, lambda p: p[1] <= 0.25),
@@ -118,7 +132,8 @@ def main():
                     f"{s[1]:.3f}\t{p[2]:.3f}\t{s[2]:.3f}\t{chi2:.2f}\t{note}")
     speeds = sorted({p[0] for p in pts})
     out = "\n".join(rows) + "\n"
-    sys.stdout.write(f"# {len(files)} speeds {speeds}, zmin {a.zmin} d; paper: mu_s 0.366, "
+    zmin = f"zmin {a.zmin} d" if a.zmin is not None else "zmin of each file"
+    sys.stdout.write(f"# {len(files)} speeds {speeds}, {zmin}; paper: mu_s 0.366, "
                      "dmu 0.4438, I0 0.55\n" + out)
     if a.tsv:
         with open(a.tsv + ".tmp", "w") as f:
