@@ -705,8 +705,8 @@ size_t touching(PairList& L, const Candidates& C, size_t e0, size_t e1,
   size_t m = 0;
   for (size_t e = e0; e < e1; ++e) {
     // the partner's record is the load that misses the cache in a large bed (partners lie
-    // up to a plane of cells away in memory): ask for it kAhead candidates early (+9 % on
-    // the 72,000-particle paper wedge, nothing measurable on the small cell)
+    // up to a plane of cells away in memory): ask for it kAhead candidates early (+11 to
+    // +16 % on the 72,000-particle paper wedge, +4 to +9 % on the small beds: README)
     if (e + kAhead < e1) __builtin_prefetch(hot + kHot * size_t(CJ[e + kAhead]));
     const uint32_t i = CI[e], j = CJ[e], k = CK[e];
     const double* pi = hot + kHot * size_t(i);
