@@ -14,6 +14,15 @@ CXXFLAGS := -std=c++17 $(OPT) -fno-math-errno -g -fopenmp -Wall -Wextra -MMD -MP
 LDFLAGS  := -fopenmp
 LDLIBS   := $(HDF5_LIBS) -lgsl -lgslcblas -lm
 
+# MPI (docs/DESIGN.md §5 "Domains"): with an MPI compiler wrapper (Debian libopenmpi-dev)
+# bin/simulate is built with MPI as well; it initialises MPI only when an MPI launcher
+# started it, so a plain run is the serial engine. MPI=0 builds without MPI.
+MPI ?= $(if $(shell command -v mpicxx 2>/dev/null),1,0)
+ifeq ($(MPI),1)
+CPPFLAGS += -DVC_MPI -DOMPI_SKIP_MPICXX=1 $(patsubst -I%,-isystem %,$(shell mpicxx --showme:compile))
+LDLIBS   += $(filter-out -lmpi_cxx,$(shell mpicxx --showme:link))
+endif
+
 B ?= build
 # Where the tools and test binaries go (make test-sanitize builds into bin-asan/).
 BIN ?= bin
@@ -57,6 +66,14 @@ $(BIN)/test_$(1): $(B)/tests/catch_main.o $(patsubst %.cpp,$(B)/%.o,$(wildcard t
 	$$(CXX) $$(LDFLAGS) -o $$@ $$^ $$(LDLIBS)
 endef
 $(foreach a,$(TEST_AREAS),$(eval $(call test_rules,$(a))))
+# The MPI tests (MPI=1): their own main (MPI around Catch2), run at 2 ranks by
+# tests/mpi/launch.sh.
+ifeq ($(MPI),1)
+MPI_TESTS := $(BIN)/test_mpi
+$(BIN)/test_mpi: $(patsubst %.cpp,$(B)/%.o,$(wildcard tests/mpi/*.cpp)) $(B)/libsimulate.a $(B)/libcommon.a
+	@mkdir -p $(@D)
+	$(CXX) $(LDFLAGS) -o $@ $^ $(LDLIBS)
+endif
 
 # The git version goes into provenance; the stamp changes only when the version does.
 # The version of the tools is the last commit that touched their code (plus -dirty for
@@ -183,7 +200,7 @@ BENCHES :=
 .PHONY: all tools tests test test-run deps demo bench clean
 all: tools
 tools: $(addprefix $(BIN)/,$(TOOLS))
-tests: $(addprefix $(BIN)/test_,$(TEST_AREAS))
+tests: $(addprefix $(BIN)/test_,$(TEST_AREAS)) $(MPI_TESTS)
 
 # Installs missing Debian packages (idempotent), then re-reads this Makefile with them.
 deps:
@@ -193,7 +210,7 @@ test: deps
 	@$(MAKE) --no-print-directory -j$$(nproc) tools tests
 	@$(MAKE) --no-print-directory test-run
 test-run: tools tests
-	@scripts/run-tests.sh $(addprefix $(BIN)/test_,$(TEST_AREAS))
+	@VANECELL_TEST_MPI=$(BIN)/test_mpi scripts/run-tests.sh $(addprefix $(BIN)/test_,$(TEST_AREAS)) $(if $(MPI_TESTS),tests/mpi/launch.sh)
 
 # The README's main command: the small scene end to end, figures and a table of fitted laws.
 demo: deps

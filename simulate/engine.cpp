@@ -240,7 +240,7 @@ bool Engine::need_rebuild() const {
   // For a wall, the particle moves by at most max|dx| and a rotating non-axisymmetric wall
   // surface by |omega| (t - t_build) arm.
   const double d = std::sqrt(max_disp2_);
-  if (2.0 * d > prm_.skin) return true;
+  if (2.0 * d > prm_.skin) return ghosts_ ? ghosts_->any(true) : true;
   double sweep = 0;
   for (const auto& w : walls_)
     if (w.sweeps())
@@ -252,7 +252,8 @@ bool Engine::need_rebuild() const {
   // it the slow outer region of a wedge packed 2% denser than the full cell).
   if (ghosts_)
     sweep = std::max(sweep, std::fabs(ghosts_->seam_omega()) * (time_ - t_build_) * rho_max_build_);
-  return d + sweep > prm_.skin;
+  const bool local = d + sweep > prm_.skin;
+  return ghosts_ ? ghosts_->any(local) : local;
 }
 
 // --- neighbour lists --------------------------------------------------------------------
@@ -303,13 +304,8 @@ Grid make_grid(const Particles& P, size_t nrows, double cut) {
   return g;
 }
 
-// Stored spring of one contact, keyed by (owner id, partner key). Partner keys: a real
-// particle's id; a ghost's key; a wall k: kWallKey | k.
-struct Active {
-  uint64_t owner, partner;
-  double xi[kMaxHist];
-};
-constexpr uint64_t kWallKey = uint64_t(1) << 63;
+// Stored spring of one contact (engine.hpp, Spring).
+using Active = Spring;
 
 // CSR of Active entries by owner id, for the lookups after a rebuild.
 struct ActiveIndex {
@@ -347,32 +343,27 @@ bool axisymmetric(const Wall& w) {
 // new b, and xi' = T(w_a) xi. A contact with an axisymmetric wall keeps its wall; any other
 // wall (a blade) has no image inside the wedge and its spring is dropped (counted; blades lie
 // midway between the seams, so a particle touching one does not cross a seam).
-void remap_springs(std::vector<Active>& act, const std::vector<int>& shift, uint64_t nid,
-                   const Particles& p_, const std::vector<Wall>& walls_, const GhostLayer& g,
-                   StepStats& stats_, int H) {
-  const size_t n = p_.n_real;
-  std::vector<int> w(nid, 0);
-  long nw = 0;
-  for (size_t i = 0; i < n; ++i)
-    if (shift[i]) {
-      w[p_.id[i]] = shift[i];
-      ++nw;
-    }
-  stats_.wraps += nw;
-  if (nw == 0) return;
+void remap_springs(std::vector<Active>& act, const std::vector<std::pair<uint64_t, int>>& wraps,
+                   const std::vector<Wall>& walls_, const GhostLayer& g, StepStats& stats_, int H) {
+  if (wraps.empty()) return;
+  uint64_t nid = 0;
+  for (const auto& x : wraps) nid = std::max<uint64_t>(nid, x.first + 1);
+  std::vector<int> wtab(nid, 0);
+  for (const auto& x : wraps) wtab[x.first] = x.second;
+  auto w = [&](uint64_t id) { return id < nid ? wtab[id] : 0; };
   const int P = g.period();
   auto mod = [P](long s) { return static_cast<int>(((s % P) + P) % P); };
   size_t out = 0;
   for (size_t k = 0; k < act.size(); ++k) {
     Active a = act[k];
-    const int wa = w[a.owner];
+    const int wa = w(a.owner);
     bool keep = true;
     if (a.partner & kWallKey) {
       if (wa != 0 && !axisymmetric(walls_[a.partner & ~kWallKey])) keep = false;
     } else {
       const uint64_t b = a.partner & 0xffffffffull;
       const int s = static_cast<int>(a.partner >> 32);
-      const int wb = w[b];
+      const int wb = w(b);
       if (wa != 0 || wb != 0) {
         const int s2 = mod(long(s) + wa - wb);
         if (s2 == 0)
@@ -396,7 +387,7 @@ void remap_springs(std::vector<Active>& act, const std::vector<int>& shift, uint
 }  // namespace
 
 void Engine::rebuild() {
-  const size_t n = p_.n_real;
+  size_t n = p_.n_real;
   ++stats_.rebuilds;
   // 1. gather the springs of touching pairs before the rows move
   std::vector<Active> act;
@@ -441,7 +432,16 @@ void Engine::rebuild() {
   if (ghosts_) {
     std::vector<int> shift;
     ghosts_->wrap(p_, time_, shift);
-    remap_springs(act, shift, nid, p_, walls_, *ghosts_, stats_, H);
+    for (int s : shift) stats_.wraps += s != 0;
+    std::vector<std::pair<uint64_t, int>> wraps;
+    ghosts_->all_wraps(p_, shift, wraps);
+    remap_springs(act, wraps, walls_, *ghosts_, stats_, H);
+    // 1c. domain decomposition: rows now in another domain go there with their springs
+    ghosts_->migrate(p_, act, time_);
+    n = p_.n_real;
+    nid = 0;
+    for (size_t i = 0; i < n; ++i) nid = std::max<uint64_t>(nid, p_.id[i] + 1);
+    for (const Active& a : act) nid = std::max<uint64_t>(nid, a.owner + 1);
   }
   // 2. spatial sort of the real particles by linked cell (z-major, x fastest): partners are
   //    near in memory, and the partners j > i of a thread's rows stay close to its block.

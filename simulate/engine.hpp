@@ -30,6 +30,7 @@
 #include <cstdint>
 #include <memory>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "contact.hpp"
@@ -59,6 +60,18 @@ struct WallLoad {
   double torque_z = 0;      // torque about the z axis / N m
 };
 
+/// Largest contact history of any law: tangential spring + rolling torque.
+inline constexpr int kMaxHist = 6;
+
+/// The stored history of one contact between rebuilds, keyed by (owner id, partner key).
+/// Partner keys: a real particle's id; a ghost's key (image shift << 32 | owner id); a wall
+/// k: kWallKey | k. xi is in the lab frame at the owner's position, seen from the owner.
+struct Spring {
+  uint64_t owner, partner;
+  double xi[kMaxHist];
+};
+inline constexpr uint64_t kWallKey = uint64_t(1) << 63;
+
 /// Periodic images (rotational-periodic wedge, DESIGN §5). An image is labelled by an integer
 /// shift s modulo period() (the wedge: rotation about z by s * alpha); ghost g carries the key
 /// (s << 32) | owner id. The engine calls wrap() then build() at every rebuild (after it has
@@ -81,10 +94,23 @@ class GhostLayer {
   virtual double seam_omega() const { return 0.0; }
   /// Applies the linear part of image transform s to a vector in place (springs).
   virtual void transform_vector(int s, double* v) const = 0;
-};
 
-/// Largest contact history of any law: tangential spring + rolling torque.
-inline constexpr int kMaxHist = 6;
+  // --- domain decomposition (simulate/domain.hpp: one domain per MPI rank; ghosts are then
+  // also the other domains' particles near this one). The defaults are a single domain.
+  /// The wraps of every domain at this rebuild as (id, shift): this domain's from shift
+  /// (per row, as wrap() made it) and the others' (a spring's partner may wrap elsewhere).
+  virtual void all_wraps(const Particles& p, const std::vector<int>& shift,
+                         std::vector<std::pair<uint64_t, int>>& out) const {
+    out.clear();
+    for (size_t i = 0; i < p.n_real; ++i)
+      if (shift[i]) out.emplace_back(p.id[i], shift[i]);
+  }
+  /// Hands every real row that lies in another domain, with the springs it owns, to that
+  /// domain and appends the rows and springs that arrive (after wrap(), before the sort).
+  virtual void migrate(Particles& /*p*/, std::vector<Spring>& /*springs*/, double /*time*/) {}
+  /// True in every domain if b is true in any: the rebuild decision must be common.
+  virtual bool any(bool b) const { return b; }
+};
 
 struct PairList {
   std::vector<uint32_t> start;  // CSR offsets per particle i (size n_real + 1)

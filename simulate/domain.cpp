@@ -1,0 +1,125 @@
+#include "domain.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+#include "format.hpp"
+
+namespace vc::sim {
+
+namespace {
+constexpr double kTwoPi = 6.28318530717958647692;
+constexpr double kPi = 3.14159265358979323846;
+
+// a - 2 pi k in [base, base + 2 pi)
+double reduce(double a, double base) { return a - kTwoPi * std::floor((a - base) / kTwoPi); }
+
+// Distance from (x, y) to the half-plane {r (cos a, sin a) + z e_z, r >= 0}: the
+// perpendicular distance beside it, the distance to the axis behind it.
+double to_half_plane(double x, double y, double a) {
+  const double c = std::cos(a), s = std::sin(a);
+  const double along = x * c + y * s, perp = -x * s + y * c;
+  return along >= 0 ? std::fabs(perp) : std::hypot(x, y);
+}
+}  // namespace
+
+double Decomposition::width() const {
+  return kind == Kind::Slabs ? (hi - lo) / parts : span / parts;
+}
+
+std::string Decomposition::check() const {
+  if (parts < 1) return "the number of parts must be >= 1";
+  const double w = kind == Kind::Slabs ? width() : width() * arc_radius;
+  if (parts > 1 && w < 2 * cutoff)
+    return std::to_string(parts) + " " + (kind == Kind::Slabs ? "slabs" : "sectors") + " of " +
+           fmt("%.3g", w * 1e3) + " mm are narrower than 2 cutoffs (2 x " +
+           fmt("%.3g", cutoff * 1e3) + " mm" +
+           (kind == Kind::Sectors ? ", measured at the vane tip" : "") + "): at most " +
+           std::to_string(std::max(1, static_cast<int>(std::floor(w * parts / (2 * cutoff))))) +
+           " ranks for this cell";
+  return "";
+}
+
+int Decomposition::owner(double x, double y, double time) const {
+  if (parts == 1) return 0;
+  if (kind == Kind::Slabs) {
+    const int k = static_cast<int>(std::floor((x - lo) / width()));
+    return std::clamp(k, 0, parts - 1);
+  }
+  const double rel = reduce(std::atan2(y, x) - (beta0 + omega * time), 0.0);
+  const int k = static_cast<int>(std::floor(rel / width()));
+  if (k < parts) return std::max(k, 0);
+  // outside a wedge's span (between rebuilds, or rounding): the nearer end
+  return rel - span < kTwoPi - rel ? parts - 1 : 0;
+}
+
+double Decomposition::distance(int q, double x, double y, double time) const {
+  if (kind == Kind::Slabs) {
+    const double w = width(), a = lo + q * w, b = a + w;
+    const double below = q > 0 ? a - x : 0.0, above = q < parts - 1 ? x - b : 0.0;
+    return std::max({0.0, below, above});
+  }
+  const double w = width(), a0 = beta0 + omega * time + q * w;
+  if (reduce(std::atan2(y, x) - a0, 0.0) <= w) return 0.0;
+  return std::min(to_half_plane(x, y, a0), to_half_plane(x, y, a0 + w));
+}
+
+std::vector<int> Decomposition::shifts() const {
+  if (kind == Kind::Slabs || period <= 1) return {0};
+  if (period == 2) return {0, 1};
+  return {0, 1, period - 1};
+}
+
+void Decomposition::image(int s, double& x, double& y) const {
+  if (s == 0) return;
+  const double a = s * kTwoPi / period, c = std::cos(a), sn = std::sin(a);
+  const double xx = c * x - sn * y, yy = sn * x + c * y;
+  x = xx;
+  y = yy;
+}
+
+void Decomposition::halo_targets(int self, double x, double y, double time,
+                                 std::vector<std::pair<int, int>>& out) const {
+  out.clear();
+  for (int s : shifts()) {
+    double xs = x, ys = y;
+    image(s, xs, ys);
+    // the parts that can lie within the cutoff: a window around the point's own part, all
+    // of them near the axis of a sector decomposition
+    int first = 0, last = parts - 1;
+    bool cyclic = false;
+    const double w = width();
+    if (kind == Kind::Slabs) {
+      const int c = static_cast<int>(std::floor((xs - lo) / w));
+      const int m = static_cast<int>(std::ceil(cutoff / w)) + 1;
+      first = std::max(0, c - m);
+      last = std::min(parts - 1, c + m);
+    } else {
+      const double rho = std::hypot(xs, ys);
+      if (rho > cutoff) {
+        const int m = static_cast<int>(std::ceil(std::asin(cutoff / rho) / w)) + 1;
+        const double beta = beta0 + omega * time;
+        if (period <= 1) {  // the full circle: parts are cyclic
+          const int c = static_cast<int>(std::floor(reduce(std::atan2(ys, xs) - beta, 0.0) / w));
+          if (2 * m + 1 < parts) {
+            first = c - m;
+            last = c + m;
+            cyclic = true;
+          }
+        } else {  // a wedge: images reach across the seams, parts do not wrap
+          const double rel = reduce(std::atan2(ys, xs) - beta, 0.5 * span - kPi);
+          const int c = static_cast<int>(std::floor(rel / w));
+          first = std::max(0, c - m);
+          last = std::min(parts - 1, c + m);
+        }
+      }
+    }
+    for (int k = first; k <= last; ++k) {
+      const int q = cyclic ? ((k % parts) + parts) % parts : k;
+      if (s == 0 && q == self) continue;
+      if (distance(q, xs, ys, time) < cutoff) out.emplace_back(q, s);
+    }
+  }
+}
+
+}  // namespace vc::sim

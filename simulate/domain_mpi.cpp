@@ -1,0 +1,316 @@
+#ifdef VC_MPI
+#include "domain_mpi.hpp"
+
+#include <cstdlib>
+#include <cstring>
+#include <numeric>
+#include <unordered_map>
+
+#include "error.hpp"
+
+namespace vc::sim {
+
+namespace {
+// ids and keys travel inside the double buffers bit for bit
+double as_double(uint64_t u) {
+  double d;
+  std::memcpy(&d, &u, sizeof d);
+  return d;
+}
+uint64_t as_u64(double d) {
+  uint64_t u;
+  std::memcpy(&u, &d, sizeof u);
+  return u;
+}
+
+// the per-row fields a migrating particle carries (forces are recomputed after a rebuild)
+constexpr int kRow = 15;
+void pack_row(const Particles& p, size_t i, double* b) {
+  const double v[kRow] = {
+      p.x[i],    p.y[i],        p.z[i],       p.vx[i],          p.vy[i],
+      p.vz[i],   p.wx[i],       p.wy[i],      p.wz[i],          p.radius[i],
+      p.mass[i], p.inv_mass[i], p.inertia[i], p.inv_inertia[i], as_double(p.id[i])};
+  std::memcpy(b, v, sizeof v);
+}
+void unpack_row(Particles& p, size_t i, const double* b) {
+  p.x[i] = b[0];
+  p.y[i] = b[1];
+  p.z[i] = b[2];
+  p.vx[i] = b[3];
+  p.vy[i] = b[4];
+  p.vz[i] = b[5];
+  p.wx[i] = b[6];
+  p.wy[i] = b[7];
+  p.wz[i] = b[8];
+  p.radius[i] = b[9];
+  p.mass[i] = b[10];
+  p.inv_mass[i] = b[11];
+  p.inertia[i] = b[12];
+  p.inv_inertia[i] = b[13];
+  p.id[i] = as_u64(b[14]);
+}
+constexpr int kSpring = sizeof(Spring) / sizeof(double);
+static_assert(sizeof(Spring) % sizeof(double) == 0, "Spring travels as doubles");
+// what a ghost needs every step: position, velocity, spin (9), with its image's rotation
+constexpr int kMove = 9;
+}  // namespace
+
+DomainGhosts::DomainGhosts(MPI_Comm comm, const Decomposition& d,
+                           std::unique_ptr<WedgeGhosts> wedge, bool replicated)
+    : comm_(comm), d_(d), wedge_(std::move(wedge)), replicated_(replicated) {
+  MPI_Comm_rank(comm_, &rank_);
+  MPI_Comm_size(comm_, &size_);
+  if (d_.parts != size_) throw Error("domains: decomposition and communicator sizes differ");
+  send_count_.assign(size_, 0);
+  recv_count_.assign(size_, 0);
+}
+
+void DomainGhosts::transform_vector(int s, double* v) const {
+  if (wedge_) wedge_->transform_vector(s, v);
+}
+
+int DomainGhosts::partners() const {
+  int k = 0;
+  for (int q = 0; q < size_; ++q) k += (send_count_[q] > 0 || recv_count_[q] > 0) && q != rank_;
+  return k;
+}
+
+bool DomainGhosts::any(bool b) const {
+  int v = b ? 1 : 0, r = 0;
+  MPI_Allreduce(&v, &r, 1, MPI_INT, MPI_LOR, comm_);
+  return r != 0;
+}
+
+void DomainGhosts::exchange(const std::vector<int>& scount, const std::vector<double>& sbuf,
+                            int width, std::vector<int>& rcount, std::vector<double>& rbuf) const {
+  // counts in rows, then the rows; Alltoallv keeps the source order (deterministic rows)
+  rcount.assign(size_, 0);
+  MPI_Alltoall(scount.data(), 1, MPI_INT, rcount.data(), 1, MPI_INT, comm_);
+  std::vector<int> sc(size_), sd(size_), rc(size_), rd(size_);
+  int so = 0, ro = 0;
+  for (int q = 0; q < size_; ++q) {
+    sc[q] = scount[q] * width;
+    sd[q] = so;
+    so += sc[q];
+    rc[q] = rcount[q] * width;
+    rd[q] = ro;
+    ro += rc[q];
+  }
+  rbuf.resize(static_cast<size_t>(ro));
+  MPI_Alltoallv(sbuf.data(), sc.data(), sd.data(), MPI_DOUBLE, rbuf.data(), rc.data(), rd.data(),
+                MPI_DOUBLE, comm_);
+}
+
+void DomainGhosts::wrap(Particles& p, double time, std::vector<int>& shift) {
+  if (wedge_)
+    wedge_->wrap(p, time, shift);
+  else
+    shift.assign(p.n_real, 0);
+}
+
+void DomainGhosts::all_wraps(const Particles& p, const std::vector<int>& shift,
+                             std::vector<std::pair<uint64_t, int>>& out) const {
+  std::vector<int64_t> mine;
+  for (size_t i = 0; i < p.n_real; ++i)
+    if (shift[i]) {
+      mine.push_back(static_cast<int64_t>(p.id[i]));
+      mine.push_back(shift[i]);
+    }
+  int cnt = static_cast<int>(mine.size());
+  std::vector<int> counts(size_), displ(size_);
+  MPI_Allgather(&cnt, 1, MPI_INT, counts.data(), 1, MPI_INT, comm_);
+  int tot = 0;
+  for (int q = 0; q < size_; ++q) {
+    displ[q] = tot;
+    tot += counts[q];
+  }
+  std::vector<int64_t> all(static_cast<size_t>(tot));
+  MPI_Allgatherv(mine.data(), cnt, MPI_INT64_T, all.data(), counts.data(), displ.data(),
+                 MPI_INT64_T, comm_);
+  out.clear();
+  for (int k = 0; k + 1 < tot; k += 2)
+    out.emplace_back(static_cast<uint64_t>(all[k]), static_cast<int>(all[k + 1]));
+}
+
+void DomainGhosts::migrate(Particles& p, std::vector<Spring>& springs, double time) {
+  const size_t n = p.n_real;
+  std::vector<int> dest(n);
+  for (size_t i = 0; i < n; ++i) dest[i] = d_.owner(p.x[i], p.y[i], time);
+  // rows that stay, in their order
+  std::vector<uint32_t> keep;
+  keep.reserve(n);
+  for (size_t i = 0; i < n; ++i)
+    if (dest[i] == rank_) keep.push_back(static_cast<uint32_t>(i));
+  std::vector<int> scount(size_, 0), rcount;
+  std::vector<double> sbuf, rbuf;
+  std::vector<int> kcount(size_, 0), krcount;
+  std::vector<double> kbuf, krbuf;
+  if (!replicated_) {
+    // the rows that leave, grouped by destination, and the springs they own
+    std::unordered_map<uint64_t, int> leaving;
+    std::vector<std::vector<uint32_t>> by(size_);
+    for (size_t i = 0; i < n; ++i)
+      if (dest[i] != rank_) {
+        by[dest[i]].push_back(static_cast<uint32_t>(i));
+        leaving[p.id[i]] = dest[i];
+      }
+    for (int q = 0; q < size_; ++q) {
+      scount[q] = static_cast<int>(by[q].size());
+      for (uint32_t i : by[q]) {
+        sbuf.resize(sbuf.size() + kRow);
+        pack_row(p, i, &sbuf[sbuf.size() - kRow]);
+      }
+    }
+    std::vector<std::vector<Spring>> sp(size_);
+    size_t out = 0;
+    for (const Spring& s : springs) {
+      const auto it = leaving.find(s.owner);
+      if (it == leaving.end())
+        springs[out++] = s;
+      else
+        sp[it->second].push_back(s);
+    }
+    springs.resize(out);
+    for (int q = 0; q < size_; ++q) {
+      kcount[q] = static_cast<int>(sp[q].size());
+      const size_t o = kbuf.size();
+      kbuf.resize(o + kSpring * sp[q].size());
+      if (!sp[q].empty()) std::memcpy(&kbuf[o], sp[q].data(), sizeof(Spring) * sp[q].size());
+    }
+  }
+  // every rank takes part in the exchange, even with nothing to send (collectives)
+  exchange(scount, sbuf, kRow, rcount, rbuf);
+  exchange(kcount, kbuf, kSpring, krcount, krbuf);
+  replicated_ = false;
+  const size_t nkeep = keep.size(), nin = rbuf.size() / kRow;
+  // compact the staying rows to the front (keep is increasing, so in place), then the arrivals
+  std::vector<double> row(kRow);
+  for (size_t k = 0; k < nkeep; ++k)
+    if (keep[k] != k) {
+      pack_row(p, keep[k], row.data());
+      unpack_row(p, k, row.data());
+    }
+  p.resize(nkeep + nin);
+  for (size_t k = 0; k < nin; ++k) unpack_row(p, nkeep + k, &rbuf[kRow * k]);
+  p.n_real = nkeep + nin;
+  const size_t sin = krbuf.size() / kSpring, s0 = springs.size();
+  springs.resize(s0 + sin);
+  if (sin) std::memcpy(&springs[s0], krbuf.data(), sizeof(Spring) * sin);
+}
+
+void DomainGhosts::build(Particles& p, std::vector<uint64_t>& keys, double time) {
+  const size_t n = p.n_real;
+  // the halo: for each destination, the rows (and image shifts) it needs, in row order
+  std::vector<std::vector<std::pair<uint32_t, int>>> by(size_);
+  std::vector<std::pair<int, int>> targets;
+  for (size_t i = 0; i < n; ++i) {
+    d_.halo_targets(rank_, p.x[i], p.y[i], time, targets);
+    for (const auto& t : targets) by[t.first].emplace_back(static_cast<uint32_t>(i), t.second);
+  }
+  send_row_.clear();
+  send_shift_.clear();
+  for (int q = 0; q < size_; ++q) {
+    send_count_[q] = static_cast<int>(by[q].size());
+    for (const auto& e : by[q]) {
+      send_row_.push_back(e.first);
+      send_shift_.push_back(e.second);
+    }
+  }
+  // first exchange: what a ghost keeps until the next rebuild (and its state now)
+  constexpr int kBuild = kRow + 1;
+  std::vector<double> sbuf(kBuild * send_row_.size()), rbuf;
+  for (size_t k = 0; k < send_row_.size(); ++k) {
+    double* b = &sbuf[kBuild * k];
+    pack_row(p, send_row_[k], b);
+    const int s = send_shift_[k];
+    d_.image(s, b[0], b[1]);
+    d_.image(s, b[3], b[4]);
+    d_.image(s, b[6], b[7]);
+    b[kRow] = s;
+  }
+  exchange(send_count_, sbuf, kBuild, recv_count_, rbuf);
+  recv_total_ = rbuf.size() / kBuild;
+  p.resize(n + recv_total_);
+  keys.assign(recv_total_, 0);
+  const uint64_t P = static_cast<uint64_t>(std::max(1, period()));
+  for (size_t g = 0; g < recv_total_; ++g) {
+    const double* b = &rbuf[kBuild * g];
+    unpack_row(p, n + g, b);
+    const int s = static_cast<int>(b[kRow]);
+    // the wedge's key convention: image s (mod P) << 32 | owner id; s = 0 is the real one
+    const uint64_t sm = static_cast<uint64_t>((s % static_cast<int>(P) + P) % P);
+    keys[g] = (sm << 32) | p.id[n + g];
+  }
+}
+
+void DomainGhosts::update(Particles& p) {
+  const size_t n = p.n_real;
+  sbuf_.resize(kMove * send_row_.size());
+  for (size_t k = 0; k < send_row_.size(); ++k) {
+    const size_t i = send_row_[k];
+    double* b = &sbuf_[kMove * k];
+    b[0] = p.x[i];
+    b[1] = p.y[i];
+    b[2] = p.z[i];
+    b[3] = p.vx[i];
+    b[4] = p.vy[i];
+    b[5] = p.vz[i];
+    b[6] = p.wx[i];
+    b[7] = p.wy[i];
+    b[8] = p.wz[i];
+    const int s = send_shift_[k];
+    d_.image(s, b[0], b[1]);
+    d_.image(s, b[3], b[4]);
+    d_.image(s, b[6], b[7]);
+  }
+  std::vector<int> sc(size_), sd(size_), rc(size_), rd(size_);
+  int so = 0, ro = 0;
+  for (int q = 0; q < size_; ++q) {
+    sc[q] = kMove * send_count_[q];
+    sd[q] = so;
+    so += sc[q];
+    rc[q] = kMove * recv_count_[q];
+    rd[q] = ro;
+    ro += rc[q];
+  }
+  rbuf_.resize(static_cast<size_t>(ro));
+  MPI_Alltoallv(sbuf_.data(), sc.data(), sd.data(), MPI_DOUBLE, rbuf_.data(), rc.data(), rd.data(),
+                MPI_DOUBLE, comm_);
+  for (size_t g = 0; g < recv_total_; ++g) {
+    const double* b = &rbuf_[kMove * g];
+    const size_t r = n + g;
+    p.x[r] = b[0];
+    p.y[r] = b[1];
+    p.z[r] = b[2];
+    p.vx[r] = b[3];
+    p.vy[r] = b[4];
+    p.vz[r] = b[5];
+    p.wx[r] = b[6];
+    p.wy[r] = b[7];
+    p.wz[r] = b[8];
+  }
+}
+
+namespace {
+bool launched_by_mpi() {
+  for (const char* v : {"OMPI_COMM_WORLD_SIZE", "PMI_SIZE", "PMIX_RANK", "MPI_LOCALNRANKS"})
+    if (std::getenv(v)) return true;
+  return false;
+}
+}  // namespace
+
+MpiSession::MpiSession(int* argc, char*** argv) {
+  if (!launched_by_mpi()) return;
+  int provided = 0;
+  MPI_Init_thread(argc, argv, MPI_THREAD_FUNNELED, &provided);
+  active = true;
+  MPI_Comm_rank(MPI_COMM_WORLD, &rank);
+  MPI_Comm_size(MPI_COMM_WORLD, &size);
+}
+
+MpiSession::~MpiSession() {
+  if (active) MPI_Finalize();
+}
+
+}  // namespace vc::sim
+#endif

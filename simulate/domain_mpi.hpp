@@ -1,0 +1,90 @@
+// The engine on MPI (docs/DESIGN.md §5 "Domains"): one domain of a Decomposition per rank,
+// OpenMP inside it. Built only when an MPI compiler is present (VC_MPI, Makefile).
+//
+// DomainGhosts is the engine's GhostLayer for a decomposed cell:
+// - ghosts are the particles of other ranks within the cutoff of this rank's part (and,
+//   in a periodic wedge, the rotated images of particles near the other seam, of any rank,
+//   this one included: with one rank it is the wedge's own ghost layer). They are chosen at
+//   every rebuild by the owner (Decomposition::halo_targets) and sent with their rotation
+//   applied; every step afterwards the owners send the same rows' positions, velocities and
+//   spins again (update(), the halo exchange). Forces act on real particles only, so a pair
+//   that spans two ranks is evaluated on both, each for its own particle (the engine's
+//   full-style ghost list), and nothing is sent back.
+// - migration at a rebuild: a row whose position now lies in another part goes there with
+//   the springs it owns (Spring, keyed by ids, so the receiver puts them back like its own);
+//   a spring whose partner left stays and finds the partner as a ghost (same key).
+// - wraps of the periodic wedge are shared (all_wraps) so that every rank re-keys the
+//   springs of a partner that wrapped on another rank.
+// - the rebuild decision is a logical or over the ranks (any()).
+#pragma once
+#ifdef VC_MPI
+#include <mpi.h>
+
+#include <cstdint>
+#include <memory>
+#include <vector>
+
+#include "domain.hpp"
+#include "engine.hpp"
+#include "wedge.hpp"
+
+namespace vc::sim {
+
+class DomainGhosts : public GhostLayer {
+ public:
+  /// d: the decomposition (parts = ranks of comm); wedge: the wedge's own ghost layer, used
+  /// for its wrap and its transforms (null for a full cell or a box). replicated: every rank
+  /// starts holding every particle (all read the same initial file); the first migrate()
+  /// keeps each rank's own and drops the rest.
+  DomainGhosts(MPI_Comm comm, const Decomposition& d, std::unique_ptr<WedgeGhosts> wedge,
+               bool replicated);
+  void wrap(Particles& p, double time, std::vector<int>& shift) override;
+  void build(Particles& p, std::vector<uint64_t>& keys, double time) override;
+  void update(Particles& p) override;
+  int period() const override { return d_.kind == Decomposition::Kind::Sectors ? d_.period : 1; }
+  double seam_omega() const override {
+    return d_.kind == Decomposition::Kind::Sectors ? d_.omega : 0;
+  }
+  void transform_vector(int s, double* v) const override;
+  void all_wraps(const Particles& p, const std::vector<int>& shift,
+                 std::vector<std::pair<uint64_t, int>>& out) const override;
+  void migrate(Particles& p, std::vector<Spring>& springs, double time) override;
+  bool any(bool b) const override;
+
+  const Decomposition& decomposition() const { return d_; }
+  size_t ghosts() const { return recv_total_; }
+  /// Bytes this rank sent in the last update() (the halo traffic of one step).
+  size_t halo_bytes() const { return 9 * sizeof(double) * send_row_.size(); }
+  int partners() const;
+
+ private:
+  void exchange(const std::vector<int>& scount, const std::vector<double>& sbuf, int width,
+                std::vector<int>& rcount, std::vector<double>& rbuf) const;
+
+  MPI_Comm comm_;
+  int rank_ = 0, size_ = 1;
+  Decomposition d_;
+  std::unique_ptr<WedgeGhosts> wedge_;
+  bool replicated_;
+  // the halo of the last build: what this rank sends to each rank (rows and image shifts,
+  // grouped by destination), how many rows it receives from each (ghost rows in source order)
+  std::vector<uint32_t> send_row_;
+  std::vector<int> send_shift_;
+  std::vector<int> send_count_, recv_count_;
+  size_t recv_total_ = 0;
+  mutable std::vector<double> sbuf_, rbuf_;
+};
+
+/// MPI_Init when the process was started by an MPI launcher; the communicator's size and
+/// rank (1 and 0 otherwise). Finalises at exit.
+struct MpiSession {
+  MpiSession(int* argc, char*** argv);
+  ~MpiSession();
+  MpiSession(const MpiSession&) = delete;
+  MpiSession& operator=(const MpiSession&) = delete;
+  bool active = false;
+  int rank = 0, size = 1;
+};
+
+}  // namespace vc::sim
+#endif

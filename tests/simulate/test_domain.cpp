@@ -1,0 +1,116 @@
+// The decomposition geometry (simulate/domain.hpp), without MPI: owners, distances to a
+// part, and the halo targets against a brute-force search over every part and image.
+#include <catch2/catch.hpp>
+#include <cmath>
+#include <set>
+
+#include "simulate/domain.hpp"
+#include "simulate/driver.hpp"
+
+using namespace vc::sim;
+
+namespace {
+constexpr double kPi = 3.14159265358979323846;
+
+Decomposition sectors(int parts, int period, double omega = 0) {
+  Decomposition d;
+  d.kind = Decomposition::Kind::Sectors;
+  d.parts = parts;
+  d.period = period;
+  d.span = 2 * kPi / period;
+  d.beta0 = 0.3;
+  d.omega = omega;
+  d.arc_radius = 27.5e-3;
+  d.cutoff = 1.4e-3;
+  return d;
+}
+
+// every (part, shift) whose region lies within the cutoff of the image: no window
+std::set<std::pair<int, int>> brute(const Decomposition& d, int self, double x, double y,
+                                    double t) {
+  std::set<std::pair<int, int>> out;
+  for (int s : d.shifts()) {
+    double xs = x, ys = y;
+    d.image(s, xs, ys);
+    for (int q = 0; q < d.parts; ++q)
+      if (!(s == 0 && q == self) && d.distance(q, xs, ys, t) < d.cutoff) out.emplace(q, s);
+  }
+  return out;
+}
+}  // namespace
+
+TEST_CASE("sectors: owners follow the turning boundaries, distances are to the region",
+          "[domain]") {
+  const Decomposition d = sectors(4, 6, 2.0);  // a 60-degree wedge in 4 sectors of 15 degrees
+  const double w = d.span / 4, r = 20e-3;
+  for (double t : {0.0, 0.7}) {
+    const double beta = d.beta0 + d.omega * t;
+    for (int q = 0; q < 4; ++q) {
+      const double a = beta + (q + 0.5) * w;
+      CHECK(d.owner(r * std::cos(a), r * std::sin(a), t) == q);
+      CHECK(d.distance(q, r * std::cos(a), r * std::sin(a), t) == 0.0);
+    }
+    // 1 mm beyond the boundary between sectors 1 and 2, inside 2: 1 mm from sector 1
+    const double b = beta + 2 * w, dd = 1e-3;
+    const double x = r * std::cos(b) - dd * std::sin(b), y = r * std::sin(b) + dd * std::cos(b);
+    CHECK(d.owner(x, y, t) == 2);
+    CHECK(d.distance(1, x, y, t) == Approx(dd).epsilon(1e-9));
+  }
+  // just outside the wedge (between rebuilds): the nearer end
+  const double a = d.beta0 - 0.01;
+  CHECK(d.owner(std::cos(a), std::sin(a), 0) == 0);
+  const double a2 = d.beta0 + d.span + 0.01;
+  CHECK(d.owner(std::cos(a2), std::sin(a2), 0) == 3);
+}
+
+TEST_CASE("halo targets equal a brute-force search, near the axis and at the seams", "[domain]") {
+  Rng rng(42);
+  for (const Decomposition& d :
+       {sectors(1, 6), sectors(3, 6), sectors(8, 2), sectors(40, 1), sectors(2, 3)}) {
+    std::vector<std::pair<int, int>> got;
+    long total = 0;
+    for (int k = 0; k < 4000; ++k) {
+      // radii from the axis (everything within the cutoff) to the outer wall
+      const double r = 60e-3 * rng.uniform() * rng.uniform();
+      const double phi = d.beta0 + d.span * rng.uniform();
+      const double x = r * std::cos(phi), y = r * std::sin(phi);
+      const int self = d.owner(x, y, 0);
+      d.halo_targets(self, x, y, 0, got);
+      const std::set<std::pair<int, int>> want = brute(d, self, x, y, 0);
+      REQUIRE(std::set<std::pair<int, int>>(got.begin(), got.end()) == want);
+      REQUIRE(got.size() == want.size());  // no target twice
+      total += static_cast<long>(got.size());
+    }
+    CHECK(total > 0);
+  }
+}
+
+TEST_CASE("slabs: owners, halo and the width check", "[domain]") {
+  Decomposition d;
+  d.parts = 5;
+  d.lo = 0;
+  d.hi = 50e-3;
+  d.cutoff = 1.4e-3;
+  CHECK(d.check().empty());
+  CHECK(d.owner(-1.0, 0, 0) == 0);
+  CHECK(d.owner(25e-3, 0, 0) == 2);
+  CHECK(d.owner(1.0, 0, 0) == 4);
+  std::vector<std::pair<int, int>> got;
+  d.halo_targets(2, 20.5e-3, 0, 0, got);  // 0.5 mm inside part 2: part 1 needs it
+  REQUIRE(got.size() == 1);
+  CHECK(got[0] == std::make_pair(1, 0));
+  d.halo_targets(2, 25e-3, 0, 0, got);
+  CHECK(got.empty());
+  d.parts = 20;  // 2.5 mm slabs < 2 cutoffs
+  const std::string why = d.check();
+  CHECK(why.find("narrower than 2 cutoffs") != std::string::npos);
+  CHECK(why.find("at most 17 ranks") != std::string::npos);
+}
+
+TEST_CASE("the sector check measures the width at the vane tip", "[domain]") {
+  // the paper wedge: 60 degrees at Ri = 27.5 mm is 28.8 mm of arc, 2 cutoffs 2.8 mm
+  Decomposition d = sectors(10, 6);
+  CHECK(d.check().empty());
+  d.parts = 11;
+  CHECK(d.check().find("at most 10 ranks") != std::string::npos);
+}
