@@ -26,6 +26,12 @@ void differ(const std::string& source, const std::string& key, double here, doub
   if (here != there) made_for_another(source, key, fmt("%.10g", here), fmt("%.10g", there));
 }
 
+Decomposition checked(const Decomposition& d) {
+  const std::string why = d.check();
+  if (!why.empty()) throw Error("cannot split the cell between MPI ranks: " + why);
+  return d;
+}
+
 // A box of six planes, walls at 0 and at geometry.box (in d) along x, y, z.
 class BoxCell final : public CellGeometry {
  public:
@@ -60,6 +66,15 @@ class BoxCell final : public CellGeometry {
   void pack(const Scene& s, const std::string& scene_toml, const PackOptions& o) const override {
     pack_box(s, scene_toml, o);
   }
+  Decomposition domains(const Scene& s, double, double r_max, int parts) const override {
+    Decomposition d;
+    d.kind = Decomposition::Kind::Slabs;
+    d.parts = parts;
+    d.lo = 0;
+    d.hi = s.geometry.box[0] * s.particles.d_mean;
+    d.cutoff = 2 * r_max + s.run.skin * s.particles.d_mean;
+    return checked(d);
+  }
 };
 
 // The vane cell (vane.hpp): bottom, outer cylinder, shaft and blades turning at Omega, and
@@ -92,6 +107,21 @@ class VaneCell final : public CellGeometry {
     pack_vane(s, scene_toml, o);
   }
   bool has_vane() const override { return true; }
+  Decomposition domains(const Scene& s, double speed, double r_max, int parts) const override {
+    const auto& g = s.geometry;
+    const double d_mean = s.particles.d_mean;
+    Decomposition d;
+    d.kind = Decomposition::Kind::Sectors;
+    d.parts = parts;
+    // the wedge's seams are the first boundary (WedgeGhosts: beta0 = 0, turning with the vane)
+    d.beta0 = 0;
+    d.omega = omega_from_speed(s, speed);
+    d.period = g.wedge_blades < g.blades ? g.blades / g.wedge_blades : 1;
+    d.span = 2 * kPi / d.period;
+    d.arc_radius = g.Ri * d_mean;
+    d.cutoff = 2 * r_max + s.run.skin * d_mean;
+    return checked(d);
+  }
 };
 
 // No walls: particles in free space (tests, clusters).
@@ -101,6 +131,11 @@ class FreeCell final : public CellGeometry {
 };
 
 }  // namespace
+
+Decomposition CellGeometry::domains(const Scene&, double, double, int) const {
+  throw Error(std::string("geometry.kind = ") + kind() +
+              " cannot be split between MPI ranks (box and vane can); run it on one rank");
+}
 
 std::unique_ptr<CellGeometry> make_cell(const Scene& s) {
   const std::string& k = s.geometry.kind;

@@ -7,6 +7,7 @@
 #include <memory>
 #include <string>
 
+#include "domain.hpp"
 #include "driver.hpp"
 
 namespace vc::sim {
@@ -35,6 +36,10 @@ class CellGeometry {
   /// Whether the automatic schedule (spin-up to steady state, a window sized from the shear
   /// next to the vane) applies.
   virtual bool has_vane() const { return false; }
+  /// How the cell splits into `parts` domains of an MPI run (domain.hpp): slabs in x for the
+  /// box, sectors turning with the vane for the vane cell; r_max: largest radius. Throws a
+  /// one-line vc::Error for a kind that cannot be split or parts too narrow.
+  virtual Decomposition domains(const Scene& s, double speed, double r_max, int parts) const;
 };
 
 /// The cell of the scene's geometry.kind.

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdlib>
 
 #include "format.hpp"
 
@@ -121,5 +122,18 @@ void Decomposition::halo_targets(int self, double x, double y, double time,
     }
   }
 }
+
+int launcher_ranks() {
+  for (const char* v : {"OMPI_COMM_WORLD_SIZE", "PMI_SIZE", "SLURM_STEP_NUM_TASKS"})
+    if (const char* e = std::getenv(v)) {
+      const int n = std::atoi(e);
+      if (n > 1) return n;
+    }
+  return 1;
+}
+
+#ifndef VC_MPI
+int mpi_ranks() { return 1; }
+#endif
 
 }  // namespace vc::sim

@@ -53,4 +53,11 @@ struct Decomposition {
                     std::vector<std::pair<int, int>>& out) const;
 };
 
+/// Ranks of the MPI run this process belongs to (1 when MPI was not initialised, or in a
+/// build without MPI).
+int mpi_ranks();
+/// Ranks an MPI launcher (mpirun, srun) says it started, from its environment; 1 without
+/// one. A build without MPI refuses to run as one of several ranks.
+int launcher_ranks();
+
 }  // namespace vc::sim

@@ -1,9 +1,12 @@
 #ifdef VC_MPI
 #include "domain_mpi.hpp"
 
+#include <algorithm>
+#include <chrono>
 #include <cstdlib>
 #include <cstring>
 #include <numeric>
+#include <thread>
 #include <unordered_map>
 
 #include "error.hpp"
@@ -291,6 +294,106 @@ void DomainGhosts::update(Particles& p) {
   }
 }
 
+void EngineMirror::refresh(Engine& W, const Engine& L, MPI_Comm comm, bool records) {
+  int size = 1, rank = 0;
+  MPI_Comm_size(comm, &size);
+  MPI_Comm_rank(comm, &rank);
+  // what the run loop reads besides the rows: parameters, walls, variant flags, clock
+  W.prm_ = L.prm_;
+  W.walls_ = L.walls_;
+  W.poses_ = L.poses_;
+  W.friction_ = L.friction_;
+  W.rolling_ = L.rolling_;
+  W.gravity_ = L.gravity_;
+  W.walls_on_ = L.walls_on_;
+  W.H_ = L.H_;
+  W.nthreads_ = L.nthreads_;
+  W.time_ = L.time_;
+  W.steps_ = L.steps_;
+  // every rank's rows, placed by id
+  const Particles& p = L.p_;
+  std::vector<double> mine(kRow * p.n_real), all;
+  for (size_t i = 0; i < p.n_real; ++i) pack_row(p, i, &mine[kRow * i]);
+  auto allgather = [&](const std::vector<double>& in, std::vector<double>& out) {
+    int cnt = static_cast<int>(in.size());
+    std::vector<int> counts(size), displ(size);
+    MPI_Allgather(&cnt, 1, MPI_INT, counts.data(), 1, MPI_INT, comm);
+    int tot = 0;
+    for (int q = 0; q < size; ++q) {
+      displ[q] = tot;
+      tot += counts[q];
+    }
+    out.resize(static_cast<size_t>(tot));
+    MPI_Allgatherv(in.data(), cnt, MPI_DOUBLE, out.data(), counts.data(), displ.data(), MPI_DOUBLE,
+                   comm);
+    return counts;
+  };
+  allgather(mine, all);
+  const size_t n = all.size() / kRow;
+  Particles& w = W.p_;
+  w.resize(n);
+  w.n_real = n;
+  for (size_t k = 0; k < n; ++k) {
+    const uint64_t id = as_u64(all[kRow * k + 14]);
+    if (id >= n) throw Error("domains: particle ids are not 0 .. N-1");
+    unpack_row(w, id, &all[kRow * k]);
+  }
+  // wall loads and statistics, reduced in rank order
+  const size_t nw = L.loads_.size();
+  std::vector<double> ld(4 * nw + 8), lds;
+  for (size_t k = 0; k < nw; ++k) {
+    for (int c = 0; c < 3; ++c) ld[4 * k + c] = L.loads_[k].f[c];
+    ld[4 * k + 3] = L.loads_[k].torque_z;
+  }
+  const StepStats& st = L.stats_;
+  const double extra[8] = {
+      st.max_overlap,           st.max_approach,           double(st.pair_contacts),
+      double(st.wall_contacts), double(st.ghost_contacts), double(st.wraps),
+      double(st.lost_springs),  double(st.rebuilds)};
+  std::copy(extra, extra + 8, ld.begin() + 4 * nw);
+  allgather(ld, lds);
+  W.loads_.assign(nw, WallLoad{});
+  StepStats sum;
+  const size_t stride = ld.size();
+  for (int q = 0; q < size; ++q) {
+    const double* b = &lds[stride * q];
+    for (size_t k = 0; k < nw; ++k) {
+      for (int c = 0; c < 3; ++c) W.loads_[k].f[c] += b[4 * k + c];
+      W.loads_[k].torque_z += b[4 * k + 3];
+    }
+    const double* e = b + 4 * nw;
+    sum.max_overlap = std::max(sum.max_overlap, e[0]);
+    sum.max_approach = std::max(sum.max_approach, e[1]);
+    sum.pair_contacts += static_cast<long>(e[2]);
+    sum.wall_contacts += static_cast<long>(e[3]);
+    sum.ghost_contacts += static_cast<long>(e[4]);
+    sum.wraps += static_cast<long>(e[5]);
+    sum.lost_springs += static_cast<long>(e[6]);
+    sum.rebuilds = static_cast<long>(e[7]);  // every rank rebuilds together
+  }
+  W.stats_ = sum;
+  // contact records, to rank 0 (the writer)
+  W.records_.clear();
+  if (records) {
+    static_assert(sizeof(ContactRecord) % sizeof(double) == 0, "records travel as doubles");
+    constexpr int kRec = sizeof(ContactRecord) / sizeof(double);
+    const auto& rc = L.records_;
+    int cnt = static_cast<int>(rc.size() * kRec);
+    std::vector<int> counts(size), displ(size);
+    MPI_Gather(&cnt, 1, MPI_INT, counts.data(), 1, MPI_INT, 0, comm);
+    int tot = 0;
+    for (int q = 0; q < size; ++q) {
+      displ[q] = tot;
+      tot += counts[q];
+    }
+    std::vector<ContactRecord> got(rank == 0 ? static_cast<size_t>(tot / kRec) : 0);
+    MPI_Gatherv(rc.data(), cnt, MPI_DOUBLE, got.data(), counts.data(), displ.data(), MPI_DOUBLE, 0,
+                comm);
+    W.records_ = std::move(got);
+  }
+  W.ready_ = false;  // a picture: never stepped
+}
+
 namespace {
 bool launched_by_mpi() {
   for (const char* v : {"OMPI_COMM_WORLD_SIZE", "PMI_SIZE", "PMIX_RANK", "MPI_LOCALNRANKS"})
@@ -299,6 +402,16 @@ bool launched_by_mpi() {
 }
 }  // namespace
 
+int mpi_ranks() {
+  int init = 0, fin = 0;
+  MPI_Initialized(&init);
+  MPI_Finalized(&fin);
+  if (!init || fin) return 1;
+  int n = 1;
+  MPI_Comm_size(MPI_COMM_WORLD, &n);
+  return n;
+}
+
 MpiSession::MpiSession(int* argc, char*** argv) {
   if (!launched_by_mpi()) return;
   int provided = 0;
@@ -306,6 +419,23 @@ MpiSession::MpiSession(int* argc, char*** argv) {
   active = true;
   MPI_Comm_rank(MPI_COMM_WORLD, &rank);
   MPI_Comm_size(MPI_COMM_WORLD, &size);
+}
+
+bool MpiSession::finish(int rc) {
+  if (!active) return true;
+  if (rc == 0) {
+    MPI_Barrier(MPI_COMM_WORLD);
+    return true;
+  }
+  MPI_Request req;
+  MPI_Ibarrier(MPI_COMM_WORLD, &req);
+  for (int k = 0; k < 500; ++k) {  // 5 s
+    int done = 0;
+    MPI_Test(&req, &done, MPI_STATUS_IGNORE);
+    if (done) return true;
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  return false;
 }
 
 MpiSession::~MpiSession() {

@@ -75,6 +75,15 @@ class DomainGhosts : public GhostLayer {
   mutable std::vector<double> sbuf_, rbuf_;
 };
 
+/// A decomposed run as a whole, for its monitor and output: every rank's real particles (row =
+/// id), the wall loads and statistics summed (in rank order, so every rank gets the same bits
+/// and takes the same schedule decisions) and, with records, every contact record (on rank 0).
+/// The picture is an engine built like the local one that is never stepped. Collective.
+class EngineMirror {
+ public:
+  static void refresh(Engine& whole, const Engine& local, MPI_Comm comm, bool records);
+};
+
 /// MPI_Init when the process was started by an MPI launcher; the communicator's size and
 /// rank (1 and 0 otherwise). Finalises at exit.
 struct MpiSession {
@@ -82,6 +91,11 @@ struct MpiSession {
   ~MpiSession();
   MpiSession(const MpiSession&) = delete;
   MpiSession& operator=(const MpiSession&) = delete;
+  /// The end of a rank's work with exit status rc. Success waits for every rank. A failure
+  /// that every rank shares (a refused option, a guard that runs on the run as a whole)
+  /// meets the others within a few seconds and ends normally; a failure of this rank alone
+  /// (the others wait in an exchange) returns false: the caller aborts every rank.
+  bool finish(int rc);
   bool active = false;
   int rank = 0, size = 1;
 };

@@ -10,6 +10,7 @@
 
 #include "atomic.hpp"
 #include "cell.hpp"
+#include "domain_mpi.hpp"
 #include "error.hpp"
 #include "format.hpp"
 #include "output_guard.hpp"
@@ -153,6 +154,17 @@ std::unique_ptr<Engine> build_engine(const Scene& s, const InitState& init, doub
   double rmax = 0.5 * s.particles.d_mean * (1 + s.particles.polydispersity);
   for (double r : init.radius) rmax = std::max(rmax, r);
   make_cell(s)->add_walls(*e, s, speed, rmax);
+#ifdef VC_MPI
+  // one domain per rank (docs/DESIGN.md §5 "Domains"): the domain layer replaces the wedge's
+  // ghost layer and uses its wrap; every rank holds every particle until the first rebuild
+  if (const int ranks = mpi_ranks(); ranks > 1) {
+    const Decomposition d = make_cell(s)->domains(s, speed, rmax, ranks);
+    auto wedge = d.kind == Decomposition::Kind::Sectors && d.period > 1
+                     ? std::make_unique<WedgeGhosts>(d.period, d.omega, d.beta0, d.cutoff)
+                     : nullptr;
+    e->set_ghost_layer(std::make_unique<DomainGhosts>(MPI_COMM_WORLD, d, std::move(wedge), true));
+  }
+#endif
   if (s.run.dt_fraction > kWarnDtFraction)
     warn("simulate", "run.dt_fraction = " + fmt("%g", s.run.dt_fraction) +
                          " is large; results may be inaccurate (0.2 is the default)");
@@ -254,11 +266,30 @@ long run_stage(const Scene& s, const std::string& scene_toml, const RunOptions& 
   };
   h.attrs = [&](const Engine& e) { return attrs_of(s, e, o.speed); };
   h.automatic_schedule = make_cell(s)->has_vane();
+#ifdef VC_MPI
+  // a decomposed run: the loop reads the run as a whole, rank 0 writes
+  std::unique_ptr<Engine> whole;
+  if (mpi_ranks() > 1) {
+    if (!o.checkpoint.empty())
+      throw Error("--checkpoint is not supported under MPI yet (run on one rank to checkpoint)");
+    int rank = 0;
+    MPI_Comm_rank(MPI_COMM_WORLD, &rank);
+    h.writes = rank == 0;
+    h.whole = [&whole](const Engine& local, bool records) -> const Engine& {
+      if (!whole) whole = std::make_unique<Engine>(local.params());
+      EngineMirror::refresh(*whole, local, MPI_COMM_WORLD, records);
+      return *whole;
+    };
+  }
+#endif
   return run_loop(s, scene_toml, o, h);
 }
 
 void pack_stage(const Scene& s, const std::string& scene_toml, const PackOptions& o) {
   check_scene(s);
+  if (mpi_ranks() > 1)
+    throw Error(
+        "simulate pack runs on one rank (the pour is not decomposed); run it without mpirun");
   OutputClaim claim{o.out};  // writable and not written by another process, before the pour
   make_cell(s)->pack(s, scene_toml, o);
 }

@@ -175,6 +175,8 @@ struct EngineState {
   std::vector<WallLoad> loads;
 };
 
+class EngineMirror;  // domain_mpi.hpp
+
 class Engine {
  public:
   explicit Engine(const EngineParams& prm);
@@ -235,6 +237,7 @@ class Engine {
   void restore_state(const EngineState& s);
 
  private:
+  friend class EngineMirror;  // the picture of a decomposed run as a whole (domain_mpi.hpp)
   template <class Model>
   void forces();
   void compute_forces();

@@ -8,15 +8,20 @@
 #include <CLI/CLI.hpp>
 #include <charconv>
 #include <cmath>
+#include <cstdio>
 #include <iostream>
 #include <type_traits>
 
+#include "domain.hpp"
+#include "domain_mpi.hpp"
 #include "driver.hpp"
 #include "error.hpp"
 #include "import.hpp"
 #include "scene.hpp"
 
 namespace {
+
+int run(int argc, char** argv);
 
 // A scene value as the Makefile uses it: a list space-separated, a number in its shortest
 // round-trip digits, positional from 1e-4 to 1e16 as Python's repr (0.0005, not 5e-04: the
@@ -58,6 +63,29 @@ void print_scene_key(const vc::Scene& scene, const std::string& key) {
 }  // namespace
 
 int main(int argc, char** argv) {
+#ifdef VC_MPI
+  // under an MPI launcher: one domain per rank (docs/DESIGN.md §5 "Domains"). Rank 0 speaks
+  // for the run: the checks and guards run on every rank with the same data, so its errors
+  // are every rank's; the other ranks are silent. A failed rank ends every rank.
+  vc::sim::MpiSession mpi(&argc, &argv);
+  if (mpi.size > 1 && mpi.rank != 0 && !std::freopen("/dev/null", "w", stderr)) return 1;
+  const int rc = run(argc, argv);
+  if (mpi.size > 1 && !mpi.finish(rc)) MPI_Abort(MPI_COMM_WORLD, rc);
+  return rc;
+#else
+  if (const int n = vc::sim::launcher_ranks(); n > 1) {
+    std::fprintf(stderr,
+                 "simulate: error: started as one of %d MPI ranks, but this simulate was built "
+                 "without MPI (install libopenmpi-dev and rebuild with make)\n",
+                 n);
+    return 2;
+  }
+  return run(argc, argv);
+#endif
+}
+
+namespace {
+int run(int argc, char** argv) {
   return vc::run_tool("simulate", [&] {
     CLI::App app{"vanecell simulate: DEM engine (Hertz-Mindlin, walls, gravity)"};
     app.require_subcommand(1);
@@ -170,3 +198,4 @@ int main(int argc, char** argv) {
     return 0;
   });
 }
+}  // namespace

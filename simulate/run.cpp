@@ -261,7 +261,7 @@ class RunLoop {
   // The automatic schedule's ingredients: block length from Omega, the detector and the
   // shear estimator (restored on resume), the monitor interval.
   void plan_schedule() {
-    n_ = e_->particles().n_real;
+    n_ = whole().particles().n_real;
     const double d = s_.particles.d_mean;
     omega_ = 0;
     for (const auto& w : e_->walls())
@@ -279,15 +279,20 @@ class RunLoop {
     mon_every_ =
         o_.monitor_every > 0 ? o_.monitor_every : (fixed_ ? std::min(ls_.every, 100L) : 100L);
     warned_ = ls_.warned != 0;
-    if (e_->steps_done() == 0) check_stability(*e_, s_, &warned_);
+    if (e_->steps_done() == 0) check_stability(whole(), s_, &warned_);
   }
+
+  // The run as a whole (this engine, or every rank's of a decomposed run: collective).
+  const Engine& whole(bool records = false) { return h_.whole ? h_.whole(*e_, records) : *e_; }
 
   // Output: written directly without a checkpoint, else snapshots go to sealed segments
   // that finish() assembles.
   void open_output() {
     if (ckpt_) return;
+    const Engine& w = whole();  // collective: before the writer's test
+    if (!h_.writes) return;
     out_ = std::make_unique<AtomicOutput>(o_.out);
-    writer_ = std::make_unique<SampleWriter>(out_->tmp_path(), toml_, *e_, h_.attrs(*e_));
+    writer_ = std::make_unique<SampleWriter>(out_->tmp_path(), toml_, w, h_.attrs(w));
   }
 
   // --- the steps ---------------------------------------------------------------------------
@@ -328,12 +333,13 @@ class RunLoop {
   // A monitor row; in spin-up it feeds the steady-state test and the shear estimate, and
   // ends the spin-up (automatic: when steady or at the cap; fixed: after spinup_blocks).
   void monitor(long next) {
-    check_stability(*e_, s_, &warned_);
-    MonitorRow row = monitor_row(*e_);
+    const Engine& w = whole();
+    check_stability(w, s_, &warned_);
+    MonitorRow row = monitor_row(w);
     e_->reset_stats();
     if (ls_.phase == 0) {
       const long b = det_->block_of(row.time);
-      shear_->add(b, e_->particles());
+      shear_->add(b, w.particles());
       det_->add(row.time, {row.vane_torque, row.kinetic_energy, row.bed_height});
       const bool done = o_.spinup_blocks > 0
                             ? det_->blocks() >= o_.spinup_blocks
@@ -344,11 +350,12 @@ class RunLoop {
   }
 
   void snapshot() {
+    const Engine& w = whole(true);
     if (writer_)
-      writer_->snapshot(*e_);
-    else {
+      writer_->snapshot(w);
+    else if (ckpt_) {
       if (!seg_) seg_ = std::make_unique<SegmentWriter>(segment_path(o_.checkpoint, ls_.nseg), n_);
-      seg_->append(gather_snapshot(*e_));
+      seg_->append(gather_snapshot(w));
     }
     ++ls_.snaps;
   }
@@ -450,6 +457,7 @@ class RunLoop {
 
   // --- the output file ---------------------------------------------------------------------
   long finish() {
+    const Engine& w = whole();
     const double wall = wall_before_ + since(t_wall0_);
     const long steps_here = e_->steps_done() - step0_;
     const double rate = since(t_wall0_) > 0 ? double(steps_here) * n_ / since(t_wall0_) : 0;
@@ -470,6 +478,7 @@ class RunLoop {
         poll();
       }
     }
+    if (!h_.writes) return ls_.snaps;
     if (writer_->snapshots() != ls_.snaps)
       throw Error("internal: " + std::to_string(writer_->snapshots()) + " snapshots assembled, " +
                   std::to_string(ls_.snaps) + " taken");
@@ -496,11 +505,11 @@ class RunLoop {
       f.set_attr("/", "strain_requested", o_.strain);
     }
     const long ns = writer_->snapshots();
-    writer_->finish(bed_height(e_->particles()), {{"steps", double(e_->steps_done())},
-                                                  {"wall_seconds", wall},
-                                                  {"particle_steps_per_second", rate},
-                                                  {"threads", double(e_->params().threads)},
-                                                  {"rebuilds", double(e_->stats().rebuilds)}});
+    writer_->finish(bed_height(w.particles()), {{"steps", double(e_->steps_done())},
+                                                {"wall_seconds", wall},
+                                                {"particle_steps_per_second", rate},
+                                                {"threads", double(e_->params().threads)},
+                                                {"rebuilds", double(e_->stats().rebuilds)}});
     writer_.reset();
     out_->commit();
     write_xdmf(o_.out);
@@ -555,7 +564,11 @@ long run_loop(const Scene& s, const std::string& scene_toml, const RunOptions& o
   check_options(o, s, h.automatic_schedule);
   // every output writable and not written by another process, before any work
   // (the checkpoint's lock covers its segments and its .tmp)
-  OutputClaim claim{o.out, o.checkpoint};
+  OutputClaim claim;
+  if (h.writes) {
+    claim.add(o.out);
+    claim.add(o.checkpoint);
+  }
   return RunLoop(s, scene_toml, o, h).run();
 }
 

@@ -18,6 +18,12 @@ struct RunHooks {
   std::function<std::unique_ptr<Engine>(const EngineState&, const std::string&)> resume_engine;
   std::function<SampleAttrs(const Engine&)> attrs;
   bool automatic_schedule = false;  // the cell has a vane (the window is sized from its shear)
+  // a decomposed run (MPI, domain_mpi.hpp): `whole` gives what the loop reads of the run as
+  // a whole (every rank's particles, loads and statistics, with records the contacts) and is
+  // collective; only the process with `writes` claims and writes the output. Empty `whole`:
+  // the engine itself.
+  std::function<const Engine&(const Engine& local, bool records)> whole;
+  bool writes = true;
 };
 
 /// Runs the schedule; returns the number of snapshots written.

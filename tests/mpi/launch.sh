@@ -1,7 +1,5 @@
 #!/usr/bin/env bash
-# The MPI tests at 2 ranks of 1 thread (make test): mpirun with the options a container's
-# root user and a 2-core machine need.
+# The MPI tests at 2 ranks of 1 thread (make test). Usage: launch.sh [TEST-BINARY [CATCH-ARGS]]
 set -uo pipefail
 bin=${1:-${VANECELL_TEST_MPI:-bin/test_mpi}}
-export OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 OMP_NUM_THREADS=1
-exec mpirun -np 2 --oversubscribe --bind-to none --mca btl self,vader --mca mpi_yield_when_idle 1 "$bin" "${@:2}"
+OMP_NUM_THREADS=1 exec "$(dirname "$0")/../../scripts/mpirun.sh" 2 "$bin" "${@:2}"

@@ -2,6 +2,7 @@
 // part, and the halo targets against a brute-force search over every part and image.
 #include <catch2/catch.hpp>
 #include <cmath>
+#include <cstdlib>
 #include <set>
 
 #include "simulate/domain.hpp"
@@ -113,4 +114,18 @@ TEST_CASE("the sector check measures the width at the vane tip", "[domain]") {
   CHECK(d.check().empty());
   d.parts = 11;
   CHECK(d.check().find("at most 10 ranks") != std::string::npos);
+}
+
+TEST_CASE("a launcher's rank count is read from its environment", "[domain]") {
+  // what a build without MPI refuses (main.cpp): being one of several ranks
+  const char* keys[] = {"OMPI_COMM_WORLD_SIZE", "PMI_SIZE", "SLURM_STEP_NUM_TASKS"};
+  for (const char* k : keys) unsetenv(k);
+  CHECK(launcher_ranks() == 1);
+  for (const char* k : keys) {
+    setenv(k, "4", 1);
+    CHECK(launcher_ranks() == 4);
+    setenv(k, "1", 1);
+    CHECK(launcher_ranks() == 1);
+    unsetenv(k);
+  }
 }
