@@ -177,42 +177,48 @@ TEST_CASE("wedge and full cell give the same v_theta(r) and phi(r) within statis
   // disorder of the slow outer region, whose structure outlives the run. The full cell holds
   // three realisations of the wedge (its 120-degree sectors); their scatter s estimates that
   // part: a wedge (one realisation) carries s^2, the full cell (three) s^2/3.
-  double chi2_v = 0, chi2_phi = 0;
-  const size_t nb = pw.v.size();
+  // compare(a, b, frozen): chi2 of v and phi over the annuli, frozen = the sector-scatter
+  // weight of the difference (wedge - full: 1 + 1/3; full - full: 1/3 + 1/3)
   REQUIRE(pf.v_sector.size() == 3);
-  for (size_t k = 0; k < nb; ++k) {
-    auto scatter = [&](const std::vector<std::vector<double>>& sec) {
-      const double m = (sec[0][k] + sec[1][k] + sec[2][k]) / 3;
-      double v2 = 0;
-      for (int q = 0; q < 3; ++q) v2 += (sec[q][k] - m) * (sec[q][k] - m) / 2;
-      return v2;
-    };
-    const double sv2 = scatter(pf.v_sector), sp2 = scatter(pf.phi_sector);
-    const double zv =
-        (pw.v[k] - pf.v[k]) /
-        std::sqrt(pw.v_se[k] * pw.v_se[k] + pf.v_se[k] * pf.v_se[k] + sv2 * 4 / 3 + 1e-12);
-    // Non-stationarity: the packing starts looser than the sheared bed and the outer annuli
-    // are still compacting while they are sampled (annulus 7 of one run: phi 0.534 in the
-    // first tenth, 0.556 at the start of the window, 0.563 at its end). When that slow
-    // transient runs in one realization a little ahead of the other, the window means differ
-    // by about the drift within the window, which neither the block errors (fluctuations
-    // about a drifting mean) nor the sector scatter (sectors that compact together) see: half
-    // the drift between the window's halves is added for each run.
-    const double dw = 0.5 * pw.phi_drift[k], df = 0.5 * pf.phi_drift[k];
-    const double zp = (pw.phi[k] - pf.phi[k]) /
-                      std::sqrt(pw.phi_se[k] * pw.phi_se[k] + pf.phi_se[k] * pf.phi_se[k] +
-                                sp2 * 4 / 3 + dw * dw + df * df + 1e-12);
-    INFO("sector scatter of phi " << std::sqrt(sp2) << ", of v " << std::sqrt(sv2));
-    INFO("annulus " << k << ": v/(Omega Ri) wedge " << pw.v[k] << " +- " << pw.v_se[k] << ", full "
-                    << pf.v[k] << " +- " << pf.v_se[k] << " (z = " << zv << "); phi wedge "
-                    << pw.phi[k] << " +- " << pw.phi_se[k] << " (drift " << pw.phi_drift[k]
-                    << "), full " << pf.phi[k] << " +- " << pf.phi_se[k] << " (drift "
-                    << pf.phi_drift[k] << ") (z = " << zp << ")");
-    CHECK(std::fabs(zv) < 4.0);
-    CHECK(std::fabs(zp) < 4.0);
-    chi2_v += zv * zv;
-    chi2_phi += zp * zp;
-  }
+  const size_t nb = pw.v.size();
+  auto compare = [&](const Profile& pa, const Profile& pb, double frozen, const char* what) {
+    double chi2_v = 0, chi2_phi = 0;
+    for (size_t k = 0; k < nb; ++k) {
+      auto scatter = [&](const std::vector<std::vector<double>>& sec) {
+        const double m = (sec[0][k] + sec[1][k] + sec[2][k]) / 3;
+        double v2 = 0;
+        for (int q = 0; q < 3; ++q) v2 += (sec[q][k] - m) * (sec[q][k] - m) / 2;
+        return v2;
+      };
+      const double sv2 = scatter(pf.v_sector), sp2 = scatter(pf.phi_sector);
+      const double zv =
+          (pa.v[k] - pb.v[k]) /
+          std::sqrt(pa.v_se[k] * pa.v_se[k] + pb.v_se[k] * pb.v_se[k] + sv2 * frozen + 1e-12);
+      // Non-stationarity: the packing starts looser than the sheared bed and the outer annuli
+      // are still compacting while they are sampled (annulus 7 of one run: phi 0.534 in the
+      // first tenth, 0.556 at the start of the window, 0.563 at its end). When that slow
+      // transient runs in one realization a little ahead of the other, the window means
+      // differ by about the drift within the window, which neither the block errors
+      // (fluctuations about a drifting mean) nor the sector scatter (sectors that compact
+      // together) see: half the drift between the window's halves is added for each run.
+      const double dw = 0.5 * pa.phi_drift[k], df = 0.5 * pb.phi_drift[k];
+      const double zp = (pa.phi[k] - pb.phi[k]) /
+                        std::sqrt(pa.phi_se[k] * pa.phi_se[k] + pb.phi_se[k] * pb.phi_se[k] +
+                                  sp2 * frozen + dw * dw + df * df + 1e-12);
+      INFO(what << ": sector scatter of phi " << std::sqrt(sp2) << ", of v " << std::sqrt(sv2));
+      INFO("annulus " << k << ": v/(Omega Ri) " << pa.v[k] << " +- " << pa.v_se[k] << " against "
+                      << pb.v[k] << " +- " << pb.v_se[k] << " (z = " << zv << "); phi " << pa.phi[k]
+                      << " +- " << pa.phi_se[k] << " (drift " << pa.phi_drift[k] << ") against "
+                      << pb.phi[k] << " +- " << pb.phi_se[k] << " (drift " << pb.phi_drift[k]
+                      << ") (z = " << zp << ")");
+      CHECK(std::fabs(zv) < 4.0);
+      CHECK(std::fabs(zp) < 4.0);
+      chi2_v += zv * zv;
+      chi2_phi += zp * zp;
+    }
+    return std::pair<double, double>(chi2_v, chi2_phi);
+  };
+  const auto [chi2_v, chi2_phi] = compare(pw, pf, 4.0 / 3.0, "wedge against full cell");
   // The flow is sheared: near the vane v/(Omega Ri) is O(0.5), far out it decays.
   CHECK(pw.v[0] > 0.2);
   CHECK(pw.v[0] > 3 * pw.v[nb - 1]);
@@ -223,6 +229,26 @@ TEST_CASE("wedge and full cell give the same v_theta(r) and phi(r) within statis
   INFO("chi2 v = " << chi2_v << ", chi2 phi = " << chi2_phi << " over " << nb << " annuli");
   CHECK(chi2_v < 5.0 * nb);
   CHECK(chi2_phi < 5.0 * nb);
-  for (const char* n : {"pack.h5", "wedge.tsv", "full.tsv", "w.h5", "f.h5", "w.xdmf", "f.xdmf"})
+#ifdef VC_MPI
+  // The full cell again, decomposed over 2 ranks of 1 thread (2 sectors of 180 degrees):
+  // the same statistics as on one process (the trajectories part after a few thousand steps,
+  // so this is a comparison of two realisations, like the sectors').
+  {
+    const std::string cmd = "OMP_NUM_THREADS=1 " + std::string(VANECELL_ROOT) +
+                            "/scripts/mpirun.sh 2 " + VANECELL_BIN_DIR + "/simulate run --scene " +
+                            sf + " --run.threads 1 --init " + tmp("full.tsv") + run + " --out " +
+                            tmp("m.h5") + " --quiet >/dev/null 2>&1";
+    const int st = std::system(cmd.c_str());
+    REQUIRE((WIFEXITED(st) && WEXITSTATUS(st) == 0));
+    const Profile pm = profiles(tmp("m.h5"), 2 * kPi, 40, 6);
+    const auto [cv, cp] = compare(pm, pf, 2.0 / 3.0, "2 ranks against 1");
+    INFO("2 ranks against 1: chi2 v = " << cv << ", chi2 phi = " << cp << " over " << nb
+                                        << " annuli");
+    CHECK(cv < 5.0 * nb);
+    CHECK(cp < 5.0 * nb);
+  }
+#endif
+  for (const char* n :
+       {"pack.h5", "wedge.tsv", "full.tsv", "w.h5", "f.h5", "w.xdmf", "f.xdmf", "m.h5", "m.xdmf"})
     std::remove(tmp(n).c_str());
 }
