@@ -133,6 +133,10 @@ SPEEDS     ?= $(RESULT_SPEEDS)
 O          := $(OUT_DIR)/$(SCENE)-results
 endif
 SPEEDS     ?= $(SCENE_SPEEDS)
+# The launcher of the simulate run stage (MPI: RUN_LAUNCH="mpirun -np 4", or under SLURM
+# RUN_LAUNCH="srun -n 64"; `make -j` then runs the speeds as separate launches). Empty: a
+# plain process. Packing always runs on one process.
+RUN_LAUNCH ?=
 # Extra options per stage, e.g. RUN_FLAGS="--snapshots 20 --strain 2" for a quick look.
 PACK_FLAGS ?=
 RUN_FLAGS  ?=
@@ -157,7 +161,7 @@ ifndef RESULTS
 define speed_rules
 $(O)/V$(1)/samples.h5: bin/simulate $(O)/pack.h5 $(SCENE_FILE)
 	@mkdir -p $$(@D)
-	bin/simulate run --scene $(SCENE_FILE) --init $(O)/pack.h5 --speed $(1) --out $$@ $(RUN_FLAGS) 2> >(tee $(O)/V$(1)/run.log >&2)
+	$(RUN_LAUNCH) bin/simulate run --scene $(SCENE_FILE) --init $(O)/pack.h5 --speed $(1) --out $$@ $(RUN_FLAGS) 2> >(tee $(O)/V$(1)/run.log >&2)
 $(O)/V$(1)/fields.h5: bin/average $(O)/V$(1)/samples.h5
 	bin/average --in $(O)/V$(1)/samples.h5 --out $$@ $(AVG_FLAGS)
 endef

@@ -26,10 +26,29 @@ void differ(const std::string& source, const std::string& key, double here, doub
   if (here != there) made_for_another(source, key, fmt("%.10g", here), fmt("%.10g", there));
 }
 
-Decomposition checked(const Decomposition& d) {
+// d with the fewest layers in [zlo, zhi] (1 first) whose parts are all 2 cutoffs wide and
+// high; throws naming what the cell can hold when no split into columns x layers works
+Decomposition checked(Decomposition d, double zlo, double zhi) {
+  const int K = d.parts;
+  d.zlo = zlo;
+  d.zhi = zhi;
+  for (int L = 1; L <= K; ++L) {
+    if (K % L) continue;
+    d.layers = L;
+    if (d.check().empty()) return d;
+  }
+  d.layers = 1;
   const std::string why = d.check();
-  if (!why.empty()) throw Error("cannot split the cell between MPI ranks: " + why);
-  return d;
+  const int max_layers = std::max(1, static_cast<int>(std::floor((zhi - zlo) / (2 * d.cutoff))));
+  throw Error("cannot split the cell between " + std::to_string(K) + " MPI ranks: " + why +
+              ", and at most " + std::to_string(max_layers) +
+              " layers in z (the rank count must be columns x layers)");
+}
+
+// spheres of diameter d at solid fraction phi in a volume
+long particles_for(double phi, double volume, double d) {
+  if (!(phi > 0 && phi < 0.75)) throw Error("plan: --phi must be in (0, 0.75)");
+  return std::lround(phi * volume / (kPi / 6 * d * d * d));
 }
 
 // A box of six planes, walls at 0 and at geometry.box (in d) along x, y, z.
@@ -73,7 +92,19 @@ class BoxCell final : public CellGeometry {
     d.lo = 0;
     d.hi = s.geometry.box[0] * s.particles.d_mean;
     d.cutoff = 2 * r_max + s.run.skin * s.particles.d_mean;
-    return checked(d);
+    return checked(d, 0, s.geometry.box[2] * s.particles.d_mean);
+  }
+  void fill_uniform(const Scene& s, double phi, uint64_t seed, std::vector<double>& x,
+                    std::vector<double>& y, std::vector<double>& z) const override {
+    const double d = s.particles.d_mean;
+    const double L[3] = {s.geometry.box[0] * d, s.geometry.box[1] * d, s.geometry.box[2] * d};
+    const long n = particles_for(phi, L[0] * L[1] * L[2], d);
+    Rng rng(seed);
+    for (long k = 0; k < n; ++k) {
+      x.push_back(L[0] * rng.uniform());
+      y.push_back(L[1] * rng.uniform());
+      z.push_back(L[2] * rng.uniform());
+    }
   }
 };
 
@@ -120,7 +151,25 @@ class VaneCell final : public CellGeometry {
     d.span = 2 * kPi / d.period;
     d.arc_radius = g.Ri * d_mean;
     d.cutoff = 2 * r_max + s.run.skin * d_mean;
-    return checked(d);
+    return checked(d, 0, g.height * d_mean);
+  }
+  void fill_uniform(const Scene& s, double phi, uint64_t seed, std::vector<double>& x,
+                    std::vector<double>& y, std::vector<double>& z) const override {
+    // the annulus from the shaft to the outer wall over the bed height, of the wedge or the
+    // full circle (blades ignored: 1-2 % of the volume)
+    const auto& g = s.geometry;
+    const double d = s.particles.d_mean, r0 = g.shaft_radius * d, r1 = g.Ro * d;
+    const int period = g.wedge_blades < g.blades ? g.blades / g.wedge_blades : 1;
+    const double span = 2 * kPi / period;
+    const long n = particles_for(phi, 0.5 * span * (r1 * r1 - r0 * r0) * g.height * d, d);
+    Rng rng(seed);
+    for (long k = 0; k < n; ++k) {
+      const double r = std::sqrt(r0 * r0 + (r1 * r1 - r0 * r0) * rng.uniform());  // r^2 uniform
+      const double a = span * rng.uniform();
+      x.push_back(r * std::cos(a));
+      y.push_back(r * std::sin(a));
+      z.push_back(g.height * d * rng.uniform());
+    }
   }
 };
 
@@ -135,6 +184,11 @@ class FreeCell final : public CellGeometry {
 Decomposition CellGeometry::domains(const Scene&, double, double, int) const {
   throw Error(std::string("geometry.kind = ") + kind() +
               " cannot be split between MPI ranks (box and vane can); run it on one rank");
+}
+
+void CellGeometry::fill_uniform(const Scene&, double, uint64_t, std::vector<double>&,
+                                std::vector<double>&, std::vector<double>&) const {
+  throw Error(std::string("geometry.kind = ") + kind() + " has no volume to fill (box or vane)");
 }
 
 std::unique_ptr<CellGeometry> make_cell(const Scene& s) {

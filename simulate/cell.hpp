@@ -6,6 +6,7 @@
 #pragma once
 #include <memory>
 #include <string>
+#include <vector>
 
 #include "domain.hpp"
 #include "driver.hpp"
@@ -40,6 +41,10 @@ class CellGeometry {
   /// box, sectors turning with the vane for the vane cell; r_max: largest radius. Throws a
   /// one-line vc::Error for a kind that cannot be split or parts too narrow.
   virtual Decomposition domains(const Scene& s, double speed, double r_max, int parts) const;
+  /// Random positions filling the cell at solid fraction phi with its mean particle, for
+  /// `simulate plan` without a particle file. Throws for a kind without a volume.
+  virtual void fill_uniform(const Scene& s, double phi, uint64_t seed, std::vector<double>& x,
+                            std::vector<double>& y, std::vector<double>& z) const;
 };
 
 /// The cell of the scene's geometry.kind.

@@ -33,24 +33,35 @@ struct Decomposition {
   int period = 1;
   double arc_radius = 0;  // sectors: radius at which check() measures a sector's width / m
   double cutoff = 0;      // halo width: 2 r_max + skin / m
+  // each slab or sector may be cut into layers of equal height in z between zlo and zhi (the
+  // outermost extend to infinity): part q = layer * (parts / layers) + slab or sector
+  int layers = 1;
+  double zlo = 0, zhi = 0;
 
-  /// Width of one part: m (slabs) or rad (sectors).
+  /// Slabs or sectors per layer.
+  int columns() const { return parts / layers; }
+  /// Width of one slab (m) or sector (rad).
   double width() const;
   /// Empty if every part is at least 2 cutoffs wide, else why not (one line).
   std::string check() const;
-  /// The part holding a particle at (x, y) at the given time.
-  int owner(double x, double y, double time) const;
-  /// Distance from (x, y) to part q's region at the given time / m (0 inside).
-  double distance(int q, double x, double y, double time) const;
+  /// The part holding a particle at (x, y, z) at the given time.
+  int owner(double x, double y, double z, double time) const;
+  /// Distance from (x, y, z) to part q's region at the given time / m (0 inside).
+  double distance(int q, double x, double y, double z, double time) const;
   /// Image shifts of the periodic wedge that can reach across a seam: {0}, {0, 1} (period
   /// 2: +alpha and -alpha are one rotation) or {0, 1, period - 1}.
   std::vector<int> shifts() const;
   /// Rotates (x, y) in place by image shift s (s alpha about z).
   void image(int s, double& x, double& y) const;
-  /// The (part, shift) pairs that need a particle of part `self` at (x, y) as a ghost: its
-  /// image s lies within the cutoff of part q ((self, 0), the particle itself, excluded).
-  void halo_targets(int self, double x, double y, double time,
+  /// The (part, shift) pairs that need a particle of part `self` at (x, y, z) as a ghost:
+  /// its image s lies within the cutoff of part q ((self, 0), the particle itself, excluded).
+  void halo_targets(int self, double x, double y, double z, double time,
                     std::vector<std::pair<int, int>>& out) const;
+
+ private:
+  int column_of(double x, double y, double time) const;
+  double column_distance(int a, double x, double y, double time) const;
+  double layer_height() const { return (zhi - zlo) / layers; }
 };
 
 /// Ranks of the MPI run this process belongs to (1 when MPI was not initialised, or in a

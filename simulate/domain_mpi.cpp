@@ -138,7 +138,7 @@ void DomainGhosts::all_wraps(const Particles& p, const std::vector<int>& shift,
 void DomainGhosts::migrate(Particles& p, std::vector<Spring>& springs, double time) {
   const size_t n = p.n_real;
   std::vector<int> dest(n);
-  for (size_t i = 0; i < n; ++i) dest[i] = d_.owner(p.x[i], p.y[i], time);
+  for (size_t i = 0; i < n; ++i) dest[i] = d_.owner(p.x[i], p.y[i], p.z[i], time);
   // rows that stay, in their order
   std::vector<uint32_t> keep;
   keep.reserve(n);
@@ -207,7 +207,7 @@ void DomainGhosts::build(Particles& p, std::vector<uint64_t>& keys, double time)
   std::vector<std::vector<std::pair<uint32_t, int>>> by(size_);
   std::vector<std::pair<int, int>> targets;
   for (size_t i = 0; i < n; ++i) {
-    d_.halo_targets(rank_, p.x[i], p.y[i], time, targets);
+    d_.halo_targets(rank_, p.x[i], p.y[i], p.z[i], time, targets);
     for (const auto& t : targets) by[t.first].emplace_back(static_cast<uint32_t>(i), t.second);
   }
   send_row_.clear();

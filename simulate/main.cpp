@@ -17,6 +17,7 @@
 #include "driver.hpp"
 #include "error.hpp"
 #include "import.hpp"
+#include "plan.hpp"
 #include "scene.hpp"
 
 namespace {
@@ -153,6 +154,24 @@ int run(int argc, char** argv) {
         ->capture_default_str();
     pack->add_flag("--quiet", po.quiet, "no progress on stderr");
 
+    vc::sim::PlanOptions plo;
+    auto* plan = app.add_subcommand(
+        "plan",
+        "the decomposition over MPI ranks without running it: halo and projected efficiency");
+    plan->add_option("--ranks", plo.ranks, "rank counts to plan")->capture_default_str();
+    plan->add_option("--init", plo.init,
+                     "particle file or table (default: the cell filled at --phi)");
+    plan->add_option("--phi", plo.phi, "solid fraction of the fill")->capture_default_str();
+    plan->add_option("--seed", plo.seed, "seed of the fill")->capture_default_str();
+    plan->add_option("--cost", plo.model.c, "model: s per particle-step on one core")
+        ->capture_default_str();
+    plan->add_option("--ghost-weight", plo.model.ghost_weight,
+                     "model: cost of a ghost / cost of a real particle")
+        ->capture_default_str();
+    plan->add_option("--latency", plo.model.latency, "model: s per message")->capture_default_str();
+    plan->add_option("--bandwidth", plo.model.bandwidth, "model: bytes/s per rank")
+        ->capture_default_str();
+
     std::string get_key;
     auto* scene_cmd = app.add_subcommand("scene", "print the resolved scene, or one key of it");
     scene_cmd->add_option(
@@ -188,6 +207,7 @@ int run(int argc, char** argv) {
     const std::string toml = vc::to_toml(scene);
     if (*run) vc::sim::run_stage(scene, toml, ro);
     if (*pack) vc::sim::pack_stage(scene, toml, po);
+    if (*plan) vc::sim::plan_stage(scene, plo);
     if (*scene_cmd) {
       if (get_key.empty())
         std::cout << toml;

@@ -182,7 +182,7 @@ TEST_CASE("a sheared bed split into slabs follows the one-process trajectories",
   const State start = global_state(dd);
   REQUIRE(start.size() == ref.particles().n_real);
   std::map<uint64_t, int> first_owner;
-  for (const auto& [id, s] : start) first_owner[id] = d.owner(s[0], s[1], 0);
+  for (const auto& [id, s] : start) first_owner[id] = d.owner(s[0], s[1], s[2], 0);
   long ghost_contacts = 0;
   for (int k = 0; k < 6; ++k) {
     ref.step(100);
@@ -191,7 +191,7 @@ TEST_CASE("a sheared bed split into slabs follows the one-process trajectories",
   }
   const State a = local_state(ref), b = global_state(dd);
   long moved = 0;
-  for (const auto& [id, s] : b) moved += d.owner(s[0], s[1], 0) != first_owner[id];
+  for (const auto& [id, s] : b) moved += d.owner(s[0], s[1], s[2], 0) != first_owner[id];
   INFO("rebuilds " << ref.stats().rebuilds << " / " << dd.stats().rebuilds << ", ghosts "
                    << g->ghosts() << ", particles that changed rank " << moved);
   CHECK(dd.stats().rebuilds == ref.stats().rebuilds);

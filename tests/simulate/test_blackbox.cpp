@@ -225,3 +225,27 @@ TEST_CASE("simulate scene --get prints one resolved scene key", "[blackbox]") {
   CHECK(lines(r.err) == 1);
   CHECK_THAT(r.err, Catch::Contains("simulate: error:") && Catch::Contains("pipeline.nope"));
 }
+
+TEST_CASE("simulate plan tables a decomposition and refuses what the cell cannot hold",
+          "[blackbox][domain]") {
+  const std::string scene = std::string(VANECELL_ROOT) + "/data/scenes/paper-wedge.toml";
+  Result r = sim("plan --scene " + scene + " --ranks 1 4 20");
+  INFO(r.err);
+  REQUIRE(r.code == 0);
+  CHECK(lines(r.out) == 4);  // header + 3 rows
+  CHECK(r.out.rfind("ranks\tparticles\t", 0) == 0);
+  CHECK(r.out.find("\n1\t") != std::string::npos);
+  CHECK(r.out.find("\n20\t") != std::string::npos);  // 10 sectors x 2 layers
+  // 61 ranks: prime, more than the wedge's 10 sectors and not a product with layers
+  for (const auto& [args, what] : std::vector<std::pair<std::string, std::string>>{
+           {"--ranks 61", "cannot split the cell between 61 MPI ranks"},
+           {"--ranks 0", "--ranks must be >= 1"},
+           {"--ranks 2 --phi 0.9", "--phi"},
+           {"--ranks 2 --latency -1", "--latency"}}) {
+    r = sim("plan --scene " + scene + " " + args);
+    INFO(args << ": " << r.err);
+    CHECK(r.code == 1);
+    CHECK(lines(r.err) == 1);
+    CHECK(r.err.find(what) != std::string::npos);
+  }
+}

@@ -75,9 +75,9 @@ TEST_CASE("a decomposed run refuses what it cannot do, in one line from rank 0",
   // a 60-degree wedge of the tiny cell is 4.2 mm wide at the vane tip: one rank only
   const std::string table =
       vc::testing::write_file(tmp("one.tsv"), "0.007 0.001 0.002 0 0 0 0 0 0 0.0005\n");
-  refused(
-      sim2("run --scene " + scene(1) + " --init " + table + " --speed 0.1 --steps 10 --out " + out),
-      "cannot split the cell between MPI ranks");
+  refused(sim2("run --scene " + scene(1) + " --geometry.height 5 --init " + table +
+               " --speed 0.1 --steps 10 --out " + out),
+          "cannot split the cell between 2 MPI ranks");
   refused(sim2("pack --scene " + scene(2) + " --out " + out), "simulate pack runs on one rank");
   refused(sim2("run --scene " + scene(2) + " --init " + table +
                " --speed 0.1 --steps 10 --checkpoint " + tmp("ck.h5") + " --out " + out),
