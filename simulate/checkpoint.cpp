@@ -186,7 +186,17 @@ uint64_t checksum(const Checkpoint& c) {
   H.pod(np);
   H.pod(ni);
   H.vec(c.segment_sums);
+  if (c.ranks > 1) {  // (a one-process checkpoint hashes as before domains existed)
+    const int64_t r = c.ranks, g = c.generation;
+    H.pod(r);
+    H.pod(g);
+    H.vec(c.domain_sums);
+  }
   return H.h;
+}
+
+std::string domain_path(const std::string& ckpt, long generation, long k) {
+  return ckpt + ".g" + std::to_string(generation) + ".r" + std::to_string(k);
 }
 
 std::string segment_path(const std::string& ckpt, long k) {
@@ -212,6 +222,13 @@ void write_checkpoint(const std::string& path, const Checkpoint& c) {
     f.set_attr("/", "dt", c.dt);
     f.set_attr("/", "segments", static_cast<int64_t>(c.segments));
     f.set_attr("/", "wall_seconds", c.wall_seconds);
+    if (c.ranks > 1) {
+      f.set_attr("/", "ranks", static_cast<int64_t>(c.ranks));
+      f.set_attr("/", "generation", static_cast<int64_t>(c.generation));
+      f.write("/domains/checksum",
+              c.domain_sums.empty() ? std::vector<uint64_t>{0} : c.domain_sums);
+      f.set_attr("/domains/checksum", "count", static_cast<int64_t>(c.domain_sums.size()));
+    }
     const EngineState& e = c.engine;
     f.write("/engine/scalars",
             std::vector<double>{e.time, e.t_build, e.max_disp2, e.rho_max_build});
@@ -351,6 +368,15 @@ Checkpoint read_fields(const h5::File& f) {
   if (ns < 0 || static_cast<size_t>(ns) > c.segment_sums.size())
     f.fail("/segments/checksum", "count out of range");
   c.segment_sums.resize(static_cast<size_t>(ns));
+  if (f.has_attr("/", "ranks")) {
+    c.ranks = f.attr_int("/", "ranks");
+    c.generation = f.attr_int("/", "generation");
+    const auto nd = f.attr_int("/domains/checksum", "count");
+    c.domain_sums = f.read<uint64_t>("/domains/checksum");
+    if (c.ranks < 1 || nd < 0 || static_cast<size_t>(nd) > c.domain_sums.size())
+      f.fail("/domains/checksum", "count out of range");
+    c.domain_sums.resize(static_cast<size_t>(nd));
+  }
   return c;
 }
 }  // namespace

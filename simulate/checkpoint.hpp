@@ -22,6 +22,11 @@
 //   its contact law and particle counts, and the checksum of every sealed segment. A
 //   truncated or altered checkpoint, a foreign one (another scene, particle count, contact
 //   model) and segments that do not match it are refused with one line saying which.
+// - Under MPI every rank writes its own state (a new generation of files each time), then
+//   rank 0 writes F naming the generation and the checksum of every rank's file, then the
+//   previous generation is removed: F always names a complete set. A resume on as many
+//   ranks gives each rank its state back (bit for bit); on another rank count the states are
+//   joined (every particle and spring) and decomposed afresh (Engine::rejoin).
 #pragma once
 #include <map>
 #include <string>
@@ -52,7 +57,15 @@ struct Checkpoint {
   long n_particles = 0;                // real particles of the engine state
   long init_particles = -1;            // particles of the --init file (-1: unknown)
   std::vector<uint64_t> segment_sums;  // checksum of each sealed segment, in order
+  // a decomposed run (MPI, domain_mpi.hpp): F holds rank 0's engine state, F.g<generation>.r<k>
+  // (domain_path) the state of rank k, a complete Checkpoint whose checksum() is domain_sums[k-1]
+  long ranks = 1;
+  long generation = 0;
+  std::vector<uint64_t> domain_sums;
 };
+
+/// The file of rank k's state in generation g of checkpoint F (F.g<g>.r<k>).
+std::string domain_path(const std::string& ckpt, long generation, long k);
 
 /// Checksum of every field of a checkpoint (FNV-1a 64); stored in the file, checked on reading.
 uint64_t checksum(const Checkpoint& c);

@@ -423,12 +423,13 @@ MpiSession::MpiSession(int* argc, char*** argv) {
 
 bool MpiSession::finish(int rc) {
   if (!active) return true;
-  if (rc == 0) {
-    MPI_Barrier(MPI_COMM_WORLD);
-    return true;
-  }
+  // one non-blocking barrier for every rank, failed or not, so that they all match
   MPI_Request req;
   MPI_Ibarrier(MPI_COMM_WORLD, &req);
+  if (rc == 0) {
+    MPI_Wait(&req, MPI_STATUS_IGNORE);
+    return true;
+  }
   for (int k = 0; k < 500; ++k) {  // 5 s
     int done = 0;
     MPI_Test(&req, &done, MPI_STATUS_IGNORE);

@@ -129,7 +129,8 @@ namespace {
 // The engine of the scene with these particles (rows in the given order), its walls and, for
 // a periodic wedge, its ghost layer; no check of where the particles lie (the callers do that:
 // a fresh start against the cell at t = 0, a resume against the cell at the checkpoint's time).
-std::unique_ptr<Engine> build_engine(const Scene& s, const InitState& init, double speed) {
+std::unique_ptr<Engine> build_engine(const Scene& s, const InitState& init, double speed,
+                                     bool replicated = true) {
   const size_t n = init.size();
   if (n == 0) throw Error("no particles to simulate");
   double rmin = init.radius[0];
@@ -162,7 +163,8 @@ std::unique_ptr<Engine> build_engine(const Scene& s, const InitState& init, doub
     auto wedge = d.kind == Decomposition::Kind::Sectors && d.period > 1
                      ? std::make_unique<WedgeGhosts>(d.period, d.omega, d.beta0, d.cutoff)
                      : nullptr;
-    e->set_ghost_layer(std::make_unique<DomainGhosts>(MPI_COMM_WORLD, d, std::move(wedge), true));
+    e->set_ghost_layer(
+        std::make_unique<DomainGhosts>(MPI_COMM_WORLD, d, std::move(wedge), replicated));
   }
 #endif
   if (s.run.dt_fraction > kWarnDtFraction)
@@ -196,8 +198,31 @@ std::unique_ptr<Engine> resume_engine(const Scene& s, const EngineState& st, dou
   init.radius = std::vector<double>(P.radius.begin(), P.radius.begin() + P.n_real);
   for (auto* v : {&init.vx, &init.vy, &init.vz, &init.wx, &init.wy, &init.wz})
     v->assign(P.n_real, 0.0);
-  auto e = build_engine(s, init, speed);
+  // (decomposed: this rank's rows only)
+  auto e = build_engine(s, init, speed, false);
   e->restore_state(st);
+  check_state_in_cell(*e, source);
+  return e;
+}
+
+std::unique_ptr<Engine> rejoin_engine(const Scene& s, const std::vector<EngineState>& pieces,
+                                      double speed, const std::string& source) {
+  check_scene(s);
+  if (!std::isfinite(speed)) throw Error("--speed must be a finite number");
+  const Particles P = Engine::join_particles(pieces);
+  InitState init;
+  init.x.assign(P.x.begin(), P.x.end());
+  init.y.assign(P.y.begin(), P.y.end());
+  init.z.assign(P.z.begin(), P.z.end());
+  init.vx.assign(P.vx.begin(), P.vx.end());
+  init.vy.assign(P.vy.begin(), P.vy.end());
+  init.vz.assign(P.vz.begin(), P.vz.end());
+  init.wx.assign(P.wx.begin(), P.wx.end());
+  init.wy.assign(P.wy.begin(), P.wy.end());
+  init.wz.assign(P.wz.begin(), P.wz.end());
+  init.radius.assign(P.radius.begin(), P.radius.end());
+  auto e = build_engine(s, init, speed);  // every rank every particle, split at setup
+  e->setup_rejoined(pieces);
   check_state_in_cell(*e, source);
   return e;
 }
@@ -264,17 +289,30 @@ long run_stage(const Scene& s, const std::string& scene_toml, const RunOptions& 
   h.resume_engine = [&](const EngineState& st, const std::string& source) {
     return resume_engine(s, st, o.speed, source);
   };
+  h.rejoin_engine = [&](const std::vector<EngineState>& pieces, const std::string& source) {
+    return rejoin_engine(s, pieces, o.speed, source);
+  };
   h.attrs = [&](const Engine& e) { return attrs_of(s, e, o.speed); };
   h.automatic_schedule = make_cell(s)->has_vane();
 #ifdef VC_MPI
   // a decomposed run: the loop reads the run as a whole, rank 0 writes
   std::unique_ptr<Engine> whole;
   if (mpi_ranks() > 1) {
-    if (!o.checkpoint.empty())
-      throw Error("--checkpoint is not supported under MPI yet (run on one rank to checkpoint)");
     int rank = 0;
     MPI_Comm_rank(MPI_COMM_WORLD, &rank);
     h.writes = rank == 0;
+    h.rank = rank;
+    h.ranks = mpi_ranks();
+    h.agree = [](long v) {
+      long r = 0;
+      MPI_Allreduce(&v, &r, 1, MPI_LONG, MPI_MAX, MPI_COMM_WORLD);
+      return r;
+    };
+    h.gather_sums = [ranks = h.ranks](uint64_t v) {
+      std::vector<uint64_t> all(static_cast<size_t>(ranks));
+      MPI_Gather(&v, 1, MPI_UINT64_T, all.data(), 1, MPI_UINT64_T, 0, MPI_COMM_WORLD);
+      return all;
+    };
     h.whole = [&whole](const Engine& local, bool records) -> const Engine& {
       if (!whole) whole = std::make_unique<Engine>(local.params());
       EngineMirror::refresh(*whole, local, MPI_COMM_WORLD, records);

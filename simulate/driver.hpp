@@ -78,6 +78,10 @@ std::unique_ptr<Engine> make_engine(const Scene& s, const InitState& init, doubl
 /// source names the checkpoint in errors.
 std::unique_ptr<Engine> resume_engine(const Scene& s, const EngineState& st, double speed,
                                       const std::string& source);
+/// An engine of the scene continuing from the states of a decomposed run's domains on
+/// another rank count (Engine::setup_rejoined; decomposed afresh when this run has several).
+std::unique_ptr<Engine> rejoin_engine(const Scene& s, const std::vector<EngineState>& pieces,
+                                      double speed, const std::string& source);
 /// Refuses a state with a particle centre deeper than 10 % of its radius inside any wall of
 /// the engine at the engine's current time (one line naming source, the particle and wall).
 void check_state_in_cell(const Engine& e, const std::string& source);

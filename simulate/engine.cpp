@@ -81,6 +81,68 @@ void Engine::configure() {
 
 // --- checkpoint and resume --------------------------------------------------------------
 
+Particles Engine::join_particles(const std::vector<EngineState>& pieces) {
+  size_t n = 0;
+  for (const auto& st : pieces) n += st.particles.n_real;
+  Particles p;
+  p.resize(n);
+  p.n_real = n;
+  std::vector<char> seen(n, 0);
+  for (const auto& st : pieces) {
+    const Particles& q = st.particles;
+    for (size_t i = 0; i < q.n_real; ++i) {
+      const uint64_t r = q.id[i];
+      if (r >= n || seen[r]) throw Error("checkpoint: the domains' particle ids are not 0 .. N-1");
+      seen[r] = 1;
+      p.x[r] = q.x[i], p.y[r] = q.y[i], p.z[r] = q.z[i];
+      p.vx[r] = q.vx[i], p.vy[r] = q.vy[i], p.vz[r] = q.vz[i];
+      p.wx[r] = q.wx[i], p.wy[r] = q.wy[i], p.wz[r] = q.wz[i];
+      p.radius[r] = q.radius[i], p.mass[r] = q.mass[i], p.inv_mass[r] = q.inv_mass[i];
+      p.inertia[r] = q.inertia[i], p.inv_inertia[r] = q.inv_inertia[i];
+      p.id[r] = r;
+    }
+  }
+  return p;
+}
+
+void Engine::setup_rejoined(const std::vector<EngineState>& pieces) {
+  if (pieces.empty()) throw Error("checkpoint: no domain states");
+  configure();
+  const int H = H_;
+  // every touching contact as a spring keyed by ids: a pair of one domain from both sides,
+  // a ghost pair (across a domain boundary or a seam) from the side that owns it, a wall
+  pending_.clear();
+  for (const auto& st : pieces) {
+    const Particles& q = st.particles;
+    const size_t n = q.n_real;
+    for (const PairList* L : {&st.pairs, &st.ghost_pairs, &st.walls})
+      if (!L->j.empty() && L->hist.size() != size_t(H) * L->j.size())
+        throw Error("checkpoint: a domain's springs do not fit this contact model");
+    auto add = [&](uint64_t a, uint64_t b, const double* h, double sign) {
+      Spring x{a, b, {}};
+      for (int c = 0; c < H; ++c) x.xi[c] = sign * h[c];
+      pending_.push_back(x);
+    };
+    for (size_t i = 0; i < n && !st.pairs.start.empty(); ++i) {
+      for (uint32_t k = st.pairs.start[i]; k < st.pairs.start[i + 1]; ++k)
+        if (st.pairs.touch[k]) {
+          add(q.id[i], q.id[st.pairs.j[k]], &st.pairs.hist[H * k], 1.0);
+          add(q.id[st.pairs.j[k]], q.id[i], &st.pairs.hist[H * k], -1.0);
+        }
+      for (uint32_t k = st.ghost_pairs.start[i]; k < st.ghost_pairs.start[i + 1]; ++k)
+        if (st.ghost_pairs.touch[k])
+          add(q.id[i], st.ghost_keys.at(st.ghost_pairs.j[k] - n), &st.ghost_pairs.hist[H * k], 1.0);
+      for (uint32_t k = st.walls.start[i]; k < st.walls.start[i + 1]; ++k)
+        if (st.walls.touch[k]) add(q.id[i], kWallKey | st.walls.j[k], &st.walls.hist[H * k], 1.0);
+    }
+  }
+  time_ = pieces[0].time;
+  steps_ = pieces[0].steps;
+  stats_ = pieces[0].stats;
+  rebuild();
+  compute_forces();
+}
+
 EngineState Engine::save_state() const {
   if (!ready_) throw Error("engine: save_state() before setup()");
   EngineState s;
@@ -427,6 +489,9 @@ void Engine::rebuild() {
       }
     }
   }
+  // (a resume on another rank count: the springs of the joined domains, setup_rejoined)
+  act.insert(act.end(), pending_.begin(), pending_.end());
+  pending_.clear();
   // 1b. periodic wedge: particles that left the primary cell are wrapped to their image, and
   //     the springs of their contacts follow them (see remap_springs)
   if (ghosts_) {

@@ -235,6 +235,14 @@ class Engine {
   /// Resume: replaces setup() on an engine built with the same particles' scene, walls and
   /// ghost layer; the next step() continues exactly where save_state() was taken.
   void restore_state(const EngineState& s);
+  /// Every real particle of the states of a decomposed run's domains, rows by id.
+  static Particles join_particles(const std::vector<EngineState>& pieces);
+  /// Resume on another rank count (or on one process from a decomposed run): replaces
+  /// setup() on an engine holding join_particles(pieces); every contact spring of the
+  /// pieces is carried into fresh lists (by ids, as across a rebuild), time and step count
+  /// continue, forces are evaluated afresh. The same particles and contacts continue, not
+  /// bit for bit.
+  void setup_rejoined(const std::vector<EngineState>& pieces);
 
  private:
   friend class EngineMirror;  // the picture of a decomposed run as a whole (domain_mpi.hpp)
@@ -290,6 +298,7 @@ class Engine {
   bool cand_dirty_ = true;
   long cand_builds_ = 0;
 
+  std::vector<Spring> pending_;  // springs the next rebuild puts back (setup_rejoined)
   bool record_ = false;
   std::vector<ContactRecord> records_;
   std::vector<WallLoad> loads_;

@@ -193,7 +193,23 @@ class RunLoop {
     init_n_ = c.init_particles;
     // the checkpoint's state as it is: no fresh-start check against the cell at t = 0 (the
     // vane has turned since; resume_engine checks the state against the cell at its time)
-    e_ = h_.resume_engine(c.engine, "checkpoint " + o_.checkpoint);
+    gen_ = c.generation;
+    if (c.ranks == h_.ranks) {
+      // each rank its own state back: the run continues bit for bit
+      const EngineState& mine = h_.rank == 0 ? c.engine : domain_state(c, h_.rank).engine;
+      e_ = h_.resume_engine(mine, "checkpoint " + o_.checkpoint);
+    } else {
+      std::vector<EngineState> pieces{c.engine};
+      for (long k = 1; k < c.ranks; ++k) {
+        pieces.push_back(domain_state(c, k).engine);
+        stale_.push_back(domain_path(o_.checkpoint, c.generation, k));  // gone at the next one
+      }
+      warn("simulate", ck + " was written by " + std::to_string(c.ranks) + " ranks, this run has " +
+                           std::to_string(h_.ranks) +
+                           ": the domains are joined and split afresh (the same particles and "
+                           "contacts continue, not bit-identical to an uninterrupted run)");
+      e_ = h_.rejoin_engine(pieces, "checkpoint " + o_.checkpoint);
+    }
     if (e_->dt() != c.dt)
       throw Error("checkpoint " + o_.checkpoint + ": time step differs from the scene's");
     if (!c.variant.empty() && c.variant != e_->variant())
@@ -228,7 +244,9 @@ class RunLoop {
                     "remove the checkpoint to start afresh)");
       uint64_t sum = 0;
       try {
-        sum = segment_checksum(p, static_cast<size_t>(c.n_particles));
+        // (a decomposed run: F is rank 0's, its segments hold every particle)
+        sum = segment_checksum(p,
+                               static_cast<size_t>(c.ranks > 1 ? c.init_particles : c.n_particles));
       } catch (const Error& e) {
         throw Error(p + ": segment " + std::to_string(k) + " of " + ck + " cannot be read (" +
                     e.what() + ")");
@@ -305,16 +323,36 @@ class RunLoop {
     if (snap || next % mon_every_ == 0) monitor(next);
     if (snap) snapshot();
     progress(next);
-    if (ckpt_ && (o_.checkpoint_every > 0 ? next % o_.checkpoint_every == 0
-                                          : since(last_ck_) >= o_.checkpoint_wall))
+    // (decomposed: wall clock and signals agreed at monitor rows, so every rank checkpoints
+    // and stops at the same step)
+    const bool agreed = h_.ranks == 1 || next % mon_every_ == 0;
+    if (ckpt_ && (o_.checkpoint_every > 0
+                      ? next % o_.checkpoint_every == 0
+                      : agreed && agree(since(last_ck_) >= o_.checkpoint_wall ? 1 : 0) != 0))
       take_checkpoint();
-    poll();
+    if (agreed) poll();
+  }
+
+  long agree(long v) const { return h_.agree ? h_.agree(v) : v; }
+
+  // Rank k's state in the checkpoint's generation, checked against the checksum F lists.
+  Checkpoint domain_state(const Checkpoint& c, long k) const {
+    const std::string p = domain_path(o_.checkpoint, c.generation, k);
+    if (!file_exists(p))
+      throw Error(p + ": the state of rank " + std::to_string(k) + " of checkpoint " +
+                  o_.checkpoint + " is missing");
+    Checkpoint d = read_checkpoint(p);
+    if (static_cast<size_t>(k) > c.domain_sums.size() ||
+        checksum(d) != c.domain_sums[static_cast<size_t>(k - 1)])
+      throw Error(p + ": does not match checkpoint " + o_.checkpoint +
+                  " (left by another run); remove the checkpoint and its files to start afresh");
+    return d;
   }
 
   // A signal received since the last step: a final checkpoint (the state between two steps,
   // as a periodic one), then one line and the exit status of docs/DESIGN.md §10.
-  void poll() {
-    const int sig = signals::pending();
+  void poll(bool collective = true) {
+    const int sig = collective ? static_cast<int>(agree(signals::pending())) : signals::pending();
     if (!sig) return;
     const std::string at =
         "at step " + std::to_string(e_->steps_done()) + " (t = " + fmt("%.6g", e_->time()) + " s)";
@@ -353,7 +391,7 @@ class RunLoop {
     const Engine& w = whole(true);
     if (writer_)
       writer_->snapshot(w);
-    else if (ckpt_) {
+    else if (ckpt_ && h_.writes) {
       if (!seg_) seg_ = std::make_unique<SegmentWriter>(segment_path(o_.checkpoint, ls_.nseg), n_);
       seg_->append(gather_snapshot(w));
     }
@@ -451,7 +489,26 @@ class RunLoop {
     c.n_particles = static_cast<long>(e_->particles().n_real);
     c.init_particles = init_n_;
     c.segment_sums = seg_sums_;
-    write_checkpoint(o_.checkpoint, c);
+    if (h_.ranks > 1) {
+      // every rank's state in a new generation of files, then F naming them, then the old
+      // generation removed: F names a complete set whenever the run is killed
+      c.ranks = h_.ranks;
+      c.generation = gen_ + 1;
+      c.init_particles = init_n_;
+      if (h_.rank != 0) write_checkpoint(domain_path(o_.checkpoint, c.generation, h_.rank), c);
+      const std::vector<uint64_t> sums = h_.gather_sums(h_.rank != 0 ? checksum(c) : 0);
+      if (h_.rank == 0) {
+        c.domain_sums.assign(sums.begin() + 1, sums.end());
+        write_checkpoint(o_.checkpoint, c);
+        for (long k = 1; k < h_.ranks && gen_ > 0; ++k)
+          std::remove(domain_path(o_.checkpoint, gen_, k).c_str());
+      }
+      agree(0);  // F is written before any rank goes on
+      ++gen_;
+    } else {
+      write_checkpoint(o_.checkpoint, c);
+    }
+    if (h_.writes) remove_stale();
     last_ck_ = Clock::now();
   }
 
@@ -471,11 +528,12 @@ class RunLoop {
       take_checkpoint();  // phase 2: a resume from here only assembles the file
       final_ck_ = true;
       poll();
+      if (!h_.writes) return ls_.snaps;
       out_ = std::make_unique<AtomicOutput>(o_.out);
-      writer_ = std::make_unique<SampleWriter>(out_->tmp_path(), toml_, *e_, h_.attrs(*e_));
+      writer_ = std::make_unique<SampleWriter>(out_->tmp_path(), toml_, w, h_.attrs(w));
       for (long k = 0; k < ls_.nseg; ++k) {
         append_segment(*writer_, segment_path(o_.checkpoint, k), n_);
-        poll();
+        poll(false);
       }
     }
     if (!h_.writes) return ls_.snaps;
@@ -526,6 +584,13 @@ class RunLoop {
       if (!had && k >= ls_.nseg) break;
     }
     std::remove(o_.checkpoint.c_str());
+    for (long k = 1; k < h_.ranks; ++k) std::remove(domain_path(o_.checkpoint, gen_, k).c_str());
+    remove_stale();
+  }
+  // the domain files of a checkpoint this run resumed on another rank count
+  void remove_stale() {
+    for (const auto& p : stale_) std::remove(p.c_str());
+    stale_.clear();
   }
 
   const Scene& s_;
@@ -540,6 +605,8 @@ class RunLoop {
   std::vector<double> det_rec_, shear_rec_;
   std::vector<uint64_t> seg_sums_;  // checksums of the sealed segments
   long init_n_ = -1;                // particles of the --init file
+  long gen_ = 0;                    // generation of the last checkpoint (decomposed runs)
+  std::vector<std::string> stale_;  // domain files of a checkpoint of another rank count
   bool final_ck_ = false;           // the phase-2 checkpoint is written
   double wall_before_ = 0;
   size_t n_ = 0;

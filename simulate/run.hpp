@@ -6,6 +6,7 @@
 #include <functional>
 #include <memory>
 #include <string>
+#include <vector>
 
 #include "driver.hpp"
 
@@ -24,6 +25,15 @@ struct RunHooks {
   // the engine itself.
   std::function<const Engine&(const Engine& local, bool records)> whole;
   bool writes = true;
+  int rank = 0, ranks = 1;
+  // decomposed runs: the largest of a value over the ranks (schedule decisions that depend
+  // on a rank's own clock or signals), and the checkpoint checksums of every rank on rank 0
+  std::function<long(long)> agree;
+  std::function<std::vector<uint64_t>(uint64_t)> gather_sums;
+  // resume on another rank count: an engine of every particle and spring of the states of a
+  // checkpoint's domains (argument 2 names the file)
+  std::function<std::unique_ptr<Engine>(const std::vector<EngineState>&, const std::string&)>
+      rejoin_engine;
 };
 
 /// Runs the schedule; returns the number of snapshots written.

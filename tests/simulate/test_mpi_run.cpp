@@ -3,16 +3,26 @@
 // decomposed run refuses. The statistical comparison of a long decomposed run is in
 // test_wedge_stats.cpp.
 #ifdef VC_MPI
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
 #include <catch2/catch.hpp>
+#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <string>
+#include <thread>
+#include <vector>
 
 #include "h5.hpp"
 #include "layout.hpp"
+#include "simulate/checkpoint.hpp"
+#include "simulate/xdmf.hpp"
 #include "tests/support/tool_run.hpp"
 
 namespace L = vc::layout::samples;
+using vc::sim::domain_path;
 using vc::testing::Result;
 
 namespace {
@@ -62,6 +72,88 @@ TEST_CASE("simulate run at 2 ranks writes the file of one process", "[blackbox][
     std::remove(tmp(n).c_str());
 }
 
+namespace {
+// Starts `command` (1 thread per rank) in its own process group, waits until `file` exists and
+// `extra` seconds more, then kills the group (mpirun and its ranks) with SIGKILL.
+void kill_when(const std::string& command, const std::string& file, double extra,
+               const std::string& pattern) {
+  const pid_t pid = fork();
+  REQUIRE(pid >= 0);
+  if (pid == 0) {
+    setsid();
+    execl("/bin/sh", "sh", "-c", ("OMP_NUM_THREADS=1 exec " + command + " >/dev/null 2>&1").c_str(),
+          static_cast<char*>(nullptr));
+    _exit(127);
+  }
+  const auto t0 = std::chrono::steady_clock::now();
+  while (!vc::testing::exists(file) &&
+         std::chrono::steady_clock::now() - t0 < std::chrono::seconds(120))
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  REQUIRE(vc::testing::exists(file));
+  std::this_thread::sleep_for(std::chrono::milliseconds(static_cast<int>(1000 * extra)));
+  kill(-pid, SIGKILL);
+  waitpid(pid, nullptr, 0);
+  // ranks that outlived their launcher
+  vc::testing::run_command("pkill -9 -f " + pattern);
+  std::this_thread::sleep_for(std::chrono::milliseconds(200));
+}
+
+std::vector<double> mean_late(const std::string& path, const char* dataset) {
+  auto f = vc::h5::File::open(path);
+  const auto v = f.read<double>(dataset);
+  double m = 0;
+  for (size_t k = v.size() / 2; k < v.size(); ++k) m += v[k] / double(v.size() - v.size() / 2);
+  return {m, double(v.size())};
+}
+}  // namespace
+
+TEST_CASE("killed at 2 ranks: resumed at 2 bit for bit, at 1 the same run continues",
+          "[blackbox][mpi][checkpoint]") {
+  const std::string sc = scene(2), pack = tmp("ckpack.h5");
+  REQUIRE(sim("pack --scene " + sc + " --out " + pack + " --quiet").code == 0);
+  const std::string args = "run --scene " + sc + " --init " + pack +
+                           " --speed 0.1 --steps 8000 --sample-every 500 --quiet";
+  const std::string ref = tmp("ckref.h5"), out = tmp("ckout.h5"), ck = tmp("run.ck");
+  REQUIRE(sim2(args + " --out " + ref).code == 0);
+  const std::string launch =
+      std::string(VANECELL_ROOT) + "/scripts/mpirun.sh 2 " + VANECELL_BIN_DIR + "/simulate ";
+  const std::string ckargs = " --out " + out + " --checkpoint " + ck + " --checkpoint-every 1000";
+  for (int ranks : {2, 1}) {
+    INFO("resumed at " << ranks << " ranks");
+    std::remove(ck.c_str());
+    kill_when(launch + args + ckargs, ck, 0.8, ck);
+    CHECK_FALSE(vc::testing::exists(out));
+    const Result r = ranks == 2 ? sim2(args + ckargs + " --resume")
+                                : sim(args + ckargs + " --resume --run.threads 1");
+    INFO(r.err);
+    REQUIRE(r.code == 0);
+    CHECK_FALSE(vc::testing::exists(ck));  // the checkpoint and every rank's file removed
+    CHECK_FALSE(vc::testing::exists(domain_path(ck, 1, 1)));
+    auto a = vc::h5::File::open(ref), b = vc::h5::File::open(out);
+    const auto pa = a.read<double>(L::position), pb = b.read<double>(L::position);
+    REQUIRE(pa.size() == pb.size());
+    if (ranks == 2) {
+      CHECK(pa == pb);
+      CHECK(a.read<double>(L::velocity) == b.read<double>(L::velocity));
+      CHECK(a.read<double>(L::monitor_vane_torque) == b.read<double>(L::monitor_vane_torque));
+      CHECK(a.read<int64_t>(L::contact_i) == b.read<int64_t>(L::contact_i));
+    } else {
+      CHECK(vc::testing::lines_with(r.err, "domains are joined and split afresh") == 1);
+      // the joined run sums forces in another order: it parts from the reference by
+      // rounding, and chaos grows that over the remaining steps; the flow stays the same
+      for (const char* ds : {L::monitor_kinetic_energy, L::monitor_vane_torque}) {
+        const auto ma = mean_late(ref, ds), mb = mean_late(out, ds);
+        INFO(ds << ": " << ma[0] << " against " << mb[0]);
+        CHECK(ma[1] == mb[1]);
+        CHECK(mb[0] == Approx(ma[0]).epsilon(0.05));
+      }
+    }
+    std::remove(out.c_str());
+    std::remove(vc::sim::xdmf_path(out).c_str());
+  }
+  for (const std::string& p : {pack, ref, vc::sim::xdmf_path(ref)}) std::remove(p.c_str());
+}
+
 TEST_CASE("a decomposed run refuses what it cannot do, in one line from rank 0",
           "[blackbox][mpi][reject]") {
   const std::string out = tmp("refused.h5");
@@ -79,9 +171,6 @@ TEST_CASE("a decomposed run refuses what it cannot do, in one line from rank 0",
                " --speed 0.1 --steps 10 --out " + out),
           "cannot split the cell between 2 MPI ranks");
   refused(sim2("pack --scene " + scene(2) + " --out " + out), "simulate pack runs on one rank");
-  refused(sim2("run --scene " + scene(2) + " --init " + table +
-               " --speed 0.1 --steps 10 --checkpoint " + tmp("ck.h5") + " --out " + out),
-          "--checkpoint is not supported under MPI");
   refused(
       sim2("run --scene " + scene(2) + " --init " + table + " --speed 0.1 --steps -3 --out " + out),
       "--steps");
