@@ -26,16 +26,28 @@ void differ(const std::string& source, const std::string& key, double here, doub
   if (here != there) made_for_another(source, key, fmt("%.10g", here), fmt("%.10g", there));
 }
 
-// d with the fewest layers in [zlo, zhi] (1 first) whose parts are all 2 cutoffs wide and
-// high; throws naming what the cell can hold when no split into columns x layers works
+// d split into columns x layers in [zlo, zhi], every part 2 cutoffs wide and high, with the
+// least halo; throws naming what the cell can hold when no split works
 Decomposition checked(Decomposition d, double zlo, double zhi) {
   const int K = d.parts;
   d.zlo = zlo;
   d.zhi = zhi;
+  // of the splits whose parts are all wide enough, the one with the least halo per part
+  int best = 0;
+  double least = 0;
   for (int L = 1; L <= K; ++L) {
     if (K % L) continue;
     d.layers = L;
-    if (d.check().empty()) return d;
+    if (!d.check().empty()) continue;
+    const double a = d.halo_surface();
+    if (best == 0 || a < least * (1 - 1e-12)) {
+      best = L;
+      least = a;
+    }
+  }
+  if (best > 0) {
+    d.layers = best;
+    return d;
   }
   d.layers = 1;
   const std::string why = d.check();
@@ -92,6 +104,7 @@ class BoxCell final : public CellGeometry {
     d.lo = 0;
     d.hi = s.geometry.box[0] * s.particles.d_mean;
     d.cutoff = 2 * r_max + s.run.skin * s.particles.d_mean;
+    d.depth = s.geometry.box[1] * s.particles.d_mean;
     return checked(d, 0, s.geometry.box[2] * s.particles.d_mean);
   }
   void fill_uniform(const Scene& s, double phi, uint64_t seed, std::vector<double>& x,
@@ -151,6 +164,8 @@ class VaneCell final : public CellGeometry {
     d.span = 2 * kPi / d.period;
     d.arc_radius = g.Ri * d_mean;
     d.cutoff = 2 * r_max + s.run.skin * d_mean;
+    d.r_in = g.shaft_radius * d_mean;
+    d.r_out = g.Ro * d_mean;
     return checked(d, 0, g.height * d_mean);
   }
   void fill_uniform(const Scene& s, double phi, uint64_t seed, std::vector<double>& x,

@@ -46,6 +46,16 @@ std::string Decomposition::check() const {
   return "";
 }
 
+double Decomposition::halo_surface() const {
+  const int n = columns();
+  const double h = zhi - zlo, hl = h / layers;
+  const bool cut = n > 1 || (kind == Kind::Sectors && period > 1);  // seams: images are halo
+  if (kind == Kind::Slabs)
+    return (n > 1 ? 2 * depth * hl : 0.0) + (layers > 1 ? 2 * width() * depth : 0.0);
+  return (cut ? 2 * (r_out - r_in) * hl : 0.0) +
+         (layers > 1 ? width() * (r_out * r_out - r_in * r_in) : 0.0);
+}
+
 int Decomposition::column_of(double x, double y, double time) const {
   const int n = columns();
   if (n == 1) return 0;

@@ -37,6 +37,9 @@ struct Decomposition {
   // outermost extend to infinity): part q = layer * (parts / layers) + slab or sector
   int layers = 1;
   double zlo = 0, zhi = 0;
+  // the cell's extent across the columns, for halo_surface(): sectors: radii of the annulus
+  // the particles fill / m; slabs: the box's depth in y / m
+  double r_in = 0, r_out = 0, depth = 0;
 
   /// Slabs or sectors per layer.
   int columns() const { return parts / layers; }
@@ -44,6 +47,9 @@ struct Decomposition {
   double width() const;
   /// Empty if every part is at least 2 cutoffs wide, else why not (one line).
   std::string check() const;
+  /// Boundary area of one inner part with other parts / m^2: its halo is about cutoff times
+  /// this, the quantity a split into columns x layers minimises.
+  double halo_surface() const;
   /// The part holding a particle at (x, y, z) at the given time.
   int owner(double x, double y, double z, double time) const;
   /// Distance from (x, y, z) to part q's region at the given time / m (0 inside).

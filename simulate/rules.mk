@@ -11,3 +11,8 @@ bench-vane: bin/simulate
 BENCHES += bench-vane
 # simulate import reads gzipped dumps through zlib (HDF5 links it already)
 LDLIBS += -lz
+# MPI: OpenMP against MPI ranks in one sitting, and the halo at 2 ranks (with an MPI build)
+.PHONY: bench-mpi
+bench-mpi: bin/simulate
+	@if [ "$(MPI)" = 1 ]; then PAPER_PACK=$(wildcard out/paper-wedge/pack.h5) simulate/bench/mpi.sh; else echo "bench-mpi: no MPI build (MPI=0)"; fi
+BENCHES += bench-mpi
