@@ -52,6 +52,24 @@ void unpack_row(Particles& p, size_t i, const double* b) {
   p.inv_inertia[i] = b[13];
   p.id[i] = as_u64(b[14]);
 }
+// Every rank's `mine`, concatenated in rank order, on every rank.
+template <class T>
+std::vector<T> allgather(const std::vector<T>& mine, MPI_Datatype type, MPI_Comm comm) {
+  int size = 1;
+  MPI_Comm_size(comm, &size);
+  int cnt = static_cast<int>(mine.size());
+  std::vector<int> counts(size), displ(size);
+  MPI_Allgather(&cnt, 1, MPI_INT, counts.data(), 1, MPI_INT, comm);
+  int tot = 0;
+  for (int q = 0; q < size; ++q) {
+    displ[q] = tot;
+    tot += counts[q];
+  }
+  std::vector<T> all(static_cast<size_t>(tot));
+  MPI_Allgatherv(mine.data(), cnt, type, all.data(), counts.data(), displ.data(), type, comm);
+  return all;
+}
+
 constexpr int kSpring = sizeof(Spring) / sizeof(double);
 static_assert(sizeof(Spring) % sizeof(double) == 0, "Spring travels as doubles");
 // what a ghost needs every step: position, velocity, spin (9), with its image's rotation
@@ -119,19 +137,9 @@ void DomainGhosts::all_wraps(const Particles& p, const std::vector<int>& shift,
       mine.push_back(static_cast<int64_t>(p.id[i]));
       mine.push_back(shift[i]);
     }
-  int cnt = static_cast<int>(mine.size());
-  std::vector<int> counts(size_), displ(size_);
-  MPI_Allgather(&cnt, 1, MPI_INT, counts.data(), 1, MPI_INT, comm_);
-  int tot = 0;
-  for (int q = 0; q < size_; ++q) {
-    displ[q] = tot;
-    tot += counts[q];
-  }
-  std::vector<int64_t> all(static_cast<size_t>(tot));
-  MPI_Allgatherv(mine.data(), cnt, MPI_INT64_T, all.data(), counts.data(), displ.data(),
-                 MPI_INT64_T, comm_);
+  const std::vector<int64_t> all = allgather(mine, MPI_INT64_T, comm_);
   out.clear();
-  for (int k = 0; k + 1 < tot; k += 2)
+  for (size_t k = 0; k + 1 < all.size(); k += 2)
     out.emplace_back(static_cast<uint64_t>(all[k]), static_cast<int>(all[k + 1]));
 }
 
@@ -312,23 +320,9 @@ void EngineMirror::refresh(Engine& W, const Engine& L, MPI_Comm comm, bool recor
   W.steps_ = L.steps_;
   // every rank's rows, placed by id
   const Particles& p = L.p_;
-  std::vector<double> mine(kRow * p.n_real), all;
+  std::vector<double> mine(kRow * p.n_real);
   for (size_t i = 0; i < p.n_real; ++i) pack_row(p, i, &mine[kRow * i]);
-  auto allgather = [&](const std::vector<double>& in, std::vector<double>& out) {
-    int cnt = static_cast<int>(in.size());
-    std::vector<int> counts(size), displ(size);
-    MPI_Allgather(&cnt, 1, MPI_INT, counts.data(), 1, MPI_INT, comm);
-    int tot = 0;
-    for (int q = 0; q < size; ++q) {
-      displ[q] = tot;
-      tot += counts[q];
-    }
-    out.resize(static_cast<size_t>(tot));
-    MPI_Allgatherv(in.data(), cnt, MPI_DOUBLE, out.data(), counts.data(), displ.data(), MPI_DOUBLE,
-                   comm);
-    return counts;
-  };
-  allgather(mine, all);
+  const std::vector<double> all = allgather(mine, MPI_DOUBLE, comm);
   const size_t n = all.size() / kRow;
   Particles& w = W.p_;
   w.resize(n);
@@ -340,7 +334,7 @@ void EngineMirror::refresh(Engine& W, const Engine& L, MPI_Comm comm, bool recor
   }
   // wall loads and statistics, reduced in rank order
   const size_t nw = L.loads_.size();
-  std::vector<double> ld(4 * nw + 8), lds;
+  std::vector<double> ld(4 * nw + 8);
   for (size_t k = 0; k < nw; ++k) {
     for (int c = 0; c < 3; ++c) ld[4 * k + c] = L.loads_[k].f[c];
     ld[4 * k + 3] = L.loads_[k].torque_z;
@@ -351,7 +345,7 @@ void EngineMirror::refresh(Engine& W, const Engine& L, MPI_Comm comm, bool recor
       double(st.wall_contacts), double(st.ghost_contacts), double(st.wraps),
       double(st.lost_springs),  double(st.rebuilds)};
   std::copy(extra, extra + 8, ld.begin() + 4 * nw);
-  allgather(ld, lds);
+  const std::vector<double> lds = allgather(ld, MPI_DOUBLE, comm);
   W.loads_.assign(nw, WallLoad{});
   StepStats sum;
   const size_t stride = ld.size();
