@@ -26,9 +26,10 @@ void differ(const std::string& source, const std::string& key, double here, doub
   if (here != there) made_for_another(source, key, fmt("%.10g", here), fmt("%.10g", there));
 }
 
-// d split into columns x layers in [zlo, zhi], every part 2 cutoffs wide and high, with the
-// least halo; throws naming what the cell can hold when no split works
-Decomposition checked(Decomposition d, double zlo, double zhi) {
+// d split into columns x layers in [zlo, zhi], every part 2 cutoffs wide and high: with the
+// least halo (a cell filled to zhi), else with the fewest layers (a bed whose height is not
+// known in advance: the box's pour); throws naming what the cell can hold when none works
+Decomposition checked(Decomposition d, double zlo, double zhi, bool least_halo) {
   const int K = d.parts;
   d.zlo = zlo;
   d.zhi = zhi;
@@ -40,7 +41,7 @@ Decomposition checked(Decomposition d, double zlo, double zhi) {
     d.layers = L;
     if (!d.check().empty()) continue;
     const double a = d.halo_surface();
-    if (best == 0 || a < least * (1 - 1e-12)) {
+    if (best == 0 || (least_halo && a < least * (1 - 1e-12))) {
       best = L;
       least = a;
     }
@@ -105,7 +106,8 @@ class BoxCell final : public CellGeometry {
     d.hi = s.geometry.box[0] * s.particles.d_mean;
     d.cutoff = 2 * r_max + s.run.skin * s.particles.d_mean;
     d.depth = s.geometry.box[1] * s.particles.d_mean;
-    return checked(d, 0, s.geometry.box[2] * s.particles.d_mean);
+    // layers only when slabs run out: the bed fills the box's bottom, not its height
+    return checked(d, 0, s.geometry.box[2] * s.particles.d_mean, false);
   }
   void fill_uniform(const Scene& s, double phi, uint64_t seed, std::vector<double>& x,
                     std::vector<double>& y, std::vector<double>& z) const override {
@@ -166,7 +168,7 @@ class VaneCell final : public CellGeometry {
     d.cutoff = 2 * r_max + s.run.skin * d_mean;
     d.r_in = g.shaft_radius * d_mean;
     d.r_out = g.Ro * d_mean;
-    return checked(d, 0, g.height * d_mean);
+    return checked(d, 0, g.height * d_mean, true);  // the bed is cut at the height
   }
   void fill_uniform(const Scene& s, double phi, uint64_t seed, std::vector<double>& x,
                     std::vector<double>& y, std::vector<double>& z) const override {
