@@ -98,12 +98,19 @@ void kill_when(const std::string& command, const std::string& file, double extra
   std::this_thread::sleep_for(std::chrono::milliseconds(200));
 }
 
+// Mean of the later half of a monitor series, its standard error from 5 block means, and
+// the number of rows.
 std::vector<double> mean_late(const std::string& path, const char* dataset) {
   auto f = vc::h5::File::open(path);
   const auto v = f.read<double>(dataset);
-  double m = 0;
-  for (size_t k = v.size() / 2; k < v.size(); ++k) m += v[k] / double(v.size() - v.size() / 2);
-  return {m, double(v.size())};
+  const size_t a = v.size() / 2, nb = 5, per = (v.size() - a) / nb;
+  std::vector<double> blocks(nb, 0);
+  for (size_t b = 0; b < nb; ++b)
+    for (size_t k = a + b * per; k < a + (b + 1) * per; ++k) blocks[b] += v[k] / double(per);
+  double m = 0, var = 0;
+  for (double x : blocks) m += x / nb;
+  for (double x : blocks) var += (x - m) * (x - m) / (nb - 1);
+  return {m, std::sqrt(var / nb), double(v.size())};
 }
 }  // namespace
 
@@ -112,17 +119,18 @@ TEST_CASE("killed at 2 ranks: resumed at 2 bit for bit, at 1 the same run contin
   const std::string sc = scene(2), pack = tmp("ckpack.h5");
   REQUIRE(sim("pack --scene " + sc + " --out " + pack + " --quiet").code == 0);
   const std::string args = "run --scene " + sc + " --init " + pack +
-                           " --speed 0.1 --steps 8000 --sample-every 500 --quiet";
+                           " --speed 0.1 --steps 40000 --sample-every 2000 --quiet";
   const std::string ref = tmp("ckref.h5"), out = tmp("ckout.h5"), ck = tmp("run.ck");
   REQUIRE(sim2(args + " --out " + ref).code == 0);
   const std::string launch =
       std::string(VANECELL_ROOT) + "/scripts/mpirun.sh 2 " + VANECELL_BIN_DIR + "/simulate ";
-  const std::string ckargs = " --out " + out + " --checkpoint " + ck + " --checkpoint-every 1000";
+  const std::string ckargs = " --out " + out + " --checkpoint " + ck + " --checkpoint-every 2000";
   for (int ranks : {2, 1}) {
     INFO("resumed at " << ranks << " ranks");
     std::remove(ck.c_str());
-    kill_when(launch + args + ckargs, ck, 0.8, ck);
-    CHECK_FALSE(vc::testing::exists(out));
+    // killed soon after its first checkpoint (the run takes ~2 s on 2 idle cores)
+    kill_when(launch + args + ckargs, ck, 0.2, ck);
+    REQUIRE_FALSE(vc::testing::exists(out));
     const Result r = ranks == 2 ? sim2(args + ckargs + " --resume")
                                 : sim(args + ckargs + " --resume --run.threads 1");
     INFO(r.err);
@@ -140,12 +148,15 @@ TEST_CASE("killed at 2 ranks: resumed at 2 bit for bit, at 1 the same run contin
     } else {
       CHECK(vc::testing::lines_with(r.err, "domains are joined and split afresh") == 1);
       // the joined run sums forces in another order: it parts from the reference by
-      // rounding, and chaos grows that over the remaining steps; the flow stays the same
+      // rounding, and chaos grows that into another realisation of the same flow over the
+      // remaining steps: the late means agree within their block errors (4 SE)
       for (const char* ds : {L::monitor_kinetic_energy, L::monitor_vane_torque}) {
         const auto ma = mean_late(ref, ds), mb = mean_late(out, ds);
-        INFO(ds << ": " << ma[0] << " against " << mb[0]);
-        CHECK(ma[1] == mb[1]);
-        CHECK(mb[0] == Approx(ma[0]).epsilon(0.05));
+        const double se = std::hypot(ma[1], mb[1]);
+        INFO(ds << ": " << ma[0] << " +- " << ma[1] << " against " << mb[0] << " +- " << mb[1]);
+        CHECK(ma[2] == mb[2]);
+        CHECK(std::fabs(mb[0] - ma[0]) < 4 * se);
+        CHECK(se < 0.2 * std::fabs(ma[0]));  // a test that can fail: the errors are small
       }
     }
     std::remove(out.c_str());
