@@ -162,7 +162,7 @@ class VaneCell final : public CellGeometry {
     // the wedge's seams are the first boundary (WedgeGhosts: beta0 = 0, turning with the vane)
     d.beta0 = 0;
     d.omega = omega_from_speed(s, speed);
-    d.period = g.wedge_blades < g.blades ? g.blades / g.wedge_blades : 1;
+    d.period = wedge_period(s);
     d.span = 2 * kPi / d.period;
     d.arc_radius = g.Ri * d_mean;
     d.cutoff = 2 * r_max + s.run.skin * d_mean;
@@ -176,8 +176,7 @@ class VaneCell final : public CellGeometry {
     // full circle (blades ignored: 1-2 % of the volume)
     const auto& g = s.geometry;
     const double d = s.particles.d_mean, r0 = g.shaft_radius * d, r1 = g.Ro * d;
-    const int period = g.wedge_blades < g.blades ? g.blades / g.wedge_blades : 1;
-    const double span = 2 * kPi / period;
+    const double span = 2 * kPi / wedge_period(s);
     const long n = particles_for(phi, 0.5 * span * (r1 * r1 - r0 * r0) * g.height * d, d);
     Rng rng(seed);
     for (long k = 0; k < n; ++k) {

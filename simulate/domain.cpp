@@ -5,12 +5,12 @@
 #include <cstdlib>
 
 #include "format.hpp"
+#include "scene.hpp"
 
 namespace vc::sim {
 
 namespace {
-constexpr double kTwoPi = 6.28318530717958647692;
-constexpr double kPi = 3.14159265358979323846;
+constexpr double kTwoPi = 2 * kPi;
 
 // a - 2 pi k in [base, base + 2 pi)
 double reduce(double a, double base) { return a - kTwoPi * std::floor((a - base) / kTwoPi); }

@@ -70,6 +70,21 @@ std::vector<T> allgather(const std::vector<T>& mine, MPI_Datatype type, MPI_Comm
   return all;
 }
 
+// Alltoallv's arguments for rows of `width` doubles: counts and displacements in doubles;
+// returns the total.
+int layout(const std::vector<int>& rows, int width, std::vector<int>& count,
+           std::vector<int>& displ) {
+  count.resize(rows.size());
+  displ.resize(rows.size());
+  int total = 0;
+  for (size_t q = 0; q < rows.size(); ++q) {
+    count[q] = rows[q] * width;
+    displ[q] = total;
+    total += count[q];
+  }
+  return total;
+}
+
 constexpr int kSpring = sizeof(Spring) / sizeof(double);
 static_assert(sizeof(Spring) % sizeof(double) == 0, "Spring travels as doubles");
 // what a ghost needs every step: position, velocity, spin (9), with its image's rotation
@@ -84,6 +99,23 @@ DomainGhosts::DomainGhosts(MPI_Comm comm, const Decomposition& d,
   if (d_.parts != size_) throw Error("domains: decomposition and communicator sizes differ");
   send_count_.assign(size_, 0);
   recv_count_.assign(size_, 0);
+  // the image rotations, once (Decomposition::image's cos and sin for every shift)
+  for (int k = 0; k < std::max(1, period()); ++k) {
+    double c = 1, sn = 0;
+    d_.image(k, c, sn);
+    cos_.push_back(c);
+    sin_.push_back(sn);
+  }
+}
+
+void DomainGhosts::rotate(int s, double* b) const {
+  if (s == 0) return;
+  const double c = cos_[s], sn = sin_[s];
+  for (int v = 0; v < 9; v += 3) {  // position, velocity, spin: x and y
+    const double x = c * b[v] - sn * b[v + 1], y = sn * b[v] + c * b[v + 1];
+    b[v] = x;
+    b[v + 1] = y;
+  }
 }
 
 void DomainGhosts::transform_vector(int s, double* v) const {
@@ -107,17 +139,9 @@ void DomainGhosts::exchange(const std::vector<int>& scount, const std::vector<do
   // counts in rows, then the rows; Alltoallv keeps the source order (deterministic rows)
   rcount.assign(size_, 0);
   MPI_Alltoall(scount.data(), 1, MPI_INT, rcount.data(), 1, MPI_INT, comm_);
-  std::vector<int> sc(size_), sd(size_), rc(size_), rd(size_);
-  int so = 0, ro = 0;
-  for (int q = 0; q < size_; ++q) {
-    sc[q] = scount[q] * width;
-    sd[q] = so;
-    so += sc[q];
-    rc[q] = rcount[q] * width;
-    rd[q] = ro;
-    ro += rc[q];
-  }
-  rbuf.resize(static_cast<size_t>(ro));
+  std::vector<int> sc, sd, rc, rd;
+  layout(scount, width, sc, sd);
+  rbuf.resize(static_cast<size_t>(layout(rcount, width, rc, rd)));
   MPI_Alltoallv(sbuf.data(), sc.data(), sd.data(), MPI_DOUBLE, rbuf.data(), rc.data(), rd.data(),
                 MPI_DOUBLE, comm_);
 }
@@ -233,14 +257,14 @@ void DomainGhosts::build(Particles& p, std::vector<uint64_t>& keys, double time)
   for (size_t k = 0; k < send_row_.size(); ++k) {
     double* b = &sbuf[kBuild * k];
     pack_row(p, send_row_[k], b);
-    const int s = send_shift_[k];
-    d_.image(s, b[0], b[1]);
-    d_.image(s, b[3], b[4]);
-    d_.image(s, b[6], b[7]);
-    b[kRow] = s;
+    rotate(send_shift_[k], b);
+    b[kRow] = send_shift_[k];
   }
   exchange(send_count_, sbuf, kBuild, recv_count_, rbuf);
   recv_total_ = rbuf.size() / kBuild;
+  // what every update() until the next rebuild sends and receives
+  layout(send_count_, kMove, move_sc_, move_sd_);
+  layout(recv_count_, kMove, move_rc_, move_rd_);
   p.resize(n + recv_total_);
   keys.assign(recv_total_, 0);
   const uint64_t P = static_cast<uint64_t>(std::max(1, period()));
@@ -269,24 +293,11 @@ void DomainGhosts::update(Particles& p) {
     b[6] = p.wx[i];
     b[7] = p.wy[i];
     b[8] = p.wz[i];
-    const int s = send_shift_[k];
-    d_.image(s, b[0], b[1]);
-    d_.image(s, b[3], b[4]);
-    d_.image(s, b[6], b[7]);
+    rotate(send_shift_[k], b);
   }
-  std::vector<int> sc(size_), sd(size_), rc(size_), rd(size_);
-  int so = 0, ro = 0;
-  for (int q = 0; q < size_; ++q) {
-    sc[q] = kMove * send_count_[q];
-    sd[q] = so;
-    so += sc[q];
-    rc[q] = kMove * recv_count_[q];
-    rd[q] = ro;
-    ro += rc[q];
-  }
-  rbuf_.resize(static_cast<size_t>(ro));
-  MPI_Alltoallv(sbuf_.data(), sc.data(), sd.data(), MPI_DOUBLE, rbuf_.data(), rc.data(), rd.data(),
-                MPI_DOUBLE, comm_);
+  rbuf_.resize(kMove * recv_total_);
+  MPI_Alltoallv(sbuf_.data(), move_sc_.data(), move_sd_.data(), MPI_DOUBLE, rbuf_.data(),
+                move_rc_.data(), move_rd_.data(), MPI_DOUBLE, comm_);
   for (size_t g = 0; g < recv_total_; ++g) {
     const double* b = &rbuf_[kMove * g];
     const size_t r = n + g;
@@ -388,14 +399,6 @@ void EngineMirror::refresh(Engine& W, const Engine& L, MPI_Comm comm, bool recor
   W.ready_ = false;  // a picture: never stepped
 }
 
-namespace {
-bool launched_by_mpi() {
-  for (const char* v : {"OMPI_COMM_WORLD_SIZE", "PMI_SIZE", "PMIX_RANK", "MPI_LOCALNRANKS"})
-    if (std::getenv(v)) return true;
-  return false;
-}
-}  // namespace
-
 int mpi_ranks() {
   int init = 0, fin = 0;
   MPI_Initialized(&init);
@@ -407,7 +410,8 @@ int mpi_ranks() {
 }
 
 MpiSession::MpiSession(int* argc, char*** argv) {
-  if (!launched_by_mpi()) return;
+  // one rank (or none) is the serial engine: MPI only for a launch of several
+  if (launcher_ranks() <= 1) return;
   int provided = 0;
   MPI_Init_thread(argc, argv, MPI_THREAD_FUNNELED, &provided);
   active = true;

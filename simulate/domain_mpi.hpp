@@ -60,6 +60,8 @@ class DomainGhosts : public GhostLayer {
  private:
   void exchange(const std::vector<int>& scount, const std::vector<double>& sbuf, int width,
                 std::vector<int>& rcount, std::vector<double>& rbuf) const;
+  // rotates the position, velocity and spin of a row block (x y z vx vy vz wx wy wz) by image s
+  void rotate(int s, double* b) const;
 
   MPI_Comm comm_;
   int rank_ = 0, size_ = 1;
@@ -72,6 +74,8 @@ class DomainGhosts : public GhostLayer {
   std::vector<int> send_shift_;
   std::vector<int> send_count_, recv_count_;
   size_t recv_total_ = 0;
+  std::vector<int> move_sc_, move_sd_, move_rc_, move_rd_;  // update()'s Alltoallv layout
+  std::vector<double> cos_, sin_;                           // rotation of image s
   mutable std::vector<double> sbuf_, rbuf_;
 };
 
@@ -84,8 +88,9 @@ class EngineMirror {
   static void refresh(Engine& whole, const Engine& local, MPI_Comm comm, bool records);
 };
 
-/// MPI_Init when the process was started by an MPI launcher; the communicator's size and
-/// rank (1 and 0 otherwise). Finalises at exit.
+/// MPI_Init when an MPI launcher started the process as one of several ranks
+/// (launcher_ranks()); the communicator's size and rank (1 and 0 otherwise). Finalises at
+/// exit.
 struct MpiSession {
   MpiSession(int* argc, char*** argv);
   ~MpiSession();

@@ -126,6 +126,23 @@ void add_scene_walls(Engine& e, const Scene& s, double speed) {
 
 namespace {
 
+// The real rows of a state as an initial state (in row order).
+InitState rows_of(const Particles& P) {
+  InitState in;
+  const auto n = static_cast<std::ptrdiff_t>(P.n_real);
+  in.x.assign(P.x.begin(), P.x.begin() + n);
+  in.y.assign(P.y.begin(), P.y.begin() + n);
+  in.z.assign(P.z.begin(), P.z.begin() + n);
+  in.vx.assign(P.vx.begin(), P.vx.begin() + n);
+  in.vy.assign(P.vy.begin(), P.vy.begin() + n);
+  in.vz.assign(P.vz.begin(), P.vz.begin() + n);
+  in.wx.assign(P.wx.begin(), P.wx.begin() + n);
+  in.wy.assign(P.wy.begin(), P.wy.begin() + n);
+  in.wz.assign(P.wz.begin(), P.wz.begin() + n);
+  in.radius.assign(P.radius.begin(), P.radius.begin() + n);
+  return in;
+}
+
 // The engine of the scene with these particles (rows in the given order), its walls and, for
 // a periodic wedge, its ghost layer; no check of where the particles lie (the callers do that:
 // a fresh start against the cell at t = 0, a resume against the cell at the checkpoint's time).
@@ -190,16 +207,8 @@ std::unique_ptr<Engine> resume_engine(const Scene& s, const EngineState& st, dou
   if (!std::isfinite(speed)) throw Error("--speed must be a finite number");
   // the rows of the checkpoint as they are: restore_state() replaces them anyway, but the
   // radii fix the time step and the wedge's ghost cutoff exactly as at the fresh start
-  InitState init;
-  const Particles& P = st.particles;
-  init.x = std::vector<double>(P.x.begin(), P.x.begin() + P.n_real);
-  init.y = std::vector<double>(P.y.begin(), P.y.begin() + P.n_real);
-  init.z = std::vector<double>(P.z.begin(), P.z.begin() + P.n_real);
-  init.radius = std::vector<double>(P.radius.begin(), P.radius.begin() + P.n_real);
-  for (auto* v : {&init.vx, &init.vy, &init.vz, &init.wx, &init.wy, &init.wz})
-    v->assign(P.n_real, 0.0);
   // (decomposed: this rank's rows only)
-  auto e = build_engine(s, init, speed, false);
+  auto e = build_engine(s, rows_of(st.particles), speed, false);
   e->restore_state(st);
   check_state_in_cell(*e, source);
   return e;
@@ -209,19 +218,8 @@ std::unique_ptr<Engine> rejoin_engine(const Scene& s, const std::vector<EngineSt
                                       double speed, const std::string& source) {
   check_scene(s);
   if (!std::isfinite(speed)) throw Error("--speed must be a finite number");
-  const Particles P = Engine::join_particles(pieces);
-  InitState init;
-  init.x.assign(P.x.begin(), P.x.end());
-  init.y.assign(P.y.begin(), P.y.end());
-  init.z.assign(P.z.begin(), P.z.end());
-  init.vx.assign(P.vx.begin(), P.vx.end());
-  init.vy.assign(P.vy.begin(), P.vy.end());
-  init.vz.assign(P.vz.begin(), P.vz.end());
-  init.wx.assign(P.wx.begin(), P.wx.end());
-  init.wy.assign(P.wy.begin(), P.wy.end());
-  init.wz.assign(P.wz.begin(), P.wz.end());
-  init.radius.assign(P.radius.begin(), P.radius.end());
-  auto e = build_engine(s, init, speed);  // every rank every particle, split at setup
+  // every rank every particle, split at setup
+  auto e = build_engine(s, rows_of(Engine::join_particles(pieces)), speed);
   e->setup_rejoined(pieces);
   check_state_in_cell(*e, source);
   return e;
@@ -313,9 +311,15 @@ long run_stage(const Scene& s, const std::string& scene_toml, const RunOptions& 
       MPI_Gather(&v, 1, MPI_UINT64_T, all.data(), 1, MPI_UINT64_T, 0, MPI_COMM_WORLD);
       return all;
     };
-    h.whole = [&whole](const Engine& local, bool records) -> const Engine& {
+    // gathered once per step: the monitor row and the snapshot of a step share it
+    h.whole = [&whole, step = -1L, with_records = false](const Engine& local,
+                                                         bool records) mutable -> const Engine& {
       if (!whole) whole = std::make_unique<Engine>(local.params());
-      EngineMirror::refresh(*whole, local, MPI_COMM_WORLD, records);
+      if (local.steps_done() != step || (records && !with_records)) {
+        EngineMirror::refresh(*whole, local, MPI_COMM_WORLD, records);
+        step = local.steps_done();
+        with_records = records;
+      }
       return *whole;
     };
   }

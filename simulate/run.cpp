@@ -320,7 +320,7 @@ class RunLoop {
                       (next - ls_.s_first) % ls_.every == 0;
     if (snap) e_->record_next();
     e_->step(1);
-    if (snap || next % mon_every_ == 0) monitor(next);
+    if (snap || next % mon_every_ == 0) monitor(next, snap);
     if (snap) snapshot();
     progress(next);
     // (decomposed: wall clock and signals agreed at monitor rows, so every rank checkpoints
@@ -370,8 +370,8 @@ class RunLoop {
 
   // A monitor row; in spin-up it feeds the steady-state test and the shear estimate, and
   // ends the spin-up (automatic: when steady or at the cap; fixed: after spinup_blocks).
-  void monitor(long next) {
-    const Engine& w = whole();
+  void monitor(long next, bool snap) {
+    const Engine& w = whole(snap);  // (with the contacts the step's snapshot writes)
     check_stability(w, s_, &warned_);
     MonitorRow row = monitor_row(w);
     e_->reset_stats();

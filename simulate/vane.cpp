@@ -80,11 +80,16 @@ void add_vane_walls(Engine& e, const Scene& s, double omega) {
   for (const Wall& b : vane_blades(s)) add(b, true);
 }
 
-void add_vane_wedge(Engine& e, const Scene& s, double omega, double r_max) {
+int wedge_period(const Scene& s) {
   const auto& g = s.geometry;
-  if (g.wedge_blades >= g.blades) return;  // full cell: no seams
+  return g.wedge_blades < g.blades ? g.blades / g.wedge_blades : 1;
+}
+
+void add_vane_wedge(Engine& e, const Scene& s, double omega, double r_max) {
+  const int period = wedge_period(s);
+  if (period == 1) return;  // full cell: no seams
   const double cutoff = 2 * r_max + s.run.skin * s.particles.d_mean;
-  e.set_ghost_layer(std::make_unique<WedgeGhosts>(g.blades / g.wedge_blades, omega, 0.0, cutoff));
+  e.set_ghost_layer(std::make_unique<WedgeGhosts>(period, omega, 0.0, cutoff));
 }
 
 void place_vane_init(InitState& in, const Scene& s, double angle) {

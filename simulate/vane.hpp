@@ -22,6 +22,8 @@ double blade_top(const Scene& s);
 std::vector<Wall> vane_blades(const Scene& s);
 /// Adds bottom, outer, shaft and the wedge's blades turning at omega (rad/s).
 void add_vane_walls(Engine& e, const Scene& s, double omega);
+/// Images of the periodic wedge in the full cell: blades / wedge_blades (1: the full cell).
+int wedge_period(const Scene& s);
 /// Installs the periodic wedge's ghost layer (nothing for the full cell). r_max: largest radius.
 void add_vane_wedge(Engine& e, const Scene& s, double omega, double r_max);
 /// Rotates an initial state about z by -angle (a particle file written at vane angle `angle`

@@ -149,6 +149,21 @@ void box_walls(Engine& e, double Lx, double Ly, double Lz) {
   }
 }
 
+// Splits the periodic wedge of period P (seams at rest) into one sector per rank: the
+// domain layer, with the wedge's own layer for its wrap; arc: radius of the width check.
+void decompose_wedge(Engine& e, int P, double arc, double cut) {
+  Decomposition d;
+  d.kind = Decomposition::Kind::Sectors;
+  d.parts = ranks();
+  d.span = 2 * kPi / P;
+  d.period = P;
+  d.arc_radius = arc;
+  d.cutoff = cut;
+  REQUIRE(d.check().empty());
+  e.set_ghost_layer(std::make_unique<DomainGhosts>(
+      MPI_COMM_WORLD, d, std::make_unique<WedgeGhosts>(P, 0.0, 0.0, cut), true));
+}
+
 }  // namespace
 
 TEST_CASE("a sheared bed split into slabs follows the one-process trajectories", "[mpi]") {
@@ -244,16 +259,7 @@ TEST_CASE("a rotating bed in a periodic wedge split into sectors follows one pro
   ref.setup();
   Engine dd(prm);
   build(dd);
-  Decomposition d;
-  d.kind = Decomposition::Kind::Sectors;
-  d.parts = ranks();
-  d.span = alpha;
-  d.period = P;
-  d.arc_radius = 6e-3;
-  d.cutoff = cut;
-  REQUIRE(d.check().empty());
-  dd.set_ghost_layer(std::make_unique<DomainGhosts>(
-      MPI_COMM_WORLD, d, std::make_unique<WedgeGhosts>(P, 0.0, 0.0, cut), true));
+  decompose_wedge(dd, P, 6e-3, cut);
   dd.setup();
   for (int k = 0; k < 6; ++k) {
     ref.step(100);
@@ -351,15 +357,7 @@ TEST_CASE("a free cluster in a decomposed wedge conserves z-angular momentum", "
   build(dd);
   ref.set_ghost_layer(std::make_unique<WedgeGhosts>(P, 0.0, 0.0, cut));
   ref.setup();
-  Decomposition d;
-  d.kind = Decomposition::Kind::Sectors;
-  d.parts = ranks();
-  d.span = alpha;
-  d.period = P;
-  d.arc_radius = 6.5e-3;
-  d.cutoff = cut;
-  dd.set_ghost_layer(std::make_unique<DomainGhosts>(
-      MPI_COMM_WORLD, d, std::make_unique<WedgeGhosts>(P, 0.0, 0.0, cut), true));
+  decompose_wedge(dd, P, 6.5e-3, cut);
   dd.setup();
   auto total = [&](const Engine& e, bool global) {
     const State s = global ? global_state(e) : local_state(e);
