@@ -116,16 +116,28 @@ struct Hasher {
   }
 };
 
-void hash_snapshot(Hasher& H, const SnapshotData& s) {
+// The contacts are hashed column by column, as one array each (size, then bytes), which is
+// what hashing the file's columns gives: the sum does not depend on how records are split.
+void hash_contacts(Hasher& H, const ContactSpans& c) {
+  const size_t nc = count(c);
+  auto column = [&](size_t per, auto&& field) {
+    H.size(per * nc);
+    for (const auto& span : c)
+      for (size_t k = 0; k < span.n; ++k) H.bytes(field(span.p[k]), per * sizeof(double));
+  };
+  column(1, [](const ContactRecord& r) { return static_cast<const void*>(&r.i); });
+  column(1, [](const ContactRecord& r) { return static_cast<const void*>(&r.j); });
+  column(3, [](const ContactRecord& r) { return static_cast<const void*>(r.f); });
+  column(3, [](const ContactRecord& r) { return static_cast<const void*>(r.branch); });
+  column(3, [](const ContactRecord& r) { return static_cast<const void*>(r.point); });
+}
+
+void hash_snapshot(Hasher& H, const SnapshotData& s, const ContactSpans& c) {
   H.pod(s.time);
   H.vec(s.pos);
   H.vec(s.vel);
   H.vec(s.ang);
-  H.vec(s.ci);
-  H.vec(s.cj);
-  H.vec(s.cf);
-  H.vec(s.cb);
-  H.vec(s.cp);
+  hash_contacts(H, c);
 }
 
 std::string hex(uint64_t v) {
@@ -404,22 +416,39 @@ SegmentWriter::~SegmentWriter() {
   signals::untrack(tmp_);
 }
 
-void SegmentWriter::append(const SnapshotData& s) {
+void SegmentWriter::snapshot(const Engine& e) {
+  if (e.particles().n_real != n_) throw Error("internal: segment of another particle count");
   Hasher H;
   H.h = sum_;
-  hash_snapshot(H, s);
+  const double t = e.time();
+  H.pod(t);
+  f_->write_rows(L::time, nsnap_, 1, &t);
+  for_each_state_array(e, [&](int q, const double* b) {
+    H.size(3 * n_);
+    H.bytes(b, 3 * n_ * sizeof(double));
+    f_->write_rows(kStateSets[q], nsnap_, 1, b);
+  });
+  const ContactSpans c = e.contacts();
+  hash_contacts(H, c);
+  sum_ = H.h;
+  contacts(c);
+}
+
+void SegmentWriter::append(const SnapshotData& s, const ContactSpans& c) {
+  Hasher H;
+  H.h = sum_;
+  hash_snapshot(H, s, c);
   sum_ = H.h;
   f_->write_rows(L::time, nsnap_, 1, &s.time);
   f_->write_rows(L::position, nsnap_, 1, s.pos.data());
   f_->write_rows(L::velocity, nsnap_, 1, s.vel.data());
   f_->write_rows(L::angular_velocity, nsnap_, 1, s.ang.data());
-  const size_t nc = s.ci.size();
-  f_->write_rows(L::contact_i, ncont_, nc, s.ci.data());
-  f_->write_rows(L::contact_j, ncont_, nc, s.cj.data());
-  f_->write_rows(L::contact_force, ncont_, nc, s.cf.data());
-  f_->write_rows(L::contact_branch, ncont_, nc, s.cb.data());
-  f_->write_rows(L::contact_point, ncont_, nc, s.cp.data());
-  ncont_ += nc;
+  contacts(c);
+}
+
+void SegmentWriter::contacts(const ContactSpans& c) {
+  write_contacts(*f_, ncont_, c);
+  ncont_ += count(c);
   offsets_.push_back(ncont_);
   ++nsnap_;
 }
@@ -450,12 +479,22 @@ size_t for_each_segment_snapshot(const std::string& seg_path, size_t n, Fn&& fn)
     if (d.pos.size() != 3 * n) f.fail(L::position, "segment of another particle count");
     if (off[s + 1] < off[s]) f.fail(L::contact_offset, "offsets decrease");
     const hsize_t a = off[s], nc = off[s + 1] - off[s];
-    d.ci = f.read_rows<int64_t>(L::contact_i, a, nc);
-    d.cj = f.read_rows<int64_t>(L::contact_j, a, nc);
-    d.cf = f.read_rows<double>(L::contact_force, a, nc);
-    d.cb = f.read_rows<double>(L::contact_branch, a, nc);
-    d.cp = f.read_rows<double>(L::contact_point, a, nc);
-    fn(d);
+    const auto ci = f.read_rows<int64_t>(L::contact_i, a, nc);
+    const auto cj = f.read_rows<int64_t>(L::contact_j, a, nc);
+    const auto cf = f.read_rows<double>(L::contact_force, a, nc);
+    const auto cb = f.read_rows<double>(L::contact_branch, a, nc);
+    const auto cp = f.read_rows<double>(L::contact_point, a, nc);
+    std::vector<ContactRecord> rec(nc);
+    for (size_t k = 0; k < nc; ++k) {
+      rec[k].i = ci[k];
+      rec[k].j = cj[k];
+      for (int q = 0; q < 3; ++q) {
+        rec[k].f[q] = cf[3 * k + q];
+        rec[k].branch[q] = cb[3 * k + q];
+        rec[k].point[q] = cp[3 * k + q];
+      }
+    }
+    fn(d, ContactSpans{{rec.data(), rec.size()}});
   }
   return t.size();
 }
@@ -463,13 +502,14 @@ size_t for_each_segment_snapshot(const std::string& seg_path, size_t n, Fn&& fn)
 
 uint64_t segment_checksum(const std::string& seg_path, size_t n) {
   Hasher H;
-  for_each_segment_snapshot(seg_path, n, [&](const SnapshotData& d) { hash_snapshot(H, d); });
+  for_each_segment_snapshot(
+      seg_path, n, [&](const SnapshotData& d, const ContactSpans& c) { hash_snapshot(H, d, c); });
   return H.h;
 }
 
 long append_segment(SampleWriter& w, const std::string& seg_path, size_t n) {
-  return static_cast<long>(
-      for_each_segment_snapshot(seg_path, n, [&](const SnapshotData& d) { w.append(d); }));
+  return static_cast<long>(for_each_segment_snapshot(
+      seg_path, n, [&](const SnapshotData& d, const ContactSpans& c) { w.append(d, c); }));
 }
 
 }  // namespace vc::sim

@@ -85,7 +85,10 @@ class SegmentWriter {
  public:
   SegmentWriter(const std::string& final_path, size_t n);
   ~SegmentWriter();
-  void append(const SnapshotData& s);
+  /// Appends the engine's current state and the contacts of its last evaluation.
+  void snapshot(const Engine& e);
+  /// Appends a snapshot given as data (the same bytes and checksum as from an engine).
+  void append(const SnapshotData& s, const ContactSpans& c);
   /// Closes and renames onto the final path.
   void seal();
   long snapshots() const { return nsnap_; }
@@ -93,6 +96,7 @@ class SegmentWriter {
   uint64_t checksum() const { return sum_; }
 
  private:
+  void contacts(const ContactSpans& c);  // a snapshot's contacts and offset; ends it
   std::string final_, tmp_;
   uint64_t sum_;
   size_t n_;

@@ -382,7 +382,8 @@ void EngineMirror::refresh(Engine& W, const Engine& L, MPI_Comm comm, bool recor
   if (records) {
     static_assert(sizeof(ContactRecord) % sizeof(double) == 0, "records travel as doubles");
     constexpr int kRec = sizeof(ContactRecord) / sizeof(double);
-    const auto& rc = L.records_;
+    std::vector<ContactRecord> rc;  // this rank's threads' records, in order
+    for (const auto& part : L.records_) rc.insert(rc.end(), part.begin(), part.end());
     int cnt = static_cast<int>(rc.size() * kRec);
     std::vector<int> counts(size), displ(size);
     MPI_Gather(&cnt, 1, MPI_INT, counts.data(), 1, MPI_INT, 0, comm);
@@ -394,7 +395,8 @@ void EngineMirror::refresh(Engine& W, const Engine& L, MPI_Comm comm, bool recor
     std::vector<ContactRecord> got(rank == 0 ? static_cast<size_t>(tot / kRec) : 0);
     MPI_Gatherv(rc.data(), cnt, MPI_DOUBLE, got.data(), counts.data(), displ.data(), MPI_DOUBLE, 0,
                 comm);
-    W.records_ = std::move(got);
+    W.records_.clear();
+    W.records_.push_back(std::move(got));
   }
   W.ready_ = false;  // a picture: never stepped
 }

@@ -227,12 +227,7 @@ void Engine::restore_state(const EngineState& s) {
         hi = std::max<size_t>(hi, pairs_.j[k]);
     hi_[t] = hi;
   }
-  buf_.resize(T);
-  if (T > 1)
-    for (int t = 0; t < T; ++t) {
-      const size_t len = chunk_[t + 1] > chunk_[t] ? hi_[t] - chunk_[t] + 1 : 0;
-      buf_[t].f.resize(6 * len);
-    }
+  size_buffers();
   record_ = false;
 }
 
@@ -662,13 +657,21 @@ void Engine::build_lists() {
   wall_list_.hist.assign(size_t(H_) * wall_list_.j.size(), 0.0);
   wall_list_.touch.assign(wall_list_.j.size(), 0);
 
-  // per-thread force buffers over rows [chunk_t, hi_t]
+  size_buffers();
+}
+
+// A thread adds the forces of its pairs to its own rows [chunk_t, chunk_t+1) in place and to
+// a buffer for the partners beyond them, rows [chunk_t+1, hi_t]: with rows sorted in space
+// that is a thin layer, so the buffers cost a few rows instead of a copy of every force.
+void Engine::size_buffers() {
+  const int T = nthreads_;
   buf_.resize(T);
-  if (T > 1)
-    for (int t = 0; t < T; ++t) {
-      const size_t len = chunk_[t + 1] > chunk_[t] ? hi_[t] - chunk_[t] + 1 : 0;
-      buf_[t].f.resize(6 * len);
-    }
+  for (int t = 0; t < T; ++t) {
+    const size_t b = chunk_[t + 1];
+    const size_t len = T > 1 && chunk_[t + 1] > chunk_[t] && hi_[t] >= b ? hi_[t] - b + 1 : 0;
+    buf_[t].f.assign(6 * len, 0.0);
+    buf_[t].f.shrink_to_fit();
+  }
 }
 
 // --- forces -----------------------------------------------------------------------------
@@ -1097,6 +1100,11 @@ void Engine::forces() {
     poses_[k] = {std::cos(th), std::sin(th), walls_[k].omega};
   }
   std::vector<ThreadAcc> acc(T);
+  // a snapshot's records are released at the next evaluation; a recording one reserves as
+  // many as the last evaluation found per thread (reserved pages cost nothing until written)
+  records_.clear();
+  if (record && last_found_.size() == size_t(T))
+    for (int t = 0; t < T; ++t) acc[t].rec.reserve(last_found_[t] + last_found_[t] / 8 + 64);
   if (batch_.size() != size_t(T)) {
     batch_.resize(T);
     gbatch_.resize(T);
@@ -1168,33 +1176,25 @@ void Engine::forces() {
     ThreadAcc& A = acc[t];
     if (walls_on_) A.loads.assign(walls_.size(), WallLoad{});
     const size_t a = chunk_[t], b = chunk_[t + 1];
-    double *Fx, *Fy, *Fz, *Tx, *Ty, *Tz;
-    if (T == 1) {
-      Fx = P.fx.data();
-      Fy = P.fy.data();
-      Fz = P.fz.data();
-      Tx = P.tx.data();
-      Ty = P.ty.data();
-      Tz = P.tz.data();
-      std::fill(P.fx.begin(), P.fx.begin() + n, 0.0);
-      std::fill(P.fy.begin(), P.fy.begin() + n, 0.0);
-      std::fill(P.fz.begin(), P.fz.begin() + n, 0.0);
-      std::fill(P.tx.begin(), P.tx.begin() + n, 0.0);
-      std::fill(P.ty.begin(), P.ty.begin() + n, 0.0);
-      std::fill(P.tz.begin(), P.tz.begin() + n, 0.0);
-    } else {
-      // thread buffer covering rows [a, hi_t]; base pointers shifted so that F[j] is row j
-      auto& Bf = buf_[t].f;
-      std::fill(Bf.begin(), Bf.end(), 0.0);
-      const size_t len = Bf.size() / 6;
-      double* base = Bf.data();
-      Fx = base - a;
-      Fy = base + len - a;
-      Fz = base + 2 * len - a;
-      Tx = base + 3 * len - a;
-      Ty = base + 4 * len - a;
-      Tz = base + 5 * len - a;
-    }
+    // own rows in place; partners beyond them in the thread's buffer (size_buffers), its base
+    // shifted so that O[j] is row j
+    double* Fx = P.fx.data();
+    double* Fy = P.fy.data();
+    double* Fz = P.fz.data();
+    double* Tx = P.tx.data();
+    double* Ty = P.ty.data();
+    double* Tz = P.tz.data();
+    for (double* F : {Fx, Fy, Fz, Tx, Ty, Tz}) std::fill(F + a, F + b, 0.0);
+    auto& Bf = buf_[t].f;
+    std::fill(Bf.begin(), Bf.end(), 0.0);
+    const size_t len = Bf.size() / 6;
+    auto over = [&](int c, double* own) { return len ? Bf.data() + c * len - b : own; };
+    double* Ox = over(0, Fx);
+    double* Oy = over(1, Fy);
+    double* Oz = over(2, Fz);
+    double* Ux = over(3, Tx);
+    double* Uy = over(4, Ty);
+    double* Uz = over(5, Tz);
     double max_ov = 0, max_app = 0;
 
     // Particle pairs, then seam ghosts (full style: force on i only), in tiles of rows so
@@ -1220,19 +1220,20 @@ void Engine::forces() {
           nb += m_n;
           for (size_t m = 0; m < m_n; ++m) {
             const uint32_t i = BI[m], j = BJ[m];
+            const bool own = j < b;  // else a partner in the next thread's rows
             Fx[i] += o0[m];
             Fy[i] += o1[m];
             Fz[i] += o2[m];
-            Fx[j] -= o0[m];
-            Fy[j] -= o1[m];
-            Fz[j] -= o2[m];
+            (own ? Fx : Ox)[j] -= o0[m];
+            (own ? Fy : Oy)[j] -= o1[m];
+            (own ? Fz : Oz)[j] -= o2[m];
             if (Model::kTangential || Model::kRolling) {
               Tx[i] += o3[m];
               Ty[i] += o4[m];
               Tz[i] += o5[m];
-              Tx[j] += o6[m];
-              Ty[j] += o7[m];
-              Tz[j] += o8[m];
+              (own ? Tx : Ux)[j] += o6[m];
+              (own ? Ty : Uy)[j] += o7[m];
+              (own ? Tz : Uz)[j] += o8[m];
             }
           }
           if (record)
@@ -1264,22 +1265,16 @@ void Engine::forces() {
 
 #pragma omp barrier
     if (T > 1) {
-      // deterministic reduction: row i gets the buffers of threads s <= t (only they hold
-      // partners j >= their first row), summed in thread order
-      for (size_t i = a; i < b; ++i) {
-        double s6[6] = {0, 0, 0, 0, 0, 0};
-        for (int s = 0; s <= t; ++s) {
-          if (i < chunk_[s] || i > hi_[s] || chunk_[s + 1] == chunk_[s]) continue;
-          const auto& Bf = buf_[s].f;
-          const size_t len = Bf.size() / 6, o = i - chunk_[s];
-          for (int c = 0; c < 6; ++c) s6[c] += Bf[c * len + o];
+      // deterministic reduction: row i adds the buffers of the threads s < t whose partners
+      // reach it, in thread order
+      for (int s = 0; s < t; ++s) {
+        const auto& Sf = buf_[s].f;
+        const size_t slen = Sf.size() / 6, sb = chunk_[s + 1];
+        const size_t lo = std::max(a, sb), hi = std::min(b, sb + slen);
+        for (int c = 0; c < 6; ++c) {
+          double* F = c == 0 ? Fx : c == 1 ? Fy : c == 2 ? Fz : c == 3 ? Tx : c == 4 ? Ty : Tz;
+          for (size_t i = lo; i < hi; ++i) F[i] += Sf[c * slen + i - sb];
         }
-        P.fx[i] = s6[0];
-        P.fy[i] = s6[1];
-        P.fz[i] = s6[2];
-        P.tx[i] = s6[3];
-        P.ty[i] = s6[4];
-        P.tz[i] = s6[5];
       }
     }
     long nwall = 0;
@@ -1369,7 +1364,9 @@ void Engine::forces() {
   }
 
   // merge the per-thread results in thread order (deterministic)
-  if (record) records_.clear();
+  // the records stay where each thread wrote them (a merged copy would double the peak)
+  if (record) records_.resize(T);
+  last_found_.resize(T);
   for (auto& l : loads_) l = WallLoad{};
   long np = 0, nw = 0, ngh = 0;
   for (int t = 0; t < T; ++t) {
@@ -1379,7 +1376,8 @@ void Engine::forces() {
     np += A.pair_contacts;
     nw += A.wall_contacts;
     ngh += A.ghost_contacts;
-    if (record) records_.insert(records_.end(), A.rec.begin(), A.rec.end());
+    if (record) records_[t].swap(A.rec);
+    last_found_[t] = size_t(A.pair_contacts + A.ghost_contacts + A.wall_contacts);
     if (walls_on_)
       for (size_t k = 0; k < walls_.size(); ++k) {
         for (int c = 0; c < 3; ++c) loads_[k].f[c] += A.loads[k].f[c];
@@ -1390,6 +1388,12 @@ void Engine::forces() {
   stats_.wall_contacts = nw;
   stats_.ghost_contacts = ngh;
   cand_dirty_ = false;
+}
+
+ContactSpans Engine::contacts() const {
+  ContactSpans c;
+  for (const auto& r : records_) c.push_back({r.data(), r.size()});
+  return c;
 }
 
 void Engine::scale_velocities(double f) {

@@ -54,6 +54,19 @@ struct ContactRecord {
   double f[3], branch[3], point[3];
 };
 
+/// Contact records in consecutive pieces, in order (the engine's lists, one per thread; a
+/// snapshot read back). Writers go through the pieces, so the records are never merged.
+struct ContactSpan {
+  const ContactRecord* p;
+  size_t n;
+};
+using ContactSpans = std::vector<ContactSpan>;
+inline size_t count(const ContactSpans& c) {
+  size_t n = 0;
+  for (const auto& s : c) n += s.n;
+  return n;
+}
+
 /// Load on a wall accumulated over one force evaluation (reaction of the particles' forces).
 struct WallLoad {
   double f[3] = {0, 0, 0};  // force on the wall / N
@@ -198,7 +211,8 @@ class Engine {
   void step(long n = 1);
   /// The next force evaluation records every contact (see contacts()).
   void record_next() { record_ = true; }
-  const std::vector<ContactRecord>& contacts() const { return records_; }
+  /// The contacts recorded at the last evaluation, thread by thread (held once: not merged).
+  ContactSpans contacts() const;
   /// Wall loads of the last force evaluation.
   const std::vector<WallLoad>& wall_loads() const { return loads_; }
 
@@ -255,6 +269,7 @@ class Engine {
   void rebuild();
   void build_lists();
   void configure();  // variant flags and per-wall arrays (part of setup)
+  void size_buffers();
 
   EngineParams prm_;
   Particles p_;
@@ -277,12 +292,12 @@ class Engine {
   int H_ = 0;  // history doubles per contact: [tangential | rolling]
 
   // threading: thread t owns rows [chunk_[t], chunk_[t+1]) and a force buffer covering
-  // rows [chunk_[t], hi_[t]] (its pairs' partners j > i)
+  // rows [chunk_[t+1], hi_[t]] (its pairs' partners j > i beyond its rows)
   int nthreads_ = 1;
   std::vector<size_t> chunk_, hi_;
   struct Buffer {
     std::vector<double> f;
-  };  // 6 components x rows
+  };  // 6 components x rows beyond the thread's own
   std::vector<Buffer> buf_;
   // per thread: the touching pairs of its rows (pairs and seam ghosts)
   std::vector<ContactBatch> batch_, gbatch_;
@@ -300,7 +315,8 @@ class Engine {
 
   std::vector<Spring> pending_;  // springs the next rebuild puts back (setup_rejoined)
   bool record_ = false;
-  std::vector<ContactRecord> records_;
+  std::vector<std::vector<ContactRecord>> records_;  // per thread, until the next evaluation
+  std::vector<size_t> last_found_;                   // contacts per thread at the last one
   std::vector<WallLoad> loads_;
   StepStats stats_;
   double time_ = 0;

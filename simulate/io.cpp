@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstring>
 #include <fstream>
+#include <functional>
 #include <sstream>
 
 #include "error.hpp"
@@ -181,63 +182,89 @@ SampleWriter::SampleWriter(const std::string& path, const std::string& scene_tom
     f_.create_dataset<double>(d, {0, 3}, true, 16384);
 }
 
-SnapshotData gather_snapshot(const Engine& e) {
+const char* const kStateSets[3] = {L::position, L::velocity, L::angular_velocity};
+
+void for_each_state_array(const Engine& e, const std::function<void(int, const double*)>& fn) {
   const Particles& p = e.particles();
   if (!e.state_finite()) throw Error("internal: refusing to write a non-finite state");
-  const size_t n_ = p.n_real;
-  SnapshotData s;
-  auto& pos = s.pos;
-  auto& vel = s.vel;
-  auto& ang = s.ang;
-  pos.resize(3 * n_);
-  vel.resize(3 * n_);
-  ang.resize(3 * n_);
-  for (size_t i = 0; i < n_; ++i) {
-    const size_t r = p.id[i];
-    pos[3 * r] = p.x[i];
-    pos[3 * r + 1] = p.y[i];
-    pos[3 * r + 2] = p.z[i];
-    vel[3 * r] = p.vx[i];
-    vel[3 * r + 1] = p.vy[i];
-    vel[3 * r + 2] = p.vz[i];
-    ang[3 * r] = p.wx[i];
-    ang[3 * r + 1] = p.wy[i];
-    ang[3 * r + 2] = p.wz[i];
-  }
-  s.time = e.time();
-  const auto& c = e.contacts();
-  const size_t nc = c.size();
-  s.ci.resize(nc);
-  s.cj.resize(nc);
-  s.cf.resize(3 * nc);
-  s.cb.resize(3 * nc);
-  s.cp.resize(3 * nc);
-  for (size_t k = 0; k < nc; ++k) {
-    s.ci[k] = c[k].i;
-    s.cj[k] = c[k].j;
-    for (int d = 0; d < 3; ++d) {
-      s.cf[3 * k + d] = c[k].f[d];
-      s.cb[3 * k + d] = c[k].branch[d];
-      s.cp[3 * k + d] = c[k].point[d];
+  const size_t n = p.n_real;
+  const std::vector<double>* cols[3][3] = {
+      {&p.x, &p.y, &p.z}, {&p.vx, &p.vy, &p.vz}, {&p.wx, &p.wy, &p.wz}};
+  std::vector<double> buf(3 * n);
+  for (int q = 0; q < 3; ++q) {
+    const double *cx = cols[q][0]->data(), *cy = cols[q][1]->data(), *cz = cols[q][2]->data();
+    for (size_t i = 0; i < n; ++i) {
+      const size_t r = p.id[i];
+      buf[3 * r] = cx[i];
+      buf[3 * r + 1] = cy[i];
+      buf[3 * r + 2] = cz[i];
     }
+    fn(q, buf.data());
   }
+}
+
+SnapshotData gather_snapshot(const Engine& e) {
+  SnapshotData s;
+  s.time = e.time();
+  for_each_state_array(e, [&](int q, const double* b) {
+    (q == 0 ? s.pos : q == 1 ? s.vel : s.ang).assign(b, b + 3 * e.particles().n_real);
+  });
   return s;
 }
 
-void SampleWriter::append(const SnapshotData& s) {
+void write_contacts(h5::File& f, uint64_t first, const ContactSpans& c) {
+  constexpr size_t kChunk = 8192;  // rows per write: 720 kB of buffers
+  std::vector<int64_t> ci, cj;
+  std::vector<double> cf, cb, cp;
+  auto flush = [&] {
+    const size_t n = ci.size();
+    f.write_rows(L::contact_i, first, n, ci.data());
+    f.write_rows(L::contact_j, first, n, cj.data());
+    f.write_rows(L::contact_force, first, n, cf.data());
+    f.write_rows(L::contact_branch, first, n, cb.data());
+    f.write_rows(L::contact_point, first, n, cp.data());
+    first += n;
+    ci.clear();
+    cj.clear();
+    cf.clear();
+    cb.clear();
+    cp.clear();
+  };
+  for (const auto& span : c)
+    for (size_t k = 0; k < span.n; ++k) {
+      const ContactRecord& r = span.p[k];
+      ci.push_back(r.i);
+      cj.push_back(r.j);
+      cf.insert(cf.end(), r.f, r.f + 3);
+      cb.insert(cb.end(), r.branch, r.branch + 3);
+      cp.insert(cp.end(), r.point, r.point + 3);
+      if (ci.size() == kChunk) flush();
+    }
+  flush();  // (also extends the datasets when there are no contacts)
+}
+
+void SampleWriter::snapshot(const Engine& e) {
+  if (e.particles().n_real != n_) throw Error("internal: snapshot of another particle count");
+  const double t = e.time();
+  f_.write_rows(L::time, nsnap_, 1, &t);
+  for_each_state_array(e,
+                       [&](int q, const double* b) { f_.write_rows(kStateSets[q], nsnap_, 1, b); });
+  contacts(e.contacts());
+}
+
+void SampleWriter::append(const SnapshotData& s, const ContactSpans& c) {
   if (s.pos.size() != 3 * n_ || s.vel.size() != 3 * n_ || s.ang.size() != 3 * n_)
     throw Error("internal: snapshot of another particle count");
   f_.write_rows(L::time, nsnap_, 1, &s.time);
   f_.write_rows(L::position, nsnap_, 1, s.pos.data());
   f_.write_rows(L::velocity, nsnap_, 1, s.vel.data());
   f_.write_rows(L::angular_velocity, nsnap_, 1, s.ang.data());
-  const size_t nc = s.ci.size();
-  f_.write_rows(L::contact_i, ncontacts_, nc, s.ci.data());
-  f_.write_rows(L::contact_j, ncontacts_, nc, s.cj.data());
-  f_.write_rows(L::contact_force, ncontacts_, nc, s.cf.data());
-  f_.write_rows(L::contact_branch, ncontacts_, nc, s.cb.data());
-  f_.write_rows(L::contact_point, ncontacts_, nc, s.cp.data());
-  ncontacts_ += nc;
+  contacts(c);
+}
+
+void SampleWriter::contacts(const ContactSpans& c) {
+  write_contacts(f_, ncontacts_, c);
+  ncontacts_ += count(c);
   offsets_.push_back(ncontacts_);
   ++nsnap_;
 }

@@ -2,6 +2,7 @@
 // (schema vanecell.samples/1, docs/DESIGN.md §2): /particles, /snapshots streamed one row per
 // snapshot, /contacts with offsets, /walls/name, /monitor series.
 #pragma once
+#include <functional>
 #include <memory>
 #include <string>
 #include <vector>
@@ -50,15 +51,24 @@ struct SampleAttrs {
   std::string kind;
 };
 
-/// One snapshot in file order (row = particle id) with the contacts of its force evaluation.
+/// One snapshot's particles in file order (row = particle id). Its contacts travel beside it
+/// as ContactSpans (the engine's records where the threads wrote them: never copied whole).
 struct SnapshotData {
   double time = 0;
   std::vector<double> pos, vel, ang;  // [N*3]
-  std::vector<int64_t> ci, cj;        // [C]
-  std::vector<double> cf, cb, cp;     // [C*3] force, branch, point
 };
-/// The engine's current state and recorded contacts as a snapshot (refuses non-finite data).
+/// The engine's current state as a snapshot (refuses non-finite data); its contacts are
+/// e.contacts().
 SnapshotData gather_snapshot(const Engine& e);
+/// The state in file order without holding it whole: fn(q, a) for q = 0 positions, 1
+/// velocities, 2 angular velocities, each a [N*3] array by id in one reused buffer (refuses
+/// non-finite data). What writers of a running engine use (a third of gather_snapshot's bytes).
+void for_each_state_array(const Engine& e, const std::function<void(int, const double*)>& fn);
+/// The datasets of for_each_state_array's arrays, by q.
+extern const char* const kStateSets[3];
+/// Writes contacts as rows [first, first + count(c)) of /contacts: i, j, force, branch, point,
+/// through a small buffer, so that the records are held once while a snapshot is written.
+void write_contacts(h5::File& f, uint64_t first, const ContactSpans& c);
 
 class SampleWriter {
  public:
@@ -67,9 +77,9 @@ class SampleWriter {
   SampleWriter(const std::string& path, const std::string& scene_toml, const Engine& e,
                const SampleAttrs& attrs);
   /// Appends one snapshot (state by id) and the contacts recorded at the last evaluation.
-  void snapshot(const Engine& e) { append(gather_snapshot(e)); }
+  void snapshot(const Engine& e);
   /// Appends one snapshot given as data (checkpointed runs assemble their segments).
-  void append(const SnapshotData& s);
+  void append(const SnapshotData& s, const ContactSpans& c);
   void monitor(const MonitorRow& row) { mon_.push_back(row); }
   const std::vector<MonitorRow>& monitor_rows() const { return mon_; }
   /// The open file, for attributes of the run schedule.
@@ -79,6 +89,7 @@ class SampleWriter {
   long snapshots() const { return nsnap_; }
 
  private:
+  void contacts(const ContactSpans& c);  // a snapshot's contacts and offset; ends it
   h5::File f_;
   size_t n_ = 0, nwalls_ = 0;
   long nsnap_ = 0;

@@ -393,7 +393,7 @@ class RunLoop {
       writer_->snapshot(w);
     else if (ckpt_ && h_.writes) {
       if (!seg_) seg_ = std::make_unique<SegmentWriter>(segment_path(o_.checkpoint, ls_.nseg), n_);
-      seg_->append(gather_snapshot(w));
+      seg_->snapshot(w);
     }
     ++ls_.snaps;
   }

@@ -9,13 +9,11 @@ sim=$root/bin/simulate
 ns=${1:-"2500 10000 40000 160000"}
 steps=${2:-2000}
 w=$root/out/bench; mkdir -p "$w"
-peak_kib() { # runs a command, prints its peak resident set in KiB (VmHWM polled at exit)
-  "$@" & local pid=$! hwm=0
-  while kill -0 $pid 2>/dev/null; do
-    h=$(awk '/VmHWM/ {print $2}' /proc/$pid/status 2>/dev/null || echo 0); [ -n "$h" ] && [ "$h" -gt "$hwm" ] && hwm=$h
-    sleep 0.2
-  done
-  wait $pid; echo $hwm
+peak_kib() { # runs a command, prints its peak resident set in KiB (the kernel's ru_maxrss of the
+  # child: exact, where polling VmHWM missed the last snapshot's peak at the end of a short run)
+  /usr/bin/python3 -c 'import resource, subprocess, sys
+rc = subprocess.run(sys.argv[1:]).returncode
+print(resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss); sys.exit(rc)' "$@"
 }
 echo "# machine: $(nproc) cores, $(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2 | xargs), $(date -u +%F)"
 printf "%-10s %8s %8s %14s %12s\n" scene N threads steps_per_s bytes/part
@@ -24,6 +22,21 @@ for n in $ns; do
   side=$(awk -v n=$n 'BEGIN{printf "%.1f", 20*sqrt(n/2500)}')
   scene=(--scene "$root/data/scenes/box.toml" --particles.count $n --geometry.box "$side,$side,40")
   pack=$w/pack$n.h5
+  if [ "$n" = 160000 ]; then
+    # the 40,000 bed (80 d square) tiled 2 x 2 into the 160 d square (a settled pour of
+    # 160,000 takes ~15 min here; the tiles' walls kept them apart: no overlaps)
+    [ -f "$w/pack40000.h5" ] || "$sim" pack --scene "$root/data/scenes/box.toml" --particles.count 40000 \
+      --geometry.box "80.0,80.0,40" --out "$w/pack40000.h5" --quiet
+    pack=$w/bed160000.tsv
+    [ -f "$pack" ] || /usr/bin/python3 - "$w/pack40000.h5" "$pack" <<'PY'
+import sys, h5py, numpy as np
+f = h5py.File(sys.argv[1], "r")
+x = f["snapshots/position"][-1]; r = f["particles/radius"][...]; L = 80e-3
+rows = [np.column_stack([x[:, 0] + a * L, x[:, 1] + b * L, x[:, 2], np.zeros((len(r), 6)), r])
+        for a in (0, 1) for b in (0, 1)]
+np.savetxt(sys.argv[2], np.vstack(rows), fmt="%.17g")
+PY
+  fi
   [ -f "$pack" ] || "$sim" pack "${scene[@]}" --out "$pack" --quiet
   for t in 1 2; do
     log=$w/run$n.$t.log

@@ -244,6 +244,60 @@ TEST_CASE("same thread count, same result: bit-identical runs with 2 threads",
   CHECK(worst < 1e-3);
 }
 
+TEST_CASE("forces and recorded contacts do not depend on the thread count", "[unit][threads]") {
+  // a compressed frictional cluster (every lattice neighbour overlaps, spins and velocities
+  // random): threads split the rows, each adds its pairs to its own rows in place and to a
+  // buffer for partners in the next threads' rows; the sums must be those of one thread to
+  // rounding, and the contacts recorded thread by thread the same set
+  auto run = [](int threads, size_t* ncontacts, double* fsum) {
+    Engine e(params(0.5, 0.5, 0.2, R, 9.81, 2e-4, threads));
+    e.add_wall(Wall::plane("bottom", 0, 0, 0, 0, 0, 1));
+    Rng rng(11);
+    auto& p = e.particles();
+    const double a = 1.96 * R;
+    for (int k = 0; k < 600; ++k) {
+      p.add(a * (k % 10) + 0.05 * R * rng.uniform(), a * ((k / 10) % 6) + 0.05 * R * rng.uniform(),
+            0.95 * R + a * (k / 60), R * (0.97 + 0.06 * rng.uniform()), kRho);
+      p.vx[k] = 0.1 * (rng.uniform() - 0.5);
+      p.wz[k] = 50 * (rng.uniform() - 0.5);
+      p.wx[k] = 50 * (rng.uniform() - 0.5);
+    }
+    e.setup();
+    e.step(3);  // springs loaded
+    e.record_next();
+    e.step(1);
+    const auto& q = e.particles();
+    std::vector<double> f(6 * q.n_real);
+    for (size_t i = 0; i < q.n_real; ++i) {
+      const size_t r = q.id[i];
+      const double v[6] = {q.fx[i], q.fy[i], q.fz[i], q.tx[i], q.ty[i], q.tz[i]};
+      for (int c = 0; c < 6; ++c) f[6 * r + c] = v[c];
+    }
+    *ncontacts = vc::sim::count(e.contacts());
+    *fsum = 0;
+    for (const auto& span : e.contacts())
+      for (size_t k = 0; k < span.n; ++k) *fsum += std::fabs(span.p[k].f[2]);
+    return f;
+  };
+  size_t n1 = 0;
+  double s1 = 0;
+  const auto f1 = run(1, &n1, &s1);
+  double scale = 0;
+  for (double v : f1) scale = std::max(scale, std::fabs(v));
+  REQUIRE(n1 > 1200);  // a dense cluster: most lattice neighbours touch
+  for (int t : {2, 3, 4}) {
+    size_t n = 0;
+    double s = 0;
+    const auto f = run(t, &n, &s);
+    double worst = 0;
+    for (size_t k = 0; k < f.size(); ++k) worst = std::max(worst, std::fabs(f[k] - f1[k]));
+    INFO(t << " threads: worst force/torque difference " << worst << " of " << scale);
+    CHECK(worst <= 1e-12 * scale);
+    CHECK(n == n1);
+    CHECK(s == Approx(s1).epsilon(1e-12));
+  }
+}
+
 TEST_CASE("the cheap variants are chosen when physics is switched off", "[unit][variants]") {
   // a Mindlin part with zero friction everywhere runs as the frictionless law
   Engine a = gas(0.2, 1.0, 0.0, 0.0, 1, false);
