@@ -4,7 +4,7 @@
 # $(RESULTS_OUT)/V<speed>/ for a commit, so that `make figures RESULTS=$(RESULTS_OUT)` fits and
 # draws without the simulations (Makefile, scripts/results.py). Speeds run in the order given.
 RESULTS_OUT ?= data/results/$(SCENE)
-.PHONY: campaign
+.PHONY: campaign campaign-stiff
 ifndef RESULTS
 campaign: $(foreach v,$(SPEEDS),$(RESULTS_OUT)/V$(v)/fields.h5)
 $(RESULTS_OUT)/V%/fields.h5: scripts/results.py $(O)/V%/fields.h5 $(O)/V%/fields_bin1.2.h5
@@ -12,8 +12,13 @@ $(RESULTS_OUT)/V%/fields.h5: scripts/results.py $(O)/V%/fields.h5 $(O)/V%/fields
 .PRECIOUS: $(O)/V%/fields_bin1.2.h5
 $(O)/V%/fields_bin1.2.h5: bin/average $(O)/V%/samples.h5
 	bin/average --in $(O)/V$*/samples.h5 --bin 1.2 --out $@ $(AVG_FLAGS)
+# Fig. B.1's variant, the fastest speed on a ten times stiffer material (its pack and run are
+# figures/rules.mk's), kept the same way under $(RESULTS_OUT)/young2e8/ (`make campaign-stiff`).
+campaign-stiff: $(RESULTS_OUT)/young2e8/V$(lastword $(SPEEDS))/fields.h5
+$(RESULTS_OUT)/young2e8/V%/fields.h5: scripts/results.py $(O)/young2e8/V%/fields.h5
+	$(PY) scripts/results.py keep --samples $(O)/young2e8/V$*/samples.h5 --fields $(O)/young2e8/V$*/fields.h5 --log $(O)/young2e8/V$*/run.log --out $(@D)
 else
-campaign:
+campaign campaign-stiff:
 	@echo "campaign: runs simulations; not with RESULTS=" >&2; exit 1
 endif
 

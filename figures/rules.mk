@@ -23,9 +23,12 @@ $(FIGDIR)/figC1.png: figures/figures.py $(O)/V$(FAST_V)/fields.h5 $(O)/bin1.2/V$
 
 # Fig. B.1: the fastest speed with a ten times stiffer material (kappa / 10^(1/3)).
 STIFF := $(O)/young2e8
+STIFF_SET := material.young=2e8
 ifdef RESULTS
-# from committed results only where the study kept the stiff run
-$(STIFF)/V$(FAST_V)/fields.h5: $(RESULTS)/young2e8/V$(FAST_V)/fields.h5
+# from committed results only where the study kept the stiff run (`make campaign-stiff`),
+# checked like the others: the repository's scene with only the stiffer material
+$(STIFF)/V$(FAST_V)/fields.h5: $(RESULTS)/young2e8/V$(FAST_V)/fields.h5 bin/simulate scripts/results.py
+	$(PY) scripts/results.py check --results $(RESULTS)/young2e8 --scene $(SCENE_FILE) --simulate bin/simulate --speeds $(FAST_V) --set $(STIFF_SET) >/dev/null
 	@mkdir -p $(@D)
 	cp $< $@
 ifeq ($(FAST_V),)
@@ -39,7 +42,7 @@ $(STIFF)/pack.h5: bin/simulate $(SCENE_FILE)
 	bin/simulate pack --scene $(SCENE_FILE) --material.young 2e8 --out $@ $(PACK_FLAGS)
 $(STIFF)/V$(FAST_V)/samples.h5: bin/simulate $(STIFF)/pack.h5
 	@mkdir -p $(@D)
-	bin/simulate run --scene $(SCENE_FILE) --material.young 2e8 --init $(STIFF)/pack.h5 --speed $(FAST_V) --out $@ $(RUN_FLAGS)
+	bin/simulate run --scene $(SCENE_FILE) --material.young 2e8 --init $(STIFF)/pack.h5 --speed $(FAST_V) --out $@ $(RUN_FLAGS) 2> >(tee $(@D)/run.log >&2)
 $(STIFF)/V$(FAST_V)/fields.h5: bin/average $(STIFF)/V$(FAST_V)/samples.h5
 	bin/average --in $(STIFF)/V$(FAST_V)/samples.h5 --out $@ $(AVG_FLAGS)
 endif

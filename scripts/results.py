@@ -7,9 +7,12 @@ check that `make figures RESULTS=...` runs before it fits and draws anything.
       no particle data) and DIR/run.log; the run's wall time and writer go into the attributes of
       fields.h5 (run_wall_seconds, run_writer). Every file is written as .tmp, then renamed.
   results.py check --results DIR --scene SCENE.toml --simulate BIN [--speeds V ...]
+                   [--set section.key=value ...]
       every DIR/V<speed>/fields.h5 exists, has the current fields schema, and was made from the
       scene file of the repository (every section but [pipeline] equal, key by key, as the
-      simulate binary resolves it). Prints the speeds found (with --speeds: checks those).
+      simulate binary resolves it; with --set, as it resolves the scene with those keys
+      overridden: a variant such as Fig. B.1's stiffer material). Prints the speeds found
+      (with --speeds: checks those).
       A failure is one line naming the file, exit status 1.
   results.py table --results DIR
       a Markdown table of the kept runs: speed, steps, wall time, rate, steady state, window,
@@ -107,7 +110,13 @@ def check(a):
     if not os.path.isdir(a.results):
         fail(a.results + ": no such folder of results")
     try:
-        resolved = subprocess.run([a.simulate, "scene", "--scene", a.scene], check=True,
+        over = []
+        for kv in a.set or []:
+            if "=" not in kv:
+                fail("--set " + kv + ": expected section.key=value")
+            k, v = kv.split("=", 1)
+            over += ["--" + k, v]
+        resolved = subprocess.run([a.simulate, "scene", "--scene", a.scene] + over, check=True,
                                   capture_output=True, text=True).stdout
     except subprocess.CalledProcessError as e:
         fail(a.scene + ": " + e.stderr.strip().splitlines()[-1] if e.stderr else a.scene)
@@ -178,6 +187,7 @@ def main():
     c.add_argument("--scene", required=True)
     c.add_argument("--simulate", default="bin/simulate")
     c.add_argument("--speeds", nargs="*")
+    c.add_argument("--set", nargs="*", help="section.key=value overrides of a variant")
     t = sub.add_parser("table")
     t.add_argument("--results", required=True)
     a = p.parse_args()
