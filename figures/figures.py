@@ -448,6 +448,49 @@ def figA1(all_fields, data, out):
     save(fig, out, "figA1")
 
 
+def stress_fit(data, speed, depth):
+    """(A/Ri^2, its standard error, points) of fit's tau/Pm = A/r^2 at a speed and depth, or None."""
+    for name, at, ds in closure_groups(data, "stress"):
+        if abs(float(at["speed"]) - speed) < 1e-12 and abs(float(at["depth"]) - depth) < 1e-9:
+            return float(at["A_over_Ri2"]), float(at["A_over_Ri2_stderr"]), int(at["n_points"])
+    return None
+
+
+def figB1(all_fields, other, data, variant, out):
+    """Fig. B.1: the fastest speed with Y = 2e7 and 2e8 Pa at the depth nearest Hm (the paper:
+    25 d): (a) tau/Pm with fit's A/r^2 for each material, (b) the shear rate."""
+    fig, ax = plt.subplots(1, 2, figsize=(10, 4))
+    x = None
+    for fsl, d, ls, mk, lab in ((all_fields, data, "-", "o", "Y = 2e7 Pa"),
+                                (other, variant, "--", "s", "Y = 2e8 Pa")):
+        fs = max(fsl, key=lambda v: v.speed)
+        dd = min(analysis_depths(fs), key=lambda v: abs(v * fs.d - fs.Hm))
+        k = fs.row(dd)
+        r, tau, se = fs.gap(k, "tau")
+        c = "C0" if mk == "o" else "C1"
+        ax[0].errorbar(r / fs.d, tau / fs.Pm, se / fs.Pm, fmt=mk, ms=3, mfc="none", color=c,
+                       label=f"{lab}, depth {dd:g} d")
+        x = np.linspace(fs.Ri, fs.Ro, 100)
+        A = stress_fit(d, fs.speed, dd)
+        if A:
+            ax[0].plot(x / fs.d, A[0] * (fs.Ri / x) ** 2, ls, color=c,
+                       label=f"A = {A[0]:.3f} +- {A[1]:.3f} Ri^2 ({A[2]} bins)")
+        r, gd, se = fs.gap(k, "gamma_dot")
+        ax[1].errorbar(r / fs.d, gd, se, fmt=mk, ms=3, mfc="none", color=c, label=f"{lab}, Eq. 8")
+        r, gv, se = fs.gap(k, "gamma_dot_v")
+        ax[1].plot(r / fs.d, gv, ls, color=c, label=f"{lab}, -r d(v/r)/dr")
+    # the paper's Fig. B.1 caption: A = 0.4524 Ri^2 (2e7, solid) and 0.5232 Ri^2 (2e8, dashed)
+    for A, ls in zip((0.4524, 0.5232), ("-", "--")):
+        ax[0].plot(x / fs.d, A * (fs.Ri / x) ** 2, ls, color="gray", lw=0.8)
+    ax[0].plot([], [], "-", color="gray", lw=0.8, label="paper: A = 0.4524 / 0.5232 Ri^2")
+    ax[0].set(xlabel="r / d", ylabel="tau / Pm", yscale="log",
+              title=f"(a) shear stress, V = {fs.speed:g}")
+    ax[1].set(xlabel="r / d", ylabel="shear rate (1/s)", yscale="log", title="(b) shear rate")
+    ax[0].legend(fontsize=7)
+    ax[1].legend(fontsize=7)
+    save(fig, out, "figB1")
+
+
 def compare_variant(all_fields, other, out, name, label_a, label_b, what):
     fig, ax = plt.subplots(1, 2, figsize=(10, 4))
     for fsl, ls, lab in ((all_fields, "o", label_a), (other, "s", label_b)):
@@ -483,8 +526,7 @@ def main():
     elif a.fig in ("figB1", "figC1"):
         other = load_all(a.variant)
         if a.fig == "figB1":
-            compare_variant(fields, other, a.out, "figB1", "Y = 2e7 Pa", "Y = 2e8 Pa",
-                            (("tau", "r"), ("gamma_dot", "r")))
+            figB1(fields, other, a.data, a.variant, a.out)
         else:
             compare_variant(fields, other, a.out, "figC1", "bin 2.0 d", "bin 1.2 d",
                             (("phi", "x"), ("v_theta", "x")))

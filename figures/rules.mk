@@ -46,7 +46,10 @@ $(STIFF)/V$(FAST_V)/samples.h5: bin/simulate $(STIFF)/pack.h5
 $(STIFF)/V$(FAST_V)/fields.h5: bin/average $(STIFF)/V$(FAST_V)/samples.h5
 	bin/average --in $(STIFF)/V$(FAST_V)/samples.h5 --out $@ $(AVG_FLAGS)
 endif
-$(FIGDIR)/figB1.png: figures/figures.py $(O)/V$(FAST_V)/fields.h5 $(STIFF)/V$(FAST_V)/fields.h5
+# fit's A/r^2 (and what else one speed determines) of the stiff run, for the figure
+$(STIFF)/closures.h5: bin/fit $(STIFF)/V$(FAST_V)/fields.h5
+	bin/fit --fields $(STIFF)/V$(FAST_V)/fields.h5 --out $@ --tsv $(STIFF)/closures.tsv --skip-failed $(filter-out --skip-failed,$(FIT_FLAGS)) 2>$(STIFF)/fit.log
+$(FIGDIR)/figB1.png: figures/figures.py $(O)/closures.h5 $(O)/V$(FAST_V)/fields.h5 $(STIFF)/V$(FAST_V)/fields.h5 $(STIFF)/closures.h5
 	@mkdir -p $(@D)
 	$(PY) figures/figures.py figB1 --data $(O) --variant $(STIFF) --out $(FIGDIR)
 

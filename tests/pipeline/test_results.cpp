@@ -29,11 +29,15 @@ std::vector<std::string> entries(const std::string& dir) {
   return out;
 }
 
-Result check(const std::string& results, const std::string& scene) {
+Result check(const std::string& results, const std::string& scene, const std::string& set = "") {
   return vc::testing::run_command(
       "cd " + kRoot + " && /usr/bin/python3 scripts/results.py check --results " + results +
-      " --scene " + scene + " --simulate " + VANECELL_BIN_DIR + "/simulate");
+      " --scene " + scene + " --simulate " + VANECELL_BIN_DIR + "/simulate" +
+      (set.empty() ? "" : " --set " + set));
 }
+// Fig. B.1's variant of a study: the scene with a ten times stiffer material (figures/rules.mk)
+const char* const kStiff = "young2e8";
+const char* const kStiffSet = "material.young=2e8";
 
 // A fields file that carries only what the check reads: schema, writer and the scene (the
 // resolved TOML of `scene_file` with `edit` applied to it by sed).
@@ -79,6 +83,13 @@ TEST_CASE("every committed result was made from this repository's scene file", "
     INFO(r.err);
     CHECK(r.code == 0);
     CHECK(!r.out.empty());  // the speeds found
+    const std::string stiff = base + "/" + scene + "/" + kStiff;
+    if (vc::testing::exists(stiff)) {
+      const Result v = check(stiff, scene_file, kStiffSet);
+      INFO(v.err);
+      CHECK(v.code == 0);
+      CHECK(!v.out.empty());
+    }
   }
 }
 
@@ -98,6 +109,11 @@ TEST_CASE("make figures from committed results runs no simulation", "[results]")
   CHECK(r.out.find("bin/simulate run") == std::string::npos);
   CHECK(r.out.find("bin/simulate pack") == std::string::npos);
   CHECK(r.out.find("bin/average") == std::string::npos);
+  // Fig. B.1 is drawn where the stiff variant was kept, after its own check
+  if (vc::testing::exists(results + "/" + kStiff)) {
+    CHECK(r.out.find("figures.py figB1") != std::string::npos);
+    CHECK(r.out.find(std::string("--set ") + kStiffSet) != std::string::npos);
+  }
   std::system(("rm -rf " + tmp("out")).c_str());
 }
 
@@ -129,7 +145,21 @@ TEST_CASE("results that are missing, of another scene or of an older schema are 
   INFO(r.err);
   CHECK(r.code == 0);
   CHECK(r.out == "0.04\n");
-  std::system(("rm -rf " + empty + " " + other + " " + soft + " " + old + " " + good).c_str());
+  // a stiff variant is checked against the scene with only the stiffer material: the real
+  // material is refused naming the key, the stiffer one passes
+  const Result vs = check(good, "data/scenes/paper-wedge.toml", kStiffSet);
+  CHECK(vs.code != 0);
+  CHECK(vc::testing::lines_with(vs.err, "results: error: ") == 1);
+  CHECK(vs.err.find("material.young") != std::string::npos);
+  const std::string stiff = tmp("stiff");
+  fake_fields(stiff + "/V0.04/fields.h5", "data/scenes/paper-wedge.toml", "vanecell.fields/2",
+              "s/^young = .*/young = 200000000/");
+  const Result vg = check(stiff, "data/scenes/paper-wedge.toml", kStiffSet);
+  INFO(vg.err);
+  CHECK(vg.code == 0);
+  CHECK(vg.out == "0.04\n");
+  std::system(("rm -rf " + empty + " " + other + " " + soft + " " + old + " " + good + " " + stiff)
+                  .c_str());
 }
 
 TEST_CASE("the mu(I) subset diagnostic reproduces fit on the committed results", "[results]") {
