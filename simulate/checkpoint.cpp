@@ -125,8 +125,15 @@ void hash_contacts(Hasher& H, const ContactSpans& c) {
     for (const auto& span : c)
       for (size_t k = 0; k < span.n; ++k) H.bytes(field(span.p[k]), per * sizeof(double));
   };
-  column(1, [](const ContactRecord& r) { return static_cast<const void*>(&r.i); });
-  column(1, [](const ContactRecord& r) { return static_cast<const void*>(&r.j); });
+  // (ids as the file's 64-bit integers)
+  for (int which = 0; which < 2; ++which) {
+    H.size(nc);
+    for (const auto& span : c)
+      for (size_t k = 0; k < span.n; ++k) {
+        const int64_t v = which == 0 ? span.p[k].i : span.p[k].j;
+        H.bytes(&v, sizeof v);
+      }
+  }
   column(3, [](const ContactRecord& r) { return static_cast<const void*>(r.f); });
   column(3, [](const ContactRecord& r) { return static_cast<const void*>(r.branch); });
   column(3, [](const ContactRecord& r) { return static_cast<const void*>(r.point); });
@@ -486,8 +493,8 @@ size_t for_each_segment_snapshot(const std::string& seg_path, size_t n, Fn&& fn)
     const auto cp = f.read_rows<double>(L::contact_point, a, nc);
     std::vector<ContactRecord> rec(nc);
     for (size_t k = 0; k < nc; ++k) {
-      rec[k].i = ci[k];
-      rec[k].j = cj[k];
+      rec[k].i = static_cast<int32_t>(ci[k]);
+      rec[k].j = static_cast<int32_t>(cj[k]);
       for (int q = 0; q < 3; ++q) {
         rec[k].f[q] = cf[3 * k + q];
         rec[k].branch[q] = cb[3 * k + q];

@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <type_traits>
 
 #include "error.hpp"
 
@@ -55,8 +56,11 @@ void Engine::setup() {
 void Engine::configure() {
   const size_t n = p_.n_real;
   if (n == 0) throw Error("engine: no particles");
-  if (n >= (size_t(1) << 32)) throw Error("engine: too many particles");
+  if (n >= (size_t(1) << 31))  // rows and contact ids are 32-bit
+    throw Error("engine: too many particles (at most 2^31 - 1)");
   p_.resize(n);
+  for (size_t i = 0; i < n; ++i)
+    if (p_.id[i] >= (uint64_t(1) << 31)) throw Error("engine: particle id beyond 2^31 - 1");
   // a tangential part with zero friction everywhere exerts no force: the scene does not pay
   // for its history
   friction_ = prm_.law.tangential != TangentialKind::None && prm_.law.mu > 0;
@@ -363,23 +367,37 @@ Grid make_grid(const Particles& P, size_t nrows, double cut) {
 
 // Stored spring of one contact (engine.hpp, Spring).
 using Active = Spring;
+// The same, compact: where no row changes hands at a rebuild (no periodic images, one
+// domain), ids below 2^31 and a history of at most 3 doubles (the tangential spring), a
+// spring is 32 bytes instead of 64; a wall k is the partner key kWall32 | k.
+struct Compact {
+  uint32_t owner, partner;
+  double xi[3];
+};
+inline constexpr uint32_t kWall32 = uint32_t(1) << 31;
+inline uint32_t compact_key(uint64_t key) {
+  return (key & kWallKey) ? kWall32 | uint32_t(key & ~kWallKey) : uint32_t(key);
+}
 
-// CSR of Active entries by owner id, for the lookups after a rebuild.
-struct ActiveIndex {
-  std::vector<uint32_t> start;
-  std::vector<Active> e;
-  void build(std::vector<Active>& a, uint64_t nid) {
+// The springs by owner id: CSR offsets and, per owner, the positions of its springs in the
+// gathered list (4 bytes each, not a sorted copy of the springs: the rebuild's peak).
+template <class S>
+struct SpringIndex {
+  const std::vector<S>* a = nullptr;
+  std::vector<uint32_t> start, e;
+  void build(const std::vector<S>& act, uint64_t nid) {
+    a = &act;
     start.assign(nid + 1, 0);
-    for (const auto& x : a) start[x.owner + 1]++;
+    for (const auto& x : act) start[x.owner + 1]++;
     for (uint64_t k = 0; k < nid; ++k) start[k + 1] += start[k];
-    e.resize(a.size());
+    e.resize(act.size());
     std::vector<uint32_t> pos(start.begin(), start.end() - 1);
-    for (const auto& x : a) e[pos[x.owner]++] = x;
+    for (size_t k = 0; k < act.size(); ++k) e[pos[act[k].owner]++] = static_cast<uint32_t>(k);
   }
-  const Active* find(uint64_t owner, uint64_t partner) const {
+  const S* find(uint64_t owner, uint64_t partner) const {
     if (owner + 1 >= start.size()) return nullptr;
     for (uint32_t k = start[owner]; k < start[owner + 1]; ++k)
-      if (e[k].partner == partner) return &e[k];
+      if ((*a)[e[k]].partner == partner) return &(*a)[e[k]];
     return nullptr;
   }
 };
@@ -444,22 +462,54 @@ void remap_springs(std::vector<Active>& act, const std::vector<std::pair<uint64_
 }  // namespace
 
 void Engine::rebuild() {
-  size_t n = p_.n_real;
   ++stats_.rebuilds;
+  // the contact candidates are rebuilt after every rebuild: freed now, they do not add to
+  // the rebuild's peak of memory (the springs gathered here, the index, the new lists)
+  for (auto* cs : {&cand_, &gcand_})
+    for (auto& c : *cs) c = Candidates{};
+  uint64_t nid = 0;
+  for (size_t i = 0; i < p_.n_real; ++i) nid = std::max<uint64_t>(nid, p_.id[i] + 1);
+  if (!ghosts_ && H_ <= 3 && pending_.empty() && nid < kWall32 && walls_.size() < kWall32)
+    rebuild_with<Compact>();
+  else
+    rebuild_with<Spring>();
+}
+
+template <class S>
+void Engine::rebuild_with() {
+  size_t n = p_.n_real;
+  constexpr bool kFull = std::is_same<S, Spring>::value;
   // 1. gather the springs of touching pairs before the rows move
-  std::vector<Active> act;
+  std::vector<S> act;
   uint64_t nid = 0;
   for (size_t i = 0; i < n; ++i) nid = std::max<uint64_t>(nid, p_.id[i] + 1);
   const int H = H_;
   auto hist_of = [H](const double* h, double sign, uint64_t a, uint64_t b) {
-    Active x{a, b, {}};
+    S x{};
+    if constexpr (kFull) {
+      x.owner = a;
+      x.partner = b;
+    } else {
+      x.owner = static_cast<uint32_t>(a);
+      x.partner = compact_key(b);
+    }
     for (int c = 0; c < H; ++c) x.xi[c] = sign * h[c];
     return x;
   };
+  auto key = [](uint64_t k) {
+    if constexpr (kFull)
+      return k;
+    else
+      return uint64_t(compact_key(k));
+  };
   if (H > 0 && !pairs_.start.empty()) {
-    // sized once: growing it by doubling cost ~6 % of a paper-wedge run in copies
+    // sized once: growing it by doubling cost ~6 % of a paper-wedge run in copies.
+    // A pair's spring is kept from both sides where rows can change hands at this rebuild
+    // (a periodic image or another domain may own either side next); otherwise once, from
+    // the side of i, and the restore below looks it up from either side.
+    const bool both = ghosts_ != nullptr;
     size_t touching = 0;
-    for (uint8_t c : pairs_.touch) touching += 2 * (c != 0);
+    for (uint8_t c : pairs_.touch) touching += (both ? 2 : 1) * (c != 0);
     for (uint8_t c : ghost_pairs_.touch) touching += c != 0;
     for (uint8_t c : wall_list_.touch) touching += c != 0;
     act.reserve(touching);
@@ -470,7 +520,7 @@ void Engine::rebuild() {
         const uint64_t a = p_.id[i], b = p_.id[pairs_.j[k]];
         // seen from the other side, the tangential spring and the rolling torque change sign
         act.push_back(hist_of(h, 1.0, a, b));
-        act.push_back(hist_of(h, -1.0, b, a));
+        if (both) act.push_back(hist_of(h, -1.0, b, a));
       }
       for (uint32_t k = ghost_pairs_.start.empty() ? 0 : ghost_pairs_.start[i];
            !ghost_pairs_.start.empty() && k < ghost_pairs_.start[i + 1]; ++k) {
@@ -484,24 +534,26 @@ void Engine::rebuild() {
       }
     }
   }
-  // (a resume on another rank count: the springs of the joined domains, setup_rejoined)
-  act.insert(act.end(), pending_.begin(), pending_.end());
-  pending_.clear();
-  // 1b. periodic wedge: particles that left the primary cell are wrapped to their image, and
-  //     the springs of their contacts follow them (see remap_springs)
-  if (ghosts_) {
-    std::vector<int> shift;
-    ghosts_->wrap(p_, time_, shift);
-    for (int s : shift) stats_.wraps += s != 0;
-    std::vector<std::pair<uint64_t, int>> wraps;
-    ghosts_->all_wraps(p_, shift, wraps);
-    remap_springs(act, wraps, walls_, *ghosts_, stats_, H);
-    // 1c. domain decomposition: rows now in another domain go there with their springs
-    ghosts_->migrate(p_, act, time_);
-    n = p_.n_real;
-    nid = 0;
-    for (size_t i = 0; i < n; ++i) nid = std::max<uint64_t>(nid, p_.id[i] + 1);
-    for (const Active& a : act) nid = std::max<uint64_t>(nid, a.owner + 1);
+  if constexpr (kFull) {
+    // (a resume on another rank count: the springs of the joined domains, setup_rejoined)
+    act.insert(act.end(), pending_.begin(), pending_.end());
+    pending_.clear();
+    // 1b. periodic wedge: particles that left the primary cell are wrapped to their image,
+    //     and the springs of their contacts follow them (see remap_springs)
+    if (ghosts_) {
+      std::vector<int> shift;
+      ghosts_->wrap(p_, time_, shift);
+      for (int s : shift) stats_.wraps += s != 0;
+      std::vector<std::pair<uint64_t, int>> wraps;
+      ghosts_->all_wraps(p_, shift, wraps);
+      remap_springs(act, wraps, walls_, *ghosts_, stats_, H);
+      // 1c. domain decomposition: rows now in another domain go there with their springs
+      ghosts_->migrate(p_, act, time_);
+      n = p_.n_real;
+      nid = 0;
+      for (size_t i = 0; i < n; ++i) nid = std::max<uint64_t>(nid, p_.id[i] + 1);
+      for (const S& a : act) nid = std::max<uint64_t>(nid, a.owner + 1);
+    }
   }
   // 2. spatial sort of the real particles by linked cell (z-major, x fastest): partners are
   //    near in memory, and the partners j > i of a thread's rows stay close to its block.
@@ -528,21 +580,32 @@ void Engine::rebuild() {
   build_lists();
   // 5. put the springs back
   if (!act.empty()) {
-    ActiveIndex idx;
+    SpringIndex<S> idx;
     idx.build(act, nid);
-    auto restore = [&](PairList& L, auto key_of) {
+    // (pairs: a spring kept once is found from the other side, with the opposite sign)
+    auto restore = [&](PairList& L, auto key_of, bool pairs) {
 #pragma omp parallel for num_threads(nthreads_) schedule(static)
       for (size_t i = 0; i < n; ++i)
-        for (uint32_t k = L.start[i]; k < L.start[i + 1]; ++k)
-          if (const Active* a = idx.find(p_.id[i], key_of(L.j[k]))) {
-            for (int c = 0; c < H; ++c) L.hist[size_t(H) * k + c] = a->xi[c];
+        for (uint32_t k = L.start[i]; k < L.start[i + 1]; ++k) {
+          double sign = 1.0;
+          const S* a = idx.find(p_.id[i], key(key_of(L.j[k])));
+          if (!a && pairs) {
+            a = idx.find(p_.id[L.j[k]], key(p_.id[i]));
+            sign = -1.0;
+          }
+          if (a) {
+            for (int c = 0; c < H; ++c) L.hist[size_t(H) * k + c] = sign * a->xi[c];
             L.touch[k] = 1;
           }
+        }
     };
-    restore(pairs_, [&](uint32_t j) -> uint64_t { return p_.id[j]; });
+    restore(
+        pairs_, [&](uint32_t j) -> uint64_t { return p_.id[j]; }, true);
     if (!ghost_pairs_.j.empty())
-      restore(ghost_pairs_, [&](uint32_t j) -> uint64_t { return ghost_keys_[j - n]; });
-    restore(wall_list_, [&](uint32_t k) -> uint64_t { return kWallKey | k; });
+      restore(
+          ghost_pairs_, [&](uint32_t j) -> uint64_t { return ghost_keys_[j - n]; }, false);
+    restore(
+        wall_list_, [&](uint32_t k) -> uint64_t { return kWallKey | k; }, false);
   }
   cand_dirty_ = true;  // rows and lists have changed
   // 6. reference state of the rebuild criterion
@@ -1021,8 +1084,8 @@ ContactRecord pair_record(const Particles& P, uint32_t i, uint32_t j, double fx,
   const double r = std::sqrt(dx * dx + dy * dy + dz * dz);
   const double ai = P.radius[i] - 0.5 * (P.radius[i] + P.radius[j] - r);
   ContactRecord c;
-  c.i = static_cast<int64_t>(P.id[i]);
-  c.j = static_cast<int64_t>(P.id[j]);
+  c.i = static_cast<int32_t>(P.id[i]);
+  c.j = static_cast<int32_t>(P.id[j]);
   c.f[0] = fx;
   c.f[1] = fy;
   c.f[2] = fz;
@@ -1338,8 +1401,8 @@ void Engine::forces() {
           max_app = std::max(max_app, -o.vn);
           if (record) {
             ContactRecord cr;
-            cr.i = static_cast<int64_t>(P.id[i]);
-            cr.j = -static_cast<int64_t>(wk) - 1;
+            cr.i = static_cast<int32_t>(P.id[i]);
+            cr.j = -static_cast<int32_t>(wk) - 1;
             cr.f[0] = o.fx;
             cr.f[1] = o.fy;
             cr.f[2] = o.fz;

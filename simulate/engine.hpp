@@ -49,8 +49,9 @@ struct EngineParams {
 
 /// One contact as written to /contacts: ids of i and j (j = -(k+1) for wall k), force on i,
 /// branch vector (centre of i to centre of j, or to the wall contact point), contact point.
+/// Ids are held as 32 bits (rows are 32-bit throughout the engine) and written as 64.
 struct ContactRecord {
-  int64_t i, j;
+  int32_t i, j;
   double f[3], branch[3], point[3];
 };
 
@@ -267,6 +268,8 @@ class Engine {
   void final_kick();
   bool need_rebuild() const;
   void rebuild();
+  template <class S>
+  void rebuild_with();  // rebuild() with springs of type S (engine.cpp)
   void build_lists();
   void configure();  // variant flags and per-wall arrays (part of setup)
   void size_buffers();

@@ -2,10 +2,10 @@
 # simulate benchmark: particle-steps/s and peak bytes per particle (peak resident set,
 # VmHWM of the process) for the box pour at growing N after the bed has formed, at 1 and 2
 # threads, plus the peer scene of shared/bench (box10k), and the LIGGGHTS peer if installed.
-# usage: simulate/bench/bench.sh [N list (default "2500 10000 40000 160000")] [steps (default 2000)]
+# usage: [SIM=other/bin/simulate] simulate/bench/bench.sh [N list (default "2500 10000 40000 160000")] [steps (default 2000)]
 set -euo pipefail
 root=$(cd "$(dirname "$0")/../.." && pwd)
-sim=$root/bin/simulate
+sim=${SIM:-$root/bin/simulate}  # (SIM: another build, e.g. the previous engine in a worktree)
 ns=${1:-"2500 10000 40000 160000"}
 steps=${2:-2000}
 w=$root/out/bench; mkdir -p "$w"
@@ -53,5 +53,6 @@ for t in 1 2; do
   printf "%-10s %8d %8d %14.4g %12.0f\n" box10k 10000 $t "$rate" $(awk -v k=$kib 'BEGIN{print k*1024/10000}')
 done
 rm -f "$w/s.h5"
-if command -v liggghts >/dev/null; then "$root/../shared/bench/peer-box.sh" 10000 1 liggghts || true
+if [ -n "${NO_PEER:-}" ]; then :  # (the sitting runs the peer itself)
+elif command -v liggghts >/dev/null; then "$root/../shared/bench/peer-box.sh" 10000 1 liggghts || true
 else echo "# LIGGGHTS peer: apt-get install liggghts openmpi-bin, then ../shared/bench/peer-box.sh"; fi

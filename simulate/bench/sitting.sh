@@ -11,7 +11,10 @@ root=$(cd "$(dirname "$0")/../.." && pwd)
 B=$root/../shared/bench; SC=$root/data/scenes/small.toml
 BASE=${BASE:?set BASE to the bin/simulate of the previous build}; SHEARED=${SHEARED:?set SHEARED}
 echo "# sitting $(date -u +%FT%TZ), $(nproc) cores, $(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2 | xargs)"
-cd "$root" && OMP_WAIT_POLICY=active simulate/bench/bench.sh "2500 10000 40000" 2000 2>&1 | grep -v liggghts
+# the pour bench (rate and peak memory per particle) for this build, then for the previous one
+cd "$root" && NO_PEER=1 OMP_WAIT_POLICY=active simulate/bench/bench.sh "2500 10000 40000 160000" 2000 2>&1
+echo "# the previous build:"
+SIM=$BASE NO_PEER=1 OMP_WAIT_POLICY=active simulate/bench/bench.sh "2500 10000 40000 160000" 2000 2>&1
 rate() { OMP_WAIT_POLICY=active "$@" 2>&1 | tail -1 | awk '{print $(NF-1)}'; }
 for t in 1 2; do for r in 1 2 3; do
   echo "box10k t=$t base $(rate $BASE run --scene $B/box10k.toml --run.threads $t --init $B/box10k.tsv --steps 5000 --sample-every 5000 --out /tmp/s.h5) new $(rate $root/bin/simulate run --scene $B/box10k.toml --run.threads $t --init $B/box10k.tsv --steps 5000 --sample-every 5000 --out /tmp/s.h5)"
