@@ -1281,24 +1281,33 @@ void Engine::forces() {
         const double *o6 = B.f[6].data(), *o7 = B.f[7].data(), *o8 = B.f[8].data();
         if (!gh) {
           nb += m_n;
-          for (size_t m = 0; m < m_n; ++m) {
-            const uint32_t i = BI[m], j = BJ[m];
-            const bool own = j < b;  // else a partner in the next thread's rows
-            Fx[i] += o0[m];
-            Fy[i] += o1[m];
-            Fz[i] += o2[m];
-            (own ? Fx : Ox)[j] -= o0[m];
-            (own ? Fy : Oy)[j] -= o1[m];
-            (own ? Fz : Oz)[j] -= o2[m];
-            if (Model::kTangential || Model::kRolling) {
-              Tx[i] += o3[m];
-              Ty[i] += o4[m];
-              Tz[i] += o5[m];
-              (own ? Tx : Ux)[j] += o6[m];
-              (own ? Ty : Uy)[j] += o7[m];
-              (own ? Tz : Uz)[j] += o8[m];
+          // Newton's third law; a partner beyond the thread's rows goes to its buffer (a
+          // compile-time variant: one thread, or a thread without partners beyond its rows,
+          // pays no select)
+          auto scatter = [&](auto split) {
+            for (size_t m = 0; m < m_n; ++m) {
+              const uint32_t i = BI[m], j = BJ[m];
+              const bool own = !decltype(split)::value || j < b;
+              Fx[i] += o0[m];
+              Fy[i] += o1[m];
+              Fz[i] += o2[m];
+              (own ? Fx : Ox)[j] -= o0[m];
+              (own ? Fy : Oy)[j] -= o1[m];
+              (own ? Fz : Oz)[j] -= o2[m];
+              if (Model::kTangential || Model::kRolling) {
+                Tx[i] += o3[m];
+                Ty[i] += o4[m];
+                Tz[i] += o5[m];
+                (own ? Tx : Ux)[j] += o6[m];
+                (own ? Ty : Uy)[j] += o7[m];
+                (own ? Tz : Uz)[j] += o8[m];
+              }
             }
-          }
+          };
+          if (len == 0)
+            scatter(std::false_type{});
+          else
+            scatter(std::true_type{});
           if (record)
             for (size_t m = 0; m < m_n; ++m)
               A.rec.push_back(pair_record(P, BI[m], BJ[m], o0[m], o1[m], o2[m]));
