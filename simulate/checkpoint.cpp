@@ -441,18 +441,6 @@ void SegmentWriter::snapshot(const Engine& e) {
   contacts(c);
 }
 
-void SegmentWriter::append(const SnapshotData& s, const ContactSpans& c) {
-  Hasher H;
-  H.h = sum_;
-  hash_snapshot(H, s, c);
-  sum_ = H.h;
-  f_->write_rows(L::time, nsnap_, 1, &s.time);
-  f_->write_rows(L::position, nsnap_, 1, s.pos.data());
-  f_->write_rows(L::velocity, nsnap_, 1, s.vel.data());
-  f_->write_rows(L::angular_velocity, nsnap_, 1, s.ang.data());
-  contacts(c);
-}
-
 void SegmentWriter::contacts(const ContactSpans& c) {
   write_contacts(*f_, ncont_, c);
   ncont_ += count(c);

@@ -87,8 +87,6 @@ class SegmentWriter {
   ~SegmentWriter();
   /// Appends the engine's current state and the contacts of its last evaluation.
   void snapshot(const Engine& e);
-  /// Appends a snapshot given as data (the same bytes and checksum as from an engine).
-  void append(const SnapshotData& s, const ContactSpans& c);
   /// Closes and renames onto the final path.
   void seal();
   long snapshots() const { return nsnap_; }
