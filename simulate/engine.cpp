@@ -467,9 +467,8 @@ void Engine::rebuild() {
   // the rebuild's peak of memory (the springs gathered here, the index, the new lists)
   for (auto* cs : {&cand_, &gcand_})
     for (auto& c : *cs) c = Candidates{};
-  uint64_t nid = 0;
-  for (size_t i = 0; i < p_.n_real; ++i) nid = std::max<uint64_t>(nid, p_.id[i] + 1);
-  if (!ghosts_ && H_ <= 3 && pending_.empty() && nid < kWall32 && walls_.size() < kWall32)
+  // (ids fit 31 bits: configure() refuses others, and without a ghost layer no row arrives)
+  if (!ghosts_ && H_ <= 3 && pending_.empty() && walls_.size() < kWall32)
     rebuild_with<Compact>();
   else
     rebuild_with<Spring>();
