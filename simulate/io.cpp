@@ -203,15 +203,6 @@ void for_each_state_array(const Engine& e, const std::function<void(int, const d
   }
 }
 
-SnapshotData gather_snapshot(const Engine& e) {
-  SnapshotData s;
-  s.time = e.time();
-  for_each_state_array(e, [&](int q, const double* b) {
-    (q == 0 ? s.pos : q == 1 ? s.vel : s.ang).assign(b, b + 3 * e.particles().n_real);
-  });
-  return s;
-}
-
 void write_contacts(h5::File& f, uint64_t first, const ContactSpans& c) {
   constexpr size_t kChunk = 8192;  // rows per write: 720 kB of buffers
   std::vector<int64_t> ci, cj;

@@ -51,18 +51,15 @@ struct SampleAttrs {
   std::string kind;
 };
 
-/// One snapshot's particles in file order (row = particle id). Its contacts travel beside it
-/// as ContactSpans (the engine's records where the threads wrote them: never copied whole).
+/// One snapshot's particles in file order (row = particle id), as a segment is read back. Its
+/// contacts travel beside it as ContactSpans.
 struct SnapshotData {
   double time = 0;
   std::vector<double> pos, vel, ang;  // [N*3]
 };
-/// The engine's current state as a snapshot (refuses non-finite data); its contacts are
-/// e.contacts().
-SnapshotData gather_snapshot(const Engine& e);
 /// The state in file order without holding it whole: fn(q, a) for q = 0 positions, 1
 /// velocities, 2 angular velocities, each a [N*3] array by id in one reused buffer (refuses
-/// non-finite data). What writers of a running engine use (a third of gather_snapshot's bytes).
+/// non-finite data). What writers of a running engine use: one array of the state at a time.
 void for_each_state_array(const Engine& e, const std::function<void(int, const double*)>& fn);
 /// The datasets of for_each_state_array's arrays, by q.
 extern const char* const kStateSets[3];

@@ -123,7 +123,8 @@ TEST_CASE("time step at the stability edge: the guards fire before a non-finite 
         e.step(50);
         check_stability(e, s, nullptr);  // what simulate run does at every monitor row
         e.reset_stats();
-        (void)gather_snapshot(e);  // refuses a non-finite state (internal error)
+        // what the writers do: refuses a non-finite state (internal error)
+        vc::sim::for_each_state_array(e, [](int, const double*) {});
         ++written;
       }
     } catch (const vc::Error& x) { *err = x.what(); }
