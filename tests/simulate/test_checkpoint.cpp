@@ -30,6 +30,13 @@ std::string tmp(const std::string& name) {
   return "/tmp/vanecell_ck_" + std::to_string(getpid()) + "_" + name;
 }
 bool exists(const std::string& p) { return std::ifstream(p).good(); }
+// Step count of the checkpoint at path, or -1 while there is none (or it is being replaced).
+long checkpoint_step(const std::string& path) {
+  if (!exists(path)) return -1;
+  try {
+    return static_cast<long>(vc::h5::File::open(path).read<int64_t>("/engine/steps")[0]);
+  } catch (const std::exception&) { return -1; }
+}
 
 // A polydisperse frictional bed falling into a box: many contacts, rebuilds, wall springs.
 std::string write_bed(const std::string& name, int n, uint64_t seed) {
@@ -193,8 +200,10 @@ TEST_CASE("SIGKILL at arbitrary moments, then --resume: datasets identical to an
   REQUIRE(shell(env + sim + args + " --out " + ref) == 0);
   REQUIRE(exists(ref));
 
-  // kill points: right after the first checkpoint appears, and a while after a later one
-  for (double extra : {0.0, 0.7}) {
+  // kill points: right after the first checkpoint appears, and just after a later one (the
+  // checkpoint of step 4,500 or later: a fixed delay instead let a fast machine finish the
+  // run before the kill)
+  for (long later : {-1L, 4500L}) {
     const std::string out = tmp("killed.h5"), ck = tmp("run.ck");
     std::remove(out.c_str());
     std::remove(ck.c_str());
@@ -210,11 +219,14 @@ TEST_CASE("SIGKILL at arbitrary moments, then --resume: datasets identical to an
     while (!exists(ck) && std::chrono::steady_clock::now() - t0 < std::chrono::seconds(120))
       std::this_thread::sleep_for(std::chrono::milliseconds(5));
     REQUIRE(exists(ck));
-    std::this_thread::sleep_for(std::chrono::milliseconds(static_cast<int>(1000 * extra)));
+    while (checkpoint_step(ck) < later &&
+           std::chrono::steady_clock::now() - t0 < std::chrono::seconds(120))
+      std::this_thread::sleep_for(std::chrono::milliseconds(2));
+    if (later > 0) std::this_thread::sleep_for(std::chrono::milliseconds(20));
     kill(pid, SIGKILL);
     int status = 0;
     waitpid(pid, &status, 0);
-    INFO("kill after +" << extra << " s");
+    INFO("kill after the checkpoint of step >= " << later);
     REQUIRE(WIFSIGNALED(status));  // it really died mid-run
     CHECK(!exists(out));           // no output that looks finished
     REQUIRE(shell(env + sim + args + " --out " + out + " --checkpoint " + ck +
@@ -298,13 +310,6 @@ void require_same_schedule(const std::string& a, const std::string& b) {
   }
 }
 
-// Step count of the checkpoint at path, or -1 while there is none (or it is being replaced).
-long checkpoint_step(const std::string& path) {
-  if (!exists(path)) return -1;
-  try {
-    return static_cast<long>(vc::h5::File::open(path).read<int64_t>("/engine/steps")[0]);
-  } catch (const std::exception&) { return -1; }
-}
 }  // namespace
 
 // A vane run killed after the vane has turned by many blade widths must resume: the

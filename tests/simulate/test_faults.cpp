@@ -183,7 +183,10 @@ TEST_CASE(
     const std::string err = tmp("noc.err");
     const pid_t pid = fork();
     if (pid == 0) {
-      const std::string cmd = fx.env + "exec " + fx.sim + fx.args + " --out " + out + " 2>" + err;
+      // (a run far longer than the wait: it must still be running when the signal comes)
+      std::string args = fx.args;
+      args.replace(args.find("--steps 6000"), 12, "--steps 600000");
+      const std::string cmd = fx.env + "exec " + fx.sim + args + " --out " + out + " 2>" + err;
       execl("/bin/sh", "sh", "-c", cmd.c_str(), static_cast<char*>(nullptr));
       _exit(127);
     }
