@@ -309,8 +309,8 @@ class Engine {
   // per row, what the pair kernel reads of it in one record (engine.cpp, kHot), refreshed
   // at every force evaluation; 8 doubles of slack for the 64-byte alignment
   std::vector<double> hot_;
-  bool hot_fresh_ = false;   // the drift wrote the real rows' records since rows last changed
-  double cand_disp2_ = 0;    // their largest squared displacement since x1_..z1_
+  bool hot_fresh_ = false;  // the drift wrote the real rows' records since rows last changed
+  double cand_disp2_ = 0;   // their largest squared displacement since x1_..z1_
   // contact candidates per thread (pairs, seam ghosts), derived state: rebuilt after every
   // rebuild of the lists, on resume, and when a row has moved by inner_skin_ / 2 since
   // x1_..z1_ (all rows)
