@@ -4,7 +4,7 @@
 # $(RESULTS_OUT)/V<speed>/ for a commit, so that `make figures RESULTS=$(RESULTS_OUT)` fits and
 # draws without the simulations (Makefile, scripts/results.py). Speeds run in the order given.
 RESULTS_OUT ?= data/results/$(SCENE)
-.PHONY: campaign campaign-stiff
+.PHONY: campaign campaign-stiff campaign-dense
 ifndef RESULTS
 campaign: $(foreach v,$(SPEEDS),$(RESULTS_OUT)/V$(v)/fields.h5)
 $(RESULTS_OUT)/V%/fields.h5: scripts/results.py $(O)/V%/fields.h5 $(O)/V%/fields_bin1.2.h5
@@ -17,8 +17,20 @@ $(O)/V%/fields_bin1.2.h5: bin/average $(O)/V%/samples.h5
 campaign-stiff: $(RESULTS_OUT)/young2e8/V$(lastword $(SPEEDS))/fields.h5
 $(RESULTS_OUT)/young2e8/V%/fields.h5: scripts/results.py $(O)/young2e8/V%/fields.h5
 	$(PY) scripts/results.py keep --samples $(O)/young2e8/V$*/samples.h5 --fields $(O)/young2e8/V$*/fields.h5 --log $(O)/young2e8/V$*/run.log --out $(@D)
+# The dense variant (Figs. 6, 7, 9; figures/rules.mk): the fastest speed sampled over a
+# tip-layer strain of 100, from the same pack, kept under $(RESULTS_OUT)/strain100/
+# (`make campaign-dense`).
+campaign-dense: $(RESULTS_OUT)/strain100/V$(lastword $(SPEEDS))/fields.h5
+$(RESULTS_OUT)/strain100/V%/fields.h5: scripts/results.py $(O)/strain100/V%/fields.h5
+	$(PY) scripts/results.py keep --samples $(O)/strain100/V$*/samples.h5 --fields $(O)/strain100/V$*/fields.h5 --log $(O)/strain100/V$*/run.log --out $(@D)
+.PRECIOUS: $(O)/strain100/V%/samples.h5
+$(O)/strain100/V%/samples.h5: bin/simulate $(O)/pack.h5 $(SCENE_FILE)
+	@mkdir -p $(@D)
+	$(RUN_LAUNCH) bin/simulate run --scene $(SCENE_FILE) --init $(O)/pack.h5 --speed $* --strain 100 --out $@ $(RUN_FLAGS) 2> >(tee $(@D)/run.log >&2)
+$(O)/strain100/V%/fields.h5: bin/average $(O)/strain100/V%/samples.h5
+	bin/average --in $(O)/strain100/V$*/samples.h5 --out $@ $(AVG_FLAGS)
 else
-campaign campaign-stiff:
+campaign campaign-stiff campaign-dense:
 	@echo "campaign: runs simulations; not with RESULTS=" >&2; exit 1
 endif
 

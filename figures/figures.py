@@ -268,7 +268,7 @@ def lit_mu_I():
     return rows
 
 
-def fig5(all_fields, data, out, with_kt=False):
+def fig5(all_fields, data, out, with_kt=False, variant=None):
     cl = closures_tsv(data)
     fig, ax = plt.subplots(figsize=(6.5, 4.5))
     Is, mus = [], []
@@ -291,13 +291,18 @@ def fig5(all_fields, data, out, with_kt=False):
     if with_kt:
         # Eq. 33 at the DEM (phi, I) of the points fitted, with our alpha3, b2 and the paper's.
         kt = fit_curves(data, phi_min=0.30, phi_max=0.6399, n=400)
-        for name, at, ds in closure_groups(data, "mu_KT"):
+        # (and those of the dense variant: the run sampled over a tip strain of 100)
+        groups = [(g, "") for g in closure_groups(data, "mu_KT")]
+        if variant:
+            groups += [(g, ", strain-100 run") for g in closure_groups(variant, "mu_KT")]
+        for (name, at, ds), tag in groups:
             phi, Ip = ds["phi"], ds["I"]
-            ax.errorbar(Ip, ds["mu"], ds.get("mu_stderr", 0 * Ip), fmt="s", ms=3, color="tab:red",
-                        label="DEM away from the tip (points of the mu_KT fit)")
+            ax.errorbar(Ip, ds["mu"], ds.get("mu_stderr", 0 * Ip), fmt="s", ms=3,
+                        color="tab:purple" if tag else "tab:red",
+                        label="DEM away from the tip (points of the mu_KT fit" + tag + ")")
             slope = np.interp(phi, kt["phi"], kt["muKT_slope"]) if kt is not None else 0 * phi
             for (a3, b2, ls, lab) in ((float(at["alpha3"]), float(at["b2"]), "k^",
-                                       "Eq. 33, our alpha3, b2"),
+                                       "Eq. 33, our alpha3, b2" + tag),
                                       (PAPER["alpha3"], PAPER["b2"], "x", "Eq. 33, paper alpha3 = 0.68, b2 = 0.233")):
                 pred = a3 * (PAPER["phi_c"] - phi) ** b2 + slope * Ip
                 ax.plot(Ip, pred, ls, ms=3, mfc="none", color="gray" if ls == "x" else "k", label=lab)
@@ -329,33 +334,56 @@ def dense_points(all_fields, depth_list=None):
     return out
 
 
-def fig6(all_fields, data, out):
+def dense_variant(variant):
+    """(fields, closures) of the dense variant folder (a run sampled over a tip strain of 100),
+    or ([], {}) without one."""
+    if not variant:
+        return [], {}
+    return load_all(variant), closures_tsv(variant)
+
+
+def fig6(all_fields, data, out, variant=None):
     cl = closures_tsv(data)
+    vf, vcl = dense_variant(variant)
     fig, ax = plt.subplots(figsize=(6, 4.5))
     for (dd, o), c in zip(sorted(dense_points(all_fields).items()), DEPTH_COLORS):
         ax.plot(o["phi"], o["Ts"], "o", ms=3, color=c, label=f"DEM depth {dd:g} d")
+    for (dd, o), c in zip(sorted(dense_points(vf).items()), DEPTH_COLORS):
+        ax.plot(o["phi"], o["Ts"], "s", ms=4, mfc="none", color=c,
+                label=f"DEM depth {dd:g} d, V = {vf[0].speed:g}, strain 100")
     phi = np.linspace(0.5, 0.635, 100)
     ax.plot(phi, PAPER["T_c"] * (PAPER["phi_c"] - phi) ** PAPER["T_n"], "--", color="gray",
             label="paper: 1e-4 (phi_c - phi)^-3.2")
     if ("T_scaling", "c") in cl:
         c_, n_ = cl[("T_scaling", "c")][0], cl[("T_scaling", "n")][0]
         ax.plot(phi, c_ * (PAPER["phi_c"] - phi) ** n_, "k-", label=f"our fit: {c_:.3g} (phi_c - phi)^{n_:.3g}")
+    if ("T_scaling", "c") in vcl:
+        c_, n_ = vcl[("T_scaling", "c")][0], vcl[("T_scaling", "n")][0]
+        ax.plot(phi, c_ * (PAPER["phi_c"] - phi) ** n_, "k-.",
+                label=f"fit of the strain-100 run: {c_:.3g} (phi_c - phi)^{n_:.3g}")
     ax.axvline(0.59, ls=":", color="k", lw=0.8)
     ax.set(yscale="log", xlabel="phi", ylabel="T / (gamma_dot d)^2", title="Temperature scaling (fit for phi > 0.59)")
     ax.legend(fontsize=7)
     save(fig, out, "fig6")
 
 
-def fig7(all_fields, data, out):
+def fig7(all_fields, data, out, variant=None):
     cl = closures_tsv(data)
+    vf, vcl = dense_variant(variant)
     fig, ax = plt.subplots(figsize=(6, 4.5))
     for (dd, o), c in zip(sorted(dense_points(all_fields).items()), DEPTH_COLORS):
         ax.plot(1 - np.array(o["phi"]) / PAPER["phi_c"], o["vis"], "o", ms=3, color=c, label=f"DEM depth {dd:g} d")
+    for (dd, o), c in zip(sorted(dense_points(vf).items()), DEPTH_COLORS):
+        ax.plot(1 - np.array(o["phi"]) / PAPER["phi_c"], o["vis"], "s", ms=4, mfc="none", color=c,
+                label=f"DEM depth {dd:g} d, V = {vf[0].speed:g}, strain 100")
     x = np.logspace(-3, math.log10(0.3), 100)
     ax.plot(x, PAPER["visc_a"] * x ** (-PAPER["visc_b"]), "--", color="gray", label="paper: 0.0085 x^-1.367")
     if ("viscosity", "a") in cl:
         a, b = cl[("viscosity", "a")][0], cl[("viscosity", "b")][0]
         ax.plot(x, a * x ** (-b), "k-", label=f"our fit: {a:.3g} x^-{b:.3g}")
+    if ("viscosity", "a") in vcl:
+        a, b = vcl[("viscosity", "a")][0], vcl[("viscosity", "b")][0]
+        ax.plot(x, a * x ** (-b), "k-.", label=f"fit of the strain-100 run: {a:.3g} x^-{b:.3g}")
     ax.set(xscale="log", yscale="log", xlabel="x = 1 - phi/phi_c", ylabel="eta sqrt(T) / (P d)",
            title="Scaled viscosity")
     ax.legend(fontsize=7)
@@ -514,15 +542,18 @@ def main():
     ap.add_argument("fig")
     ap.add_argument("--data", required=True)
     ap.add_argument("--out", required=True)
-    ap.add_argument("--variant", help="data folder of the comparison run (figB1, figC1)")
+    ap.add_argument("--variant", help="data folder of the comparison run (figB1, figC1) or of the "
+                    "dense run (fig6, fig7, fig9: sampled over a tip strain of 100)")
     a = ap.parse_args()
     fields = load_all(a.data)
-    table = dict(fig2=fig2, fig3=fig3, fig4=fig4, fig5=fig5, fig6=fig6, fig7=fig7, fig8=fig8, fig10=fig10,
+    table = dict(fig2=fig2, fig3=fig3, fig4=fig4, fig5=fig5, fig8=fig8, fig10=fig10,
                  fig11=fig11, figA1=figA1)
     if a.fig in table:
         table[a.fig](fields, a.data, a.out)
+    elif a.fig in ("fig6", "fig7"):
+        (fig6 if a.fig == "fig6" else fig7)(fields, a.data, a.out, variant=a.variant)
     elif a.fig == "fig9":
-        fig5(fields, a.data, a.out, with_kt=True)
+        fig5(fields, a.data, a.out, with_kt=True, variant=a.variant)
     elif a.fig in ("figB1", "figC1"):
         other = load_all(a.variant)
         if a.fig == "figB1":

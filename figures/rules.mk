@@ -53,5 +53,32 @@ $(FIGDIR)/figB1.png: figures/figures.py $(O)/closures.h5 $(O)/V$(FAST_V)/fields.
 	@mkdir -p $(@D)
 	$(PY) figures/figures.py figB1 --data $(O) --variant $(STIFF) --out $(FIGDIR)
 
+# The dense closures (Figs. 6, 7, 9): the fastest speed sampled over a tip-layer strain of
+# 100 instead of 10, so that bins out to Ri + ~7 d pass the paper's strain criterion (the
+# strain falls ~2x per 2 d away from the tip). Run and kept by `make campaign-dense` in
+# $(RESULTS)/strain100/ (campaign.mk); where it was kept, its points and its own fit are drawn
+# beside the main set's.
+DENSE := $(O)/strain100
+DENSE_STRAIN := 100
+DENSE_FIG :=
+DENSE_ARG :=
+ifdef RESULTS
+ifneq ($(FAST_V),)
+ifneq ($(wildcard $(RESULTS)/strain100/V$(FAST_V)/fields.h5),)
+$(DENSE)/V$(FAST_V)/fields.h5: $(RESULTS)/strain100/V$(FAST_V)/fields.h5 bin/simulate scripts/results.py
+	$(PY) scripts/results.py check --results $(RESULTS)/strain100 --scene $(SCENE_FILE) --simulate bin/simulate --speeds $(FAST_V) --strain $(DENSE_STRAIN) >/dev/null
+	@mkdir -p $(@D)
+	cp $< $@
+$(DENSE)/closures.h5: bin/fit $(DENSE)/V$(FAST_V)/fields.h5
+	bin/fit --fields $(DENSE)/V$(FAST_V)/fields.h5 --out $@ --tsv $(DENSE)/closures.tsv --skip-failed $(filter-out --skip-failed,$(FIT_FLAGS)) 2>$(DENSE)/fit.log
+DENSE_FIG := $(DENSE)/closures.h5
+DENSE_ARG := --variant $(DENSE)
+endif
+endif
+endif
+$(FIGDIR)/fig6.png $(FIGDIR)/fig7.png $(FIGDIR)/fig9.png: $(FIGDIR)/%.png: $(FIG_DEPS) $(DENSE_FIG)
+	@mkdir -p $(@D)
+	$(PY) figures/figures.py $* --data $(O) --out $(FIGDIR) $(DENSE_ARG)
+
 $(FIGS): %: $(FIGDIR)/%.png
 figures: $(FIGS)

@@ -152,6 +152,16 @@ def check(a):
                 if w != g:
                     fail(path + ": results of another scene: " + sec + "." + key + " = " +
                          str(g) + " there, " + str(w) + " in " + a.scene)
+        if a.strain is not None:
+            run = os.path.join(a.results, "V" + v, "run.h5")
+            try:
+                with h5py.File(run, "r") as f:
+                    got_strain = float(text(f.attrs.get("strain_requested", "nan")))
+            except OSError:
+                fail(run + ": no such file or not HDF5 (the run's attributes are needed)")
+            if not got_strain == a.strain:
+                fail(run + ": sampled over a strain of " + str(got_strain) + ", expected " +
+                     str(a.strain))
     print(" ".join(speeds))
 
 
@@ -188,6 +198,8 @@ def main():
     c.add_argument("--simulate", default="bin/simulate")
     c.add_argument("--speeds", nargs="*")
     c.add_argument("--set", nargs="*", help="section.key=value overrides of a variant")
+    c.add_argument("--strain", type=float,
+                   help="the tip strain the runs were sampled over (run.h5 strain_requested)")
     t = sub.add_parser("table")
     t.add_argument("--results", required=True)
     a = p.parse_args()

@@ -2,7 +2,9 @@
 # One benchmark sitting of the engine against a previous build and LIGGGHTS (README,
 # "Engine v2"): the pour bench, box10k and the sheared small vane wedge alternately with the
 # previous engine (best of 3), hooke and frictionless variants, then the LIGGGHTS peer.
-# usage: BASE=/path/to/previous/bin/simulate SHEARED=sheared.h5 [PAPER_PACK=pack.h5] simulate/bench/sitting.sh
+# usage: BASE=/path/to/previous/bin/simulate SHEARED=sheared.h5 [PAPER_PACK=pack.h5]
+#        [ORIGIN=/path/to/e9a791c/bin/simulate ORIGIN_SCENE=its/small.toml ORIGIN_SHEARED=f.h5]
+#        simulate/bench/sitting.sh
 #   SHEARED: a particle file of the small scene sheared at V = 0.02, written by the previous
 #   build (bin/simulate run --scene data/scenes/small.toml --init pack.h5 --speed 0.02
 #   --steps 60000 --sample-every 60000), so that both builds can read it.
@@ -22,6 +24,13 @@ done; done
 for t in 1 2; do for r in 1 2 3; do
   echo "vane small V=0.02 t=$t base $(rate $BASE run --scene $SC --init $SHEARED --speed 0.02 --steps 6000 --sample-every 6000 --run.threads $t --out /tmp/o.h5) new $(rate $root/bin/simulate run --scene $SC --init $SHEARED --speed 0.02 --steps 6000 --sample-every 6000 --run.threads $t --out /tmp/o.h5)"
 done; done
+# the vane-cell target of engine v2 (>= 2.5x the engine before it): if ORIGIN names that
+# engine's bin/simulate (main at e9a791c, built in a worktree), the small vane wedge at
+# V = 0.02 alternately with it, from a bed it sheared itself (ORIGIN_SHEARED; it reads
+# neither today's scene keys nor files written by today's build) and its own scene file
+if [ -n "${ORIGIN:-}" ]; then for t in 1 2; do for r in 1 2 3; do
+  echo "vane small V=0.02 t=$t origin $(rate $ORIGIN run --scene ${ORIGIN_SCENE:?} --init ${ORIGIN_SHEARED:?} --speed 0.02 --steps 6000 --sample-every 6000 --run.threads $t --out /tmp/o.h5) new $(rate $root/bin/simulate run --scene $SC --init $ORIGIN_SHEARED --speed 0.02 --steps 6000 --sample-every 6000 --run.threads $t --out /tmp/o.h5)"
+done; done; fi
 # the paper wedge (72,686 particles) at V = 0.005 from its pack, if PAPER_PACK names one
 # (`make out/paper-wedge/pack.h5`, ~10-17 min)
 if [ -n "${PAPER_PACK:-}" ]; then for t in 1 2; do for r in 1 2; do

@@ -29,12 +29,16 @@ std::vector<std::string> entries(const std::string& dir) {
   return out;
 }
 
-Result check(const std::string& results, const std::string& scene, const std::string& set = "") {
+Result check(const std::string& results, const std::string& scene, const std::string& set = "",
+             const std::string& strain = "") {
   return vc::testing::run_command(
       "cd " + kRoot + " && /usr/bin/python3 scripts/results.py check --results " + results +
       " --scene " + scene + " --simulate " + VANECELL_BIN_DIR + "/simulate" +
-      (set.empty() ? "" : " --set " + set));
+      (set.empty() ? "" : " --set " + set) + (strain.empty() ? "" : " --strain " + strain));
 }
+// The dense variant (Figs. 6, 7, 9): the scene as it is, sampled over a tip strain of 100
+const char* const kDense = "strain100";
+const char* const kDenseStrain = "100";
 // Fig. B.1's variant of a study: the scene with a ten times stiffer material (figures/rules.mk)
 const char* const kStiff = "young2e8";
 const char* const kStiffSet = "material.young=2e8";
@@ -90,6 +94,13 @@ TEST_CASE("every committed result was made from this repository's scene file", "
       CHECK(v.code == 0);
       CHECK(!v.out.empty());
     }
+    const std::string dense = base + "/" + scene + "/" + kDense;
+    if (vc::testing::exists(dense)) {
+      const Result v = check(dense, scene_file, "", kDenseStrain);
+      INFO(v.err);
+      CHECK(v.code == 0);
+      CHECK(!v.out.empty());
+    }
   }
 }
 
@@ -113,6 +124,14 @@ TEST_CASE("make figures from committed results runs no simulation", "[results]")
   if (vc::testing::exists(results + "/" + kStiff)) {
     CHECK(r.out.find("figures.py figB1") != std::string::npos);
     CHECK(r.out.find(std::string("--set ") + kStiffSet) != std::string::npos);
+  }
+  // Figs. 6, 7 and 9 draw the dense variant where it was kept, after its check of the strain
+  if (vc::testing::exists(results + "/" + kDense)) {
+    CHECK(r.out.find(std::string("--strain ") + kDenseStrain) != std::string::npos);
+    for (const char* fig : {"fig6", "fig7", "fig9"})
+      CHECK(r.out.find(std::string("figures.py ") + fig) != std::string::npos);
+    CHECK(r.out.find(std::string("--variant ") + tmp("out") + "/paper-wedge-results/" + kDense) !=
+          std::string::npos);
   }
   std::system(("rm -rf " + tmp("out")).c_str());
 }
@@ -158,6 +177,23 @@ TEST_CASE("results that are missing, of another scene or of an older schema are 
   INFO(vg.err);
   CHECK(vg.code == 0);
   CHECK(vg.out == "0.04\n");
+  // a dense variant must have been sampled over the strain it claims: a run of strain 10
+  // (run.h5 strain_requested) is refused naming its file, one of strain 100 passes
+  auto fake_run = [](const std::string& path, const char* strain) {
+    REQUIRE(std::system(("/usr/bin/python3 -c \"import h5py,sys; "
+                         "h5py.File(sys.argv[1],'w').attrs['strain_requested']=float(sys.argv[2])\" " +
+                         path + " " + strain)
+                            .c_str()) == 0);
+  };
+  fake_run(good + "/V0.04/run.h5", "10");
+  const Result ds = check(good, "data/scenes/paper-wedge.toml", "", kDenseStrain);
+  CHECK(ds.code != 0);
+  CHECK(vc::testing::lines_with(ds.err, "results: error: ") == 1);
+  CHECK(ds.err.find(good + "/V0.04/run.h5") != std::string::npos);
+  fake_run(good + "/V0.04/run.h5", kDenseStrain);
+  const Result dg = check(good, "data/scenes/paper-wedge.toml", "", kDenseStrain);
+  INFO(dg.err);
+  CHECK(dg.code == 0);
   std::system(("rm -rf " + empty + " " + other + " " + soft + " " + old + " " + good + " " + stiff)
                   .c_str());
 }
