@@ -237,21 +237,15 @@ void Engine::restore_state(const EngineState& s) {
 
 void Engine::step(long nsteps) {
   if (!ready_) throw Error("engine: setup() not called after changing particles or walls");
-  if (nsteps <= 0) return;
-  kick_drift<false>();
   for (long s = 0; s < nsteps; ++s) {
+    drift_kick();
     time_ += prm_.dt;
     if (need_rebuild())
       rebuild();
     else if (ghosts_)
       ghosts_->update(p_);
     compute_forces();
-    // the closing half kick of this step and the opening one of the next in one pass over
-    // the rows (the same operations in the same order as two passes: bit-identical)
-    if (s + 1 < nsteps)
-      kick_drift<true>();
-    else
-      final_kick();
+    final_kick();
     ++steps_;
   }
 }
@@ -261,46 +255,14 @@ void Engine::step(long nsteps) {
 // v(t+dt) = v(t+dt/2) + dt/2 F(t+dt)/m. The same for omega with the torque. This is the
 // scheme of LIGGGHTS' fix nve/sphere; forces see the half-step velocities.
 
-// The per-row record the pair passes read (Engine::hot_): x y z r | vx vy vz m | wx wy wz -.
-// A list entry's partner is then one 32-byte block (touching) or three (pack), instead of
-// one cache line in each of up to eleven arrays.
-static constexpr size_t kHot = 12;
-
-double* Engine::hot_rows() {
-  const size_t nall = p_.size();
-  if (hot_.size() < kHot * nall + 8) hot_.resize(kHot * nall + 8);
-  // 64-byte aligned, so that no 32-byte block of a record straddles two cache lines
-  return reinterpret_cast<double*>((reinterpret_cast<uintptr_t>(hot_.data()) + 63) &
-                                   ~uintptr_t(63));
-}
-
-// Close: first the closing half kick of the previous step (final_kick). The drift also writes
-// the real rows' records for the force evaluation that follows (it has every quantity in
-// registers; a separate pass in forces() read eleven arrays again) and their largest
-// displacement since the last build of the contact candidates; a rebuild in between
-// discards both (rows are permuted), forces() then fills the records itself.
-template <bool Close>
-void Engine::kick_drift() {
+void Engine::drift_kick() {
   const size_t n = p_.n_real;
   const double h = 0.5 * prm_.dt, dt = prm_.dt;
   Particles& P = p_;
-  double* const hot = hot_rows();
-  const bool cand = !cand_dirty_ && x1_.size() == p_.size();
-  const double* X1 = x1_.data();
-  const double* Y1 = y1_.data();
-  const double* Z1 = z1_.data();
-  double m2 = max_disp2_, c2 = 0;
-#pragma omp parallel for num_threads(nthreads_) schedule(static) reduction(max : m2, c2)
+  double m2 = max_disp2_;
+#pragma omp parallel for num_threads(nthreads_) schedule(static) reduction(max : m2)
   for (size_t i = 0; i < n; ++i) {
     const double im = P.inv_mass[i], ii = P.inv_inertia[i];
-    if (Close) {
-      P.vx[i] += h * P.fx[i] * im;
-      P.vy[i] += h * P.fy[i] * im;
-      P.vz[i] += h * P.fz[i] * im;
-      P.wx[i] += h * P.tx[i] * ii;
-      P.wy[i] += h * P.ty[i] * ii;
-      P.wz[i] += h * P.tz[i] * ii;
-    }
     P.vx[i] += h * P.fx[i] * im;
     P.vy[i] += h * P.fy[i] * im;
     P.vz[i] += h * P.fz[i] * im;
@@ -313,28 +275,8 @@ void Engine::kick_drift() {
     const double dx = P.x[i] - x0_[i], dy = P.y[i] - y0_[i], dz = P.z[i] - z0_[i];
     const double d2 = dx * dx + dy * dy + dz * dz;
     m2 = d2 > m2 ? d2 : m2;
-    double* r = hot + kHot * i;
-    r[0] = P.x[i];
-    r[1] = P.y[i];
-    r[2] = P.z[i];
-    r[3] = P.radius[i];
-    r[4] = P.vx[i];
-    r[5] = P.vy[i];
-    r[6] = P.vz[i];
-    r[7] = P.mass[i];
-    r[8] = P.wx[i];
-    r[9] = P.wy[i];
-    r[10] = P.wz[i];
-    r[11] = 0.0;
-    if (cand) {
-      const double ex = P.x[i] - X1[i], ey = P.y[i] - Y1[i], ez = P.z[i] - Z1[i];
-      const double e2 = ex * ex + ey * ey + ez * ez;
-      c2 = e2 > c2 ? e2 : c2;
-    }
   }
   max_disp2_ = m2;
-  hot_fresh_ = true;
-  cand_disp2_ = c2;
 }
 
 void Engine::final_kick() {
@@ -521,7 +463,6 @@ void remap_springs(std::vector<Active>& act, const std::vector<std::pair<uint64_
 
 void Engine::rebuild() {
   ++stats_.rebuilds;
-  hot_fresh_ = false;  // rows are permuted: the records the drift wrote are stale
   // the contact candidates are rebuilt after every rebuild: freed now, they do not add to
   // the rebuild's peak of memory (the springs gathered here, the index, the new lists)
   for (auto* cs : {&cand_, &gcand_})
@@ -825,6 +766,10 @@ void ContactBatch::reserve(size_t n) {
 
 namespace {
 
+// The per-row record the pair passes read (Engine::hot_): x y z r | vx vy vz m | wx wy wz -.
+// A list entry's partner is then one 32-byte block (touching) or three (pack), instead of
+// one cache line in each of up to eleven arrays.
+constexpr size_t kHot = 12;
 // How many candidates ahead pass 1 prefetches a partner's record (tuned on the paper wedge).
 constexpr size_t kAhead = 32;
 
@@ -1227,6 +1172,7 @@ void Engine::forces() {
     gbatch_.resize(T);
   }
   const size_t nall = P.size();
+  if (hot_.size() < kHot * nall + 8) hot_.resize(kHot * nall + 8);
   constexpr size_t kTile = 256;
   const double s_in = inner_skin_;
   const bool cand_dirty = cand_dirty_ || x1_.size() != nall;
@@ -1242,20 +1188,19 @@ void Engine::forces() {
   double* const X1 = x1_.data();
   double* const Y1 = y1_.data();
   double* const Z1 = z1_.data();
-  double* const hot = hot_rows();
-  // the drift wrote the real rows' records (kick_drift) unless rows changed since
-  const size_t r0 = hot_fresh_ ? n : 0;
-  double disp2 = hot_fresh_ ? cand_disp2_ : 0.0;
-  hot_fresh_ = false;
+  double disp2 = 0;
+  // 64-byte aligned, so that no 32-byte block of a record straddles two cache lines
+  double* const hot =
+      reinterpret_cast<double*>((reinterpret_cast<uintptr_t>(hot_.data()) + 63) & ~uintptr_t(63));
 
 #pragma omp parallel num_threads(T)
   {
     const int t = omp_get_thread_num();
-    // the records of the rows not written by the drift (ghosts; every row after a rebuild)
-    // at this evaluation's positions and half-step velocities, and the largest displacement
-    // of any row since the last build of the candidates
+    // the records of every row (ghosts included) at this evaluation's positions and
+    // half-step velocities
+    // (and the largest displacement of any row since the last build of the candidates)
 #pragma omp for schedule(static) reduction(max : disp2)
-    for (size_t r = r0; r < nall; ++r) {
+    for (size_t r = 0; r < nall; ++r) {
       double* h = hot + kHot * r;
       h[0] = P.x[r];
       h[1] = P.y[r];

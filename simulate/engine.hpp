@@ -264,10 +264,8 @@ class Engine {
   template <class Model>
   void forces();
   void compute_forces();
-  template <bool Close>
-  void kick_drift();  // [closing half kick,] opening half kick and drift; writes hot_
+  void drift_kick();
   void final_kick();
-  double* hot_rows();  // hot_, sized for every row, 64-byte aligned
   bool need_rebuild() const;
   void rebuild();
   template <class S>
@@ -309,8 +307,6 @@ class Engine {
   // per row, what the pair kernel reads of it in one record (engine.cpp, kHot), refreshed
   // at every force evaluation; 8 doubles of slack for the 64-byte alignment
   std::vector<double> hot_;
-  bool hot_fresh_ = false;  // the drift wrote the real rows' records since rows last changed
-  double cand_disp2_ = 0;   // their largest squared displacement since x1_..z1_
   // contact candidates per thread (pairs, seam ghosts), derived state: rebuilt after every
   // rebuild of the lists, on resume, and when a row has moved by inner_skin_ / 2 since
   // x1_..z1_ (all rows)
