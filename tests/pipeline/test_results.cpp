@@ -36,6 +36,10 @@ Result check(const std::string& results, const std::string& scene, const std::st
       " --scene " + scene + " --simulate " + VANECELL_BIN_DIR + "/simulate" +
       (set.empty() ? "" : " --set " + set) + (strain.empty() ? "" : " --strain " + strain));
 }
+// The slow speeds run at twice the time step (README: dt_fraction 0.4 changes no observable
+// of the trade-off study beyond its errors, and reproduces V = 0.04 at the paper's scale)
+const char* const kLargeDt = "dt0.4";
+const char* const kLargeDtSet = "run.dt_fraction=0.4";
 // The dense variant (Figs. 6, 7, 9): the scene as it is, sampled over a tip strain of 100
 const char* const kDense = "strain100";
 const char* const kDenseStrain = "100";
@@ -90,6 +94,13 @@ TEST_CASE("every committed result was made from this repository's scene file", "
     const std::string stiff = base + "/" + scene + "/" + kStiff;
     if (vc::testing::exists(stiff)) {
       const Result v = check(stiff, scene_file, kStiffSet);
+      INFO(v.err);
+      CHECK(v.code == 0);
+      CHECK(!v.out.empty());
+    }
+    const std::string large_dt = base + "/" + scene + "/" + kLargeDt;
+    if (vc::testing::exists(large_dt)) {
+      const Result v = check(large_dt, scene_file, kLargeDtSet);
       INFO(v.err);
       CHECK(v.code == 0);
       CHECK(!v.out.empty());
