@@ -126,9 +126,16 @@ RESULTS_MK := $(B)/results/$(SCENE)$(subst /,_,$(abspath $(RESULTS))).mk
 ifneq ($(PIPELINE_GOALS),)
 include $(RESULTS_MK)
 endif
-$(RESULTS_MK): bin/simulate $(SCENE_FILE) scripts/results.py $(wildcard $(RESULTS) $(RESULTS)/V*/fields.h5)
+# Speeds run at twice the time step (the slow ones, README "Twice the time step") are kept
+# in DIR/dt0.4/, checked against the scene with run.dt_fraction = 0.4, and join the others.
+LARGE_DT     := dt0.4
+LARGE_DT_SET := run.dt_fraction=0.4
+$(RESULTS_MK): bin/simulate $(SCENE_FILE) scripts/results.py $(wildcard $(RESULTS) $(RESULTS)/V*/fields.h5 $(RESULTS)/$(LARGE_DT) $(RESULTS)/$(LARGE_DT)/V*/fields.h5)
 	@mkdir -p $(@D)
-	v=$$($(PY) scripts/results.py check --results $(RESULTS) --scene $(SCENE_FILE) --simulate bin/simulate) && echo "RESULT_SPEEDS := $$v" > $@
+	v=$$($(PY) scripts/results.py check --results $(RESULTS) --scene $(SCENE_FILE) --simulate bin/simulate) && \
+	w= && if [ -d $(RESULTS)/$(LARGE_DT) ]; then w=$$($(PY) scripts/results.py check --results $(RESULTS)/$(LARGE_DT) --scene $(SCENE_FILE) --simulate bin/simulate --set $(LARGE_DT_SET)) || exit 1; fi && \
+	for x in $$w; do for y in $$v; do if [ "$$x" = "$$y" ]; then echo "results: error: $(RESULTS): speed $$x kept both in V$$x/ and in $(LARGE_DT)/V$$x/" >&2; exit 1; fi; done; done && \
+	echo "RESULT_SPEEDS := $$(echo $$v $$w | tr ' ' '\n' | sort -g | xargs)" > $@ && echo "RESULT_SPEEDS_DT := $$w" >> $@
 SPEEDS     ?= $(RESULT_SPEEDS)
 O          := $(OUT_DIR)/$(SCENE)-results
 endif
@@ -167,9 +174,9 @@ $(O)/V$(1)/fields.h5: bin/average $(O)/V$(1)/samples.h5
 endef
 else
 define speed_rules
-$(O)/V$(1)/fields.h5: $(RESULTS)/V$(1)/fields.h5 $(RESULTS_MK)
+$(O)/V$(1)/fields.h5: $(RESULTS)/$(if $(filter $(1),$(RESULT_SPEEDS_DT)),$(LARGE_DT)/)V$(1)/fields.h5 $(RESULTS_MK)
 	@mkdir -p $$(@D)
-	cp $(RESULTS)/V$(1)/fields.h5 $$@
+	cp $$< $$@
 endef
 endif
 $(foreach v,$(SPEEDS),$(eval $(call speed_rules,$(v))))

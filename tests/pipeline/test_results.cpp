@@ -136,6 +136,11 @@ TEST_CASE("make figures from committed results runs no simulation", "[results]")
     CHECK(r.out.find("figures.py figB1") != std::string::npos);
     CHECK(r.out.find(std::string("--set ") + kStiffSet) != std::string::npos);
   }
+  // the speeds run at twice the time step join the others after their own check
+  if (vc::testing::exists(results + "/" + kLargeDt)) {
+    CHECK(r.out.find(std::string("--set ") + kLargeDtSet) != std::string::npos);
+    CHECK(r.out.find("cp " + results + "/" + kLargeDt + "/V") != std::string::npos);
+  }
   // Figs. 6, 7 and 9 draw the dense variant where it was kept, after its check of the strain
   if (vc::testing::exists(results + "/" + kDense)) {
     CHECK(r.out.find(std::string("--strain ") + kDenseStrain) != std::string::npos);
@@ -205,6 +210,20 @@ TEST_CASE("results that are missing, of another scene or of an older schema are 
   const Result dg = check(good, "data/scenes/paper-wedge.toml", "", kDenseStrain);
   INFO(dg.err);
   CHECK(dg.code == 0);
+  // speeds at twice the time step: one of the default time step in dt0.4/ is refused naming
+  // the key, and a speed kept in both folders is refused naming the speed
+  fake_fields(good + "/" + kLargeDt + "/V0.001/fields.h5", "data/scenes/paper-wedge.toml",
+              "vanecell.fields/2");
+  require_refused(good, "run.dt_fraction");
+  fake_fields(good + "/" + kLargeDt + "/V0.001/fields.h5", "data/scenes/paper-wedge.toml",
+              "vanecell.fields/2", "s/^dt_fraction = .*/dt_fraction = 0.40000000000000002/");
+  const Result lg = check(good + "/" + kLargeDt, "data/scenes/paper-wedge.toml", kLargeDtSet);
+  INFO(lg.err);
+  CHECK(lg.code == 0);
+  CHECK(lg.out == "0.001\n");
+  fake_fields(good + "/" + kLargeDt + "/V0.04/fields.h5", "data/scenes/paper-wedge.toml",
+              "vanecell.fields/2", "s/^dt_fraction = .*/dt_fraction = 0.40000000000000002/");
+  require_refused(good, "speed 0.04 kept both");
   std::system(("rm -rf " + empty + " " + other + " " + soft + " " + old + " " + good + " " + stiff)
                   .c_str());
 }
