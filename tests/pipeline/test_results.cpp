@@ -196,10 +196,11 @@ TEST_CASE("results that are missing, of another scene or of an older schema are 
   // a dense variant must have been sampled over the strain it claims: a run of strain 10
   // (run.h5 strain_requested) is refused naming its file, one of strain 100 passes
   auto fake_run = [](const std::string& path, const char* strain) {
-    REQUIRE(std::system(("/usr/bin/python3 -c \"import h5py,sys; "
-                         "h5py.File(sys.argv[1],'w').attrs['strain_requested']=float(sys.argv[2])\" " +
-                         path + " " + strain)
-                            .c_str()) == 0);
+    REQUIRE(
+        std::system(("/usr/bin/python3 -c \"import h5py,sys; "
+                     "h5py.File(sys.argv[1],'w').attrs['strain_requested']=float(sys.argv[2])\" " +
+                     path + " " + strain)
+                        .c_str()) == 0);
   };
   fake_run(good + "/V0.04/run.h5", "10");
   const Result ds = check(good, "data/scenes/paper-wedge.toml", "", kDenseStrain);
