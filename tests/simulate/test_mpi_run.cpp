@@ -53,8 +53,9 @@ TEST_CASE("simulate run at 2 ranks writes the file of one process", "[blackbox][
   r = sim2("run --scene " + sc + run + " --out " + tmp("two.h5"));
   INFO(r.err);
   REQUIRE(r.code == 0);
-  // rank 0 alone reports (its closing line)
-  CHECK(vc::testing::lines_with(r.err, "particle-steps/s") == 1);
+  // rank 0 alone reports: one closing line ("N steps of M particles ... particle-steps/s";
+  // on a loaded machine the run also prints progress lines, which end in "ETA")
+  CHECK(vc::testing::lines_with(r.err, " steps of ") == 1);
   auto a = vc::h5::File::open(tmp("one.h5")), b = vc::h5::File::open(tmp("two.h5"));
   const auto pa = a.read<double>(L::position), pb = b.read<double>(L::position);
   REQUIRE(pa.size() == pb.size());
