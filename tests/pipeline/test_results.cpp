@@ -136,11 +136,11 @@ TEST_CASE("make figures from committed results runs no simulation", "[results]")
     CHECK(r.out.find("figures.py figB1") != std::string::npos);
     CHECK(r.out.find(std::string("--set ") + kStiffSet) != std::string::npos);
   }
-  // the speeds run at twice the time step join the others after their own check
-  if (vc::testing::exists(results + "/" + kLargeDt)) {
-    CHECK(r.out.find(std::string("--set ") + kLargeDtSet) != std::string::npos);
+  // the speeds run at twice the time step join the others (their check is part of the
+  // generated speed list, remade only when a results file changes; the first test case runs
+  // it on the committed files)
+  if (vc::testing::exists(results + "/" + kLargeDt))
     CHECK(r.out.find("cp " + results + "/" + kLargeDt + "/V") != std::string::npos);
-  }
   // Figs. 6, 7 and 9 draw the dense variant where it was kept, after its check of the strain
   if (vc::testing::exists(results + "/" + kDense)) {
     CHECK(r.out.find(std::string("--strain ") + kDenseStrain) != std::string::npos);
