@@ -5,7 +5,7 @@ FAST_V   := $(lastword $(SPEEDS))
 
 $(FIGDIR)/%.png: $(FIG_DEPS)
 	@mkdir -p $(@D)
-	$(PY) figures/figures.py $* --data $(O) --out $(FIGDIR)
+	$(PY) figures/figures.py $* --data $(O) --out $(FIGDIR) $(FIG_ARGS)
 
 # Fig. C.1: the fastest speed averaged again with 1.2 d bins.
 ifndef RESULTS
@@ -76,9 +76,8 @@ DENSE_ARG := --variant $(DENSE)
 endif
 endif
 endif
-$(FIGDIR)/fig6.png $(FIGDIR)/fig7.png $(FIGDIR)/fig9.png: $(FIGDIR)/%.png: $(FIG_DEPS) $(DENSE_FIG)
-	@mkdir -p $(@D)
-	$(PY) figures/figures.py $* --data $(O) --out $(FIGDIR) $(DENSE_ARG)
+$(FIGDIR)/fig6.png $(FIGDIR)/fig7.png $(FIGDIR)/fig9.png: $(DENSE_FIG)
+$(FIGDIR)/fig6.png $(FIGDIR)/fig7.png $(FIGDIR)/fig9.png: FIG_ARGS := $(DENSE_ARG)
 
 $(FIGS): %: $(FIGDIR)/%.png
 figures: $(FIGS)

@@ -91,23 +91,16 @@ TEST_CASE("every committed result was made from this repository's scene file", "
     INFO(r.err);
     CHECK(r.code == 0);
     CHECK(!r.out.empty());  // the speeds found
-    const std::string stiff = base + "/" + scene + "/" + kStiff;
-    if (vc::testing::exists(stiff)) {
-      const Result v = check(stiff, scene_file, kStiffSet);
-      INFO(v.err);
-      CHECK(v.code == 0);
-      CHECK(!v.out.empty());
-    }
-    const std::string large_dt = base + "/" + scene + "/" + kLargeDt;
-    if (vc::testing::exists(large_dt)) {
-      const Result v = check(large_dt, scene_file, kLargeDtSet);
-      INFO(v.err);
-      CHECK(v.code == 0);
-      CHECK(!v.out.empty());
-    }
-    const std::string dense = base + "/" + scene + "/" + kDense;
-    if (vc::testing::exists(dense)) {
-      const Result v = check(dense, scene_file, "", kDenseStrain);
+    // each variant kept beside the speeds, checked against what it changes
+    struct Variant {
+      const char *folder, *set, *strain;
+    };
+    for (const Variant& w : {Variant{kStiff, kStiffSet, ""}, Variant{kLargeDt, kLargeDtSet, ""},
+                             Variant{kDense, "", kDenseStrain}}) {
+      const std::string dir = base + "/" + scene + "/" + w.folder;
+      if (!vc::testing::exists(dir)) continue;
+      INFO(dir);
+      const Result v = check(dir, scene_file, w.set, w.strain);
       INFO(v.err);
       CHECK(v.code == 0);
       CHECK(!v.out.empty());
