@@ -3,6 +3,7 @@
 #include <cerrno>
 #include <cstdio>
 #include <cstring>
+#include <fstream>
 #include <type_traits>
 
 #include "error.hpp"
@@ -15,6 +16,9 @@ namespace vc::sim {
 namespace L = vc::layout::samples;
 
 namespace {
+
+// The dataset of the engine's step count (read alone by checkpoint_steps).
+constexpr const char* kStepsPath = "/engine/steps";
 
 // The Particles arrays of doubles, in a fixed order (names in the file).
 struct Column {
@@ -251,7 +255,7 @@ void write_checkpoint(const std::string& path, const Checkpoint& c) {
     const EngineState& e = c.engine;
     f.write("/engine/scalars",
             std::vector<double>{e.time, e.t_build, e.max_disp2, e.rho_max_build});
-    f.write("/engine/steps", std::vector<int64_t>{e.steps});
+    f.write(kStepsPath, std::vector<int64_t>{e.steps});
     for (const auto& col : kColumns)
       f.write(std::string("/engine/particles/") + col.name, e.particles.*col.v);
     f.write("/engine/particles/id", e.particles.id);
@@ -295,6 +299,13 @@ namespace {
 Checkpoint read_fields(const h5::File& f);
 }
 
+long checkpoint_steps(const std::string& path) {
+  if (!std::ifstream(path).good()) return -1;
+  try {
+    return static_cast<long>(h5::File::open(path).read<int64_t>(kStepsPath, {1})[0]);
+  } catch (const std::exception&) { return -1; }
+}
+
 Checkpoint read_checkpoint(const std::string& path) {
   std::string stored;
   Checkpoint c;
@@ -336,7 +347,7 @@ Checkpoint read_fields(const h5::File& f) {
   e.t_build = sc[1];
   e.max_disp2 = sc[2];
   e.rho_max_build = sc[3];
-  e.steps = f.read<int64_t>("/engine/steps", {1})[0];
+  e.steps = f.read<int64_t>(kStepsPath, {1})[0];
   e.particles.id = f.read<uint64_t>("/engine/particles/id");
   const size_t n = e.particles.id.size();
   for (const auto& col : kColumns) {

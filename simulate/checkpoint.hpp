@@ -75,6 +75,9 @@ void write_checkpoint(const std::string& path, const Checkpoint& c);
 /// Reads F; errors name the file and what is wrong (cannot be read: truncated or corrupt;
 /// checksum mismatch: altered). Nothing of the checkpoint is checked against a run here.
 Checkpoint read_checkpoint(const std::string& path);
+/// Step count of the checkpoint at path without reading the rest, or -1 while there is none
+/// that can be read (not written yet, or being replaced): for a watcher of a running job.
+long checkpoint_steps(const std::string& path);
 /// Checksum of the snapshots held by a sealed segment (what SegmentWriter::checksum() gave).
 uint64_t segment_checksum(const std::string& seg_path, size_t n);
 /// Name of segment k of checkpoint F.

@@ -30,14 +30,6 @@ std::string tmp(const std::string& name) {
   return "/tmp/vanecell_ck_" + std::to_string(getpid()) + "_" + name;
 }
 bool exists(const std::string& p) { return std::ifstream(p).good(); }
-// Step count of the checkpoint at path, or -1 while there is none (or it is being replaced).
-long checkpoint_step(const std::string& path) {
-  if (!exists(path)) return -1;
-  try {
-    return static_cast<long>(vc::h5::File::open(path).read<int64_t>("/engine/steps")[0]);
-  } catch (const std::exception&) { return -1; }
-}
-
 // A polydisperse frictional bed falling into a box: many contacts, rebuilds, wall springs.
 std::string write_bed(const std::string& name, int n, uint64_t seed) {
   Rng rng(seed);
@@ -183,6 +175,12 @@ TEST_CASE("checkpoint file round trip keeps every field", "[unit][checkpoint]") 
   CHECK(d.loop == c.loop);
   REQUIRE(d.monitor.size() == 2);
   CHECK(d.monitor[1].wall_force == r.wall_force);
+  // the watcher's peek: the step count alone, -1 for no (readable) checkpoint
+  CHECK(checkpoint_steps(p) == 400);
+  CHECK(checkpoint_steps(p + ".absent") == -1);
+  std::ofstream(p + ".text") << "not hdf5\n";
+  CHECK(checkpoint_steps(p + ".text") == -1);
+  std::remove((p + ".text").c_str());
   std::remove(p.c_str());
   // a particle file is not a checkpoint: one-line error naming the schema
   CHECK_THROWS_WITH(read_checkpoint("/nonexistent/ck.h5"), Catch::Contains("cannot open"));
@@ -219,7 +217,7 @@ TEST_CASE("SIGKILL at arbitrary moments, then --resume: datasets identical to an
     while (!exists(ck) && std::chrono::steady_clock::now() - t0 < std::chrono::seconds(120))
       std::this_thread::sleep_for(std::chrono::milliseconds(5));
     REQUIRE(exists(ck));
-    while (checkpoint_step(ck) < later &&
+    while (checkpoint_steps(ck) < later &&
            std::chrono::steady_clock::now() - t0 < std::chrono::seconds(120))
       std::this_thread::sleep_for(std::chrono::milliseconds(2));
     if (later > 0) std::this_thread::sleep_for(std::chrono::milliseconds(20));
@@ -369,7 +367,7 @@ TEST_CASE(
           std::this_thread::sleep_for(std::chrono::milliseconds(600));
         } else {
           const auto t0 = std::chrono::steady_clock::now();
-          while (checkpoint_step(ck) < at &&
+          while (checkpoint_steps(ck) < at &&
                  std::chrono::steady_clock::now() - t0 < std::chrono::seconds(300))
             std::this_thread::sleep_for(std::chrono::milliseconds(40));
         }
@@ -378,7 +376,7 @@ TEST_CASE(
         waitpid(pid, &status, 0);
         REQUIRE(WIFSIGNALED(status));  // it really died mid-run
         CHECK(!exists(out));
-        const long step = checkpoint_step(ck);
+        const long step = checkpoint_steps(ck);
         if (at < 0)
           CHECK(step == -1);
         else {

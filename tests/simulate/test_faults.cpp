@@ -69,13 +69,6 @@ void require_same_datasets(const std::string& a, const std::string& b) {
   CHECK(fa.read<uint64_t>(L::contact_offset) == fb.read<uint64_t>(L::contact_offset));
 }
 
-long checkpoint_step(const std::string& path) {
-  if (!exists(path)) return -1;
-  try {
-    return static_cast<long>(vc::h5::File::open(path).read<int64_t>("/engine/steps")[0]);
-  } catch (const std::exception&) { return -1; }
-}
-
 struct Fixture {
   std::string sim = std::string(VANECELL_BIN_DIR) + "/simulate";
   std::string env = "OMP_WAIT_POLICY=passive ";
@@ -101,7 +94,7 @@ struct Fixture {
       _exit(127);
     }
     const auto t0 = std::chrono::steady_clock::now();
-    while (checkpoint_step(ck) < step &&
+    while (checkpoint_steps(ck) < step &&
            std::chrono::steady_clock::now() - t0 < std::chrono::seconds(120))
       std::this_thread::sleep_for(std::chrono::milliseconds(5));
     kill(pid, sig);
@@ -168,7 +161,7 @@ TEST_CASE(
     CHECK_FALSE(exists(out + ".tmp"));
     CHECK_FALSE(exists(ck + ".tmp"));
     CHECK_FALSE(exists(ck + ".lock"));
-    const long at = checkpoint_step(ck);
+    const long at = checkpoint_steps(ck);
     CHECK(at >=
           (sig == SIGTERM ? 1000 : 3000));  // the final checkpoint, at the step the signal came
     const Result res = fx.resume(out, ck);
@@ -338,7 +331,7 @@ TEST_CASE("a failing write during a checkpointed run leaves the earlier checkpoi
     CHECK_FALSE(exists(ck + ".lock"));
     if (!exists(ck)) continue;  // failed before the first checkpoint
     CHECK_NOTHROW(read_checkpoint(ck));
-    if (!resumed && checkpoint_step(ck) >= 2000) {
+    if (!resumed && checkpoint_steps(ck) >= 2000) {
       const Result res = fx.resume(out, ck);
       INFO("resume: " << res.err);
       REQUIRE(res.code == 0);
