@@ -132,10 +132,7 @@ LARGE_DT     := dt0.4
 LARGE_DT_SET := run.dt_fraction=0.4
 $(RESULTS_MK): bin/simulate $(SCENE_FILE) scripts/results.py $(wildcard $(RESULTS) $(RESULTS)/V*/fields.h5 $(RESULTS)/$(LARGE_DT) $(RESULTS)/$(LARGE_DT)/V*/fields.h5)
 	@mkdir -p $(@D)
-	v=$$($(PY) scripts/results.py check --results $(RESULTS) --scene $(SCENE_FILE) --simulate bin/simulate) && \
-	w= && if [ -d $(RESULTS)/$(LARGE_DT) ]; then w=$$($(PY) scripts/results.py check --results $(RESULTS)/$(LARGE_DT) --scene $(SCENE_FILE) --simulate bin/simulate --set $(LARGE_DT_SET)) || exit 1; fi && \
-	for x in $$w; do for y in $$v; do if [ "$$x" = "$$y" ]; then echo "results: error: $(RESULTS): speed $$x kept both in V$$x/ and in $(LARGE_DT)/V$$x/" >&2; exit 1; fi; done; done && \
-	echo "RESULT_SPEEDS := $$(echo $$v $$w | tr ' ' '\n' | sort -g | xargs)" > $@ && echo "RESULT_SPEEDS_DT := $$w" >> $@
+	$(PY) scripts/results.py speeds --results $(RESULTS) --scene $(SCENE_FILE) --simulate bin/simulate --variant $(LARGE_DT) --variant-set $(LARGE_DT_SET) --out $@
 SPEEDS     ?= $(RESULT_SPEEDS)
 O          := $(OUT_DIR)/$(SCENE)-results
 endif
@@ -174,7 +171,7 @@ $(O)/V$(1)/fields.h5: bin/average $(O)/V$(1)/samples.h5
 endef
 else
 define speed_rules
-$(O)/V$(1)/fields.h5: $(RESULTS)/$(if $(filter $(1),$(RESULT_SPEEDS_DT)),$(LARGE_DT)/)V$(1)/fields.h5 $(RESULTS_MK)
+$(O)/V$(1)/fields.h5: $(RESULTS)/$(if $(filter $(1),$(RESULT_SPEEDS_VARIANT)),$(LARGE_DT)/)V$(1)/fields.h5 $(RESULTS_MK)
 	@mkdir -p $$(@D)
 	cp $$< $$@
 endef

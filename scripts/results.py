@@ -14,6 +14,12 @@ check that `make figures RESULTS=...` runs before it fits and draws anything.
       overridden: a variant such as Fig. B.1's stiffer material). Prints the speeds found
       (with --speeds: checks those).
       A failure is one line naming the file, exit status 1.
+  results.py speeds --results DIR --scene SCENE.toml --simulate BIN --variant SUB
+                    [--variant-set section.key=value ...] --out MK
+      the check of DIR and, where it exists, of DIR/SUB (a variant that joins the main set, made
+      with the --variant-set keys: the slow speeds at twice the time step); a speed kept in both
+      is refused. Writes the make fragment MK: RESULT_SPEEDS (all, ascending) and
+      RESULT_SPEEDS_VARIANT (those of DIR/SUB).
   results.py table --results DIR
       a Markdown table of the kept runs: speed, steps, wall time, rate, steady state, window,
       tip shear rate, bed height (the README's record of each speed).
@@ -106,37 +112,39 @@ def keep(a):
     print("results: kept %s (run wall time %.0f s)" % (a.out, float(text(attrs.get("wall_seconds", "nan")))))
 
 
-def check(a):
-    if not os.path.isdir(a.results):
-        fail(a.results + ": no such folder of results")
+def check_folder(results, scene, simulate, sets=None, speeds=None, strain=None):
+    """The speeds of the results in folder `results` (or those named), every one checked; a
+    failure ends the script with one line naming the file."""
+    if not os.path.isdir(results):
+        fail(results + ": no such folder of results")
     try:
         over = []
-        for kv in a.set or []:
+        for kv in sets or []:
             if "=" not in kv:
                 fail("--set " + kv + ": expected section.key=value")
             k, v = kv.split("=", 1)
             over += ["--" + k, v]
-        resolved = subprocess.run([a.simulate, "scene", "--scene", a.scene] + over, check=True,
+        resolved = subprocess.run([simulate, "scene", "--scene", scene] + over, check=True,
                                   capture_output=True, text=True).stdout
     except subprocess.CalledProcessError as e:
-        fail(a.scene + ": " + e.stderr.strip().splitlines()[-1] if e.stderr else a.scene)
+        fail(scene + ": " + e.stderr.strip().splitlines()[-1] if e.stderr else scene)
     want = {k: v for k, v in parse_toml(resolved).items() if k not in IGNORED_SECTIONS}
-    if a.speeds:
-        speeds = list(a.speeds)
+    if speeds:
+        speeds = list(speeds)
     else:
-        speeds = sorted((d[1:] for d in os.listdir(a.results)
-                         if d.startswith("V") and os.path.isdir(os.path.join(a.results, d))),
+        speeds = sorted((d[1:] for d in os.listdir(results)
+                         if d.startswith("V") and os.path.isdir(os.path.join(results, d))),
                         key=float)
     if not speeds:
-        fail(a.results + ": no results (no V<speed>/fields.h5 in it)")
+        fail(results + ": no results (no V<speed>/fields.h5 in it)")
     for v in speeds:
-        path = os.path.join(a.results, "V" + v, "fields.h5")
+        path = os.path.join(results, "V" + v, "fields.h5")
         if not os.path.isfile(path):
             fail(path + ": no such file (results of speed " + v + " missing)")
         try:
             with h5py.File(path, "r") as f:
                 schema = text(f.attrs.get("schema", ""))
-                scene = text(f.attrs.get("scene", ""))
+                got_scene = text(f.attrs.get("scene", ""))
                 writer = text(f.attrs.get("writer", ""))
         except OSError as e:
             fail(path + ": not a readable HDF5 file (" + str(e).split("(")[0].strip() + ")")
@@ -145,24 +153,45 @@ def check(a):
                  " (average the run again)")
         if not writer:
             fail(path + ": no writer attribute (not written by average)")
-        got = {k: v for k, v in parse_toml(scene).items() if k not in IGNORED_SECTIONS}
+        got = {k: v for k, v in parse_toml(got_scene).items() if k not in IGNORED_SECTIONS}
         for sec in sorted(set(want) | set(got)):
             for key in sorted(set(want.get(sec, {})) | set(got.get(sec, {}))):
                 w, g = want.get(sec, {}).get(key), got.get(sec, {}).get(key)
                 if w != g:
                     fail(path + ": results of another scene: " + sec + "." + key + " = " +
-                         str(g) + " there, " + str(w) + " in " + a.scene)
-        if a.strain is not None:
-            run = os.path.join(a.results, "V" + v, "run.h5")
+                         str(g) + " there, " + str(w) + " in " + scene)
+        if strain is not None:
+            run = os.path.join(results, "V" + v, "run.h5")
             try:
                 with h5py.File(run, "r") as f:
                     got_strain = float(text(f.attrs.get("strain_requested", "nan")))
             except OSError:
                 fail(run + ": no such file or not HDF5 (the run's attributes are needed)")
-            if not got_strain == a.strain:
+            if not got_strain == strain:
                 fail(run + ": sampled over a strain of " + str(got_strain) + ", expected " +
-                     str(a.strain))
-    print(" ".join(speeds))
+                     str(strain))
+    return speeds
+
+
+def check(a):
+    print(" ".join(check_folder(a.results, a.scene, a.simulate, a.set, a.speeds, a.strain)))
+
+
+def speeds(a):
+    main = check_folder(a.results, a.scene, a.simulate)
+    variant = []
+    folder = os.path.join(a.results, a.variant)
+    if os.path.isdir(folder):
+        variant = check_folder(folder, a.scene, a.simulate, a.variant_set)
+    for v in variant:
+        if v in main:
+            fail(a.results + ": speed " + v + " kept both in V" + v + "/ and in " + a.variant +
+                 "/V" + v + "/")
+    tmp = a.out + ".tmp"
+    with open(tmp, "w") as f:
+        f.write("RESULT_SPEEDS := " + " ".join(sorted(main + variant, key=float)) + "\n")
+        f.write("RESULT_SPEEDS_VARIANT := " + " ".join(variant) + "\n")
+    os.replace(tmp, a.out)
 
 
 def table(a):
@@ -200,10 +229,18 @@ def main():
     c.add_argument("--set", nargs="*", help="section.key=value overrides of a variant")
     c.add_argument("--strain", type=float,
                    help="the tip strain the runs were sampled over (run.h5 strain_requested)")
+    m = sub.add_parser("speeds")
+    m.add_argument("--results", required=True)
+    m.add_argument("--scene", required=True)
+    m.add_argument("--simulate", default="bin/simulate")
+    m.add_argument("--variant", required=True, help="the variant's folder in --results")
+    m.add_argument("--variant-set", nargs="*", default=[],
+                   help="section.key=value overrides the variant's runs were made with")
+    m.add_argument("--out", required=True)
     t = sub.add_parser("table")
     t.add_argument("--results", required=True)
     a = p.parse_args()
-    {"keep": keep, "check": check, "table": table}[a.cmd](a)
+    {"keep": keep, "check": check, "speeds": speeds, "table": table}[a.cmd](a)
 
 
 if __name__ == "__main__":
