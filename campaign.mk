@@ -12,17 +12,18 @@ $(RESULTS_OUT)/V%/fields.h5: scripts/results.py $(O)/V%/fields.h5 $(O)/V%/fields
 .PRECIOUS: $(O)/V%/fields_bin1.2.h5
 $(O)/V%/fields_bin1.2.h5: bin/average $(O)/V%/samples.h5
 	bin/average --in $(O)/V$*/samples.h5 --bin 1.2 --out $@ $(AVG_FLAGS)
-# Fig. B.1's variant, the fastest speed on a ten times stiffer material (its pack and run are
-# figures/rules.mk's), kept the same way under $(RESULTS_OUT)/young2e8/ (`make campaign-stiff`).
-campaign-stiff: $(RESULTS_OUT)/young2e8/V$(lastword $(SPEEDS))/fields.h5
-$(RESULTS_OUT)/young2e8/V%/fields.h5: scripts/results.py $(O)/young2e8/V%/fields.h5
-	$(PY) scripts/results.py keep --samples $(O)/young2e8/V$*/samples.h5 --fields $(O)/young2e8/V$*/fields.h5 --log $(O)/young2e8/V$*/run.log --out $(@D)
-# The dense variant (Figs. 6, 7, 9; figures/rules.mk): the fastest speed sampled over a
-# tip-layer strain of 100, from the same pack, kept under $(RESULTS_OUT)/strain100/
-# (`make campaign-dense`).
-campaign-dense: $(RESULTS_OUT)/strain100/V$(lastword $(SPEEDS))/fields.h5
-$(RESULTS_OUT)/strain100/V%/fields.h5: scripts/results.py $(O)/strain100/V%/fields.h5
-	$(PY) scripts/results.py keep --samples $(O)/strain100/V$*/samples.h5 --fields $(O)/strain100/V$*/fields.h5 --log $(O)/strain100/V$*/run.log --out $(@D)
+# A variant of the fastest speed, kept the same way under $(RESULTS_OUT)/<folder>/ by
+# `make campaign-<name>` (its pack and run made elsewhere): $(1) the folder, $(2) the name.
+define keep_variant
+campaign-$(2): $(RESULTS_OUT)/$(1)/V$$(lastword $$(SPEEDS))/fields.h5
+$(RESULTS_OUT)/$(1)/V%/fields.h5: scripts/results.py $(O)/$(1)/V%/fields.h5
+	$$(PY) scripts/results.py keep --samples $(O)/$(1)/V$$*/samples.h5 --fields $(O)/$(1)/V$$*/fields.h5 --log $(O)/$(1)/V$$*/run.log --out $$(@D)
+endef
+# Fig. B.1's variant: a ten times stiffer material (its pack and run are figures/rules.mk's).
+$(eval $(call keep_variant,young2e8,stiff))
+# The dense variant (Figs. 6, 7, 9; figures/rules.mk): sampled over a tip-layer strain of 100,
+# from the same pack (its run below).
+$(eval $(call keep_variant,strain100,dense))
 .PRECIOUS: $(O)/strain100/V%/samples.h5
 $(O)/strain100/V%/samples.h5: bin/simulate $(O)/pack.h5 $(SCENE_FILE)
 	@mkdir -p $(@D)
