@@ -228,8 +228,10 @@ TEST_CASE("the mu(I) subset diagnostic reproduces fit on the committed results",
   // the scene's strain threshold must be the stored one (the script refuses otherwise).
   const std::string dir = kRoot + "/data/results/paper-wedge", tsv = tmp("closures.tsv");
   std::string fields;
-  for (const auto& v : entries(dir))
-    if (v[0] == 'V') fields += " " + dir + "/" + v + "/fields.h5";
+  // the main set: V<speed>/ and the slow speeds run at twice the time step (dt0.4/V<speed>/)
+  for (const std::string sub : {"", "/dt0.4"})
+    for (const auto& v : entries(dir + sub))
+      if (v[0] == 'V') fields += " " + dir + sub + "/" + v + "/fields.h5";
   REQUIRE(!fields.empty());
   Result f =
       vc::testing::run_command(std::string(VANECELL_BIN_DIR) + "/fit --skip-failed --fields" +
