@@ -342,25 +342,37 @@ def dense_variant(variant):
     return load_all(variant), closures_tsv(variant)
 
 
+def dense_scatter(ax, all_fields, vf, x_of_phi, key):
+    """The dense points of the main set (filled circles) and of the dense variant (open
+    squares), per depth, against x_of_phi(phi)."""
+    for fields, mark, tag in ((all_fields, dict(marker="o", ms=3), ""),
+                              (vf, dict(marker="s", ms=4, mfc="none"),
+                               f", V = {vf[0].speed:g}, strain 100" if vf else "")):
+        for (dd, o), c in zip(sorted(dense_points(fields).items()), DEPTH_COLORS):
+            ax.plot(x_of_phi(np.array(o["phi"])), o[key], ls="none", color=c,
+                    label=f"DEM depth {dd:g} d" + tag, **mark)
+
+
+def fit_lines(ax, x, cl, vcl, law, p, q, curve, label):
+    """The law `law` (parameters p, q) fitted to the main set (solid) and to the dense variant
+    (dash-dot), where fitted: curve(x, p, q) drawn, label(p, q) its legend."""
+    for tab, ls, who in ((cl, "k-", "our fit"), (vcl, "k-.", "fit of the strain-100 run")):
+        if (law, p) in tab:
+            a, b = tab[(law, p)][0], tab[(law, q)][0]
+            ax.plot(x, curve(x, a, b), ls, label=who + ": " + label(a, b))
+
+
 def fig6(all_fields, data, out, variant=None):
     cl = closures_tsv(data)
     vf, vcl = dense_variant(variant)
     fig, ax = plt.subplots(figsize=(6, 4.5))
-    for (dd, o), c in zip(sorted(dense_points(all_fields).items()), DEPTH_COLORS):
-        ax.plot(o["phi"], o["Ts"], "o", ms=3, color=c, label=f"DEM depth {dd:g} d")
-    for (dd, o), c in zip(sorted(dense_points(vf).items()), DEPTH_COLORS):
-        ax.plot(o["phi"], o["Ts"], "s", ms=4, mfc="none", color=c,
-                label=f"DEM depth {dd:g} d, V = {vf[0].speed:g}, strain 100")
+    dense_scatter(ax, all_fields, vf, lambda phi: phi, "Ts")
     phi = np.linspace(0.5, 0.635, 100)
     ax.plot(phi, PAPER["T_c"] * (PAPER["phi_c"] - phi) ** PAPER["T_n"], "--", color="gray",
             label="paper: 1e-4 (phi_c - phi)^-3.2")
-    if ("T_scaling", "c") in cl:
-        c_, n_ = cl[("T_scaling", "c")][0], cl[("T_scaling", "n")][0]
-        ax.plot(phi, c_ * (PAPER["phi_c"] - phi) ** n_, "k-", label=f"our fit: {c_:.3g} (phi_c - phi)^{n_:.3g}")
-    if ("T_scaling", "c") in vcl:
-        c_, n_ = vcl[("T_scaling", "c")][0], vcl[("T_scaling", "n")][0]
-        ax.plot(phi, c_ * (PAPER["phi_c"] - phi) ** n_, "k-.",
-                label=f"fit of the strain-100 run: {c_:.3g} (phi_c - phi)^{n_:.3g}")
+    fit_lines(ax, phi, cl, vcl, "T_scaling", "c", "n",
+              lambda x, c_, n_: c_ * (PAPER["phi_c"] - x) ** n_,
+              lambda c_, n_: f"{c_:.3g} (phi_c - phi)^{n_:.3g}")
     ax.axvline(0.59, ls=":", color="k", lw=0.8)
     ax.set(yscale="log", xlabel="phi", ylabel="T / (gamma_dot d)^2", title="Temperature scaling (fit for phi > 0.59)")
     ax.legend(fontsize=7)
@@ -371,19 +383,11 @@ def fig7(all_fields, data, out, variant=None):
     cl = closures_tsv(data)
     vf, vcl = dense_variant(variant)
     fig, ax = plt.subplots(figsize=(6, 4.5))
-    for (dd, o), c in zip(sorted(dense_points(all_fields).items()), DEPTH_COLORS):
-        ax.plot(1 - np.array(o["phi"]) / PAPER["phi_c"], o["vis"], "o", ms=3, color=c, label=f"DEM depth {dd:g} d")
-    for (dd, o), c in zip(sorted(dense_points(vf).items()), DEPTH_COLORS):
-        ax.plot(1 - np.array(o["phi"]) / PAPER["phi_c"], o["vis"], "s", ms=4, mfc="none", color=c,
-                label=f"DEM depth {dd:g} d, V = {vf[0].speed:g}, strain 100")
+    dense_scatter(ax, all_fields, vf, lambda phi: 1 - phi / PAPER["phi_c"], "vis")
     x = np.logspace(-3, math.log10(0.3), 100)
     ax.plot(x, PAPER["visc_a"] * x ** (-PAPER["visc_b"]), "--", color="gray", label="paper: 0.0085 x^-1.367")
-    if ("viscosity", "a") in cl:
-        a, b = cl[("viscosity", "a")][0], cl[("viscosity", "b")][0]
-        ax.plot(x, a * x ** (-b), "k-", label=f"our fit: {a:.3g} x^-{b:.3g}")
-    if ("viscosity", "a") in vcl:
-        a, b = vcl[("viscosity", "a")][0], vcl[("viscosity", "b")][0]
-        ax.plot(x, a * x ** (-b), "k-.", label=f"fit of the strain-100 run: {a:.3g} x^-{b:.3g}")
+    fit_lines(ax, x, cl, vcl, "viscosity", "a", "b", lambda x_, a, b: a * x_ ** (-b),
+              lambda a, b: f"{a:.3g} x^-{b:.3g}")
     ax.set(xscale="log", yscale="log", xlabel="x = 1 - phi/phi_c", ylabel="eta sqrt(T) / (P d)",
            title="Scaled viscosity")
     ax.legend(fontsize=7)
