@@ -126,17 +126,19 @@ void hash_contacts(Hasher& H, const ContactSpans& c) {
   const size_t nc = count(c);
   auto column = [&](size_t per, auto&& field) {
     H.size(per * nc);
-    for (const auto& span : c)
-      for (size_t k = 0; k < span.n; ++k) H.bytes(field(span.p[k]), per * sizeof(double));
+    c.each([&](const ContactRecord* p, size_t n) {
+      for (size_t k = 0; k < n; ++k) H.bytes(field(p[k]), per * sizeof(double));
+    });
   };
   // (ids as the file's 64-bit integers)
   for (int which = 0; which < 2; ++which) {
     H.size(nc);
-    for (const auto& span : c)
-      for (size_t k = 0; k < span.n; ++k) {
-        const int64_t v = which == 0 ? span.p[k].i : span.p[k].j;
+    c.each([&](const ContactRecord* p, size_t n) {
+      for (size_t k = 0; k < n; ++k) {
+        const int64_t v = which == 0 ? p[k].i : p[k].j;
         H.bytes(&v, sizeof v);
       }
+    });
   }
   column(3, [](const ContactRecord& r) { return static_cast<const void*>(r.f); });
   column(3, [](const ContactRecord& r) { return static_cast<const void*>(r.branch); });

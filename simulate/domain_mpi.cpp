@@ -383,7 +383,9 @@ void EngineMirror::refresh(Engine& W, const Engine& L, MPI_Comm comm, bool recor
     static_assert(sizeof(ContactRecord) % sizeof(double) == 0, "records travel as doubles");
     constexpr int kRec = sizeof(ContactRecord) / sizeof(double);
     std::vector<ContactRecord> rc;  // this rank's threads' records, in order
-    for (const auto& part : L.records_) rc.insert(rc.end(), part.begin(), part.end());
+    const ContactSpans mine = L.contacts();
+    rc.reserve(count(mine));
+    mine.each([&](const ContactRecord* p, size_t n) { rc.insert(rc.end(), p, p + n); });
     int cnt = static_cast<int>(rc.size() * kRec);
     std::vector<int> counts(size), displ(size);
     MPI_Gather(&cnt, 1, MPI_INT, counts.data(), 1, MPI_INT, 0, comm);
@@ -396,7 +398,8 @@ void EngineMirror::refresh(Engine& W, const Engine& L, MPI_Comm comm, bool recor
     MPI_Gatherv(rc.data(), cnt, MPI_DOUBLE, got.data(), counts.data(), displ.data(), MPI_DOUBLE, 0,
                 comm);
     W.records_.clear();
-    W.records_.push_back(std::move(got));
+    W.records_.emplace_back();
+    W.records_.back().whole = std::move(got);
   }
   W.ready_ = false;  // a picture: never stepped
 }

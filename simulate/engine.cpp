@@ -776,7 +776,7 @@ constexpr size_t kAhead = 32;
 struct ThreadAcc {
   double max_overlap = 0, max_approach = 0;
   long pair_contacts = 0, wall_contacts = 0, ghost_contacts = 0;
-  std::vector<ContactRecord> rec;
+  ThreadRecords rec;
   std::vector<WallLoad> loads;
   char pad[64];
 };
@@ -1163,10 +1163,11 @@ void Engine::forces() {
   }
   std::vector<ThreadAcc> acc(T);
   // a snapshot's records are released at the next evaluation; a recording one reserves as
-  // many as the last evaluation found per thread (reserved pages cost nothing until written)
+  // many pair records as the last evaluation found per thread (reserved pages cost nothing
+  // until written)
   records_.clear();
   if (record && last_found_.size() == size_t(T))
-    for (int t = 0; t < T; ++t) acc[t].rec.reserve(last_found_[t] + last_found_[t] / 8 + 64);
+    for (int t = 0; t < T; ++t) acc[t].rec.pairs.reserve(last_found_[t] + last_found_[t] / 8 + 64);
   if (batch_.size() != size_t(T)) {
     batch_.resize(T);
     gbatch_.resize(T);
@@ -1309,7 +1310,7 @@ void Engine::forces() {
             scatter(std::true_type{});
           if (record)
             for (size_t m = 0; m < m_n; ++m)
-              A.rec.push_back(pair_record(P, BI[m], BJ[m], o0[m], o1[m], o2[m]));
+              A.rec.pairs.push_back({BI[m], BJ[m], {o0[m], o1[m], o2[m]}});
         } else {
           ng += m_n;
           for (size_t m = 0; m < m_n; ++m) {
@@ -1328,7 +1329,7 @@ void Engine::forces() {
             const uint32_t j = BJ[m];
             const uint64_t gid = P.id[j];
             if (record && (P.id[i] < gid || (P.id[i] == gid && (ghost_keys_[j - n] >> 32) == 1)))
-              A.rec.push_back(pair_record(P, i, j, o0[m], o1[m], o2[m]));
+              A.rec.pairs.push_back({i, j, {o0[m], o1[m], o2[m]}});
           }
         }
       }
@@ -1420,7 +1421,7 @@ void Engine::forces() {
             cr.point[0] = hh.qx;
             cr.point[1] = hh.qy;
             cr.point[2] = hh.qz;
-            A.rec.push_back(cr);
+            A.rec.whole.push_back(cr);
           }
         }
       }
@@ -1447,8 +1448,8 @@ void Engine::forces() {
     np += A.pair_contacts;
     nw += A.wall_contacts;
     ngh += A.ghost_contacts;
-    if (record) records_[t].swap(A.rec);
-    last_found_[t] = size_t(A.pair_contacts + A.ghost_contacts + A.wall_contacts);
+    if (record) std::swap(records_[t], A.rec);
+    last_found_[t] = size_t(A.pair_contacts + A.ghost_contacts);
     if (walls_on_)
       for (size_t k = 0; k < walls_.size(); ++k) {
         for (int c = 0; c < 3; ++c) loads_[k].f[c] += A.loads[k].f[c];
@@ -1462,9 +1463,25 @@ void Engine::forces() {
 }
 
 ContactSpans Engine::contacts() const {
-  ContactSpans c;
-  for (const auto& r : records_) c.push_back({r.data(), r.size()});
-  return c;
+  size_t n = 0;
+  for (const auto& r : records_) n += r.pairs.size() + r.whole.size();
+  return ContactSpans(n, [this](const ContactSpans::Piece& fn) {
+    constexpr size_t kPiece = 4096;  // records made whole at a time: 320 kB
+    std::vector<ContactRecord> buf;
+    buf.reserve(kPiece);
+    for (const auto& r : records_) {
+      for (size_t a = 0; a < r.pairs.size(); a += kPiece) {
+        const size_t b = std::min(r.pairs.size(), a + kPiece);
+        buf.clear();
+        for (size_t k = a; k < b; ++k) {
+          const CompactContact& c = r.pairs[k];
+          buf.push_back(pair_record(p_, c.i, c.j, c.f[0], c.f[1], c.f[2]));
+        }
+        fn(buf.data(), buf.size());
+      }
+      if (!r.whole.empty()) fn(r.whole.data(), r.whole.size());
+    }
+  });
 }
 
 void Engine::scale_velocities(double f) {

@@ -28,6 +28,8 @@
 //   (image << 32 | owner id) so they survive rebuilds as well.
 #pragma once
 #include <cstdint>
+#include <functional>
+#include <initializer_list>
 #include <memory>
 #include <string>
 #include <utility>
@@ -55,18 +57,53 @@ struct ContactRecord {
   double f[3], branch[3], point[3];
 };
 
-/// Contact records in consecutive pieces, in order (the engine's lists, one per thread; a
-/// snapshot read back). Writers go through the pieces, so the records are never merged.
+/// Contact records in consecutive pieces, in order: records held elsewhere (a snapshot read
+/// back), or made on demand a piece at a time (the engine's, from its compact records), so
+/// that a snapshot's records are never all held as whole records. Readers go through the
+/// pieces with each(); a source made on demand makes its pieces again at every each().
 struct ContactSpan {
   const ContactRecord* p;
   size_t n;
 };
-using ContactSpans = std::vector<ContactSpan>;
-inline size_t count(const ContactSpans& c) {
-  size_t n = 0;
-  for (const auto& s : c) n += s.n;
-  return n;
-}
+class ContactSpans {
+ public:
+  using Piece = std::function<void(const ContactRecord*, size_t)>;
+  ContactSpans() = default;
+  ContactSpans(std::initializer_list<ContactSpan> spans) : spans_(spans) {
+    for (const auto& s : spans_) n_ += s.n;
+  }
+  /// n records that make(fn) hands to fn piece by piece, in order
+  ContactSpans(size_t n, std::function<void(const Piece&)> make) : n_(n), make_(std::move(make)) {}
+  size_t size() const { return n_; }
+  void each(const Piece& fn) const {
+    if (make_)
+      make_(fn);
+    else
+      for (const auto& s : spans_) fn(s.p, s.n);
+  }
+
+ private:
+  std::vector<ContactSpan> spans_;
+  size_t n_ = 0;
+  std::function<void(const Piece&)> make_;
+};
+inline size_t count(const ContactSpans& c) { return c.size(); }
+
+/// A particle-particle or seam contact as the force pass keeps it until it is written (32
+/// bytes instead of a ContactRecord's 80): the rows of i and j and the force on i. The branch
+/// vector and the contact point follow from the rows' positions, which do not change before
+/// the next force evaluation, when the records are dropped.
+struct CompactContact {
+  uint32_t i, j;
+  double f[3];
+};
+/// One thread's records of an evaluation, in its order: the pairs and seam pairs, then the
+/// records kept whole (wall contacts, whose point is the wall's; on the MPI writer, the
+/// records gathered from every rank).
+struct ThreadRecords {
+  std::vector<CompactContact> pairs;
+  std::vector<ContactRecord> whole;
+};
 
 /// Load on a wall accumulated over one force evaluation (reaction of the particles' forces).
 struct WallLoad {
@@ -212,7 +249,8 @@ class Engine {
   void step(long n = 1);
   /// The next force evaluation records every contact (see contacts()).
   void record_next() { record_ = true; }
-  /// The contacts recorded at the last evaluation, thread by thread (held once: not merged).
+  /// The contacts recorded at the last evaluation, thread by thread, made whole a few
+  /// thousand at a time from the compact records (valid until the particles move).
   ContactSpans contacts() const;
   /// Wall loads of the last force evaluation.
   const std::vector<WallLoad>& wall_loads() const { return loads_; }
@@ -318,8 +356,8 @@ class Engine {
 
   std::vector<Spring> pending_;  // springs the next rebuild puts back (setup_rejoined)
   bool record_ = false;
-  std::vector<std::vector<ContactRecord>> records_;  // per thread, until the next evaluation
-  std::vector<size_t> last_found_;                   // contacts per thread at the last one
+  std::vector<ThreadRecords> records_;  // per thread, until the next evaluation
+  std::vector<size_t> last_found_;      // contacts per thread at the last one
   std::vector<WallLoad> loads_;
   StepStats stats_;
   double time_ = 0;

@@ -221,9 +221,9 @@ void write_contacts(h5::File& f, uint64_t first, const ContactSpans& c) {
     cb.clear();
     cp.clear();
   };
-  for (const auto& span : c)
-    for (size_t k = 0; k < span.n; ++k) {
-      const ContactRecord& r = span.p[k];
+  c.each([&](const ContactRecord* p, size_t n) {
+    for (size_t k = 0; k < n; ++k) {
+      const ContactRecord& r = p[k];
       ci.push_back(r.i);
       cj.push_back(r.j);
       cf.insert(cf.end(), r.f, r.f + 3);
@@ -231,6 +231,7 @@ void write_contacts(h5::File& f, uint64_t first, const ContactSpans& c) {
       cp.insert(cp.end(), r.point, r.point + 3);
       if (ci.size() == kChunk) flush();
     }
+  });
   flush();  // (also extends the datasets when there are no contacts)
 }
 

@@ -275,8 +275,9 @@ TEST_CASE("forces and recorded contacts do not depend on the thread count", "[un
     }
     *ncontacts = vc::sim::count(e.contacts());
     *fsum = 0;
-    for (const auto& span : e.contacts())
-      for (size_t k = 0; k < span.n; ++k) *fsum += std::fabs(span.p[k].f[2]);
+    e.contacts().each([&](const vc::sim::ContactRecord* p, size_t n) {
+      for (size_t k = 0; k < n; ++k) *fsum += std::fabs(p[k].f[2]);
+    });
     return f;
   };
   size_t n1 = 0;
