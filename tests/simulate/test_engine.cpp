@@ -299,6 +299,92 @@ TEST_CASE("forces and recorded contacts do not depend on the thread count", "[un
   }
 }
 
+TEST_CASE("recorded contacts made whole from compact records carry their geometry",
+          "[unit][records]") {
+  // The force pass keeps pair contacts as (rows, force) and ContactSpans makes them whole a
+  // piece at a time when read: every record must then carry the geometry of its contact as
+  // the particles are at that evaluation. A compressed cluster on a floor, ~5,500 contacts:
+  // more than one piece of 4,096.
+  Engine e(params(0.5, 0.5, 0.2, R, 9.81, 2e-4, 2));
+  e.add_wall(Wall::plane("bottom", 0, 0, 0, 0, 0, 1));
+  Rng rng(5);
+  auto& p = e.particles();
+  const double a = 1.96 * R;
+  for (int k = 0; k < 2000; ++k)
+    p.add(a * (k % 10) + 0.05 * R * rng.uniform(), a * ((k / 10) % 10) + 0.05 * R * rng.uniform(),
+          0.95 * R + a * (k / 100), R * (0.97 + 0.06 * rng.uniform()), kRho);
+  e.setup();
+  e.step(3);
+  e.record_next();
+  e.step(1);
+  const auto& q = e.particles();
+  std::vector<size_t> row(q.n_real);
+  for (size_t i = 0; i < q.n_real; ++i) row[q.id[i]] = i;
+  const vc::sim::ContactSpans c = e.contacts();
+  REQUIRE(count(c) == size_t(e.stats().pair_contacts + e.stats().wall_contacts));
+  REQUIRE(count(c) > 4096);
+  size_t pieces = 0, seen = 0, walls = 0, pulling = 0;
+  double worst_branch = 0, worst_point = 0;
+  std::vector<double> fsum(3 * q.n_real, 0.0);  // the contact forces on each particle, by id
+  c.each([&](const vc::sim::ContactRecord* r, size_t n) {
+    ++pieces;
+    for (size_t k = 0; k < n; ++k, ++seen) {
+      const size_t i = row[r[k].i];
+      const double xi[3] = {q.x[i], q.y[i], q.z[i]};
+      // the force is i's: never attractive along the branch vector (Fn >= 0), and with the
+      // reaction on j (Newton's third law) the records add up to each particle's force
+      double fb = 0;
+      for (int d = 0; d < 3; ++d) {
+        fb += r[k].f[d] * r[k].branch[d];
+        fsum[3 * size_t(r[k].i) + d] += r[k].f[d];
+        if (r[k].j >= 0) fsum[3 * size_t(r[k].j) + d] -= r[k].f[d];
+      }
+      pulling += fb > 0;
+      if (r[k].j < 0) {  // the floor: the contact point on z = 0, the branch vector to it
+        ++walls;
+        worst_point = std::max(worst_point, std::fabs(r[k].point[2]));
+        for (int d = 0; d < 3; ++d)
+          worst_branch =
+              std::max(worst_branch, std::fabs(r[k].branch[d] - (r[k].point[d] - xi[d])));
+        continue;
+      }
+      const size_t j = row[r[k].j];
+      const double xj[3] = {q.x[j], q.y[j], q.z[j]};
+      double dist = 0;
+      for (int d = 0; d < 3; ++d) {
+        worst_branch = std::max(worst_branch, std::fabs(r[k].branch[d] - (xj[d] - xi[d])));
+        dist += (xj[d] - xi[d]) * (xj[d] - xi[d]);
+      }
+      dist = std::sqrt(dist);
+      const double ri = q.radius[i], rj = q.radius[j], delta = ri + rj - dist;
+      CHECK(delta > 0);  // touching
+      // the contact point: on the line of centres, r_i - delta/2 from i's centre
+      for (int d = 0; d < 3; ++d)
+        worst_point = std::max(
+            worst_point,
+            std::fabs(r[k].point[d] - (xi[d] + (ri - delta / 2) * (xj[d] - xi[d]) / dist)));
+    }
+  });
+  CHECK(seen == count(c));
+  CHECK(pieces >= 2);
+  CHECK(pulling == 0);
+  double worst_force = 0, scale = 0;
+  for (size_t i = 0; i < q.n_real; ++i) {
+    const size_t id = q.id[i];
+    const double f[3] = {q.fx[i], q.fy[i], q.fz[i] + q.mass[i] * 9.81};  // less gravity
+    for (int d = 0; d < 3; ++d) {
+      worst_force = std::max(worst_force, std::fabs(fsum[3 * id + d] - f[d]));
+      scale = std::max(scale, std::fabs(f[d]));
+    }
+  }
+  INFO("worst force difference " << worst_force << " of " << scale);
+  CHECK(worst_force <= 1e-12 * scale);
+  CHECK(walls == size_t(e.stats().wall_contacts));
+  CHECK(walls == 100);  // the bottom layer of 10 x 10 rests on the floor
+  CHECK(worst_branch <= 1e-15);
+  CHECK(worst_point <= 1e-15);
+}
+
 TEST_CASE("the cheap variants are chosen when physics is switched off", "[unit][variants]") {
   // a Mindlin part with zero friction everywhere runs as the frictionless law
   Engine a = gas(0.2, 1.0, 0.0, 0.0, 1, false);
