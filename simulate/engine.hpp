@@ -69,23 +69,23 @@ class ContactSpans {
  public:
   using Piece = std::function<void(const ContactRecord*, size_t)>;
   ContactSpans() = default;
-  ContactSpans(std::initializer_list<ContactSpan> spans) : spans_(spans) {
-    for (const auto& s : spans_) n_ += s.n;
+  /// records held elsewhere, in these pieces
+  ContactSpans(std::initializer_list<ContactSpan> spans)
+      : make_([v = std::vector<ContactSpan>(spans)](const Piece& fn) {
+          for (const auto& s : v) fn(s.p, s.n);
+        }) {
+    for (const auto& s : spans) n_ += s.n;
   }
   /// n records that make(fn) hands to fn piece by piece, in order
   ContactSpans(size_t n, std::function<void(const Piece&)> make) : n_(n), make_(std::move(make)) {}
   size_t size() const { return n_; }
   void each(const Piece& fn) const {
-    if (make_)
-      make_(fn);
-    else
-      for (const auto& s : spans_) fn(s.p, s.n);
+    if (make_) make_(fn);
   }
 
  private:
-  std::vector<ContactSpan> spans_;
   size_t n_ = 0;
-  std::function<void(const Piece&)> make_;
+  std::function<void(const Piece&)> make_;  // empty: no records
 };
 inline size_t count(const ContactSpans& c) { return c.size(); }
 
@@ -357,7 +357,7 @@ class Engine {
   std::vector<Spring> pending_;  // springs the next rebuild puts back (setup_rejoined)
   bool record_ = false;
   std::vector<ThreadRecords> records_;  // per thread, until the next evaluation
-  std::vector<size_t> last_found_;      // contacts per thread at the last one
+  std::vector<size_t> last_found_;      // pair and seam contacts per thread at the last one
   std::vector<WallLoad> loads_;
   StepStats stats_;
   double time_ = 0;
