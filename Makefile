@@ -9,6 +9,15 @@ CXX      ?= g++
 OPT      ?= -O3 -march=native
 HDF5_CFLAGS := $(shell pkg-config --cflags hdf5 2>/dev/null)
 HDF5_LIBS   := $(shell pkg-config --libs hdf5 2>/dev/null)
+# HDF5 is linked from its static archive where libhdf5-dev ships one (Debian does): the
+# shared library brings its S3 driver's curl, OpenSSL, GnuTLS, Kerberos and LDAP, 30 shared
+# libraries that no tool calls and that every process maps and keeps resident (~6 MB, README
+# "Engine v2, seventh sitting"). HDF5_STATIC=0 links the shared library.
+HDF5_A      := $(firstword $(wildcard $(patsubst -L%,%/libhdf5.a,$(filter -L%,$(HDF5_LIBS)))))
+HDF5_STATIC ?= $(if $(HDF5_A),1,0)
+ifeq ($(HDF5_STATIC),1)
+HDF5_LIBS   := $(HDF5_A) -lsz -laec -lz -ldl
+endif
 CPPFLAGS := -I. -Icommon -isystem /usr/include/eigen3 $(HDF5_CFLAGS)
 CXXFLAGS := -std=c++17 $(OPT) -fno-math-errno -g -fopenmp -Wall -Wextra -MMD -MP
 LDFLAGS  := -fopenmp
