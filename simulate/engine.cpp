@@ -155,8 +155,24 @@ EngineState Engine::save_state() const {
   s.particles = p_;
   s.particles.resize(p_.n_real);  // ghosts are re-created on restore
   s.particles.n_real = p_.n_real;
-  s.pairs = pairs_;
-  s.ghost_pairs = ghost_pairs_;
+  // the pairs' history per list entry, as a checkpoint holds it: the touching candidates'
+  // (every other entry zero; a pair apart has no history)
+  auto spill = [this](const PairList& L, const std::vector<Candidates>& cs) {
+    PairList o;
+    o.start = L.start;
+    o.j = L.j;
+    o.hist.assign(size_t(H_) * L.j.size(), 0.0);
+    o.touch.assign(L.j.size(), 0);
+    for (const Candidates& C : cs)
+      for (size_t e = 0; e < C.k.size(); ++e)
+        if (C.touch[e]) {
+          o.touch[C.k[e]] = 1;
+          for (int c = 0; c < H_; ++c) o.hist[size_t(H_) * C.k[e] + c] = C.h[size_t(H_) * e + c];
+        }
+    return o;
+  };
+  s.pairs = spill(pairs_, cand_);
+  s.ghost_pairs = spill(ghost_pairs_, gcand_);
   s.walls = wall_list_;
   s.ghost_keys = ghost_keys_;
   s.x0 = x0_;
@@ -232,6 +248,20 @@ void Engine::restore_state(const EngineState& s) {
     hi_[t] = hi;
   }
   size_buffers();
+  // the candidates, and the history of the pairs moved from the lists beside them
+  build_all_candidates();
+  auto seed = [this](PairList& L, std::vector<Candidates>& cs) {
+    for (Candidates& C : cs)
+      for (size_t e = 0; e < C.k.size(); ++e)
+        if (L.touch[C.k[e]]) {
+          C.touch[e] = 1;
+          for (int c = 0; c < H_; ++c) C.h[size_t(H_) * e + c] = L.hist[size_t(H_) * C.k[e] + c];
+        }
+    std::vector<double>().swap(L.hist);
+    std::vector<uint8_t>().swap(L.touch);
+  };
+  seed(pairs_, cand_);
+  seed(ghost_pairs_, gcand_);
   record_ = false;
 }
 
@@ -463,10 +493,6 @@ void remap_springs(std::vector<Active>& act, const std::vector<std::pair<uint64_
 
 void Engine::rebuild() {
   ++stats_.rebuilds;
-  // the contact candidates are rebuilt after every rebuild: freed now, they do not add to
-  // the rebuild's peak of memory (the springs gathered here, the index, the new lists)
-  for (auto* cs : {&cand_, &gcand_})
-    for (auto& c : *cs) c = Candidates{};
   // (ids fit 31 bits: configure() refuses others, and without a ghost layer no row arrives)
   if (!ghosts_ && H_ <= 3 && pending_.empty() && walls_.size() < kWall32)
     rebuild_with<Compact>();
@@ -501,38 +527,52 @@ void Engine::rebuild_with() {
     else
       return uint64_t(compact_key(k));
   };
-  if (H > 0 && !pairs_.start.empty()) {
+  // (the pairs' history is beside their candidates, those of thread t in cand_[t] and
+  // gcand_[t], for the rows of t as the last build_lists() divided them, in row order)
+  const bool built = cand_.size() + 1 == chunk_.size() && gcand_.size() == cand_.size();
+  if (H > 0 && !pairs_.start.empty() && built) {
     // sized once: growing it by doubling cost ~6 % of a paper-wedge run in copies.
     // A pair's spring is kept from both sides where rows can change hands at this rebuild
     // (a periodic image or another domain may own either side next); otherwise once, from
     // the side of i, and the restore below looks it up from either side.
     const bool both = ghosts_ != nullptr;
     size_t touching = 0;
-    for (uint8_t c : pairs_.touch) touching += (both ? 2 : 1) * (c != 0);
-    for (uint8_t c : ghost_pairs_.touch) touching += c != 0;
+    for (const auto& c : cand_)
+      for (uint8_t x : c.touch) touching += (both ? 2 : 1) * (x != 0);
+    for (const auto& c : gcand_)
+      for (uint8_t x : c.touch) touching += x != 0;
     for (uint8_t c : wall_list_.touch) touching += c != 0;
     act.reserve(touching);
-    for (size_t i = 0; i < n; ++i) {
-      for (uint32_t k = pairs_.start[i]; k < pairs_.start[i + 1]; ++k) {
-        if (!pairs_.touch[k]) continue;
-        const double* h = &pairs_.hist[H * k];
-        const uint64_t a = p_.id[i], b = p_.id[pairs_.j[k]];
-        // seen from the other side, the tangential spring and the rolling torque change sign
-        act.push_back(hist_of(h, 1.0, a, b));
-        if (both) act.push_back(hist_of(h, -1.0, b, a));
-      }
-      for (uint32_t k = ghost_pairs_.start.empty() ? 0 : ghost_pairs_.start[i];
-           !ghost_pairs_.start.empty() && k < ghost_pairs_.start[i + 1]; ++k) {
-        if (!ghost_pairs_.touch[k]) continue;
-        act.push_back(
-            hist_of(&ghost_pairs_.hist[H * k], 1.0, p_.id[i], ghost_keys_[ghost_pairs_.j[k] - n]));
-      }
-      for (uint32_t k = wall_list_.start[i]; k < wall_list_.start[i + 1]; ++k) {
-        if (!wall_list_.touch[k]) continue;
-        act.push_back(hist_of(&wall_list_.hist[H * k], 1.0, p_.id[i], kWallKey | wall_list_.j[k]));
+    for (size_t t = 0; t < cand_.size(); ++t) {
+      const Candidates& C = cand_[t];
+      const Candidates& G = gcand_[t];
+      size_t e = 0, g = 0;
+      for (size_t i = chunk_[t]; i < chunk_[t + 1]; ++i) {
+        for (; e < C.i.size() && C.i[e] == i; ++e) {
+          if (!C.touch[e]) continue;
+          const double* h = &C.h[size_t(H) * e];
+          const uint64_t a = p_.id[i], b = p_.id[C.j[e]];
+          // seen from the other side, the tangential spring and the rolling torque change
+          // sign
+          act.push_back(hist_of(h, 1.0, a, b));
+          if (both) act.push_back(hist_of(h, -1.0, b, a));
+        }
+        for (; g < G.i.size() && G.i[g] == i; ++g) {
+          if (!G.touch[g]) continue;
+          act.push_back(hist_of(&G.h[size_t(H) * g], 1.0, p_.id[i], ghost_keys_[G.j[g] - n]));
+        }
+        for (uint32_t k = wall_list_.start[i]; k < wall_list_.start[i + 1]; ++k) {
+          if (!wall_list_.touch[k]) continue;
+          act.push_back(
+              hist_of(&wall_list_.hist[H * k], 1.0, p_.id[i], kWallKey | wall_list_.j[k]));
+        }
       }
     }
   }
+  // the candidates are built again below: freed now, they do not add to the rebuild's peak
+  // of memory (the springs gathered here, the index, the new lists)
+  for (auto* cs : {&cand_, &gcand_})
+    for (auto& c : *cs) c = Candidates{};
   if constexpr (kFull) {
     // (a resume on another rank count: the springs of the joined domains, setup_rejoined)
     act.insert(act.end(), pending_.begin(), pending_.end());
@@ -577,36 +617,45 @@ void Engine::rebuild_with() {
   if (ghosts_) ghosts_->build(p_, ghost_keys_, time_);
   // 4. lists
   build_lists();
-  // 5. put the springs back
+  // 5. the contact candidates of the new lists, and the springs put back beside them (only
+  //    a candidate can touch: a pair in contact at the last evaluation is one now)
+  build_all_candidates();
   if (!act.empty()) {
     SpringIndex<S> idx;
     idx.build(act, nid);
     // (pairs: a spring kept once is found from the other side, with the opposite sign)
-    auto restore = [&](PairList& L, auto key_of, bool pairs) {
-#pragma omp parallel for num_threads(nthreads_) schedule(static)
-      for (size_t i = 0; i < n; ++i)
-        for (uint32_t k = L.start[i]; k < L.start[i + 1]; ++k) {
+    auto restore = [&](std::vector<Candidates>& cs, auto key_of, bool pairs) {
+#pragma omp parallel for num_threads(nthreads_) schedule(static, 1)
+      for (size_t t = 0; t < cs.size(); ++t) {
+        Candidates& C = cs[t];
+        for (size_t e = 0; e < C.i.size(); ++e) {
+          const uint32_t i = C.i[e], j = C.j[e];
           double sign = 1.0;
-          const S* a = idx.find(p_.id[i], key(key_of(L.j[k])));
+          const S* a = idx.find(p_.id[i], key(key_of(j)));
           if (!a && pairs) {
-            a = idx.find(p_.id[L.j[k]], key(p_.id[i]));
+            a = idx.find(p_.id[j], key(p_.id[i]));
             sign = -1.0;
           }
           if (a) {
-            for (int c = 0; c < H; ++c) L.hist[size_t(H) * k + c] = sign * a->xi[c];
-            L.touch[k] = 1;
+            for (int c = 0; c < H; ++c) C.h[size_t(H) * e + c] = sign * a->xi[c];
+            C.touch[e] = 1;
           }
         }
+      }
     };
     restore(
-        pairs_, [&](uint32_t j) -> uint64_t { return p_.id[j]; }, true);
+        cand_, [&](uint32_t j) -> uint64_t { return p_.id[j]; }, true);
     if (!ghost_pairs_.j.empty())
       restore(
-          ghost_pairs_, [&](uint32_t j) -> uint64_t { return ghost_keys_[j - n]; }, false);
-    restore(
-        wall_list_, [&](uint32_t k) -> uint64_t { return kWallKey | k; }, false);
+          gcand_, [&](uint32_t j) -> uint64_t { return ghost_keys_[j - n]; }, false);
+#pragma omp parallel for num_threads(nthreads_) schedule(static)
+    for (size_t i = 0; i < n; ++i)
+      for (uint32_t k = wall_list_.start[i]; k < wall_list_.start[i + 1]; ++k)
+        if (const S* a = idx.find(p_.id[i], key(kWallKey | wall_list_.j[k]))) {
+          for (int c = 0; c < H; ++c) wall_list_.hist[size_t(H) * k + c] = a->xi[c];
+          wall_list_.touch[k] = 1;
+        }
   }
-  cand_dirty_ = true;  // rows and lists have changed
   // 6. reference state of the rebuild criterion
   x0_.assign(p_.x.begin(), p_.x.begin() + n);
   y0_.assign(p_.y.begin(), p_.y.begin() + n);
@@ -696,8 +745,9 @@ void Engine::build_lists() {
     L.j.clear();
     L.j.reserve(L.start[n]);
     for (auto& v : parts) L.j.insert(L.j.end(), v.begin(), v.end());
-    L.hist.assign(size_t(H_) * L.j.size(), 0.0);
-    L.touch.assign(L.j.size(), 0);
+    // (the pairs' history lives beside their candidates: build_all_candidates)
+    std::vector<double>().swap(L.hist);
+    std::vector<uint8_t>().swap(L.touch);
   };
   assemble(pairs_, tj, cnt);
   assemble(ghost_pairs_, tg, gcnt);
@@ -772,6 +822,8 @@ namespace {
 constexpr size_t kHot = 12;
 // How many candidates ahead pass 1 prefetches a partner's record (tuned on the paper wedge).
 constexpr size_t kAhead = 32;
+// Rows per tile of the pair passes: a tile's batch stays in cache between its passes.
+constexpr size_t kTile = 256;
 
 struct ThreadAcc {
   double max_overlap = 0, max_approach = 0;
@@ -786,42 +838,64 @@ struct ThreadAcc {
 // kTile rows. Between two builds no particle moves by s_in / 2 (Engine::forces checks it),
 // so no other entry of the list can come into contact: with the large skins that make
 // rebuilds of the list rare (0.5 d: ~8 entries per particle, ~3 touching), the pass that
-// finds the touching pairs at every step reads ~4 candidates per particle instead. The
-// excluded entries are apart now, so their touch flag is cleared, as pass 1 would clear it;
-// which entries are candidates does not change any force, only which entries are read.
-void build_candidates(PairList& L, size_t a, size_t b, size_t tile, const double* __restrict hot,
-                      double s_in, Candidates& C) {
-  C.i.clear();
-  C.j.clear();
-  C.k.clear();
-  C.tile.clear();
-  uint8_t* __restrict touch = L.touch.data();
+// finds the touching pairs at every step reads ~4 candidates per particle instead. Positions
+// and radii are read at pos + stride * row (+0, +1, +2: x, y, z; +3: r): the per-row records
+// (kHot) in a force pass, the particle arrays (stride 1, one pointer each) at a rebuild.
+// The history of C (the previous candidates of the same list) follows its entries: a
+// touching one keeps its spring and rolling torque; a new candidate, and every one that was
+// apart, starts from zero (the history is born at first contact). Which entries are
+// candidates does not change any force, only which entries are read.
+struct RowPos {
+  const double *x, *y, *z, *r;
+  size_t stride;
+};
+
+void build_candidates(const PairList& L, size_t a, size_t b, size_t tile, RowPos q, double s_in,
+                      int H, Candidates& C) {
+  Candidates N;
+  const size_t guess = C.k.size() + C.k.size() / 8 + 64;
+  N.i.reserve(guess);
+  N.j.reserve(guess);
+  N.k.reserve(guess);
   for (size_t i = a; i < b; ++i) {
-    if ((i - a) % tile == 0) C.tile.push_back(C.i.size());
-    const double* pi = hot + kHot * i;
+    if ((i - a) % tile == 0) N.tile.push_back(N.i.size());
+    const size_t si = q.stride * i;
     for (uint32_t k = L.start[i]; k < L.start[i + 1]; ++k) {
       const uint32_t j = L.j[k];
-      const double* pj = hot + kHot * size_t(j);
-      const double dx = pi[0] - pj[0], dy = pi[1] - pj[1], dz = pi[2] - pj[2],
-                   rs = pi[3] + pj[3] + s_in;
+      const size_t sj = q.stride * j;
+      const double dx = q.x[si] - q.x[sj], dy = q.y[si] - q.y[sj], dz = q.z[si] - q.z[sj],
+                   rs = q.r[si] + q.r[sj] + s_in;
       if (dx * dx + dy * dy + dz * dz < rs * rs) {
-        C.i.push_back(static_cast<uint32_t>(i));
-        C.j.push_back(j);
-        C.k.push_back(k);
-      } else {
-        touch[k] = 0;
+        N.i.push_back(static_cast<uint32_t>(i));
+        N.j.push_back(j);
+        N.k.push_back(k);
       }
     }
   }
-  C.tile.push_back(C.i.size());
+  N.tile.push_back(N.i.size());
+  // the old rows are not needed to carry the history: freed before the new history is
+  // allocated, so that a build holds ~1.8 sets of candidates at its peak, not 2
+  std::vector<uint32_t>().swap(C.i);
+  std::vector<uint32_t>().swap(C.j);
+  const size_t m = N.k.size();
+  N.h.assign(size_t(H) * m, 0.0);
+  N.touch.assign(m, 0);
+  for (size_t e = 0, o = 0; e < m; ++e) {
+    while (o < C.k.size() && C.k[o] < N.k[e]) ++o;  // both in list order
+    if (o < C.k.size() && C.k[o] == N.k[e] && C.touch[o]) {
+      N.touch[e] = 1;
+      for (int c = 0; c < H; ++c) N.h[size_t(H) * e + c] = C.h[size_t(H) * o + c];
+    }
+  }
+  C = std::move(N);
 }
 
-// Pass 1: the touching candidates [e0, e1) of list L, compacted into B as (i, j, list
-// entry); returns their number. A candidate that was apart at the last evaluation starts
-// with a zero history: its spring and rolling torque are born at first contact.
+// Pass 1: the touching candidates [e0, e1) of C, compacted into B as (i, j, candidate);
+// returns their number. A candidate that was apart at the last evaluation starts with a
+// zero history: its spring and rolling torque are born at first contact.
 template <int H>
-size_t touching(PairList& L, const Candidates& C, size_t e0, size_t e1,
-                const double* __restrict hot, ContactBatch& B) {
+size_t touching(Candidates& C, size_t e0, size_t e1, const double* __restrict hot,
+                ContactBatch& B) {
   const size_t cap = e1 - e0;
   if (B.i.size() < cap) B.reserve(cap + cap / 4 + 64);
   uint32_t* __restrict BI = B.i.data();
@@ -829,29 +903,28 @@ size_t touching(PairList& L, const Candidates& C, size_t e0, size_t e1,
   uint32_t* __restrict BK = B.k.data();
   const uint32_t* __restrict CI = C.i.data();
   const uint32_t* __restrict CJ = C.j.data();
-  const uint32_t* __restrict CK = C.k.data();
-  uint8_t* __restrict touch = L.touch.data();
-  double* __restrict hist = L.hist.data();
+  uint8_t* __restrict touch = C.touch.data();
+  double* __restrict hist = C.h.data();
   size_t m = 0;
   for (size_t e = e0; e < e1; ++e) {
     // the partner's record is the load that misses the cache in a large bed (partners lie
     // up to a plane of cells away in memory): ask for it kAhead candidates early (+11 to
     // +16 % on the 72,000-particle paper wedge, +4 to +9 % on the small beds: README)
     if (e + kAhead < e1) __builtin_prefetch(hot + kHot * size_t(CJ[e + kAhead]));
-    const uint32_t i = CI[e], j = CJ[e], k = CK[e];
+    const uint32_t i = CI[e], j = CJ[e];
     const double* pi = hot + kHot * size_t(i);
     const double* pj = hot + kHot * size_t(j);  // one 32-byte block: x, y, z, r
     const double dx = pi[0] - pj[0], dy = pi[1] - pj[1], dz = pi[2] - pj[2], rs = pi[3] + pj[3];
     const unsigned c = dx * dx + dy * dy + dz * dz < rs * rs;
     // (bitwise, not &&: whether a candidate touches is a coin toss for the branch
     // predictor; a fresh contact is rare)
-    if (H > 0 && (c & ~unsigned(touch[k]) & 1u))
-      for (int q = 0; q < H; ++q) hist[size_t(H) * k + q] = 0.0;
-    touch[k] = static_cast<uint8_t>(c);
+    if (H > 0 && (c & ~unsigned(touch[e]) & 1u))
+      for (int q = 0; q < H; ++q) hist[size_t(H) * e + q] = 0.0;
+    touch[e] = static_cast<uint8_t>(c);
     // branch-free compaction: the entry is written always, kept only if touching
     BI[m] = i;
     BJ[m] = j;
-    BK[m] = k;
+    BK[m] = static_cast<uint32_t>(e);
     m += c;
   }
   return m;
@@ -928,7 +1001,7 @@ void pack(ContactBatch& B, size_t nb, const double* hist, const double* __restri
   }
 }
 
-// Pass 3: the updated history back beside the neighbour list.
+// Pass 3: the updated history back beside the candidates.
 template <int H>
 void unpack_history(const ContactBatch& B, size_t nb, double* hist) {
   const uint32_t* __restrict BK = B.k.data();
@@ -1139,6 +1212,25 @@ void Engine::compute_forces() {
   record_ = false;
 }
 
+void Engine::build_all_candidates() {
+  const int T = nthreads_;
+  cand_.assign(T, Candidates{});
+  gcand_.assign(T, Candidates{});
+  const RowPos q{p_.x.data(), p_.y.data(), p_.z.data(), p_.radius.data(), 1};
+  const bool ghosts = !ghost_pairs_.j.empty();
+#pragma omp parallel for num_threads(T) schedule(static, 1)
+  for (int t = 0; t < T; ++t) {
+    build_candidates(pairs_, chunk_[t], chunk_[t + 1], kTile, q, inner_skin_, H_, cand_[t]);
+    if (ghosts)
+      build_candidates(ghost_pairs_, chunk_[t], chunk_[t + 1], kTile, q, inner_skin_, H_,
+                       gcand_[t]);
+  }
+  x1_ = p_.x;
+  y1_ = p_.y;
+  z1_ = p_.z;
+  cand_dirty_ = false;
+}
+
 template <class Model>
 void Engine::forces() {
   constexpr int H = Model::kHist;
@@ -1174,7 +1266,6 @@ void Engine::forces() {
   }
   const size_t nall = P.size();
   if (hot_.size() < kHot * nall + 8) hot_.resize(kHot * nall + 8);
-  constexpr size_t kTile = 256;
   const double s_in = inner_skin_;
   const bool cand_dirty = cand_dirty_ || x1_.size() != nall;
   if (x1_.size() != nall) {
@@ -1224,17 +1315,16 @@ void Engine::forces() {
     // the candidates of this thread's rows, again when two particles may together have
     // closed a gap of s_in since the last build (every thread takes the same decision)
     if (cand_dirty || 4.0 * disp2 >= s_in * s_in) {
-      build_candidates(pairs_, chunk_[t], chunk_[t + 1], kTile, hot, s_in, cand_[t]);
+      const RowPos q{hot, hot + 1, hot + 2, hot + 3, kHot};
+      build_candidates(pairs_, chunk_[t], chunk_[t + 1], kTile, q, s_in, H, cand_[t]);
       if (ghosts)
-        build_candidates(ghost_pairs_, chunk_[t], chunk_[t + 1], kTile, hot, s_in, gcand_[t]);
+        build_candidates(ghost_pairs_, chunk_[t], chunk_[t + 1], kTile, q, s_in, H, gcand_[t]);
 #pragma omp for schedule(static)
       for (size_t r = 0; r < nall; ++r) {
         X1[r] = P.x[r];
         Y1[r] = P.y[r];
         Z1[r] = P.z[r];
       }
-#pragma omp single nowait
-      ++cand_builds_;
     }
     ThreadAcc& A = acc[t];
     if (walls_on_) A.loads.assign(walls_.size(), WallLoad{});
@@ -1266,14 +1356,13 @@ void Engine::forces() {
     size_t nb = 0, ng = 0;
     for (int pass = 0; pass < (ghosts ? 2 : 1); ++pass) {
       const bool gh = pass == 1;
-      PairList& L = gh ? ghost_pairs_ : pairs_;
       ContactBatch& B = gh ? gbatch_[t] : batch_[t];
-      const Candidates& C = gh ? gcand_[t] : cand_[t];
+      Candidates& C = gh ? gcand_[t] : cand_[t];
       for (size_t q = 0; q + 1 < C.tile.size(); ++q) {
-        const size_t m_n = touching<H>(L, C, C.tile[q], C.tile[q + 1], hot, B);
-        pack<H>(B, m_n, L.hist.data(), hot);
+        const size_t m_n = touching<H>(C, C.tile[q], C.tile[q + 1], hot, B);
+        pack<H>(B, m_n, C.h.data(), hot);
         eval_pairs(model, B, m_n, mu_pp, dt, max_ov, max_app);
-        if (H > 0) unpack_history<H>(B, m_n, L.hist.data());
+        if (H > 0) unpack_history<H>(B, m_n, C.h.data());
         const uint32_t* BI = B.i.data();
         const uint32_t* BJ = B.j.data();
         const double *o0 = B.f[0].data(), *o1 = B.f[1].data(), *o2 = B.f[2].data();

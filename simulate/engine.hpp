@@ -12,11 +12,13 @@
 //   e.step(n);                              // advance n steps
 //
 // Where things live:
-// - Particle-particle contact history (the tangential spring xi) is stored beside the half
-//   Verlet list, one 3-vector per list entry (PairList::hist). At a rebuild the springs of
-//   touching pairs are gathered by (id, partner id), the particles are sorted spatially, the
-//   list is rebuilt and the springs are put back by matching ids; a pair seen from the other
-//   side after the rebuild gets -xi.
+// - Particle-particle contact history (the tangential spring xi) is stored beside the
+//   contact candidates of the half Verlet list (Candidates::h: the entries that may touch
+//   before the candidates are built again), and carried from one build of the candidates to
+//   the next by list entry. At a rebuild the springs of touching pairs are gathered by (id,
+//   partner id), the particles are sorted spatially, the list and its candidates are rebuilt
+//   and the springs are put back by matching ids; a pair seen from the other side after the
+//   rebuild gets -xi. A checkpoint holds them per list entry (EngineState, PairList::hist).
 // - Particle-wall history lives beside the wall neighbour list (WallList), one entry per
 //   (particle, wall) pair within the skin, carried across rebuilds by (id, wall index).
 // - Ghost layer (rotational-periodic wedge, DESIGN §5): rows [n_real, size()) of Particles are
@@ -163,6 +165,9 @@ class GhostLayer {
   virtual bool any(bool b) const { return b; }
 };
 
+/// A neighbour list and the contact history per entry: the wall list's, and an EngineState's
+/// (a checkpoint holds the history per list entry). The engine's pair and seam lists keep
+/// their history beside their contact candidates (Candidates) and leave hist and touch empty.
 struct PairList {
   std::vector<uint32_t> start;  // CSR offsets per particle i (size n_real + 1)
   std::vector<uint32_t> j;      // partner rows
@@ -175,7 +180,7 @@ struct PairList {
 /// inputs copied into one contiguous array per quantity, and the force and torques of each:
 /// the law then runs over contiguous memory, vectorised without gathers (engine.cpp).
 struct ContactBatch {
-  std::vector<uint32_t> i, j, k;  // rows and list entry of each touching pair
+  std::vector<uint32_t> i, j, k;  // rows and candidate index of each touching pair
   // law inputs, by quantity (see the In enum in engine.cpp): x_i - x_j, radii, masses,
   // v_i - v_j, omega_i, omega_j
   static constexpr int kIn = 16;
@@ -188,9 +193,13 @@ struct ContactBatch {
 
 /// The contact candidates of one thread's rows in a neighbour list: the entries (row i,
 /// partner j, entry k) whose gap was below the inner skin at their last build, in list
-/// order, and where each tile of rows starts (engine.cpp, build_candidates).
+/// order, and where each tile of rows starts (engine.cpp, build_candidates). They hold the
+/// pairs' contact history: only a candidate can be touching, and there are ~4 of them per
+/// particle against ~6-8 list entries, so the history costs 40 % less than beside the list.
 struct Candidates {
   std::vector<uint32_t> i, j, k;
+  std::vector<double> h;       // history, H doubles per candidate (as PairList::hist)
+  std::vector<uint8_t> touch;  // 1 if in contact at the last evaluation
   std::vector<size_t> tile;
 };
 
@@ -309,6 +318,9 @@ class Engine {
   template <class S>
   void rebuild_with();  // rebuild() with springs of type S (engine.cpp)
   void build_lists();
+  // the contact candidates of every thread from the rows' present positions, with no
+  // history (rebuild and resume put it in), and their reference positions x1_..z1_
+  void build_all_candidates();
   void configure();  // variant flags and per-wall arrays (part of setup)
   void size_buffers();
 
@@ -345,14 +357,13 @@ class Engine {
   // per row, what the pair kernel reads of it in one record (engine.cpp, kHot), refreshed
   // at every force evaluation; 8 doubles of slack for the 64-byte alignment
   std::vector<double> hot_;
-  // contact candidates per thread (pairs, seam ghosts), derived state: rebuilt after every
-  // rebuild of the lists, on resume, and when a row has moved by inner_skin_ / 2 since
-  // x1_..z1_ (all rows)
+  // contact candidates per thread (pairs, seam ghosts) with the pairs' history: built again
+  // (the history carried over) after every rebuild of the lists, on resume, and when a row
+  // has moved by inner_skin_ / 2 since x1_..z1_ (all rows)
   std::vector<Candidates> cand_, gcand_;
   std::vector<double> x1_, y1_, z1_;
   double inner_skin_ = 0;  // m
   bool cand_dirty_ = true;
-  long cand_builds_ = 0;
 
   std::vector<Spring> pending_;  // springs the next rebuild puts back (setup_rejoined)
   bool record_ = false;

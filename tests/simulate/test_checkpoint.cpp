@@ -6,6 +6,7 @@
 #include <unistd.h>
 #include <catch2/catch.hpp>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -134,7 +135,11 @@ TEST_CASE("engine state round trip: a restored engine continues bit for bit",
     CHECK(pa.vz == pb.vz);
     CHECK(pa.wx == pb.wx);
     CHECK(pa.fz == pb.fz);
-    CHECK(a->pair_list().hist == b->pair_list().hist);
+    // the springs of every touching pair, per list entry as a checkpoint holds them
+    const EngineState sa = a->save_state(), sb = b->save_state();
+    CHECK(sa.pairs.touch == sb.pairs.touch);
+    CHECK(sa.pairs.hist == sb.pairs.hist);
+    CHECK(std::count(sa.pairs.touch.begin(), sa.pairs.touch.end(), 1) > 0);
     CHECK(a->time() == b->time());
     CHECK(a->steps_done() == b->steps_done());
   }

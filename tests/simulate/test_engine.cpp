@@ -393,7 +393,9 @@ TEST_CASE("the cheap variants are chosen when physics is switched off", "[unit][
   CHECK(b.variant() == "hertz+mindlin+gravity+walls");
   // no history storage without friction; the stride follows the law
   CHECK(a.history_size() == 0);
-  CHECK(a.pair_list().hist.empty());
+  CHECK(a.save_state().pairs.hist.empty());
   CHECK(b.history_size() == 3);
-  CHECK(b.pair_list().hist.size() == 3 * b.pair_list().j.size());
+  CHECK(b.save_state().pairs.hist.size() == 3 * b.pair_list().j.size());
+  // between rebuilds the history lives beside the contact candidates, not the list
+  CHECK(b.pair_list().hist.empty());
 }
