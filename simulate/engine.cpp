@@ -873,6 +873,9 @@ void build_candidates(const PairList& L, size_t a, size_t b, size_t tile, RowPos
     }
   }
   N.tile.push_back(N.i.size());
+  // (first build of a list: the vectors grew by doubling, up to twice what they hold)
+  if (N.i.capacity() > N.i.size() + N.i.size() / 4 + 64)
+    for (auto* v : {&N.i, &N.j, &N.k}) v->shrink_to_fit();
   // the old rows are not needed to carry the history: freed before the new history is
   // allocated, so that a build holds ~1.8 sets of candidates at its peak, not 2
   std::vector<uint32_t>().swap(C.i);
