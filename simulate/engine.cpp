@@ -1,5 +1,6 @@
 #include "engine.hpp"
 
+#include <malloc.h>
 #include <omp.h>
 
 #include <algorithm>
@@ -665,6 +666,7 @@ void Engine::rebuild_with() {
   rho_max_build_ = 0;
   for (size_t i = 0; i < n; ++i)
     rho_max_build_ = std::max(rho_max_build_, std::hypot(p_.x[i], p_.y[i]) + p_.radius[i]);
+  malloc_trim(0);
 }
 
 void Engine::build_lists() {
@@ -1268,7 +1270,7 @@ void Engine::forces() {
     gbatch_.resize(T);
   }
   const size_t nall = P.size();
-  if (hot_.size() < kHot * nall + 8) hot_.resize(kHot * nall + 8);
+  hot_.reserve(kHot * nall);
   const double s_in = inner_skin_;
   const bool cand_dirty = cand_dirty_ || x1_.size() != nall;
   if (x1_.size() != nall) {
@@ -1284,9 +1286,9 @@ void Engine::forces() {
   double* const Y1 = y1_.data();
   double* const Z1 = z1_.data();
   double disp2 = 0;
-  // 64-byte aligned, so that no 32-byte block of a record straddles two cache lines
-  double* const hot =
-      reinterpret_cast<double*>((reinterpret_cast<uintptr_t>(hot_.data()) + 63) & ~uintptr_t(63));
+  bool cand_built = false;
+  // (page-aligned: no 32-byte block of a record straddles two cache lines)
+  double* const hot = hot_.data();
 
 #pragma omp parallel num_threads(T)
   {
@@ -1318,6 +1320,7 @@ void Engine::forces() {
     // the candidates of this thread's rows, again when two particles may together have
     // closed a gap of s_in since the last build (every thread takes the same decision)
     if (cand_dirty || 4.0 * disp2 >= s_in * s_in) {
+      if (t == 0) cand_built = true;
       const RowPos q{hot, hot + 1, hot + 2, hot + 3, kHot};
       build_candidates(pairs_, chunk_[t], chunk_[t + 1], kTile, q, s_in, H, cand_[t]);
       if (ghosts)
@@ -1552,6 +1555,11 @@ void Engine::forces() {
   stats_.wall_contacts = nw;
   stats_.ghost_contacts = ngh;
   cand_dirty_ = false;
+  if (cand_built) malloc_trim(0);
+  // a recording evaluation is followed by a snapshot's writer: the per-row records are
+  // rewritten in full by the next evaluation, so their pages are not needed meanwhile
+  // (96 B per row off the run's peak resident set, which is the snapshot's)
+  if (record) hot_.release();
 }
 
 ContactSpans Engine::contacts() const {

@@ -38,6 +38,7 @@
 #include <vector>
 
 #include "contact.hpp"
+#include "pages.hpp"
 #include "particles.hpp"
 #include "walls.hpp"
 
@@ -355,8 +356,9 @@ class Engine {
   // per thread: the touching pairs of its rows (pairs and seam ghosts)
   std::vector<ContactBatch> batch_, gbatch_;
   // per row, what the pair kernel reads of it in one record (engine.cpp, kHot), refreshed
-  // at every force evaluation; 8 doubles of slack for the 64-byte alignment
-  std::vector<double> hot_;
+  // at every force evaluation; on pages of their own, handed back after an evaluation that
+  // recorded its contacts (a snapshot's writer then needs memory, the records do not)
+  PageArray hot_;
   // contact candidates per thread (pairs, seam ghosts) with the pairs' history: built again
   // (the history carried over) after every rebuild of the lists, on resume, and when a row
   // has moved by inner_skin_ / 2 since x1_..z1_ (all rows)
