@@ -19,7 +19,12 @@ ifeq ($(HDF5_STATIC),1)
 HDF5_LIBS   := $(HDF5_A) -lsz -laec -lz -ldl
 endif
 CPPFLAGS := -I. -Icommon -isystem /usr/include/eigen3 $(HDF5_CFLAGS)
-CXXFLAGS := -std=c++17 $(OPT) -fno-math-errno -g -fopenmp -Wall -Wextra -MMD -MP
+# -fno-math-errno and -fno-trapping-math change no result (no -ffast-math: IEEE arithmetic,
+# no reassociation); they let GCC evaluate a square root or a division on both sides of a
+# select. Without -fno-trapping-math the contact law's batch (engine.cpp, eval_pairs) stays
+# scalar on AVX2, which has no masked arithmetic: GCC if-converts the Coulomb cap only with
+# AVX-512's masks (README "Engine v2, eighth sitting"). No tool reads the FP exception flags.
+CXXFLAGS := -std=c++17 $(OPT) -fno-math-errno -fno-trapping-math -g -fopenmp -Wall -Wextra -MMD -MP
 LDFLAGS  := -fopenmp
 LDLIBS   := $(HDF5_LIBS) -lgsl -lgslcblas -lm
 
@@ -98,7 +103,12 @@ $(B)/common/provenance.o: CPPFLAGS += -DVANECELL_GIT_VERSION='"$(GIT_VERSION)"'
 # Black-box tests find the tools here.
 $(B)/tests/%.o: CPPFLAGS += -DVANECELL_BIN_DIR='"$(abspath $(BIN))"' -DVANECELL_ROOT='"$(abspath .)"'
 
-$(B)/%.o: %.cpp
+# The compiler and its flags, written the same way: an object compiled with other flags (OPT,
+# CXXFLAGS) is stale.
+COMPILE_ID := $(CXX) $(CXXFLAGS)
+$(shell mkdir -p $(B) && { [ "$$(cat $(B)/compile_flags.txt 2>/dev/null)" = '$(COMPILE_ID)' ] || echo '$(COMPILE_ID)' > $(B)/compile_flags.txt; })
+
+$(B)/%.o: %.cpp $(B)/compile_flags.txt
 	@mkdir -p $(@D)
 	$(CXX) $(CPPFLAGS) $(CXXFLAGS) -c -o $@ $<
 
