@@ -108,6 +108,11 @@ $(B)/tests/%.o: CPPFLAGS += -DVANECELL_BIN_DIR='"$(abspath $(BIN))"' -DVANECELL_
 COMPILE_ID := $(CXX) $(CXXFLAGS)
 $(shell mkdir -p $(B) && { [ "$$(cat $(B)/compile_flags.txt 2>/dev/null)" = '$(COMPILE_ID)' ] || echo '$(COMPILE_ID)' > $(B)/compile_flags.txt; })
 
+# (the compile command of an object, for scripts that compile one file themselves)
+.PHONY: print-compile
+print-compile:
+	@echo $(CXX) $(CPPFLAGS) $(CXXFLAGS)
+
 $(B)/%.o: %.cpp $(B)/compile_flags.txt
 	@mkdir -p $(@D)
 	$(CXX) $(CPPFLAGS) $(CXXFLAGS) -c -o $@ $<

@@ -2,6 +2,7 @@
 # pour at growing N, 1 and 2 threads, the shared peer scene box10k and LIGGGHTS if present.
 .PHONY: bench-simulate
 bench-simulate: bin/simulate
+	-simulate/bench/vec_check.sh
 	simulate/bench/bench.sh
 BENCHES += bench-simulate
 # vane cell and paper wedge: particle-steps/s at 1 and 2 threads, projected wall time
