@@ -57,18 +57,39 @@ TEST_CASE("simulate run at 2 ranks writes the file of one process", "[blackbox][
   // on a loaded machine the run also prints progress lines, which end in "ETA")
   CHECK(vc::testing::lines_with(r.err, " steps of ") == 1);
   auto a = vc::h5::File::open(tmp("one.h5")), b = vc::h5::File::open(tmp("two.h5"));
+  // The two runs add the same forces in another order (the halo's pairs), so they differ by
+  // rounding, and a DEM amplifies rounding: measured on this cell with three builds, the
+  // largest position difference grows from 3e-15..2e-14 m after 1,000 steps to 1e-13..8e-12
+  // m after 2,000 and 3e-11..8e-10 m after 3,000 (x30-100 per 1,000 steps). A decomposition
+  // fault (a pair missed or counted twice, a halo a step late) differs by a fraction of an
+  // overlap (~1e-6 m) within a few steps. So: the first snapshot to 1e-12 m, every one to
+  // 1e-8 m (1e-5 d, 12x above the largest growth measured).
   const auto pa = a.read<double>(L::position), pb = b.read<double>(L::position);
   REQUIRE(pa.size() == pb.size());
-  double err = 0;
-  for (size_t k = 0; k < pa.size(); ++k) err = std::max(err, std::fabs(pa[k] - pb[k]));
-  INFO("largest position difference over 3 snapshots: " << err << " m");
-  CHECK(err < 1e-10);
-  // the same contacts (each once), the same monitor
+  const size_t per = pa.size() / 3;  // 3 snapshots
+  double err_first = 0, err = 0;
+  for (size_t k = 0; k < pa.size(); ++k) {
+    const double d = std::fabs(pa[k] - pb[k]);
+    err = std::max(err, d);
+    if (k < per) err_first = std::max(err_first, d);
+  }
+  INFO("largest position difference: " << err_first << " m in the first snapshot (step 1000), "
+                                       << err << " m over 3 snapshots");
+  CHECK(err_first < 1e-12);
+  CHECK(err < 1e-8);
+  // the same contacts (each once), the same monitor: the vane torque to 1e-6 up to step 1,000
+  // (measured: within 1e-12 N m there), after that to the 1e-3 that position differences of
+  // 1e-8 m allow in contact forces whose overlaps are ~1e-5 m
   CHECK(a.shape(L::contact_i)[0] == b.shape(L::contact_i)[0]);
   const auto ta = a.read<double>(L::monitor_vane_torque),
              tb = b.read<double>(L::monitor_vane_torque);
+  const auto tt = a.read<double>(L::monitor_time);
   REQUIRE(ta.size() == tb.size());
-  for (size_t k = 0; k < ta.size(); ++k) CHECK(tb[k] == Approx(ta[k]).epsilon(1e-6).margin(1e-12));
+  REQUIRE(tt.size() == ta.size());
+  for (size_t k = 0; k < ta.size(); ++k) {
+    const bool early = tt[k] < 10.5 * tt[0];  // (a row every 100 steps: up to step 1,000)
+    CHECK(tb[k] == Approx(ta[k]).epsilon(early ? 1e-6 : 1e-3).margin(1e-12));
+  }
   for (const char* n : {"pack.h5", "one.h5", "two.h5", "one.xdmf", "two.xdmf"})
     std::remove(tmp(n).c_str());
 }
