@@ -20,7 +20,8 @@ class PageArray {
   PageArray(const PageArray&) = delete;
   PageArray& operator=(const PageArray&) = delete;
   PageArray(PageArray&& o) noexcept
-      : p_(std::exchange(o.p_, nullptr)), n_(std::exchange(o.n_, 0)),
+      : p_(std::exchange(o.p_, nullptr)),
+        n_(std::exchange(o.n_, 0)),
         bytes_(std::exchange(o.bytes_, 0)) {}
   PageArray& operator=(PageArray&& o) noexcept {
     if (this != &o) {
