@@ -5,8 +5,10 @@ set -uo pipefail
 passed=0; failed=0; status=0
 for t in "$@"; do
   echo "=== $t"
+  t0=$SECONDS
   out=$("$t" 2>&1); rc=$?
   echo "$out" | tail -n 40
+  echo "=== $t: $((SECONDS - t0)) s"
   line=$(echo "$out" | grep -E '^(All tests passed|test cases:)' | tail -n1)
   if [[ $line =~ All\ tests\ passed.*\ ([0-9]+)\ test\ case ]]; then
     passed=$((passed + BASH_REMATCH[1]))
