@@ -976,71 +976,67 @@ void pack(ContactBatch& B, size_t nb, const double* hist, const double* __restri
   double* __restrict h3 = B.h[3].data();
   double* __restrict h4 = B.h[4].data();
   double* __restrict h5 = B.h[5].data();
+  auto copy_history = [&](size_t m) {
+    const double* hk = hist + size_t(H) * BK[m];
+    if (H > 0) {
+      h0[m] = hk[0];
+      h1[m] = hk[1];
+      h2[m] = hk[2];
+    }
+    if (H > 3) {
+      h3[m] = hk[3];
+      h4[m] = hk[4];
+      h5[m] = hk[5];
+    }
+  };
   size_t m0 = 0;
 #ifdef __AVX2__
   // Four pairs at a time: each 32-byte block of their two records (x y z r | v m | w -) is
   // loaded whole and the 4 x 4 blocks transposed into the batch's arrays, 16 vector stores
   // instead of 64 scalar ones; the differences are the same subtractions, so the batch is
   // bit for bit the scalar loop's.
-  auto transpose = [](__m256d r0, __m256d r1, __m256d r2, __m256d r3, __m256d& c0, __m256d& c1,
-                      __m256d& c2, __m256d& c3) {
+  // (columns: the 4 x 4 transpose of one 32-byte block, doubles off .. off + 3, of four
+  // records)
+  auto columns = [](const double* const r[4], int off, __m256d c[4]) {
+    const __m256d r0 = _mm256_load_pd(r[0] + off), r1 = _mm256_load_pd(r[1] + off);
+    const __m256d r2 = _mm256_load_pd(r[2] + off), r3 = _mm256_load_pd(r[3] + off);
     const __m256d t0 = _mm256_unpacklo_pd(r0, r1), t1 = _mm256_unpackhi_pd(r0, r1);
     const __m256d t2 = _mm256_unpacklo_pd(r2, r3), t3 = _mm256_unpackhi_pd(r2, r3);
-    c0 = _mm256_permute2f128_pd(t0, t2, 0x20);
-    c1 = _mm256_permute2f128_pd(t1, t3, 0x20);
-    c2 = _mm256_permute2f128_pd(t0, t2, 0x31);
-    c3 = _mm256_permute2f128_pd(t1, t3, 0x31);
+    c[0] = _mm256_permute2f128_pd(t0, t2, 0x20);
+    c[1] = _mm256_permute2f128_pd(t1, t3, 0x20);
+    c[2] = _mm256_permute2f128_pd(t0, t2, 0x31);
+    c[3] = _mm256_permute2f128_pd(t1, t3, 0x31);
+  };
+  // a block whose first three columns enter as i - j (x y z, v) and whose fourth as it is,
+  // for i and for j (r, m)
+  auto differences = [&](const double* const a[4], const double* const b[4], int off, size_t m,
+                         double* dx, double* dy, double* dz, double* ai, double* bj) {
+    __m256d A[4], B[4];
+    columns(a, off, A);
+    columns(b, off, B);
+    _mm256_storeu_pd(dx + m, _mm256_sub_pd(A[0], B[0]));
+    _mm256_storeu_pd(dy + m, _mm256_sub_pd(A[1], B[1]));
+    _mm256_storeu_pd(dz + m, _mm256_sub_pd(A[2], B[2]));
+    _mm256_storeu_pd(ai + m, A[3]);
+    _mm256_storeu_pd(bj + m, B[3]);
   };
   for (; m0 + 4 <= nb; m0 += 4) {
     const double* a[4] = {hot + kHot * size_t(BI[m0]), hot + kHot * size_t(BI[m0 + 1]),
                           hot + kHot * size_t(BI[m0 + 2]), hot + kHot * size_t(BI[m0 + 3])};
     const double* b[4] = {hot + kHot * size_t(BJ[m0]), hot + kHot * size_t(BJ[m0 + 1]),
                           hot + kHot * size_t(BJ[m0 + 2]), hot + kHot * size_t(BJ[m0 + 3])};
-    __m256d A0, A1, A2, A3, B0, B1, B2, B3;
-    // block 0: x y z r
-    transpose(_mm256_load_pd(a[0]), _mm256_load_pd(a[1]), _mm256_load_pd(a[2]),
-              _mm256_load_pd(a[3]), A0, A1, A2, A3);
-    transpose(_mm256_load_pd(b[0]), _mm256_load_pd(b[1]), _mm256_load_pd(b[2]),
-              _mm256_load_pd(b[3]), B0, B1, B2, B3);
-    _mm256_storeu_pd(pdx + m0, _mm256_sub_pd(A0, B0));
-    _mm256_storeu_pd(pdy + m0, _mm256_sub_pd(A1, B1));
-    _mm256_storeu_pd(pdz + m0, _mm256_sub_pd(A2, B2));
-    _mm256_storeu_pd(pri + m0, A3);
-    _mm256_storeu_pd(prj + m0, B3);
-    // block 1: vx vy vz m
-    transpose(_mm256_load_pd(a[0] + 4), _mm256_load_pd(a[1] + 4), _mm256_load_pd(a[2] + 4),
-              _mm256_load_pd(a[3] + 4), A0, A1, A2, A3);
-    transpose(_mm256_load_pd(b[0] + 4), _mm256_load_pd(b[1] + 4), _mm256_load_pd(b[2] + 4),
-              _mm256_load_pd(b[3] + 4), B0, B1, B2, B3);
-    _mm256_storeu_pd(pvx + m0, _mm256_sub_pd(A0, B0));
-    _mm256_storeu_pd(pvy + m0, _mm256_sub_pd(A1, B1));
-    _mm256_storeu_pd(pvz + m0, _mm256_sub_pd(A2, B2));
-    _mm256_storeu_pd(pmi + m0, A3);
-    _mm256_storeu_pd(pmj + m0, B3);
-    // block 2: wx wy wz -
-    transpose(_mm256_load_pd(a[0] + 8), _mm256_load_pd(a[1] + 8), _mm256_load_pd(a[2] + 8),
-              _mm256_load_pd(a[3] + 8), A0, A1, A2, A3);
-    transpose(_mm256_load_pd(b[0] + 8), _mm256_load_pd(b[1] + 8), _mm256_load_pd(b[2] + 8),
-              _mm256_load_pd(b[3] + 8), B0, B1, B2, B3);
-    _mm256_storeu_pd(pwix + m0, A0);
-    _mm256_storeu_pd(pwiy + m0, A1);
-    _mm256_storeu_pd(pwiz + m0, A2);
-    _mm256_storeu_pd(pwjx + m0, B0);
-    _mm256_storeu_pd(pwjy + m0, B1);
-    _mm256_storeu_pd(pwjz + m0, B2);
-    for (size_t m = m0; m < m0 + 4; ++m) {
-      const double* hk = hist + size_t(H) * BK[m];
-      if (H > 0) {
-        h0[m] = hk[0];
-        h1[m] = hk[1];
-        h2[m] = hk[2];
-      }
-      if (H > 3) {
-        h3[m] = hk[3];
-        h4[m] = hk[4];
-        h5[m] = hk[5];
-      }
-    }
+    differences(a, b, 0, m0, pdx, pdy, pdz, pri, prj);  // x y z r
+    differences(a, b, 4, m0, pvx, pvy, pvz, pmi, pmj);  // vx vy vz m
+    __m256d A[4], B[4];                                 // wx wy wz -
+    columns(a, 8, A);
+    columns(b, 8, B);
+    _mm256_storeu_pd(pwix + m0, A[0]);
+    _mm256_storeu_pd(pwiy + m0, A[1]);
+    _mm256_storeu_pd(pwiz + m0, A[2]);
+    _mm256_storeu_pd(pwjx + m0, B[0]);
+    _mm256_storeu_pd(pwjy + m0, B[1]);
+    _mm256_storeu_pd(pwjz + m0, B[2]);
+    for (size_t m = m0; m < m0 + 4; ++m) copy_history(m);
   }
 #endif
   for (size_t m = m0; m < nb; ++m) {
@@ -1062,17 +1058,7 @@ void pack(ContactBatch& B, size_t nb, const double* hist, const double* __restri
     pwjx[m] = b[8];
     pwjy[m] = b[9];
     pwjz[m] = b[10];
-    const double* hk = hist + size_t(H) * BK[m];
-    if (H > 0) {
-      h0[m] = hk[0];
-      h1[m] = hk[1];
-      h2[m] = hk[2];
-    }
-    if (H > 3) {
-      h3[m] = hk[3];
-      h4[m] = hk[4];
-      h5[m] = hk[5];
-    }
+    copy_history(m);
   }
 }
 
