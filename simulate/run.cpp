@@ -194,6 +194,10 @@ class RunLoop {
     // the checkpoint's state as it is: no fresh-start check against the cell at t = 0 (the
     // vane has turned since; resume_engine checks the state against the cell at its time)
     gen_ = c.generation;
+    // a run killed after F named its generation but before the previous one was removed
+    // leaves that one's domain files behind: they go at the next checkpoint (or the end)
+    for (long k = 1; k < c.ranks && c.generation > 1; ++k)
+      stale_.push_back(domain_path(o_.checkpoint, c.generation - 1, k));
     if (c.ranks == h_.ranks) {
       // each rank its own state back: the run continues bit for bit
       const EngineState& mine = h_.rank == 0 ? c.engine : domain_state(c, h_.rank).engine;

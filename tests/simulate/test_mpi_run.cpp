@@ -150,15 +150,23 @@ TEST_CASE("killed at 2 ranks: resumed at 2 bit for bit, at 1 the same run contin
   for (int ranks : {2, 1}) {
     INFO("resumed at " << ranks << " ranks");
     std::remove(ck.c_str());
-    // killed soon after its first checkpoint (the run takes ~2 s on 2 idle cores)
-    kill_when(launch + args + ckargs, ck, 0.2, ck);
+    // killed soon after its second checkpoint (the run takes ~2 s on 2 idle cores; 20
+    // checkpoints in all)
+    kill_when(launch + args + ckargs, domain_path(ck, 2, 1), 0.2, ck);
     REQUIRE_FALSE(vc::testing::exists(out));
+    // a kill between F naming a generation and the removal of the one before leaves that
+    // one's files behind (a window the timing above hits now and then on a loaded machine):
+    // made here for certain, the resumed run must remove it as well
+    const long gen = vc::sim::read_checkpoint(ck).generation;
+    REQUIRE(gen >= 2);
+    const std::string orphan = domain_path(ck, gen - 1, 1);
+    if (!vc::testing::exists(orphan)) vc::testing::write_file(orphan, "left by a kill\n");
     const Result r = ranks == 2 ? sim2(args + ckargs + " --resume")
                                 : sim(args + ckargs + " --resume --run.threads 1");
     INFO(r.err);
     REQUIRE(r.code == 0);
     CHECK_FALSE(vc::testing::exists(ck));  // the checkpoint and every rank's file removed
-    CHECK_FALSE(vc::testing::exists(domain_path(ck, 1, 1)));
+    for (long g = 1; g <= 25; ++g) CHECK_FALSE(vc::testing::exists(domain_path(ck, g, 1)));
     auto a = vc::h5::File::open(ref), b = vc::h5::File::open(out);
     const auto pa = a.read<double>(L::position), pb = b.read<double>(L::position);
     REQUIRE(pa.size() == pb.size());
@@ -171,13 +179,16 @@ TEST_CASE("killed at 2 ranks: resumed at 2 bit for bit, at 1 the same run contin
       CHECK(vc::testing::lines_with(r.err, "domains are joined and split afresh") == 1);
       // the joined run sums forces in another order: it parts from the reference by
       // rounding, and chaos grows that into another realisation of the same flow over the
-      // remaining steps: the late means agree within their block errors (4 SE)
+      // remaining steps: the late means agree within their block errors. Each error comes
+      // from 5 block means, so their difference over its SE is t-distributed with ~8
+      // degrees of freedom: 5.04 SE is its two-sided 0.1 % point (4 SE, the bound before,
+      // is its 0.4 % point for each of the two series, and was seen failing once)
       for (const char* ds : {L::monitor_kinetic_energy, L::monitor_vane_torque}) {
         const auto ma = mean_late(ref, ds), mb = mean_late(out, ds);
         const double se = std::hypot(ma[1], mb[1]);
         INFO(ds << ": " << ma[0] << " +- " << ma[1] << " against " << mb[0] << " +- " << mb[1]);
         CHECK(ma[2] == mb[2]);
-        CHECK(std::fabs(mb[0] - ma[0]) < 4 * se);
+        CHECK(std::fabs(mb[0] - ma[0]) < 5.04 * se);
         CHECK(se < 0.2 * std::fabs(ma[0]));  // a test that can fail: the errors are small
       }
     }
