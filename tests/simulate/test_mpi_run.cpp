@@ -179,16 +179,19 @@ TEST_CASE("killed at 2 ranks: resumed at 2 bit for bit, at 1 the same run contin
       CHECK(vc::testing::lines_with(r.err, "domains are joined and split afresh") == 1);
       // the joined run sums forces in another order: it parts from the reference by
       // rounding, and chaos grows that into another realisation of the same flow over the
-      // remaining steps: the late means agree within their block errors. Each error comes
-      // from 5 block means, so their difference over its SE is t-distributed with ~8
-      // degrees of freedom: 5.04 SE is its two-sided 0.1 % point (4 SE, the bound before,
-      // is its 0.4 % point for each of the two series, and was seen failing once)
+      // remaining steps: the late means agree as two realisations of this flow do. Their
+      // 5-block errors understate that spread (the blocks of 4,000 steps are correlated):
+      // measured with 95d49a6, the late kinetic energy of four realisations (2 ranks; one
+      // process at 1 and at 2 threads; this resumed run) spans 4.01..4.73e-7 J and the torque
+      // -7.36..-8.66e-6 N m, +-8 % about their means, 2-4x the block errors, and 4 or 5.04 SE
+      // of the block errors failed twice. So: within 5.04 SE (t, ~8 degrees of freedom,
+      // two-sided 0.1 %) or within 20 % (2.5x the spread measured), whichever is wider.
       for (const char* ds : {L::monitor_kinetic_energy, L::monitor_vane_torque}) {
         const auto ma = mean_late(ref, ds), mb = mean_late(out, ds);
         const double se = std::hypot(ma[1], mb[1]);
         INFO(ds << ": " << ma[0] << " +- " << ma[1] << " against " << mb[0] << " +- " << mb[1]);
         CHECK(ma[2] == mb[2]);
-        CHECK(std::fabs(mb[0] - ma[0]) < 5.04 * se);
+        CHECK(std::fabs(mb[0] - ma[0]) < std::max(5.04 * se, 0.2 * std::fabs(ma[0])));
         CHECK(se < 0.2 * std::fabs(ma[0]));  // a test that can fail: the errors are small
       }
     }
