@@ -1342,7 +1342,9 @@ void Engine::forces() {
   double* const Y1 = y1_.data();
   double* const Z1 = z1_.data();
   double disp2 = 0;
-  bool cand_built = false;
+  // the candidates are built again when two particles may together have closed a gap of
+  // s_in since the last build (disp2: the largest displacement since, reduced below)
+  auto candidates_due = [&] { return cand_dirty || 4.0 * disp2 >= s_in * s_in; };
   // (page-aligned: no 32-byte block of a record straddles two cache lines)
   double* const hot = hot_.data();
 
@@ -1373,10 +1375,8 @@ void Engine::forces() {
         disp2 = d2 > disp2 ? d2 : disp2;
       }
     }
-    // the candidates of this thread's rows, again when two particles may together have
-    // closed a gap of s_in since the last build (every thread takes the same decision)
-    if (cand_dirty || 4.0 * disp2 >= s_in * s_in) {
-      if (t == 0) cand_built = true;
+    // the candidates of this thread's rows (every thread takes the same decision)
+    if (candidates_due()) {
       const RowPos q{hot, hot + 1, hot + 2, hot + 3, kHot};
       build_candidates(pairs_, chunk_[t], chunk_[t + 1], kTile, q, s_in, H, cand_[t]);
       if (ghosts)
@@ -1611,7 +1611,7 @@ void Engine::forces() {
   stats_.wall_contacts = nw;
   stats_.ghost_contacts = ngh;
   cand_dirty_ = false;
-  if (cand_built) malloc_trim(0);
+  if (candidates_due()) malloc_trim(0);  // (their predecessors freed)
   // a recording evaluation is followed by a snapshot's writer: the per-row records are
   // rewritten in full by the next evaluation, so their pages are not needed meanwhile
   // (96 B per row off the run's peak resident set, which is the snapshot's)

@@ -35,7 +35,6 @@ class PageArray {
 
   /// Page-aligned (so 64-byte aligned); nullptr while empty.
   double* data() const { return p_; }
-  size_t size() const { return n_; }
   /// At least n doubles; the contents are lost when it grows, kept otherwise.
   void reserve(size_t n) {
     if (n <= n_) return;
