@@ -15,6 +15,10 @@
 
 namespace vc::sim {
 
+namespace {
+constexpr size_t kAcc = 8;  // doubles per row of the force accumulators (Engine::acc_)
+}  // namespace
+
 Engine::Engine(const EngineParams& prm) : prm_(prm) {
   if (!(prm_.dt > 0)) throw Error("engine: time step must be > 0");
   if (!(prm_.skin > 0)) throw Error("engine: skin must be > 0");
@@ -786,8 +790,8 @@ void Engine::size_buffers() {
   for (int t = 0; t < T; ++t) {
     const size_t b = chunk_[t + 1];
     const size_t len = T > 1 && chunk_[t + 1] > chunk_[t] && hi_[t] >= b ? hi_[t] - b + 1 : 0;
-    buf_[t].f.assign(6 * len, 0.0);
-    buf_[t].f.shrink_to_fit();
+    buf_[t].f.reserve(kAcc * len);
+    buf_[t].rows = len;
   }
 }
 
@@ -1087,6 +1091,79 @@ void unpack_history(const ContactBatch& B, size_t nb, double* hist) {
   }
 }
 
+// Pass 4: Newton's third law into the per-row accumulators (Engine::acc_): 8 doubles per row,
+// fx fy fz - | tx ty tz -, one cache line, so that a pair adds to its two rows in four
+// 32-byte read-modify-writes instead of twelve scalar ones in six arrays (the partner's row
+// is the random access of the pass: one line to fetch instead of six). i gets +F and its
+// torque, j gets -F and its own torque (Pair = false: a seam ghost, whose real particle gets
+// its share from its own image pair, so only i). A partner j >= b (beyond the thread's rows)
+// goes to the thread's buffer `over` (a compile-time variant: one thread, or one without
+// partners beyond its rows, pays no select). The pairs are added one after the other in batch
+// order, each component the same additions as a scalar loop: the sums are bit for bit the
+// same, whatever the vector width.
+template <bool Torque, bool Pair, bool Split>
+void accumulate(const ContactBatch& B, size_t nb, double* __restrict acc, double* over, size_t b) {
+  const uint32_t* __restrict BI = B.i.data();
+  const uint32_t* __restrict BJ = B.j.data();
+  const double *o0 = B.f[0].data(), *o1 = B.f[1].data(), *o2 = B.f[2].data();
+  const double *o3 = B.f[3].data(), *o4 = B.f[4].data(), *o5 = B.f[5].data();
+  const double *o6 = B.f[6].data(), *o7 = B.f[7].data(), *o8 = B.f[8].data();
+  auto row_j = [&](uint32_t j) { return (!Split || j < b ? acc : over) + kAcc * j; };
+  size_t m0 = 0;
+#ifdef __AVX2__
+  // four pairs at a time: the batch's columns transposed into one (x, y, z, 0) vector per
+  // pair (columns() of pack, the other way round)
+  auto rows = [](const double* a, const double* b2, const double* c, size_t m, __m256d r[4]) {
+    const __m256d A = _mm256_loadu_pd(a + m), Bv = _mm256_loadu_pd(b2 + m);
+    const __m256d C = _mm256_loadu_pd(c + m), Z = _mm256_setzero_pd();
+    const __m256d t0 = _mm256_unpacklo_pd(A, Bv), t1 = _mm256_unpackhi_pd(A, Bv);
+    const __m256d t2 = _mm256_unpacklo_pd(C, Z), t3 = _mm256_unpackhi_pd(C, Z);
+    r[0] = _mm256_permute2f128_pd(t0, t2, 0x20);
+    r[1] = _mm256_permute2f128_pd(t1, t3, 0x20);
+    r[2] = _mm256_permute2f128_pd(t0, t2, 0x31);
+    r[3] = _mm256_permute2f128_pd(t1, t3, 0x31);
+  };
+  for (; m0 + 4 <= nb; m0 += 4) {
+    __m256d f[4], ti[4], tj[4];
+    rows(o0, o1, o2, m0, f);
+    if (Torque) rows(o3, o4, o5, m0, ti);
+    if (Torque && Pair) rows(o6, o7, o8, m0, tj);
+    for (int k = 0; k < 4; ++k) {
+      double* pi = acc + kAcc * BI[m0 + k];
+      _mm256_store_pd(pi, _mm256_add_pd(_mm256_load_pd(pi), f[k]));
+      if (Torque) _mm256_store_pd(pi + 4, _mm256_add_pd(_mm256_load_pd(pi + 4), ti[k]));
+      if (Pair) {
+        double* pj = row_j(BJ[m0 + k]);
+        _mm256_store_pd(pj, _mm256_sub_pd(_mm256_load_pd(pj), f[k]));
+        if (Torque) _mm256_store_pd(pj + 4, _mm256_add_pd(_mm256_load_pd(pj + 4), tj[k]));
+      }
+    }
+  }
+#endif
+  for (size_t m = m0; m < nb; ++m) {
+    double* pi = acc + kAcc * BI[m];
+    pi[0] += o0[m];
+    pi[1] += o1[m];
+    pi[2] += o2[m];
+    if (Torque) {
+      pi[4] += o3[m];
+      pi[5] += o4[m];
+      pi[6] += o5[m];
+    }
+    if (Pair) {
+      double* pj = row_j(BJ[m]);
+      pj[0] -= o0[m];
+      pj[1] -= o1[m];
+      pj[2] -= o2[m];
+      if (Torque) {
+        pj[4] += o6[m];
+        pj[5] += o7[m];
+        pj[6] += o8[m];
+      }
+    }
+  }
+}
+
 // Pass 2: sphere-sphere geometry and the law over the batch, contiguous (vectorised).
 // Geometry: n from j to i, overlap delta = r_i + r_j - |x_i - x_j|, R* and m*, the arms
 // a = R - delta/2 from each centre to the contact point, and the relative surface velocity
@@ -1347,6 +1424,9 @@ void Engine::forces() {
   auto candidates_due = [&] { return cand_dirty || 4.0 * disp2 >= s_in * s_in; };
   // (page-aligned: no 32-byte block of a record straddles two cache lines)
   double* const hot = hot_.data();
+  acc_.reserve(kAcc * n);
+  double* const FA = acc_.data();
+  constexpr bool kTorque = Model::kTangential || Model::kRolling;
 
 #pragma omp parallel num_threads(T)
   {
@@ -1391,25 +1471,13 @@ void Engine::forces() {
     ThreadAcc& A = acc[t];
     if (walls_on_) A.loads.assign(walls_.size(), WallLoad{});
     const size_t a = chunk_[t], b = chunk_[t + 1];
-    // own rows in place; partners beyond them in the thread's buffer (size_buffers), its base
-    // shifted so that O[j] is row j
-    double* Fx = P.fx.data();
-    double* Fy = P.fy.data();
-    double* Fz = P.fz.data();
-    double* Tx = P.tx.data();
-    double* Ty = P.ty.data();
-    double* Tz = P.tz.data();
-    for (double* F : {Fx, Fy, Fz, Tx, Ty, Tz}) std::fill(F + a, F + b, 0.0);
-    auto& Bf = buf_[t].f;
-    std::fill(Bf.begin(), Bf.end(), 0.0);
-    const size_t len = Bf.size() / 6;
-    auto over = [&](int c, double* own) { return len ? Bf.data() + c * len - b : own; };
-    double* Ox = over(0, Fx);
-    double* Oy = over(1, Fy);
-    double* Oz = over(2, Fz);
-    double* Ux = over(3, Tx);
-    double* Uy = over(4, Ty);
-    double* Uz = over(5, Tz);
+    // own rows in place (the accumulators, acc_); partners beyond them in the thread's
+    // buffer (size_buffers), its base shifted so that row j is at kAcc * j
+    std::fill(FA + kAcc * a, FA + kAcc * b, 0.0);
+    Buffer& Bf = buf_[t];
+    const size_t len = Bf.rows;
+    if (len) std::fill(Bf.f.data(), Bf.f.data() + kAcc * len, 0.0);
+    double* const over = len ? Bf.f.data() - kAcc * b : FA;
     double max_ov = 0, max_app = 0;
 
     // Particle pairs, then seam ghosts (full style: force on i only), in tiles of rows so
@@ -1428,60 +1496,29 @@ void Engine::forces() {
         const uint32_t* BI = B.i.data();
         const uint32_t* BJ = B.j.data();
         const double *o0 = B.f[0].data(), *o1 = B.f[1].data(), *o2 = B.f[2].data();
-        const double *o3 = B.f[3].data(), *o4 = B.f[4].data(), *o5 = B.f[5].data();
-        const double *o6 = B.f[6].data(), *o7 = B.f[7].data(), *o8 = B.f[8].data();
         if (!gh) {
           nb += m_n;
-          // Newton's third law; a partner beyond the thread's rows goes to its buffer (a
-          // compile-time variant: one thread, or a thread without partners beyond its rows,
-          // pays no select)
-          auto scatter = [&](auto split) {
-            for (size_t m = 0; m < m_n; ++m) {
-              const uint32_t i = BI[m], j = BJ[m];
-              const bool own = !decltype(split)::value || j < b;
-              Fx[i] += o0[m];
-              Fy[i] += o1[m];
-              Fz[i] += o2[m];
-              (own ? Fx : Ox)[j] -= o0[m];
-              (own ? Fy : Oy)[j] -= o1[m];
-              (own ? Fz : Oz)[j] -= o2[m];
-              if (Model::kTangential || Model::kRolling) {
-                Tx[i] += o3[m];
-                Ty[i] += o4[m];
-                Tz[i] += o5[m];
-                (own ? Tx : Ux)[j] += o6[m];
-                (own ? Ty : Uy)[j] += o7[m];
-                (own ? Tz : Uz)[j] += o8[m];
-              }
-            }
-          };
           if (len == 0)
-            scatter(std::false_type{});
+            accumulate<kTorque, true, false>(B, m_n, FA, over, b);
           else
-            scatter(std::true_type{});
+            accumulate<kTorque, true, true>(B, m_n, FA, over, b);
           if (record)
             for (size_t m = 0; m < m_n; ++m)
               A.rec.pairs.push_back({BI[m], BJ[m], {o0[m], o1[m], o2[m]}});
         } else {
           ng += m_n;
-          for (size_t m = 0; m < m_n; ++m) {
-            const uint32_t i = BI[m];
-            Fx[i] += o0[m];
-            Fy[i] += o1[m];
-            Fz[i] += o2[m];
-            if (Model::kTangential || Model::kRolling) {
-              Tx[i] += o3[m];
-              Ty[i] += o4[m];
-              Tz[i] += o5[m];
+          accumulate<kTorque, false, false>(B, m_n, FA, over, b);
+          if (record)
+            for (size_t m = 0; m < m_n; ++m) {
+              const uint32_t i = BI[m];
+              // each seam pair is evaluated from both sides; write it once (from the smaller
+              // id; a particle touching its own image: from the image of shift 1), the branch
+              // vector pointing to the image, as the contact is seen by i
+              const uint32_t j = BJ[m];
+              const uint64_t gid = P.id[j];
+              if (P.id[i] < gid || (P.id[i] == gid && (ghost_keys_[j - n] >> 32) == 1))
+                A.rec.pairs.push_back({i, j, {o0[m], o1[m], o2[m]}});
             }
-            // each seam pair is evaluated from both sides; write it once (from the smaller
-            // id; a particle touching its own image: from the image of shift 1), the branch
-            // vector pointing to the image, as the contact is seen by i
-            const uint32_t j = BJ[m];
-            const uint64_t gid = P.id[j];
-            if (record && (P.id[i] < gid || (P.id[i] == gid && (ghost_keys_[j - n] >> 32) == 1)))
-              A.rec.pairs.push_back({i, j, {o0[m], o1[m], o2[m]}});
-          }
         }
       }
     }
@@ -1491,14 +1528,22 @@ void Engine::forces() {
       // deterministic reduction: row i adds the buffers of the threads s < t whose partners
       // reach it, in thread order
       for (int s = 0; s < t; ++s) {
-        const auto& Sf = buf_[s].f;
-        const size_t slen = Sf.size() / 6, sb = chunk_[s + 1];
+        const double* Sf = buf_[s].f.data();
+        const size_t slen = buf_[s].rows, sb = chunk_[s + 1];
         const size_t lo = std::max(a, sb), hi = std::min(b, sb + slen);
-        for (int c = 0; c < 6; ++c) {
-          double* F = c == 0 ? Fx : c == 1 ? Fy : c == 2 ? Fz : c == 3 ? Tx : c == 4 ? Ty : Tz;
-          for (size_t i = lo; i < hi; ++i) F[i] += Sf[c * slen + i - sb];
-        }
+        for (size_t i = lo; i < hi; ++i)
+          for (size_t c = 0; c < kAcc; ++c) FA[kAcc * i + c] += Sf[kAcc * (i - sb) + c];
       }
+    }
+    // the sums into the particles' force and torque arrays (walls and gravity add to them)
+    for (size_t i = a; i < b; ++i) {
+      const double* f = FA + kAcc * i;
+      P.fx[i] = f[0];
+      P.fy[i] = f[1];
+      P.fz[i] = f[2];
+      P.tx[i] = f[4];
+      P.ty[i] = f[5];
+      P.tz[i] = f[6];
     }
     long nwall = 0;
     if (walls_on_) {
@@ -1615,7 +1660,10 @@ void Engine::forces() {
   // a recording evaluation is followed by a snapshot's writer: the per-row records are
   // rewritten in full by the next evaluation, so their pages are not needed meanwhile
   // (96 B per row off the run's peak resident set, which is the snapshot's)
-  if (record) hot_.release();
+  if (record) {
+    hot_.release();
+    acc_.release();
+  }
 }
 
 ContactSpans Engine::contacts() const {

@@ -350,9 +350,13 @@ class Engine {
   int nthreads_ = 1;
   std::vector<size_t> chunk_, hi_;
   struct Buffer {
-    std::vector<double> f;
-  };  // 6 components x rows beyond the thread's own
+    PageArray f;  // rows x 8 doubles, as acc_
+    size_t rows = 0;
+  };  // the rows beyond the thread's own
   std::vector<Buffer> buf_;
+  // per row, the sums of the pair and seam forces and torques of one evaluation: fx fy fz - |
+  // tx ty tz -, one cache line (engine.cpp, accumulate), copied into the particles' arrays
+  PageArray acc_;
   // per thread: the touching pairs of its rows (pairs and seam ghosts)
   std::vector<ContactBatch> batch_, gbatch_;
   // per row, what the pair kernel reads of it in one record (engine.cpp, kHot), refreshed
