@@ -8,6 +8,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <limits>
 #include <type_traits>
 
@@ -905,6 +906,28 @@ void build_candidates(const PairList& L, size_t a, size_t b, size_t tile, RowPos
 // Pass 1: the touching candidates [e0, e1) of C, compacted into B as (i, j, candidate);
 // returns their number. A candidate that was apart at the last evaluation starts with a
 // zero history: its spring and rolling torque are born at first contact.
+#ifdef __AVX2__
+// For each 4-bit mask, the byte shuffle that moves the 32-bit lanes set in it to the front
+// (lanes beyond are don't-care: the compaction writes four entries and keeps popcount).
+struct CompactTable {
+  alignas(16) uint8_t s[16][16];
+  constexpr CompactTable() : s() {
+    for (int c = 0; c < 16; ++c) {
+      int o = 0;
+      for (int k = 0; k < 4; ++k)
+        if (c & (1 << k)) {
+          for (int b = 0; b < 4; ++b) s[c][4 * o + b] = uint8_t(4 * k + b);
+          ++o;
+        }
+      for (; o < 4; ++o)
+        for (int b = 0; b < 4; ++b) s[c][4 * o + b] = uint8_t(b);
+    }
+  }
+};
+constexpr CompactTable kCompactTable{};
+constexpr const uint8_t (&kCompact)[16][16] = kCompactTable.s;
+#endif
+
 template <int H>
 size_t touching(Candidates& C, size_t e0, size_t e1, const double* __restrict hot,
                 ContactBatch& B) {
@@ -918,7 +941,52 @@ size_t touching(Candidates& C, size_t e0, size_t e1, const double* __restrict ho
   uint8_t* __restrict touch = C.touch.data();
   double* __restrict hist = C.h.data();
   size_t m = 0;
-  for (size_t e = e0; e < e1; ++e) {
+  size_t e = e0;
+#ifdef __AVX2__
+  // Four candidates at a time: the x y z r blocks of the four i and four j, i - j and the
+  // sum of the radii as 4 x 4 transposes, the test in one vector (the scalar loop's
+  // operations, fused multiply-adds included: the same decision bit for bit), and the
+  // touching ones compacted to the front of four lanes by one byte shuffle from a table.
+  for (; e + 4 <= e1; e += 4) {
+    for (size_t k = 0; k < 4; ++k)
+      if (e + k + kAhead < e1) __builtin_prefetch(hot + kHot * size_t(CJ[e + k + kAhead]));
+    const __m128i ci = _mm_loadu_si128(reinterpret_cast<const __m128i*>(CI + e));
+    const __m128i cj = _mm_loadu_si128(reinterpret_cast<const __m128i*>(CJ + e));
+    __m256d d[4], s[4];
+    for (int k = 0; k < 4; ++k) {
+      const __m256d pi = _mm256_load_pd(hot + kHot * size_t(CI[e + k]));
+      const __m256d pj = _mm256_load_pd(hot + kHot * size_t(CJ[e + k]));
+      d[k] = _mm256_sub_pd(pi, pj);  // dx dy dz -
+      s[k] = _mm256_add_pd(pi, pj);  // - - - r_i + r_j
+    }
+    const __m256d t0 = _mm256_unpacklo_pd(d[0], d[1]), t1 = _mm256_unpackhi_pd(d[0], d[1]);
+    const __m256d t2 = _mm256_unpacklo_pd(d[2], d[3]), t3 = _mm256_unpackhi_pd(d[2], d[3]);
+    const __m256d dx = _mm256_permute2f128_pd(t0, t2, 0x20);
+    const __m256d dy = _mm256_permute2f128_pd(t1, t3, 0x20);
+    const __m256d dz = _mm256_permute2f128_pd(t0, t2, 0x31);
+    const __m256d u1 = _mm256_unpackhi_pd(s[0], s[1]), u3 = _mm256_unpackhi_pd(s[2], s[3]);
+    const __m256d rs = _mm256_permute2f128_pd(u1, u3, 0x31);
+    const __m256d d2 = _mm256_fmadd_pd(dz, dz, _mm256_fmadd_pd(dx, dx, _mm256_mul_pd(dy, dy)));
+    const unsigned c =
+        unsigned(_mm256_movemask_pd(_mm256_cmp_pd(d2, _mm256_mul_pd(rs, rs), _CMP_LT_OQ)));
+    uint32_t was;  // the four touch flags (0 or 1 per byte)
+    std::memcpy(&was, touch + e, 4);
+    const unsigned old = (was & 1u) | (was >> 7 & 2u) | (was >> 14 & 4u) | (was >> 21 & 8u);
+    if (H > 0 && (c & ~old))
+      for (int k = 0; k < 4; ++k)
+        if (c & ~old & (1u << k))
+          for (int q = 0; q < H; ++q) hist[size_t(H) * (e + k) + q] = 0.0;
+    const uint32_t now = (c & 1u) | (c & 2u) << 7 | (c & 4u) << 14 | (c & 8u) << 21;
+    std::memcpy(touch + e, &now, 4);
+    const __m128i sel = _mm_load_si128(reinterpret_cast<const __m128i*>(kCompact[c]));
+    const __m128i ck = _mm_add_epi32(_mm_set1_epi32(int(e)), _mm_setr_epi32(0, 1, 2, 3));
+    _mm_storeu_si128(reinterpret_cast<__m128i*>(BI + m), _mm_shuffle_epi8(ci, sel));
+    _mm_storeu_si128(reinterpret_cast<__m128i*>(BJ + m), _mm_shuffle_epi8(cj, sel));
+    _mm_storeu_si128(reinterpret_cast<__m128i*>(BK + m), _mm_shuffle_epi8(ck, sel));
+    m += size_t(__builtin_popcount(c));
+  }
+#endif
+  for (; e < e1; ++e) {
     // the partner's record is the load that misses the cache in a large bed (partners lie
     // up to a plane of cells away in memory): ask for it kAhead candidates early (+11 to
     // +16 % on the 72,000-particle paper wedge, +4 to +9 % on the small beds: README)
