@@ -214,6 +214,7 @@ void Engine::restore_state(const EngineState& s) {
   pairs_ = s.pairs;
   ghost_pairs_ = s.ghost_pairs;
   wall_list_ = s.walls;
+  index_wall_rows();
   const size_t hist_entries = static_cast<size_t>(H_);
   for (const PairList* L : {&pairs_, &ghost_pairs_, &wall_list_})
     if (L->hist.size() != hist_entries * L->j.size()) bad("springs");
@@ -778,8 +779,17 @@ void Engine::build_lists() {
   }
   wall_list_.hist.assign(size_t(H_) * wall_list_.j.size(), 0.0);
   wall_list_.touch.assign(wall_list_.j.size(), 0);
+  index_wall_rows();
 
   size_buffers();
+}
+
+// (the force pass walks the wall entries, not every row: most rows touch no wall)
+void Engine::index_wall_rows() {
+  const auto& ws = wall_list_.start;
+  wall_rows_.resize(wall_list_.j.size());
+  for (size_t i = 0; i + 1 < ws.size(); ++i)
+    for (uint32_t k = ws[i]; k < ws[i + 1]; ++k) wall_rows_[k] = static_cast<uint32_t>(i);
 }
 
 // A thread adds the forces of its pairs to its own rows [chunk_t, chunk_t+1) in place and to
@@ -1619,74 +1629,73 @@ void Engine::forces() {
       // the wall's surface moves at Omega z x q and spins at Omega z (rolling)
       const uint32_t* ws = wall_list_.start.data();
       double* whist = wall_list_.hist.data();
-      for (size_t i = a; i < b; ++i) {
-        for (uint32_t k = ws[i]; k < ws[i + 1]; ++k) {
-          const uint32_t wk = wall_list_.j[k];
-          const Wall& w = walls_[wk];
-          const WallPose& ps = poses_[wk];
-          const WallHit hh = wall_query(w, ps, X[i], Y[i], Z[i]);
-          const double ri = RAD[i];
-          const double delta = ri - hh.D;
-          if (delta <= 0) {
-            wall_list_.touch[k] = 0;
-            continue;
-          }
-          double* wh = whist + size_t(H) * k;
-          if (H > 0 && !wall_list_.touch[k])
-            for (int q = 0; q < H; ++q) wh[q] = 0.0;
-          wall_list_.touch[k] = 1;
-          ContactIn c;
-          c.nx = hh.nx;
-          c.ny = hh.ny;
-          c.nz = hh.nz;
-          c.delta = delta;
-          c.Rs = ri;
-          c.ms = MASS[i];
-          c.a = std::sqrt(ri * delta);
-          c.q = std::sqrt(c.a * c.ms);
-          const double arm = hh.D;  // centre to contact point: -D n
-          const double vwx = -ps.omega * hh.qy, vwy = ps.omega * hh.qx;
-          c.vx = P.vx[i] - arm * (P.wy[i] * c.nz - P.wz[i] * c.ny) - vwx;
-          c.vy = P.vy[i] - arm * (P.wz[i] * c.nx - P.wx[i] * c.nz) - vwy;
-          c.vz = P.vz[i] - arm * (P.wx[i] * c.ny - P.wy[i] * c.nx);
-          c.wx = P.wx[i];
-          c.wy = P.wy[i];
-          c.wz = P.wz[i] - ps.omega;
-          const ContactOut o = model.eval(c, w.friction, wh, dt);
-          P.fx[i] += o.fx;
-          P.fy[i] += o.fy;
-          P.fz[i] += o.fz;
-          if (Model::kTangential || Model::kRolling) {
-            const double cx = c.ny * o.ftz - c.nz * o.fty, cy = c.nz * o.ftx - c.nx * o.ftz,
-                         cz = c.nx * o.fty - c.ny * o.ftx;
-            P.tx[i] += o.mx - arm * cx;
-            P.ty[i] += o.my - arm * cy;
-            P.tz[i] += o.mz - arm * cz;
-          }
-          // the reaction on the wall: -F at q, and the rolling torque -M
-          WallLoad& wl = A.loads[wk];
-          wl.f[0] -= o.fx;
-          wl.f[1] -= o.fy;
-          wl.f[2] -= o.fz;
-          wl.torque_z -= hh.qx * o.fy - hh.qy * o.fx + o.mz;
-          ++nwall;
-          max_ov = std::max(max_ov, delta / ri);
-          max_app = std::max(max_app, -o.vn);
-          if (record) {
-            ContactRecord cr;
-            cr.i = static_cast<int32_t>(P.id[i]);
-            cr.j = -static_cast<int32_t>(wk) - 1;
-            cr.f[0] = o.fx;
-            cr.f[1] = o.fy;
-            cr.f[2] = o.fz;
-            cr.branch[0] = hh.qx - X[i];
-            cr.branch[1] = hh.qy - Y[i];
-            cr.branch[2] = hh.qz - Z[i];
-            cr.point[0] = hh.qx;
-            cr.point[1] = hh.qy;
-            cr.point[2] = hh.qz;
-            A.rec.whole.push_back(cr);
-          }
+      for (uint32_t k = ws[a]; k < ws[b]; ++k) {
+        const uint32_t i = wall_rows_[k];
+        const uint32_t wk = wall_list_.j[k];
+        const Wall& w = walls_[wk];
+        const WallPose& ps = poses_[wk];
+        const WallHit hh = wall_query(w, ps, X[i], Y[i], Z[i]);
+        const double ri = RAD[i];
+        const double delta = ri - hh.D;
+        if (delta <= 0) {
+          wall_list_.touch[k] = 0;
+          continue;
+        }
+        double* wh = whist + size_t(H) * k;
+        if (H > 0 && !wall_list_.touch[k])
+          for (int q = 0; q < H; ++q) wh[q] = 0.0;
+        wall_list_.touch[k] = 1;
+        ContactIn c;
+        c.nx = hh.nx;
+        c.ny = hh.ny;
+        c.nz = hh.nz;
+        c.delta = delta;
+        c.Rs = ri;
+        c.ms = MASS[i];
+        c.a = std::sqrt(ri * delta);
+        c.q = std::sqrt(c.a * c.ms);
+        const double arm = hh.D;  // centre to contact point: -D n
+        const double vwx = -ps.omega * hh.qy, vwy = ps.omega * hh.qx;
+        c.vx = P.vx[i] - arm * (P.wy[i] * c.nz - P.wz[i] * c.ny) - vwx;
+        c.vy = P.vy[i] - arm * (P.wz[i] * c.nx - P.wx[i] * c.nz) - vwy;
+        c.vz = P.vz[i] - arm * (P.wx[i] * c.ny - P.wy[i] * c.nx);
+        c.wx = P.wx[i];
+        c.wy = P.wy[i];
+        c.wz = P.wz[i] - ps.omega;
+        const ContactOut o = model.eval(c, w.friction, wh, dt);
+        P.fx[i] += o.fx;
+        P.fy[i] += o.fy;
+        P.fz[i] += o.fz;
+        if (Model::kTangential || Model::kRolling) {
+          const double cx = c.ny * o.ftz - c.nz * o.fty, cy = c.nz * o.ftx - c.nx * o.ftz,
+                       cz = c.nx * o.fty - c.ny * o.ftx;
+          P.tx[i] += o.mx - arm * cx;
+          P.ty[i] += o.my - arm * cy;
+          P.tz[i] += o.mz - arm * cz;
+        }
+        // the reaction on the wall: -F at q, and the rolling torque -M
+        WallLoad& wl = A.loads[wk];
+        wl.f[0] -= o.fx;
+        wl.f[1] -= o.fy;
+        wl.f[2] -= o.fz;
+        wl.torque_z -= hh.qx * o.fy - hh.qy * o.fx + o.mz;
+        ++nwall;
+        max_ov = std::max(max_ov, delta / ri);
+        max_app = std::max(max_app, -o.vn);
+        if (record) {
+          ContactRecord cr;
+          cr.i = static_cast<int32_t>(P.id[i]);
+          cr.j = -static_cast<int32_t>(wk) - 1;
+          cr.f[0] = o.fx;
+          cr.f[1] = o.fy;
+          cr.f[2] = o.fz;
+          cr.branch[0] = hh.qx - X[i];
+          cr.branch[1] = hh.qy - Y[i];
+          cr.branch[2] = hh.qz - Z[i];
+          cr.point[0] = hh.qx;
+          cr.point[1] = hh.qy;
+          cr.point[2] = hh.qz;
+          A.rec.whole.push_back(cr);
         }
       }
     }

@@ -314,6 +314,7 @@ class Engine {
   void compute_forces();
   void drift_kick();
   void final_kick();
+  void index_wall_rows();
   bool need_rebuild() const;
   void rebuild();
   template <class S>
@@ -335,6 +336,7 @@ class Engine {
   PairList pairs_;
   PairList ghost_pairs_;              // real i with ghost rows (full style)
   PairList wall_list_;                // j = wall index
+  std::vector<uint32_t> wall_rows_;   // the row of each entry of wall_list_
   std::vector<double> x0_, y0_, z0_;  // positions at the last rebuild
   double t_build_ = 0;
   double max_disp2_ = 0;      // max squared displacement since the last rebuild
