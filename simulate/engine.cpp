@@ -278,14 +278,19 @@ void Engine::restore_state(const EngineState& s) {
 void Engine::step(long nsteps) {
   if (!ready_) throw Error("engine: setup() not called after changing particles or walls");
   for (long s = 0; s < nsteps; ++s) {
-    drift_kick();
+    if (s == 0) drift_kick();
     time_ += prm_.dt;
     if (need_rebuild())
       rebuild();
     else if (ghosts_)
       ghosts_->update(p_);
     compute_forces();
-    final_kick();
+    // between two steps of one call nothing looks at the state: this step's final kick and
+    // the next one's drift in one pass over the rows
+    if (s + 1 < nsteps)
+      kick_drift();
+    else
+      final_kick();
     ++steps_;
   }
 }
@@ -312,6 +317,46 @@ void Engine::drift_kick() {
     P.x[i] += dt * P.vx[i];
     P.y[i] += dt * P.vy[i];
     P.z[i] += dt * P.vz[i];
+    const double dx = P.x[i] - x0_[i], dy = P.y[i] - y0_[i], dz = P.z[i] - z0_[i];
+    const double d2 = dx * dx + dy * dy + dz * dz;
+    m2 = d2 > m2 ? d2 : m2;
+  }
+  max_disp2_ = m2;
+}
+
+// final_kick() then drift_kick(), row by row: the same operations in the same order (the
+// result is bit for bit theirs), each row's state read and written once instead of twice.
+void Engine::kick_drift() {
+  const size_t n = p_.n_real;
+  const double h = 0.5 * prm_.dt, dt = prm_.dt;
+  Particles& P = p_;
+  double m2 = max_disp2_;
+#pragma omp parallel for num_threads(nthreads_) schedule(static) reduction(max : m2)
+  for (size_t i = 0; i < n; ++i) {
+    const double im = P.inv_mass[i], ii = P.inv_inertia[i];
+    double vx = P.vx[i], vy = P.vy[i], vz = P.vz[i];
+    double wx = P.wx[i], wy = P.wy[i], wz = P.wz[i];
+    vx += h * P.fx[i] * im;  // v(t+dt) = v(t+dt/2) + dt/2 F(t+dt)/m
+    vy += h * P.fy[i] * im;
+    vz += h * P.fz[i] * im;
+    wx += h * P.tx[i] * ii;
+    wy += h * P.ty[i] * ii;
+    wz += h * P.tz[i] * ii;
+    vx += h * P.fx[i] * im;  // v(t+3dt/2) = v(t+dt) + dt/2 F(t+dt)/m
+    vy += h * P.fy[i] * im;
+    vz += h * P.fz[i] * im;
+    wx += h * P.tx[i] * ii;
+    wy += h * P.ty[i] * ii;
+    wz += h * P.tz[i] * ii;
+    P.vx[i] = vx;
+    P.vy[i] = vy;
+    P.vz[i] = vz;
+    P.wx[i] = wx;
+    P.wy[i] = wy;
+    P.wz[i] = wz;
+    P.x[i] += dt * vx;
+    P.y[i] += dt * vy;
+    P.z[i] += dt * vz;
     const double dx = P.x[i] - x0_[i], dy = P.y[i] - y0_[i], dz = P.z[i] - z0_[i];
     const double d2 = dx * dx + dy * dy + dz * dz;
     m2 = d2 > m2 ? d2 : m2;

@@ -314,6 +314,7 @@ class Engine {
   void compute_forces();
   void drift_kick();
   void final_kick();
+  void kick_drift();
   void index_wall_rows();
   bool need_rebuild() const;
   void rebuild();

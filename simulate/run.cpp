@@ -318,12 +318,38 @@ class RunLoop {
   }
 
   // --- the steps ---------------------------------------------------------------------------
+  // The steps up to the next one the loop must look at (a monitor row, a snapshot, a
+  // periodic checkpoint, the end of sampling), at most kChunk, go to the engine in one call:
+  // within a call each step's final kick and the next one's drift are one pass over the rows
+  // (bit for bit the same state). The wall clock and signals are looked at after each call.
+  static constexpr long kChunk = 16;
+  long steps_to_event(long done) const {
+    // the first step after `done` of the form from + k every (k >= 0)
+    auto up = [done](long every, long from) {
+      return done < from ? from : from + ((done - from) / every + 1) * every;
+    };
+    long next = std::min(done + kChunk, up(mon_every_, mon_every_));
+    if (ls_.phase == 1) {
+      next = std::min(next, ls_.total);
+      if (ls_.snaps < ls_.S) next = std::min(next, up(ls_.every, ls_.s_first));
+    }
+    if (ckpt_ && o_.checkpoint_every > 0)
+      next = std::min(next, up(o_.checkpoint_every, o_.checkpoint_every));
+    return std::max(1L, next - done);
+  }
+
   void advance() {
-    const long next = e_->steps_done() + 1;
+    const long k = steps_to_event(e_->steps_done());
+    const long next = e_->steps_done() + k;
     const bool snap = ls_.phase == 1 && ls_.snaps < ls_.S && next >= ls_.s_first &&
                       (next - ls_.s_first) % ls_.every == 0;
-    if (snap) e_->record_next();
-    e_->step(1);
+    if (snap) {
+      // (the snapshot's contacts are those of its own step's evaluation)
+      if (k > 1) e_->step(k - 1);
+      e_->record_next();
+      e_->step(1);
+    } else
+      e_->step(k);
     if (snap || next % mon_every_ == 0) monitor(next, snap);
     if (snap) snapshot();
     progress(next);
