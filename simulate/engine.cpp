@@ -246,18 +246,7 @@ void Engine::restore_state(const EngineState& s) {
   for (uint32_t j : pairs_.j)
     if (j >= n) bad("pair rows");
   // thread partition and force buffers exactly as build_lists() makes them
-  const int T = nthreads_;
-  chunk_.assign(T + 1, 0);
-  for (int t = 0; t <= T; ++t) chunk_[t] = n * t / T;
-  hi_.assign(T, 0);
-  for (int t = 0; t < T; ++t) {
-    size_t hi = chunk_[t + 1] > 0 ? chunk_[t + 1] - 1 : 0;
-    for (size_t i = chunk_[t]; i < chunk_[t + 1]; ++i)
-      for (uint32_t k = pairs_.start[i]; k < pairs_.start[i + 1]; ++k)
-        hi = std::max<size_t>(hi, pairs_.j[k]);
-    hi_[t] = hi;
-  }
-  size_buffers();
+  partition_rows();
   // the candidates, and the history of the pairs moved from the lists beside them
   build_all_candidates();
   auto seed = [this](PairList& L, std::vector<Candidates>& cs) {
@@ -741,9 +730,9 @@ void Engine::build_lists() {
     std::vector<uint32_t> pos(cstart.begin(), cstart.end() - 1);
     for (size_t i = 0; i < nall; ++i) rows[pos[cell[i]]++] = static_cast<uint32_t>(i);
   }
-  chunk_.assign(T + 1, 0);
-  for (int t = 0; t <= T; ++t) chunk_[t] = n * t / T;
-  hi_.assign(T, 0);
+  // (the lists are built in equal shares of rows; partition_rows() then splits the work)
+  std::vector<size_t> part(T + 1, 0);
+  for (int t = 0; t <= T; ++t) part[t] = n * t / T;
 
   std::vector<std::vector<uint32_t>> tj(T), tg(T);
   std::vector<uint32_t> cnt(n), gcnt(n);
@@ -753,8 +742,7 @@ void Engine::build_lists() {
     const int t = omp_get_thread_num();
     auto& J = tj[t];
     auto& G = tg[t];
-    size_t hi = chunk_[t + 1] > 0 ? chunk_[t + 1] - 1 : 0;
-    for (size_t i = chunk_[t]; i < chunk_[t + 1]; ++i) {
+    for (size_t i = part[t]; i < part[t + 1]; ++i) {
       const int c = static_cast<int>(cell[i]);
       const int cx = c % g.n[0], cy = (c / g.n[0]) % g.n[1], cz = c / (g.n[0] * g.n[1]);
       const size_t j0 = J.size(), g0 = G.size();
@@ -774,10 +762,9 @@ void Engine::build_lists() {
               const double ddx = P.x[i] - P.x[j], ddy = P.y[i] - P.y[j], ddz = P.z[i] - P.z[j];
               const double cut = P.radius[i] + P.radius[j] + skin;
               if (ddx * ddx + ddy * ddy + ddz * ddz < cut * cut) {
-                if (j < n) {
+                if (j < n)
                   J.push_back(j);
-                  hi = std::max<size_t>(hi, j);
-                } else
+                else
                   G.push_back(j);
               }
             }
@@ -790,7 +777,6 @@ void Engine::build_lists() {
       cnt[i] = static_cast<uint32_t>(J.size() - j0);
       gcnt[i] = static_cast<uint32_t>(G.size() - g0);
     }
-    hi_[t] = hi;
   }
   auto assemble = [&](PairList& L, std::vector<std::vector<uint32_t>>& parts,
                       const std::vector<uint32_t>& c) {
@@ -826,6 +812,43 @@ void Engine::build_lists() {
   wall_list_.touch.assign(wall_list_.j.size(), 0);
   index_wall_rows();
 
+  partition_rows();
+}
+
+// Thread t owns rows [chunk_[t], chunk_[t+1]) in the force pass: the rows are split so that
+// each thread has about the same work, not the same number of rows. Measured costs (small
+// vane wedge, 1 thread): a pair or seam list entry ~16 ns (its touching test and, for the
+// touching ~60 %, copy, law and sums), a wall entry ~50 ns (closest point and a scalar law),
+// a row ~4 ns (records, sums); weights 4, 12 and 1. With equal rows, the thread holding
+// the floor and the deep bed of a vane cell had ~14 % more work than the other. hi_[t]: the
+// last row a pair of thread t reaches (its force buffer covers rows chunk_[t+1] .. hi_[t]).
+// A function of the lists alone: a resumed run (restore_state) gets the same partition.
+void Engine::partition_rows() {
+  const size_t n = p_.n_real;
+  const int T = nthreads_;
+  auto weight = [&](size_t i) {
+    const auto entries = [i](const PairList& L) {
+      return L.start.size() > i + 1 ? uint64_t(L.start[i + 1] - L.start[i]) : 0;
+    };
+    return 1 + 4 * (entries(pairs_) + entries(ghost_pairs_)) + 12 * entries(wall_list_);
+  };
+  uint64_t total = 0;
+  for (size_t i = 0; i < n; ++i) total += weight(i);
+  chunk_.assign(T + 1, n);
+  chunk_[0] = 0;
+  uint64_t sum = 0;
+  int t = 1;
+  for (size_t i = 0; i < n && t < T; ++i) {
+    sum += weight(i);
+    while (t < T && sum * uint64_t(T) >= total * uint64_t(t)) chunk_[t++] = i + 1;
+  }
+  hi_.assign(T, 0);
+  for (t = 0; t < T; ++t) {
+    size_t hi = chunk_[t + 1] > 0 ? chunk_[t + 1] - 1 : 0;
+    for (uint32_t k = pairs_.start[chunk_[t]]; k < pairs_.start[chunk_[t + 1]]; ++k)
+      hi = std::max<size_t>(hi, pairs_.j[k]);
+    hi_[t] = hi;
+  }
   size_buffers();
 }
 
@@ -1646,32 +1669,12 @@ void Engine::forces() {
       }
     }
 
-#pragma omp barrier
-    if (T > 1) {
-      // deterministic reduction: row i adds the buffers of the threads s < t whose partners
-      // reach it, in thread order
-      for (int s = 0; s < t; ++s) {
-        const double* Sf = buf_[s].f.data();
-        const size_t slen = buf_[s].rows, sb = chunk_[s + 1];
-        const size_t lo = std::max(a, sb), hi = std::min(b, sb + slen);
-        for (size_t i = lo; i < hi; ++i)
-          for (size_t c = 0; c < kAcc; ++c) FA[kAcc * i + c] += Sf[kAcc * (i - sb) + c];
-      }
-    }
-    // the sums into the particles' force and torque arrays (walls and gravity add to them)
-    for (size_t i = a; i < b; ++i) {
-      const double* f = FA + kAcc * i;
-      P.fx[i] = f[0];
-      P.fy[i] = f[1];
-      P.fz[i] = f[2];
-      P.tx[i] = f[4];
-      P.ty[i] = f[5];
-      P.tz[i] = f[6];
-    }
     long nwall = 0;
     if (walls_on_) {
       // walls: closest point of the wall's surface, the same law with R* = R_i, m* = m_i;
-      // the wall's surface moves at Omega z x q and spins at Omega z (rolling)
+      // the wall's surface moves at Omega z x q and spins at Omega z (rolling). A thread's
+      // own rows only, so before the barrier: its shares of pairs and walls are balanced as a
+      // whole (partition_rows).
       const uint32_t* ws = wall_list_.start.data();
       double* whist = wall_list_.hist.data();
       for (uint32_t k = ws[a]; k < ws[b]; ++k) {
@@ -1708,15 +1711,16 @@ void Engine::forces() {
         c.wy = P.wy[i];
         c.wz = P.wz[i] - ps.omega;
         const ContactOut o = model.eval(c, w.friction, wh, dt);
-        P.fx[i] += o.fx;
-        P.fy[i] += o.fy;
-        P.fz[i] += o.fz;
+        double* fa = FA + kAcc * i;
+        fa[0] += o.fx;
+        fa[1] += o.fy;
+        fa[2] += o.fz;
         if (Model::kTangential || Model::kRolling) {
           const double cx = c.ny * o.ftz - c.nz * o.fty, cy = c.nz * o.ftx - c.nx * o.ftz,
                        cz = c.nx * o.fty - c.ny * o.ftx;
-          P.tx[i] += o.mx - arm * cx;
-          P.ty[i] += o.my - arm * cy;
-          P.tz[i] += o.mz - arm * cz;
+          fa[4] += o.mx - arm * cx;
+          fa[5] += o.my - arm * cy;
+          fa[6] += o.mz - arm * cz;
         }
         // the reaction on the wall: -F at q, and the rolling torque -M
         WallLoad& wl = A.loads[wk];
@@ -1743,6 +1747,28 @@ void Engine::forces() {
           A.rec.whole.push_back(cr);
         }
       }
+    }
+#pragma omp barrier
+    if (T > 1) {
+      // deterministic reduction: row i adds the buffers of the threads s < t whose partners
+      // reach it, in thread order
+      for (int s = 0; s < t; ++s) {
+        const double* Sf = buf_[s].f.data();
+        const size_t slen = buf_[s].rows, sb = chunk_[s + 1];
+        const size_t lo = std::max(a, sb), hi = std::min(b, sb + slen);
+        for (size_t i = lo; i < hi; ++i)
+          for (size_t c = 0; c < kAcc; ++c) FA[kAcc * i + c] += Sf[kAcc * (i - sb) + c];
+      }
+    }
+    // the sums into the particles' force and torque arrays (gravity adds to them)
+    for (size_t i = a; i < b; ++i) {
+      const double* f = FA + kAcc * i;
+      P.fx[i] = f[0];
+      P.fy[i] = f[1];
+      P.fz[i] = f[2];
+      P.tx[i] = f[4];
+      P.ty[i] = f[5];
+      P.tz[i] = f[6];
     }
     if (gravity_)
       for (size_t i = a; i < b; ++i) P.fz[i] -= MASS[i] * mg;

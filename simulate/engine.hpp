@@ -316,6 +316,7 @@ class Engine {
   void final_kick();
   void kick_drift();
   void index_wall_rows();
+  void partition_rows();
   bool need_rebuild() const;
   void rebuild();
   template <class S>
