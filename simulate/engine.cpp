@@ -289,84 +289,77 @@ void Engine::step(long nsteps) {
 // v(t+dt) = v(t+dt/2) + dt/2 F(t+dt)/m. The same for omega with the torque. This is the
 // scheme of LIGGGHTS' fix nve/sphere; forces see the half-step velocities.
 
-void Engine::drift_kick() {
-  const size_t n = p_.n_real;
-  const double h = 0.5 * prm_.dt, dt = prm_.dt;
-  Particles& P = p_;
-  double m2 = max_disp2_;
-#pragma omp parallel for num_threads(nthreads_) schedule(static) reduction(max : m2)
+namespace {
+// Velocity Verlet over rows [0, n): Kicks half kicks v += dt/2 F/m (and the same for omega),
+// then, with Drift, x += dt v and the largest squared displacement since the last rebuild
+// (max over m2). Through restrict pointers: the twenty arrays are distinct, and GCC
+// vectorises the row loop only when told so (it does not through the Particles' vectors).
+template <int Kicks, bool Drift>
+double verlet(Particles& P, const double* __restrict x0, const double* __restrict y0,
+              const double* __restrict z0, size_t n, double dt, int threads, double m2) {
+  const double h = 0.5 * dt;
+  double* __restrict x = P.x.data();
+  double* __restrict y = P.y.data();
+  double* __restrict z = P.z.data();
+  double* __restrict vx = P.vx.data();
+  double* __restrict vy = P.vy.data();
+  double* __restrict vz = P.vz.data();
+  double* __restrict wx = P.wx.data();
+  double* __restrict wy = P.wy.data();
+  double* __restrict wz = P.wz.data();
+  const double* __restrict fx = P.fx.data();
+  const double* __restrict fy = P.fy.data();
+  const double* __restrict fz = P.fz.data();
+  const double* __restrict tx = P.tx.data();
+  const double* __restrict ty = P.ty.data();
+  const double* __restrict tz = P.tz.data();
+  const double* __restrict inv_m = P.inv_mass.data();
+  const double* __restrict inv_i = P.inv_inertia.data();
+#pragma omp parallel for simd num_threads(threads) schedule(static) reduction(max : m2)
   for (size_t i = 0; i < n; ++i) {
-    const double im = P.inv_mass[i], ii = P.inv_inertia[i];
-    P.vx[i] += h * P.fx[i] * im;
-    P.vy[i] += h * P.fy[i] * im;
-    P.vz[i] += h * P.fz[i] * im;
-    P.wx[i] += h * P.tx[i] * ii;
-    P.wy[i] += h * P.ty[i] * ii;
-    P.wz[i] += h * P.tz[i] * ii;
-    P.x[i] += dt * P.vx[i];
-    P.y[i] += dt * P.vy[i];
-    P.z[i] += dt * P.vz[i];
-    const double dx = P.x[i] - x0_[i], dy = P.y[i] - y0_[i], dz = P.z[i] - z0_[i];
-    const double d2 = dx * dx + dy * dy + dz * dz;
-    m2 = d2 > m2 ? d2 : m2;
+    const double im = inv_m[i], ii = inv_i[i];
+    double ux = vx[i], uy = vy[i], uz = vz[i], ox = wx[i], oy = wy[i], oz = wz[i];
+    for (int k = 0; k < Kicks; ++k) {
+      ux += h * fx[i] * im;
+      uy += h * fy[i] * im;
+      uz += h * fz[i] * im;
+      ox += h * tx[i] * ii;
+      oy += h * ty[i] * ii;
+      oz += h * tz[i] * ii;
+    }
+    vx[i] = ux;
+    vy[i] = uy;
+    vz[i] = uz;
+    wx[i] = ox;
+    wy[i] = oy;
+    wz[i] = oz;
+    if (Drift) {
+      x[i] += dt * ux;
+      y[i] += dt * uy;
+      z[i] += dt * uz;
+      const double dx = x[i] - x0[i], dy = y[i] - y0[i], dz = z[i] - z0[i];
+      const double d2 = dx * dx + dy * dy + dz * dz;
+      m2 = d2 > m2 ? d2 : m2;
+    }
   }
-  max_disp2_ = m2;
+  return m2;
+}
+}  // namespace
+
+void Engine::drift_kick() {
+  max_disp2_ = verlet<1, true>(p_, x0_.data(), y0_.data(), z0_.data(), p_.n_real, prm_.dt,
+                               nthreads_, max_disp2_);
 }
 
 // final_kick() then drift_kick(), row by row: the same operations in the same order (the
 // result is bit for bit theirs), each row's state read and written once instead of twice.
 void Engine::kick_drift() {
-  const size_t n = p_.n_real;
-  const double h = 0.5 * prm_.dt, dt = prm_.dt;
-  Particles& P = p_;
-  double m2 = max_disp2_;
-#pragma omp parallel for num_threads(nthreads_) schedule(static) reduction(max : m2)
-  for (size_t i = 0; i < n; ++i) {
-    const double im = P.inv_mass[i], ii = P.inv_inertia[i];
-    double vx = P.vx[i], vy = P.vy[i], vz = P.vz[i];
-    double wx = P.wx[i], wy = P.wy[i], wz = P.wz[i];
-    vx += h * P.fx[i] * im;  // v(t+dt) = v(t+dt/2) + dt/2 F(t+dt)/m
-    vy += h * P.fy[i] * im;
-    vz += h * P.fz[i] * im;
-    wx += h * P.tx[i] * ii;
-    wy += h * P.ty[i] * ii;
-    wz += h * P.tz[i] * ii;
-    vx += h * P.fx[i] * im;  // v(t+3dt/2) = v(t+dt) + dt/2 F(t+dt)/m
-    vy += h * P.fy[i] * im;
-    vz += h * P.fz[i] * im;
-    wx += h * P.tx[i] * ii;
-    wy += h * P.ty[i] * ii;
-    wz += h * P.tz[i] * ii;
-    P.vx[i] = vx;
-    P.vy[i] = vy;
-    P.vz[i] = vz;
-    P.wx[i] = wx;
-    P.wy[i] = wy;
-    P.wz[i] = wz;
-    P.x[i] += dt * vx;
-    P.y[i] += dt * vy;
-    P.z[i] += dt * vz;
-    const double dx = P.x[i] - x0_[i], dy = P.y[i] - y0_[i], dz = P.z[i] - z0_[i];
-    const double d2 = dx * dx + dy * dy + dz * dz;
-    m2 = d2 > m2 ? d2 : m2;
-  }
-  max_disp2_ = m2;
+  max_disp2_ = verlet<2, true>(p_, x0_.data(), y0_.data(), z0_.data(), p_.n_real, prm_.dt,
+                               nthreads_, max_disp2_);
 }
 
 void Engine::final_kick() {
-  const size_t n = p_.n_real;
-  const double h = 0.5 * prm_.dt;
-  Particles& P = p_;
-#pragma omp parallel for num_threads(nthreads_) schedule(static)
-  for (size_t i = 0; i < n; ++i) {
-    const double im = P.inv_mass[i], ii = P.inv_inertia[i];
-    P.vx[i] += h * P.fx[i] * im;
-    P.vy[i] += h * P.fy[i] * im;
-    P.vz[i] += h * P.fz[i] * im;
-    P.wx[i] += h * P.tx[i] * ii;
-    P.wy[i] += h * P.ty[i] * ii;
-    P.wz[i] += h * P.tz[i] * ii;
-  }
+  verlet<1, false>(p_, nullptr, nullptr, nullptr, p_.n_real, prm_.dt, nthreads_, 0.0);
 }
 
 bool Engine::need_rebuild() const {
@@ -1088,6 +1081,52 @@ size_t touching(Candidates& C, size_t e0, size_t e1, const double* __restrict ho
   return m;
 }
 
+// The per-row records (kHot) of rows [r0, r1) from the particle arrays: x y z r | vx vy vz m
+// | wx wy wz 0. On AVX2 four rows at a time, each group of four columns transposed into the
+// four rows' 32-byte blocks (12 vector loads and stores where there were 48 scalar stores).
+void fill_records(const Particles& P, double* __restrict hot, size_t r0, size_t r1) {
+  const double* const col[12] = {P.x.data(),  P.y.data(),  P.z.data(),  P.radius.data(),
+                                 P.vx.data(), P.vy.data(), P.vz.data(), P.mass.data(),
+                                 P.wx.data(), P.wy.data(), P.wz.data(), nullptr};
+  size_t r = r0;
+#ifdef __AVX2__
+  for (; r + 4 <= r1; r += 4) {
+    for (int g = 0; g < 3; ++g) {
+      const __m256d a = _mm256_loadu_pd(col[4 * g] + r), b = _mm256_loadu_pd(col[4 * g + 1] + r);
+      const __m256d c = _mm256_loadu_pd(col[4 * g + 2] + r);
+      const __m256d d = g < 2 ? _mm256_loadu_pd(col[4 * g + 3] + r) : _mm256_setzero_pd();
+      const __m256d t0 = _mm256_unpacklo_pd(a, b), t1 = _mm256_unpackhi_pd(a, b);
+      const __m256d t2 = _mm256_unpacklo_pd(c, d), t3 = _mm256_unpackhi_pd(c, d);
+      _mm256_store_pd(hot + kHot * r + 4 * g, _mm256_permute2f128_pd(t0, t2, 0x20));
+      _mm256_store_pd(hot + kHot * (r + 1) + 4 * g, _mm256_permute2f128_pd(t1, t3, 0x20));
+      _mm256_store_pd(hot + kHot * (r + 2) + 4 * g, _mm256_permute2f128_pd(t0, t2, 0x31));
+      _mm256_store_pd(hot + kHot * (r + 3) + 4 * g, _mm256_permute2f128_pd(t1, t3, 0x31));
+    }
+  }
+#endif
+  for (; r < r1; ++r) {
+    double* h = hot + kHot * r;
+    for (int c = 0; c < 11; ++c) h[c] = col[c][r];
+    h[11] = 0.0;
+  }
+}
+
+// max(m2, the largest squared displacement of rows [r0, r1) since positions x1 y1 z1)
+double max_displacement2(const Particles& P, const double* __restrict x1,
+                         const double* __restrict y1, const double* __restrict z1, size_t r0,
+                         size_t r1, double m2) {
+  const double* __restrict x = P.x.data();
+  const double* __restrict y = P.y.data();
+  const double* __restrict z = P.z.data();
+#pragma omp simd reduction(max : m2)
+  for (size_t r = r0; r < r1; ++r) {
+    const double dx = x[r] - x1[r], dy = y[r] - y1[r], dz = z[r] - z1[r];
+    const double d2 = dx * dx + dy * dy + dz * dz;
+    m2 = d2 > m2 ? d2 : m2;
+  }
+  return m2;
+}
+
 // Inputs of the law per touching pair, one contiguous array each (ContactBatch::in).
 enum In { DX, DY, DZ, RI, RJ, MI, MJ, DVX, DVY, DVZ, WIX, WIY, WIZ, WJX, WJY, WJZ };
 static_assert(WJZ + 1 == ContactBatch::kIn, "ContactBatch::kIn");
@@ -1578,28 +1617,14 @@ void Engine::forces() {
   {
     const int t = omp_get_thread_num();
     // the records of every row (ghosts included) at this evaluation's positions and
-    // half-step velocities
+    // half-step velocities, in blocks of rows
     // (and the largest displacement of any row since the last build of the candidates)
+    constexpr size_t kBlock = 64;
 #pragma omp for schedule(static) reduction(max : disp2)
-    for (size_t r = 0; r < nall; ++r) {
-      double* h = hot + kHot * r;
-      h[0] = P.x[r];
-      h[1] = P.y[r];
-      h[2] = P.z[r];
-      h[3] = P.radius[r];
-      h[4] = P.vx[r];
-      h[5] = P.vy[r];
-      h[6] = P.vz[r];
-      h[7] = P.mass[r];
-      h[8] = P.wx[r];
-      h[9] = P.wy[r];
-      h[10] = P.wz[r];
-      h[11] = 0.0;
-      if (!cand_dirty) {
-        const double dx = P.x[r] - X1[r], dy = P.y[r] - Y1[r], dz = P.z[r] - Z1[r];
-        const double d2 = dx * dx + dy * dy + dz * dz;
-        disp2 = d2 > disp2 ? d2 : disp2;
-      }
+    for (size_t q = 0; q < (nall + kBlock - 1) / kBlock; ++q) {
+      const size_t r0 = q * kBlock, r1 = std::min(nall, r0 + kBlock);
+      fill_records(P, hot, r0, r1);
+      if (!cand_dirty) disp2 = max_displacement2(P, X1, Y1, Z1, r0, r1, disp2);
     }
     // the candidates of this thread's rows (every thread takes the same decision)
     if (candidates_due()) {
