@@ -1349,6 +1349,39 @@ void accumulate(const ContactBatch& B, size_t nb, double* __restrict acc, double
   }
 }
 
+// The same sums straight into the particles' six arrays F (fx fy fz tx ty tz), for an
+// evaluation that records its contacts (Engine::forces: the accumulators' pages are then not
+// resident while the records grow); the partners beyond the thread's rows into its buffer
+// as above. Each component gets the same additions in the same order as accumulate().
+template <bool Torque, bool Pair, bool Split>
+void accumulate_direct(const ContactBatch& B, size_t nb, double* const F[6], double* over,
+                       size_t b) {
+  const uint32_t* __restrict BI = B.i.data();
+  const uint32_t* __restrict BJ = B.j.data();
+  const double* const o[9] = {B.f[0].data(), B.f[1].data(), B.f[2].data(),
+                              B.f[3].data(), B.f[4].data(), B.f[5].data(),
+                              B.f[6].data(), B.f[7].data(), B.f[8].data()};
+  for (size_t m = 0; m < nb; ++m) {
+    const uint32_t i = BI[m];
+    for (int c = 0; c < 3; ++c) F[c][i] += o[c][m];
+    if (Torque)
+      for (int c = 0; c < 3; ++c) F[3 + c][i] += o[3 + c][m];
+    if (Pair) {
+      const uint32_t j = BJ[m];
+      if (!Split || j < b) {
+        for (int c = 0; c < 3; ++c) F[c][j] -= o[c][m];
+        if (Torque)
+          for (int c = 0; c < 3; ++c) F[3 + c][j] += o[6 + c][m];
+      } else {
+        double* pj = over + kAcc * j;
+        for (int c = 0; c < 3; ++c) pj[c] -= o[c][m];
+        if (Torque)
+          for (int c = 0; c < 3; ++c) pj[4 + c] += o[6 + c][m];
+      }
+    }
+  }
+}
+
 // Pass 2: sphere-sphere geometry and the law over the batch, contiguous (vectorised).
 // Geometry: n from j to i, overlap delta = r_i + r_j - |x_i - x_j|, R* and m*, the arms
 // a = R - delta/2 from each centre to the contact point, and the relative surface velocity
@@ -1609,8 +1642,22 @@ void Engine::forces() {
   auto candidates_due = [&] { return cand_dirty || 4.0 * disp2 >= s_in * s_in; };
   // (page-aligned: no 32-byte block of a record straddles two cache lines)
   double* const hot = hot_.data();
-  acc_.reserve(kAcc * n);
-  double* const FA = acc_.data();
+  // Where the sums go: the per-row accumulators, or in an evaluation that records its
+  // contacts (followed by a snapshot) the particles' arrays directly: its records then grow
+  // while the accumulators' pages are handed back, and the snapshot's peak of memory does
+  // not hold them (64 B per row).
+  const bool direct = record;
+  if (direct)
+    acc_.release();
+  else
+    acc_.reserve(kAcc * n);
+  double* const FA = direct ? nullptr : acc_.data();
+  double* const F6[6] = {P.fx.data(), P.fy.data(), P.fz.data(),
+                         P.tx.data(), P.ty.data(), P.tz.data()};
+  // component c (0-2 force, 4-6 torque, the accumulators' layout) of row i's sums
+  auto sum_at = [&](size_t i, int c) -> double& {
+    return direct ? F6[c < 3 ? c : c - 1][i] : FA[kAcc * i + c];
+  };
   constexpr bool kTorque = Model::kTangential || Model::kRolling;
 
 #pragma omp parallel num_threads(T)
@@ -1628,6 +1675,12 @@ void Engine::forces() {
     }
     // the candidates of this thread's rows (every thread takes the same decision)
     if (candidates_due()) {
+      // The run's peak of memory: a build holds the old and the new candidates, and the old
+      // ones stay resident in the heap until trimmed. The accumulators are rewritten in full
+      // below, so their pages go back during the build, and the heap is trimmed before they
+      // are written again (no thread writes them before the single's barrier).
+#pragma omp master
+      acc_.release();
       const RowPos q{hot, hot + 1, hot + 2, hot + 3, kHot};
       build_candidates(pairs_, chunk_[t], chunk_[t + 1], kTile, q, s_in, H, cand_[t]);
       if (ghosts)
@@ -1638,17 +1691,31 @@ void Engine::forces() {
         Y1[r] = P.y[r];
         Z1[r] = P.z[r];
       }
+#pragma omp single
+      malloc_trim(0);  // (the old candidates)
     }
     ThreadAcc& A = acc[t];
     if (walls_on_) A.loads.assign(walls_.size(), WallLoad{});
     const size_t a = chunk_[t], b = chunk_[t + 1];
     // own rows in place (the accumulators, acc_); partners beyond them in the thread's
     // buffer (size_buffers), its base shifted so that row j is at kAcc * j
-    std::fill(FA + kAcc * a, FA + kAcc * b, 0.0);
+    if (direct)
+      for (double* F : F6) std::fill(F + a, F + b, 0.0);
+    else
+      std::fill(FA + kAcc * a, FA + kAcc * b, 0.0);
     Buffer& Bf = buf_[t];
     const size_t len = Bf.rows;
     if (len) std::fill(Bf.f.data(), Bf.f.data() + kAcc * len, 0.0);
     double* const over = len ? Bf.f.data() - kAcc * b : FA;
+    auto sums = [&](auto torque, auto pair, auto split, const ContactBatch& B, size_t m_n) {
+      constexpr bool Tq = decltype(torque)::value, Pr = decltype(pair)::value,
+                     Sp = decltype(split)::value;
+      if (direct)
+        accumulate_direct<Tq, Pr, Sp>(B, m_n, F6, over, b);
+      else
+        accumulate<Tq, Pr, Sp>(B, m_n, FA, over, b);
+    };
+    using Torque = std::integral_constant<bool, kTorque>;
     double max_ov = 0, max_app = 0;
 
     // Particle pairs, then seam ghosts (full style: force on i only), in tiles of rows so
@@ -1670,15 +1737,15 @@ void Engine::forces() {
         if (!gh) {
           nb += m_n;
           if (len == 0)
-            accumulate<kTorque, true, false>(B, m_n, FA, over, b);
+            sums(Torque{}, std::true_type{}, std::false_type{}, B, m_n);
           else
-            accumulate<kTorque, true, true>(B, m_n, FA, over, b);
+            sums(Torque{}, std::true_type{}, std::true_type{}, B, m_n);
           if (record)
             for (size_t m = 0; m < m_n; ++m)
               A.rec.pairs.push_back({BI[m], BJ[m], {o0[m], o1[m], o2[m]}});
         } else {
           ng += m_n;
-          accumulate<kTorque, false, false>(B, m_n, FA, over, b);
+          sums(Torque{}, std::false_type{}, std::false_type{}, B, m_n);
           if (record)
             for (size_t m = 0; m < m_n; ++m) {
               const uint32_t i = BI[m];
@@ -1736,16 +1803,18 @@ void Engine::forces() {
         c.wy = P.wy[i];
         c.wz = P.wz[i] - ps.omega;
         const ContactOut o = model.eval(c, w.friction, wh, dt);
-        double* fa = FA + kAcc * i;
-        fa[0] += o.fx;
-        fa[1] += o.fy;
-        fa[2] += o.fz;
+        // (row i's sums: fx fy fz - tx ty tz in the accumulators, or the particles' arrays)
+        double* const fs[7] = {&sum_at(i, 0), &sum_at(i, 1), &sum_at(i, 2), nullptr,
+                               &sum_at(i, 4), &sum_at(i, 5), &sum_at(i, 6)};
+        *fs[0] += o.fx;
+        *fs[1] += o.fy;
+        *fs[2] += o.fz;
         if (Model::kTangential || Model::kRolling) {
           const double cx = c.ny * o.ftz - c.nz * o.fty, cy = c.nz * o.ftx - c.nx * o.ftz,
                        cz = c.nx * o.fty - c.ny * o.ftx;
-          fa[4] += o.mx - arm * cx;
-          fa[5] += o.my - arm * cy;
-          fa[6] += o.mz - arm * cz;
+          *fs[4] += o.mx - arm * cx;
+          *fs[5] += o.my - arm * cy;
+          *fs[6] += o.mz - arm * cz;
         }
         // the reaction on the wall: -F at q, and the rolling torque -M
         WallLoad& wl = A.loads[wk];
@@ -1782,19 +1851,20 @@ void Engine::forces() {
         const size_t slen = buf_[s].rows, sb = chunk_[s + 1];
         const size_t lo = std::max(a, sb), hi = std::min(b, sb + slen);
         for (size_t i = lo; i < hi; ++i)
-          for (size_t c = 0; c < kAcc; ++c) FA[kAcc * i + c] += Sf[kAcc * (i - sb) + c];
+          for (int c : {0, 1, 2, 4, 5, 6}) sum_at(i, c) += Sf[kAcc * (i - sb) + c];
       }
     }
     // the sums into the particles' force and torque arrays (gravity adds to them)
-    for (size_t i = a; i < b; ++i) {
-      const double* f = FA + kAcc * i;
-      P.fx[i] = f[0];
-      P.fy[i] = f[1];
-      P.fz[i] = f[2];
-      P.tx[i] = f[4];
-      P.ty[i] = f[5];
-      P.tz[i] = f[6];
-    }
+    if (!direct)
+      for (size_t i = a; i < b; ++i) {
+        const double* f = FA + kAcc * i;
+        P.fx[i] = f[0];
+        P.fy[i] = f[1];
+        P.fz[i] = f[2];
+        P.tx[i] = f[4];
+        P.ty[i] = f[5];
+        P.tz[i] = f[6];
+      }
     if (gravity_)
       for (size_t i = a; i < b; ++i) P.fz[i] -= MASS[i] * mg;
     A.max_overlap = max_ov;
@@ -1829,14 +1899,10 @@ void Engine::forces() {
   stats_.wall_contacts = nw;
   stats_.ghost_contacts = ngh;
   cand_dirty_ = false;
-  if (candidates_due()) malloc_trim(0);  // (their predecessors freed)
   // a recording evaluation is followed by a snapshot's writer: the per-row records are
   // rewritten in full by the next evaluation, so their pages are not needed meanwhile
   // (96 B per row off the run's peak resident set, which is the snapshot's)
-  if (record) {
-    hot_.release();
-    acc_.release();
-  }
+  if (record) hot_.release();
 }
 
 ContactSpans Engine::contacts() const {
