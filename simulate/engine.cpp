@@ -901,6 +901,19 @@ namespace {
 // A list entry's partner is then one 32-byte block (touching) or three (pack), instead of
 // one cache line in each of up to eleven arrays.
 constexpr size_t kHot = 12;
+
+#ifdef __AVX2__
+// The 4 x 4 transpose of four 32-byte vectors: out[k] holds element k of a, b, c and d (the
+// step between four records' blocks and four columns, both ways; pure data movement).
+inline void transpose4(__m256d a, __m256d b, __m256d c, __m256d d, __m256d out[4]) {
+  const __m256d t0 = _mm256_unpacklo_pd(a, b), t1 = _mm256_unpackhi_pd(a, b);
+  const __m256d t2 = _mm256_unpacklo_pd(c, d), t3 = _mm256_unpackhi_pd(c, d);
+  out[0] = _mm256_permute2f128_pd(t0, t2, 0x20);
+  out[1] = _mm256_permute2f128_pd(t1, t3, 0x20);
+  out[2] = _mm256_permute2f128_pd(t0, t2, 0x31);
+  out[3] = _mm256_permute2f128_pd(t1, t3, 0x31);
+}
+#endif
 // How many candidates ahead pass 1 prefetches a partner's record (tuned on the paper wedge).
 constexpr size_t kAhead = 32;
 // Rows per tile of the pair passes: a tile's batch stays in cache between its passes.
@@ -1030,13 +1043,10 @@ size_t touching(Candidates& C, size_t e0, size_t e1, const double* __restrict ho
       d[k] = _mm256_sub_pd(pi, pj);  // dx dy dz -
       s[k] = _mm256_add_pd(pi, pj);  // - - - r_i + r_j
     }
-    const __m256d t0 = _mm256_unpacklo_pd(d[0], d[1]), t1 = _mm256_unpackhi_pd(d[0], d[1]);
-    const __m256d t2 = _mm256_unpacklo_pd(d[2], d[3]), t3 = _mm256_unpackhi_pd(d[2], d[3]);
-    const __m256d dx = _mm256_permute2f128_pd(t0, t2, 0x20);
-    const __m256d dy = _mm256_permute2f128_pd(t1, t3, 0x20);
-    const __m256d dz = _mm256_permute2f128_pd(t0, t2, 0x31);
-    const __m256d u1 = _mm256_unpackhi_pd(s[0], s[1]), u3 = _mm256_unpackhi_pd(s[2], s[3]);
-    const __m256d rs = _mm256_permute2f128_pd(u1, u3, 0x31);
+    __m256d D[4], S[4];  // (the unused lanes' shuffles are dead code)
+    transpose4(d[0], d[1], d[2], d[3], D);
+    transpose4(s[0], s[1], s[2], s[3], S);
+    const __m256d dx = D[0], dy = D[1], dz = D[2], rs = S[3];
     const __m256d d2 = _mm256_fmadd_pd(dz, dz, _mm256_fmadd_pd(dx, dx, _mm256_mul_pd(dy, dy)));
     const unsigned c =
         unsigned(_mm256_movemask_pd(_mm256_cmp_pd(d2, _mm256_mul_pd(rs, rs), _CMP_LT_OQ)));
@@ -1095,12 +1105,9 @@ void fill_records(const Particles& P, double* __restrict hot, size_t r0, size_t 
       const __m256d a = _mm256_loadu_pd(col[4 * g] + r), b = _mm256_loadu_pd(col[4 * g + 1] + r);
       const __m256d c = _mm256_loadu_pd(col[4 * g + 2] + r);
       const __m256d d = g < 2 ? _mm256_loadu_pd(col[4 * g + 3] + r) : _mm256_setzero_pd();
-      const __m256d t0 = _mm256_unpacklo_pd(a, b), t1 = _mm256_unpackhi_pd(a, b);
-      const __m256d t2 = _mm256_unpacklo_pd(c, d), t3 = _mm256_unpackhi_pd(c, d);
-      _mm256_store_pd(hot + kHot * r + 4 * g, _mm256_permute2f128_pd(t0, t2, 0x20));
-      _mm256_store_pd(hot + kHot * (r + 1) + 4 * g, _mm256_permute2f128_pd(t1, t3, 0x20));
-      _mm256_store_pd(hot + kHot * (r + 2) + 4 * g, _mm256_permute2f128_pd(t0, t2, 0x31));
-      _mm256_store_pd(hot + kHot * (r + 3) + 4 * g, _mm256_permute2f128_pd(t1, t3, 0x31));
+      __m256d row[4];
+      transpose4(a, b, c, d, row);
+      for (int k = 0; k < 4; ++k) _mm256_store_pd(hot + kHot * (r + k) + 4 * g, row[k]);
     }
   }
 #endif
@@ -1187,14 +1194,8 @@ void pack(ContactBatch& B, size_t nb, const double* hist, const double* __restri
   // (columns: the 4 x 4 transpose of one 32-byte block, doubles off .. off + 3, of four
   // records)
   auto columns = [](const double* const r[4], int off, __m256d c[4]) {
-    const __m256d r0 = _mm256_load_pd(r[0] + off), r1 = _mm256_load_pd(r[1] + off);
-    const __m256d r2 = _mm256_load_pd(r[2] + off), r3 = _mm256_load_pd(r[3] + off);
-    const __m256d t0 = _mm256_unpacklo_pd(r0, r1), t1 = _mm256_unpackhi_pd(r0, r1);
-    const __m256d t2 = _mm256_unpacklo_pd(r2, r3), t3 = _mm256_unpackhi_pd(r2, r3);
-    c[0] = _mm256_permute2f128_pd(t0, t2, 0x20);
-    c[1] = _mm256_permute2f128_pd(t1, t3, 0x20);
-    c[2] = _mm256_permute2f128_pd(t0, t2, 0x31);
-    c[3] = _mm256_permute2f128_pd(t1, t3, 0x31);
+    transpose4(_mm256_load_pd(r[0] + off), _mm256_load_pd(r[1] + off), _mm256_load_pd(r[2] + off),
+               _mm256_load_pd(r[3] + off), c);
   };
   // a block whose first three columns enter as i - j (x y z, v) and whose fourth as it is,
   // for i and for j (r, m)
@@ -1299,14 +1300,8 @@ void accumulate(const ContactBatch& B, size_t nb, double* __restrict acc, double
   // four pairs at a time: the batch's columns transposed into one (x, y, z, 0) vector per
   // pair (columns() of pack, the other way round)
   auto rows = [](const double* a, const double* b2, const double* c, size_t m, __m256d r[4]) {
-    const __m256d A = _mm256_loadu_pd(a + m), Bv = _mm256_loadu_pd(b2 + m);
-    const __m256d C = _mm256_loadu_pd(c + m), Z = _mm256_setzero_pd();
-    const __m256d t0 = _mm256_unpacklo_pd(A, Bv), t1 = _mm256_unpackhi_pd(A, Bv);
-    const __m256d t2 = _mm256_unpacklo_pd(C, Z), t3 = _mm256_unpackhi_pd(C, Z);
-    r[0] = _mm256_permute2f128_pd(t0, t2, 0x20);
-    r[1] = _mm256_permute2f128_pd(t1, t3, 0x20);
-    r[2] = _mm256_permute2f128_pd(t0, t2, 0x31);
-    r[3] = _mm256_permute2f128_pd(t1, t3, 0x31);
+    transpose4(_mm256_loadu_pd(a + m), _mm256_loadu_pd(b2 + m), _mm256_loadu_pd(c + m),
+               _mm256_setzero_pd(), r);
   };
   for (; m0 + 4 <= nb; m0 += 4) {
     __m256d f[4], ti[4], tj[4];
