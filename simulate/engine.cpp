@@ -203,8 +203,10 @@ void Engine::restore_state(const EngineState& s) {
     throw Error(std::string("checkpoint: inconsistent engine state (") + what + ")");
   };
   if (s.x0.size() != n || s.y0.size() != n || s.z0.size() != n) bad("rebuild positions");
+  // (offsets in order: the passes walk entries start[i] .. start[i+1] of every row)
   for (const PairList* L : {&s.pairs, &s.ghost_pairs, &s.walls})
-    if (L->start.size() != n + 1 || L->j.size() != L->start[n] || L->touch.size() != L->j.size())
+    if (L->start.size() != n + 1 || L->j.size() != L->start[n] || L->touch.size() != L->j.size() ||
+        !std::is_sorted(L->start.begin(), L->start.end()))
       bad("lists");
   if (s.loads.size() != walls_.size()) bad("wall count");
   p_ = s.particles;

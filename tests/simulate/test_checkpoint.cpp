@@ -142,6 +142,13 @@ TEST_CASE("engine state round trip: a restored engine continues bit for bit",
     CHECK(std::count(sa.pairs.touch.begin(), sa.pairs.touch.end(), 1) > 0);
     CHECK(a->time() == b->time());
     CHECK(a->steps_done() == b->steps_done());
+    // a state whose list offsets are out of order (the same count of entries) is refused,
+    // before any pass walks them
+    EngineState bad = st;
+    REQUIRE(bad.walls.start.size() > 2);
+    bad.walls.start[1] = bad.walls.start.back() + 1;
+    auto c = build();
+    CHECK_THROWS_WITH(c->restore_state(bad), Catch::Contains("inconsistent engine state (lists)"));
   }
 }
 
