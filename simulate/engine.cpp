@@ -822,9 +822,7 @@ void Engine::partition_rows() {
   const size_t n = p_.n_real;
   const int T = nthreads_;
   auto weight = [&](size_t i) {
-    const auto entries = [i](const PairList& L) {
-      return L.start.size() > i + 1 ? uint64_t(L.start[i + 1] - L.start[i]) : 0;
-    };
+    const auto entries = [i](const PairList& L) { return uint64_t(L.start[i + 1] - L.start[i]); };
     return 1 + 4 * (entries(pairs_) + entries(ghost_pairs_)) + 12 * entries(wall_list_);
   };
   uint64_t total = 0;
@@ -989,9 +987,6 @@ void build_candidates(const PairList& L, size_t a, size_t b, size_t tile, RowPos
   C = std::move(N);
 }
 
-// Pass 1: the touching candidates [e0, e1) of C, compacted into B as (i, j, candidate);
-// returns their number. A candidate that was apart at the last evaluation starts with a
-// zero history: its spring and rolling torque are born at first contact.
 #ifdef __AVX2__
 // For each 4-bit mask, the byte shuffle that moves the 32-bit lanes set in it to the front
 // (lanes beyond are don't-care: the compaction writes four entries and keeps popcount).
@@ -1014,6 +1009,9 @@ constexpr CompactTable kCompactTable{};
 constexpr const uint8_t (&kCompact)[16][16] = kCompactTable.s;
 #endif
 
+// Pass 1: the touching candidates [e0, e1) of C, compacted into B as (i, j, candidate);
+// returns their number. A candidate that was apart at the last evaluation starts with a
+// zero history: its spring and rolling torque are born at first contact.
 template <int H>
 size_t touching(Candidates& C, size_t e0, size_t e1, const double* __restrict hot,
                 ContactBatch& B) {

@@ -358,8 +358,9 @@ class Engine {
     size_t rows = 0;
   };  // the rows beyond the thread's own
   std::vector<Buffer> buf_;
-  // per row, the sums of the pair and seam forces and torques of one evaluation: fx fy fz - |
-  // tx ty tz -, one cache line (engine.cpp, accumulate), copied into the particles' arrays
+  // per row, the sums of the pair, seam and wall forces and torques of one evaluation: fx fy
+  // fz - | tx ty tz -, one cache line (engine.cpp, accumulate), copied into the particles'
+  // arrays (an evaluation that records its contacts sums into those directly)
   PageArray acc_;
   // per thread: the touching pairs of its rows (pairs and seam ghosts)
   std::vector<ContactBatch> batch_, gbatch_;
