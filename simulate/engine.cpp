@@ -273,8 +273,8 @@ void Engine::step(long nsteps) {
     time_ += prm_.dt;
     if (need_rebuild())
       rebuild();
-    else if (ghosts_)
-      ghosts_->update(p_);
+    else if (ghosts_ && !ghosts_->splits())
+      ghosts_->update(p_);  // (else the force pass moves them, each thread its own rows')
     compute_forces();
     // between two steps of one call nothing looks at the state: this step's final kick and
     // the next one's drift in one pass over the rows
@@ -298,7 +298,7 @@ namespace {
 // vectorises the row loop only when told so (it does not through the Particles' vectors).
 template <int Kicks, bool Drift>
 double verlet(Particles& P, const double* __restrict x0, const double* __restrict y0,
-              const double* __restrict z0, size_t n, double dt, int threads, double m2) {
+              const double* __restrict z0, const std::vector<size_t>& chunk, double dt, double m2) {
   const double h = 0.5 * dt;
   double* __restrict x = P.x.data();
   double* __restrict y = P.y.data();
@@ -317,31 +317,38 @@ double verlet(Particles& P, const double* __restrict x0, const double* __restric
   const double* __restrict tz = P.tz.data();
   const double* __restrict inv_m = P.inv_mass.data();
   const double* __restrict inv_i = P.inv_inertia.data();
-#pragma omp parallel for simd num_threads(threads) schedule(static) reduction(max : m2)
-  for (size_t i = 0; i < n; ++i) {
-    const double im = inv_m[i], ii = inv_i[i];
-    double ux = vx[i], uy = vy[i], uz = vz[i], ox = wx[i], oy = wy[i], oz = wz[i];
-    for (int k = 0; k < Kicks; ++k) {
-      ux += h * fx[i] * im;
-      uy += h * fy[i] * im;
-      uz += h * fz[i] * im;
-      ox += h * tx[i] * ii;
-      oy += h * ty[i] * ii;
-      oz += h * tz[i] * ii;
-    }
-    vx[i] = ux;
-    vy[i] = uy;
-    vz[i] = uz;
-    wx[i] = ox;
-    wy[i] = oy;
-    wz[i] = oz;
-    if (Drift) {
-      x[i] += dt * ux;
-      y[i] += dt * uy;
-      z[i] += dt * uz;
-      const double dx = x[i] - x0[i], dy = y[i] - y0[i], dz = z[i] - z0[i];
-      const double d2 = dx * dx + dy * dy + dz * dz;
-      m2 = d2 > m2 ? d2 : m2;
+  // (each thread its rows of the force pass, whose forces it wrote: Engine::chunk_)
+  const int threads = static_cast<int>(chunk.size()) - 1;
+#pragma omp parallel num_threads(threads) reduction(max : m2)
+  {
+    const int t = omp_get_thread_num();
+    const size_t i0 = chunk[t], i1 = chunk[t + 1];
+#pragma omp simd reduction(max : m2)
+    for (size_t i = i0; i < i1; ++i) {
+      const double im = inv_m[i], ii = inv_i[i];
+      double ux = vx[i], uy = vy[i], uz = vz[i], ox = wx[i], oy = wy[i], oz = wz[i];
+      for (int k = 0; k < Kicks; ++k) {
+        ux += h * fx[i] * im;
+        uy += h * fy[i] * im;
+        uz += h * fz[i] * im;
+        ox += h * tx[i] * ii;
+        oy += h * ty[i] * ii;
+        oz += h * tz[i] * ii;
+      }
+      vx[i] = ux;
+      vy[i] = uy;
+      vz[i] = uz;
+      wx[i] = ox;
+      wy[i] = oy;
+      wz[i] = oz;
+      if (Drift) {
+        x[i] += dt * ux;
+        y[i] += dt * uy;
+        z[i] += dt * uz;
+        const double dx = x[i] - x0[i], dy = y[i] - y0[i], dz = z[i] - z0[i];
+        const double d2 = dx * dx + dy * dy + dz * dz;
+        m2 = d2 > m2 ? d2 : m2;
+      }
     }
   }
   return m2;
@@ -349,20 +356,16 @@ double verlet(Particles& P, const double* __restrict x0, const double* __restric
 }  // namespace
 
 void Engine::drift_kick() {
-  max_disp2_ = verlet<1, true>(p_, x0_.data(), y0_.data(), z0_.data(), p_.n_real, prm_.dt,
-                               nthreads_, max_disp2_);
+  max_disp2_ = verlet<1, true>(p_, x0_.data(), y0_.data(), z0_.data(), chunk_, prm_.dt, max_disp2_);
 }
 
 // final_kick() then drift_kick(), row by row: the same operations in the same order (the
 // result is bit for bit theirs), each row's state read and written once instead of twice.
 void Engine::kick_drift() {
-  max_disp2_ = verlet<2, true>(p_, x0_.data(), y0_.data(), z0_.data(), p_.n_real, prm_.dt,
-                               nthreads_, max_disp2_);
+  max_disp2_ = verlet<2, true>(p_, x0_.data(), y0_.data(), z0_.data(), chunk_, prm_.dt, max_disp2_);
 }
 
-void Engine::final_kick() {
-  verlet<1, false>(p_, nullptr, nullptr, nullptr, p_.n_real, prm_.dt, nthreads_, 0.0);
-}
+void Engine::final_kick() { verlet<1, false>(p_, nullptr, nullptr, nullptr, chunk_, prm_.dt, 0.0); }
 
 bool Engine::need_rebuild() const {
   // A pair within the list cutoff minus the skin cannot have come into contact unsighted as
@@ -842,6 +845,10 @@ void Engine::partition_rows() {
       hi = std::max<size_t>(hi, pairs_.j[k]);
     hi_[t] = hi;
   }
+  const size_t ng = p_.size() - n;
+  const bool own = ghosts_ && ghosts_->splits();
+  gchunk_.assign(T + 1, ng);
+  for (t = 0; t < T; ++t) gchunk_[t] = own ? ghosts_->ghosts_below(chunk_[t]) : ng * t / T;
   size_buffers();
 }
 
@@ -1593,6 +1600,7 @@ void Engine::forces() {
   const double mg = prm_.gravity;
   const bool record = record_;
   const bool ghosts = !ghost_pairs_.j.empty();
+  const bool split_ghosts = ghosts_ && ghosts_->splits();
   Particles& P = p_;
   const double* __restrict X = P.x.data();
   const double* __restrict Y = P.y.data();
@@ -1659,14 +1667,21 @@ void Engine::forces() {
   {
     const int t = omp_get_thread_num();
     // the records of every row (ghosts included) at this evaluation's positions and
-    // half-step velocities, in blocks of rows
-    // (and the largest displacement of any row since the last build of the candidates)
-    constexpr size_t kBlock = 64;
-#pragma omp for schedule(static) reduction(max : disp2)
-    for (size_t q = 0; q < (nall + kBlock - 1) / kBlock; ++q) {
-      const size_t r0 = q * kBlock, r1 = std::min(nall, r0 + kBlock);
-      fill_records(P, hot, r0, r1);
-      if (!cand_dirty) disp2 = max_displacement2(P, X1, Y1, Z1, r0, r1, disp2);
+    // half-step velocities (and the largest displacement of any row since the last build of
+    // the candidates), each thread those of its own rows, which it moved, and of their images
+    // at the seams, which it moves here (where the ghost layer splits)
+    {
+      const size_t g0 = gchunk_[t], g1 = gchunk_[t + 1];
+      if (split_ghosts) ghosts_->update_ghosts(P, g0, g1);
+      double d2 = 0;
+      for (const auto& [r0, r1] :
+           {std::pair{chunk_[t], chunk_[t + 1]}, std::pair{n + g0, n + g1}}) {
+        fill_records(P, hot, r0, r1);
+        if (!cand_dirty) d2 = max_displacement2(P, X1, Y1, Z1, r0, r1, d2);
+      }
+#pragma omp critical
+      disp2 = std::max(disp2, d2);
+#pragma omp barrier
     }
     // the candidates of this thread's rows (every thread takes the same decision)
     if (candidates_due()) {

@@ -141,6 +141,15 @@ class GhostLayer {
   virtual void build(Particles& p, std::vector<uint64_t>& keys, double time) = 0;
   /// Moves existing ghosts to their owners' current images (every step, after the drift).
   virtual void update(Particles& p) = 0;
+  /// Whether update() is a copy from this domain's rows, ghost g from an owner row that does
+  /// not decrease with g: threads then move the ghosts of their own rows (update_ghosts),
+  /// inside the force pass and with no serial step. Not so for ghosts that arrive from other
+  /// domains.
+  virtual bool splits() const { return false; }
+  /// Where splits(): the number of ghosts whose owner row is below `row`, and update() of
+  /// ghosts [g0, g1) only.
+  virtual size_t ghosts_below(size_t /*row*/) const { return 0; }
+  virtual void update_ghosts(Particles& p, size_t /*g0*/, size_t /*g1*/) { update(p); }
   /// Number of distinct images (shifts are taken modulo this).
   virtual int period() const = 0;
   /// Angular speed of the seams (rad/s): a seam sweeping past particles at rest must trigger
@@ -353,6 +362,9 @@ class Engine {
   // rows [chunk_[t+1], hi_[t]] (its pairs' partners j > i beyond its rows)
   int nthreads_ = 1;
   std::vector<size_t> chunk_, hi_;
+  // and the ghost rows [n_real + gchunk_[t], n_real + gchunk_[t+1]): where the ghost layer
+  // splits, the images of its own rows (it moves them in the force pass), else equal shares
+  std::vector<size_t> gchunk_;
   struct Buffer {
     PageArray f;  // rows x 8 doubles, as acc_
     size_t rows = 0;

@@ -1,5 +1,6 @@
 #include "wedge.hpp"
 
+#include <algorithm>
 #include <cmath>
 
 #include "error.hpp"
@@ -101,9 +102,16 @@ void WedgeGhosts::build(Particles& p, std::vector<uint64_t>& keys, double time) 
   update(p);
 }
 
-void WedgeGhosts::update(Particles& p) {
-  const size_t n = p.n_real, ng = owner_.size();
-  for (size_t g = 0; g < ng; ++g) {
+void WedgeGhosts::update(Particles& p) { update_ghosts(p, 0, owner_.size()); }
+
+// (build() appends the ghosts in the order of their owners)
+size_t WedgeGhosts::ghosts_below(size_t row) const {
+  return static_cast<size_t>(std::lower_bound(owner_.begin(), owner_.end(), row) - owner_.begin());
+}
+
+void WedgeGhosts::update_ghosts(Particles& p, size_t g0, size_t g1) {
+  const size_t n = p.n_real;
+  for (size_t g = g0; g < g1; ++g) {
     const size_t o = owner_[g], r = n + g;
     const double c = c_[which_[g]], s = s_[which_[g]];
     p.x[r] = c * p.x[o] - s * p.y[o];

@@ -39,6 +39,9 @@ class WedgeGhosts : public GhostLayer {
   void wrap(Particles& p, double time, std::vector<int>& shift) override;
   void build(Particles& p, std::vector<uint64_t>& keys, double time) override;
   void update(Particles& p) override;
+  bool splits() const override { return true; }
+  size_t ghosts_below(size_t row) const override;
+  void update_ghosts(Particles& p, size_t g0, size_t g1) override;
   int period() const override { return period_; }
   double seam_omega() const override { return omega_; }
   void transform_vector(int s, double* v) const override;
