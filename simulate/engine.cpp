@@ -1643,6 +1643,17 @@ void Engine::forces() {
   // the candidates are built again when two particles may together have closed a gap of
   // s_in since the last build (disp2: the largest displacement since, reduced below)
   auto candidates_due = [&] { return cand_dirty || 4.0 * disp2 >= s_in * s_in; };
+  // The heap is trimmed after a build of the candidates only where the old ones were large
+  // (about 130 B per particle in a bed: 5 MB at 40,000 particles, where trimming keeps the
+  // peak at ~930 instead of ~1,020 B per particle). Below, trimming saves little and costs
+  // the page faults of the heap growing again: 9 % of the small wedge's run time (3,524
+  // particles, 0.5 MB of candidates).
+  constexpr size_t kTrimBytes = size_t(2) << 20;
+  size_t cand_bytes = 0;
+  for (const auto* cs : {&cand_, &gcand_})
+    for (const Candidates& C : *cs)
+      cand_bytes += C.k.size() * (3 * sizeof(uint32_t) + 1 + sizeof(double) * H);
+  const bool trim = cand_bytes >= kTrimBytes;
   // (page-aligned: no 32-byte block of a record straddles two cache lines)
   double* const hot = hot_.data();
   // Where the sums go: the per-row accumulators, or in an evaluation that records its
@@ -1701,8 +1712,10 @@ void Engine::forces() {
         Y1[r] = P.y[r];
         Z1[r] = P.z[r];
       }
+      if (trim) {
 #pragma omp single
-      malloc_trim(0);  // (the old candidates)
+        malloc_trim(0);  // (the old candidates)
+      }
     }
     ThreadAcc& A = acc[t];
     if (walls_on_) A.loads.assign(walls_.size(), WallLoad{});
