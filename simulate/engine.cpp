@@ -1698,10 +1698,13 @@ void Engine::forces() {
     if (candidates_due()) {
       // The run's peak of memory: a build holds the old and the new candidates, and the old
       // ones stay resident in the heap until trimmed. The accumulators are rewritten in full
-      // below, so their pages go back during the build, and the heap is trimmed before they
-      // are written again (no thread writes them before the single's barrier).
+      // below, so where the candidates are large (trim) their pages go back during the build,
+      // and the heap is trimmed before they are written again (no thread writes them before
+      // the single's barrier). (Releasing them at every build cost the small wedge 2.5 %.)
+      if (trim) {
 #pragma omp master
-      acc_.release();
+        acc_.release();
+      }
       const RowPos q{hot, hot + 1, hot + 2, hot + 3, kHot};
       build_candidates(pairs_, chunk_[t], chunk_[t + 1], kTile, q, s_in, H, cand_[t]);
       if (ghosts)
