@@ -275,13 +275,10 @@ void Engine::step(long nsteps) {
       rebuild();
     else if (ghosts_ && !ghosts_->splits())
       ghosts_->update(p_);  // (else the force pass moves them, each thread its own rows')
-    compute_forces();
-    // between two steps of one call nothing looks at the state: this step's final kick and
-    // the next one's drift in one pass over the rows
-    if (s + 1 < nsteps)
-      kick_drift();
-    else
-      final_kick();
+    // the force pass ends with this step's final kick, each thread on its own rows once their
+    // sums are complete, and between two steps of one call (nothing looks at the state) with
+    // the next step's drift: the rows are read and written once, in the same parallel region
+    compute_forces(s + 1 < nsteps ? Tail::KickDrift : Tail::Kick);
     ++steps_;
   }
 }
@@ -292,13 +289,15 @@ void Engine::step(long nsteps) {
 // scheme of LIGGGHTS' fix nve/sphere; forces see the half-step velocities.
 
 namespace {
-// Velocity Verlet over rows [0, n): Kicks half kicks v += dt/2 F/m (and the same for omega),
-// then, with Drift, x += dt v and the largest squared displacement since the last rebuild
-// (max over m2). Through restrict pointers: the twenty arrays are distinct, and GCC
+// Velocity Verlet over rows [i0, i1): Kicks half kicks v += dt/2 F/m (and the same for
+// omega), then, with Drift, x += dt v and the largest squared displacement since the last
+// rebuild (max over m2). Through restrict pointers: the twenty arrays are distinct, and GCC
 // vectorises the row loop only when told so (it does not through the Particles' vectors).
+// Kicks = 2 is the final kick of a step and the first of the next: the same operations in
+// the same order as two calls (bit for bit their result), each row read and written once.
 template <int Kicks, bool Drift>
 double verlet(Particles& P, const double* __restrict x0, const double* __restrict y0,
-              const double* __restrict z0, const std::vector<size_t>& chunk, double dt, double m2) {
+              const double* __restrict z0, size_t i0, size_t i1, double dt, double m2) {
   const double h = 0.5 * dt;
   double* __restrict x = P.x.data();
   double* __restrict y = P.y.data();
@@ -317,55 +316,56 @@ double verlet(Particles& P, const double* __restrict x0, const double* __restric
   const double* __restrict tz = P.tz.data();
   const double* __restrict inv_m = P.inv_mass.data();
   const double* __restrict inv_i = P.inv_inertia.data();
-  // (each thread its rows of the force pass, whose forces it wrote: Engine::chunk_)
-  const int threads = static_cast<int>(chunk.size()) - 1;
-#pragma omp parallel num_threads(threads) reduction(max : m2)
-  {
-    const int t = omp_get_thread_num();
-    const size_t i0 = chunk[t], i1 = chunk[t + 1];
 #pragma omp simd reduction(max : m2)
-    for (size_t i = i0; i < i1; ++i) {
-      const double im = inv_m[i], ii = inv_i[i];
-      double ux = vx[i], uy = vy[i], uz = vz[i], ox = wx[i], oy = wy[i], oz = wz[i];
-      for (int k = 0; k < Kicks; ++k) {
-        ux += h * fx[i] * im;
-        uy += h * fy[i] * im;
-        uz += h * fz[i] * im;
-        ox += h * tx[i] * ii;
-        oy += h * ty[i] * ii;
-        oz += h * tz[i] * ii;
-      }
-      vx[i] = ux;
-      vy[i] = uy;
-      vz[i] = uz;
-      wx[i] = ox;
-      wy[i] = oy;
-      wz[i] = oz;
-      if (Drift) {
-        x[i] += dt * ux;
-        y[i] += dt * uy;
-        z[i] += dt * uz;
-        const double dx = x[i] - x0[i], dy = y[i] - y0[i], dz = z[i] - z0[i];
-        const double d2 = dx * dx + dy * dy + dz * dz;
-        m2 = d2 > m2 ? d2 : m2;
-      }
+  for (size_t i = i0; i < i1; ++i) {
+    const double im = inv_m[i], ii = inv_i[i];
+    double ux = vx[i], uy = vy[i], uz = vz[i], ox = wx[i], oy = wy[i], oz = wz[i];
+    for (int k = 0; k < Kicks; ++k) {
+      ux += h * fx[i] * im;
+      uy += h * fy[i] * im;
+      uz += h * fz[i] * im;
+      ox += h * tx[i] * ii;
+      oy += h * ty[i] * ii;
+      oz += h * tz[i] * ii;
+    }
+    vx[i] = ux;
+    vy[i] = uy;
+    vz[i] = uz;
+    wx[i] = ox;
+    wy[i] = oy;
+    wz[i] = oz;
+    if (Drift) {
+      x[i] += dt * ux;
+      y[i] += dt * uy;
+      z[i] += dt * uz;
+      const double dx = x[i] - x0[i], dy = y[i] - y0[i], dz = z[i] - z0[i];
+      const double d2 = dx * dx + dy * dy + dz * dz;
+      m2 = d2 > m2 ? d2 : m2;
     }
   }
   return m2;
 }
 }  // namespace
 
+// (each thread its rows of the force pass, which it kicks at the end of that pass: chunk_)
 void Engine::drift_kick() {
-  max_disp2_ = verlet<1, true>(p_, x0_.data(), y0_.data(), z0_.data(), chunk_, prm_.dt, max_disp2_);
+  double m2 = max_disp2_;
+#pragma omp parallel num_threads(nthreads_) reduction(max : m2)
+  {
+    const int t = omp_get_thread_num();
+    m2 = verlet<1, true>(p_, x0_.data(), y0_.data(), z0_.data(), chunk_[t], chunk_[t + 1], prm_.dt,
+                         m2);
+  }
+  max_disp2_ = m2;
 }
 
-// final_kick() then drift_kick(), row by row: the same operations in the same order (the
-// result is bit for bit theirs), each row's state read and written once instead of twice.
-void Engine::kick_drift() {
-  max_disp2_ = verlet<2, true>(p_, x0_.data(), y0_.data(), z0_.data(), chunk_, prm_.dt, max_disp2_);
+// The end of the force pass for thread t: the tail's kicks (and drift) of its rows.
+void Engine::kick_rows(Tail tail, size_t i0, size_t i1, double& m2) {
+  if (tail == Tail::KickDrift)
+    m2 = verlet<2, true>(p_, x0_.data(), y0_.data(), z0_.data(), i0, i1, prm_.dt, m2);
+  else if (tail == Tail::Kick)
+    verlet<1, false>(p_, nullptr, nullptr, nullptr, i0, i1, prm_.dt, 0.0);
 }
-
-void Engine::final_kick() { verlet<1, false>(p_, nullptr, nullptr, nullptr, chunk_, prm_.dt, 0.0); }
 
 bool Engine::need_rebuild() const {
   // A pair within the list cutoff minus the skin cannot have come into contact unsighted as
@@ -1530,7 +1530,7 @@ ContactRecord pair_record(const Particles& P, uint32_t i, uint32_t j, double fx,
 
 }  // namespace
 
-void Engine::compute_forces() {
+void Engine::compute_forces(Tail tail) {
   // one instantiation per combination of the law's parts (a scene pays only for what it
   // switches on); gravity and walls are whole loops that run or not
   using HN = HertzNormal;
@@ -1543,28 +1543,28 @@ void Engine::compute_forces() {
       (prm_.law.normal == NormalKind::Hooke ? 4 : 0) | (friction_ ? 2 : 0) | (rolling_ ? 1 : 0);
   switch (key) {
     case 0:
-      forces<ContactModel<HN, NT, NR>>();
+      forces<ContactModel<HN, NT, NR>>(tail);
       break;
     case 1:
-      forces<ContactModel<HN, NT, ER>>();
+      forces<ContactModel<HN, NT, ER>>(tail);
       break;
     case 2:
-      forces<ContactModel<HN, MT, NR>>();
+      forces<ContactModel<HN, MT, NR>>(tail);
       break;
     case 3:
-      forces<ContactModel<HN, MT, ER>>();
+      forces<ContactModel<HN, MT, ER>>(tail);
       break;
     case 4:
-      forces<ContactModel<KN, NT, NR>>();
+      forces<ContactModel<KN, NT, NR>>(tail);
       break;
     case 5:
-      forces<ContactModel<KN, NT, ER>>();
+      forces<ContactModel<KN, NT, ER>>(tail);
       break;
     case 6:
-      forces<ContactModel<KN, MT, NR>>();
+      forces<ContactModel<KN, MT, NR>>(tail);
       break;
     case 7:
-      forces<ContactModel<KN, MT, ER>>();
+      forces<ContactModel<KN, MT, ER>>(tail);
       break;
   }
   record_ = false;
@@ -1590,7 +1590,7 @@ void Engine::build_all_candidates() {
 }
 
 template <class Model>
-void Engine::forces() {
+void Engine::forces(Tail tail) {
   constexpr int H = Model::kHist;
   const size_t n = p_.n_real;
   const int T = nthreads_;
@@ -1674,7 +1674,8 @@ void Engine::forces() {
   };
   constexpr bool kTorque = Model::kTangential || Model::kRolling;
 
-#pragma omp parallel num_threads(T)
+  double m2 = max_disp2_;  // (the tail's drift)
+#pragma omp parallel num_threads(T) reduction(max : m2)
   {
     const int t = omp_get_thread_num();
     // the records of every row (ghosts included) at this evaluation's positions and
@@ -1893,6 +1894,7 @@ void Engine::forces() {
       }
     if (gravity_)
       for (size_t i = a; i < b; ++i) P.fz[i] -= MASS[i] * mg;
+    kick_rows(tail, a, b, m2);
     A.max_overlap = max_ov;
     A.max_approach = max_app;
     A.pair_contacts = static_cast<long>(nb);
@@ -1924,6 +1926,7 @@ void Engine::forces() {
   stats_.pair_contacts = np;
   stats_.wall_contacts = nw;
   stats_.ghost_contacts = ngh;
+  max_disp2_ = m2;
   cand_dirty_ = false;
   // a recording evaluation is followed by a snapshot's writer: the per-row records are
   // rewritten in full by the next evaluation, so their pages are not needed meanwhile

@@ -318,12 +318,14 @@ class Engine {
 
  private:
   friend class EngineMirror;  // the picture of a decomposed run as a whole (domain_mpi.hpp)
+  // what the force pass does last, each thread on its own rows: nothing, the step's final
+  // half kick, or that kick and the next step's half kick and drift
+  enum class Tail { None, Kick, KickDrift };
   template <class Model>
-  void forces();
-  void compute_forces();
+  void forces(Tail tail);
+  void compute_forces(Tail tail = Tail::None);
   void drift_kick();
-  void final_kick();
-  void kick_drift();
+  void kick_rows(Tail tail, size_t i0, size_t i1, double& m2);
   void index_wall_rows();
   void partition_rows();
   bool need_rebuild() const;
