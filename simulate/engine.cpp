@@ -613,6 +613,7 @@ void Engine::rebuild_with() {
   }
   // the candidates are built again below: freed now, they do not add to the rebuild's peak
   // of memory (the springs gathered here, the index, the new lists)
+  const bool trim = large_heap();
   for (auto* cs : {&cand_, &gcand_})
     for (auto& c : *cs) c = Candidates{};
   if constexpr (kFull) {
@@ -707,7 +708,7 @@ void Engine::rebuild_with() {
   rho_max_build_ = 0;
   for (size_t i = 0; i < n; ++i)
     rho_max_build_ = std::max(rho_max_build_, std::hypot(p_.x[i], p_.y[i]) + p_.radius[i]);
-  malloc_trim(0);
+  if (trim) malloc_trim(0);
 }
 
 void Engine::build_lists() {
@@ -1570,6 +1571,20 @@ void Engine::compute_forces(Tail tail) {
   record_ = false;
 }
 
+// The heap is trimmed after a build of the candidates (and after a rebuild) only where the
+// old candidates were large (about 130 B per particle in a bed: 5 MB at 40,000 particles,
+// where trimming keeps the peak at ~930 instead of ~1,020 B per particle). Below, trimming
+// saves little and costs the page faults of the heap growing again and a TLB shootdown of
+// the other threads: 9 % of the small wedge's run time (3,524 particles, 0.5 MB).
+bool Engine::large_heap() const {
+  constexpr size_t kTrimBytes = size_t(2) << 20;
+  size_t bytes = 0;
+  for (const auto* cs : {&cand_, &gcand_})
+    for (const Candidates& C : *cs)
+      bytes += C.k.size() * (3 * sizeof(uint32_t) + 1 + sizeof(double) * H_);
+  return bytes >= kTrimBytes;
+}
+
 void Engine::build_all_candidates() {
   const int T = nthreads_;
   cand_.assign(T, Candidates{});
@@ -1643,17 +1658,7 @@ void Engine::forces(Tail tail) {
   // the candidates are built again when two particles may together have closed a gap of
   // s_in since the last build (disp2: the largest displacement since, reduced below)
   auto candidates_due = [&] { return cand_dirty || 4.0 * disp2 >= s_in * s_in; };
-  // The heap is trimmed after a build of the candidates only where the old ones were large
-  // (about 130 B per particle in a bed: 5 MB at 40,000 particles, where trimming keeps the
-  // peak at ~930 instead of ~1,020 B per particle). Below, trimming saves little and costs
-  // the page faults of the heap growing again: 9 % of the small wedge's run time (3,524
-  // particles, 0.5 MB of candidates).
-  constexpr size_t kTrimBytes = size_t(2) << 20;
-  size_t cand_bytes = 0;
-  for (const auto* cs : {&cand_, &gcand_})
-    for (const Candidates& C : *cs)
-      cand_bytes += C.k.size() * (3 * sizeof(uint32_t) + 1 + sizeof(double) * H);
-  const bool trim = cand_bytes >= kTrimBytes;
+  const bool trim = large_heap();
   // (page-aligned: no 32-byte block of a record straddles two cache lines)
   double* const hot = hot_.data();
   // Where the sums go: the per-row accumulators, or in an evaluation that records its

@@ -327,6 +327,7 @@ class Engine {
   void drift_kick();
   void kick_rows(Tail tail, size_t i0, size_t i1, double& m2);
   void index_wall_rows();
+  bool large_heap() const;
   void partition_rows();
   bool need_rebuild() const;
   void rebuild();
