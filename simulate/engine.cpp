@@ -295,9 +295,12 @@ namespace {
 // vectorises the row loop only when told so (it does not through the Particles' vectors).
 // Kicks = 2 is the final kick of a step and the first of the next: the same operations in
 // the same order as two calls (bit for bit their result), each row read and written once.
+// The forces and torques of row i are F[0..5][i - f0] (the particles' arrays, f0 = 0, or a
+// block of them, Engine::finish_rows).
 template <int Kicks, bool Drift>
-double verlet(Particles& P, const double* __restrict x0, const double* __restrict y0,
-              const double* __restrict z0, size_t i0, size_t i1, double dt, double m2) {
+double verlet(Particles& P, const double* const F[6], size_t f0, const double* __restrict x0,
+              const double* __restrict y0, const double* __restrict z0, size_t i0, size_t i1,
+              double dt, double m2) {
   const double h = 0.5 * dt;
   double* __restrict x = P.x.data();
   double* __restrict y = P.y.data();
@@ -308,12 +311,12 @@ double verlet(Particles& P, const double* __restrict x0, const double* __restric
   double* __restrict wx = P.wx.data();
   double* __restrict wy = P.wy.data();
   double* __restrict wz = P.wz.data();
-  const double* __restrict fx = P.fx.data();
-  const double* __restrict fy = P.fy.data();
-  const double* __restrict fz = P.fz.data();
-  const double* __restrict tx = P.tx.data();
-  const double* __restrict ty = P.ty.data();
-  const double* __restrict tz = P.tz.data();
+  const double* __restrict fx = F[0] - f0;
+  const double* __restrict fy = F[1] - f0;
+  const double* __restrict fz = F[2] - f0;
+  const double* __restrict tx = F[3] - f0;
+  const double* __restrict ty = F[4] - f0;
+  const double* __restrict tz = F[5] - f0;
   const double* __restrict inv_m = P.inv_mass.data();
   const double* __restrict inv_i = P.inv_inertia.data();
 #pragma omp simd reduction(max : m2)
@@ -350,21 +353,63 @@ double verlet(Particles& P, const double* __restrict x0, const double* __restric
 // (each thread its rows of the force pass, which it kicks at the end of that pass: chunk_)
 void Engine::drift_kick() {
   double m2 = max_disp2_;
+  Particles& P = p_;
+  const double* const F[6] = {P.fx.data(), P.fy.data(), P.fz.data(),
+                              P.tx.data(), P.ty.data(), P.tz.data()};
 #pragma omp parallel num_threads(nthreads_) reduction(max : m2)
   {
     const int t = omp_get_thread_num();
-    m2 = verlet<1, true>(p_, x0_.data(), y0_.data(), z0_.data(), chunk_[t], chunk_[t + 1], prm_.dt,
-                         m2);
+    m2 = verlet<1, true>(P, F, 0, x0_.data(), y0_.data(), z0_.data(), chunk_[t], chunk_[t + 1],
+                         prm_.dt, m2);
   }
   max_disp2_ = m2;
 }
 
-// The end of the force pass for thread t: the tail's kicks (and drift) of its rows.
-void Engine::kick_rows(Tail tail, size_t i0, size_t i1, double& m2) {
+// The end of the force pass for thread t: the tail's kicks (and drift) of its rows, their
+// forces in F (f0 as in verlet).
+void Engine::kick_rows(Tail tail, const double* const F[6], size_t f0, size_t i0, size_t i1,
+                       double& m2) {
   if (tail == Tail::KickDrift)
-    m2 = verlet<2, true>(p_, x0_.data(), y0_.data(), z0_.data(), i0, i1, prm_.dt, m2);
+    m2 = verlet<2, true>(p_, F, f0, x0_.data(), y0_.data(), z0_.data(), i0, i1, prm_.dt, m2);
   else if (tail == Tail::Kick)
-    verlet<1, false>(p_, nullptr, nullptr, nullptr, i0, i1, prm_.dt, 0.0);
+    verlet<1, false>(p_, F, f0, nullptr, nullptr, nullptr, i0, i1, prm_.dt, 0.0);
+}
+
+// The last pass of the force pass over rows [a, b) of a thread, from the accumulators: each
+// row's sums (and gravity) become its force and torque, the tail kicks it, and its
+// accumulator is zeroed for the next evaluation (acc_ is all zeros between evaluations, so
+// no pass clears it before the sums). The particles' force arrays are written only where
+// something reads them after the step (the last step of a call, or no tail): between two
+// steps of one call the kick reads the sums from a block of 64 rows in L1, and at 160,000
+// particles that spares two streams of 48 bytes per row through memory.
+void Engine::finish_rows(Tail tail, size_t a, size_t b, double& m2) {
+  constexpr size_t kB = 64;
+  alignas(64) double sf[6][kB];
+  const double* const F[6] = {sf[0], sf[1], sf[2], sf[3], sf[4], sf[5]};
+  double* __restrict FA = acc_.data();
+  const double* __restrict MASS = p_.mass.data();
+  const double mg = prm_.gravity;
+  const bool keep = tail != Tail::KickDrift;
+  double* const PF[6] = {p_.fx.data(), p_.fy.data(), p_.fz.data(),
+                         p_.tx.data(), p_.ty.data(), p_.tz.data()};
+  for (size_t r0 = a; r0 < b; r0 += kB) {
+    const size_t r1 = std::min(b, r0 + kB), m = r1 - r0;
+    for (size_t k = 0; k < m; ++k) {
+      double* f = FA + kAcc * (r0 + k);
+      sf[0][k] = f[0];
+      sf[1][k] = f[1];
+      sf[2][k] = f[2];
+      sf[3][k] = f[4];
+      sf[4][k] = f[5];
+      sf[5][k] = f[6];
+      std::fill(f, f + kAcc, 0.0);
+    }
+    if (gravity_)
+      for (size_t k = 0; k < m; ++k) sf[2][k] -= MASS[r0 + k] * mg;
+    if (keep)
+      for (int c = 0; c < 6; ++c) std::copy(sf[c], sf[c] + m, PF[c] + r0);
+    kick_rows(tail, F, r0, r0, r1, m2);
+  }
 }
 
 bool Engine::need_rebuild() const {
@@ -1729,12 +1774,11 @@ void Engine::forces(Tail tail) {
     ThreadAcc& A = acc[t];
     if (walls_on_) A.loads.assign(walls_.size(), WallLoad{});
     const size_t a = chunk_[t], b = chunk_[t + 1];
-    // own rows in place (the accumulators, acc_); partners beyond them in the thread's
-    // buffer (size_buffers), its base shifted so that row j is at kAcc * j
+    // own rows in place (the accumulators, acc_, all zeros here: finish_rows), partners
+    // beyond them in the thread's buffer (size_buffers), its base shifted so that row j is
+    // at kAcc * j
     if (direct)
       for (double* F : F6) std::fill(F + a, F + b, 0.0);
-    else
-      std::fill(FA + kAcc * a, FA + kAcc * b, 0.0);
     Buffer& Bf = buf_[t];
     const size_t len = Bf.rows;
     if (len) std::fill(Bf.f.data(), Bf.f.data() + kAcc * len, 0.0);
@@ -1886,20 +1930,14 @@ void Engine::forces(Tail tail) {
           for (int c : {0, 1, 2, 4, 5, 6}) sum_at(i, c) += Sf[kAcc * (i - sb) + c];
       }
     }
-    // the sums into the particles' force and torque arrays (gravity adds to them)
-    if (!direct)
-      for (size_t i = a; i < b; ++i) {
-        const double* f = FA + kAcc * i;
-        P.fx[i] = f[0];
-        P.fy[i] = f[1];
-        P.fz[i] = f[2];
-        P.tx[i] = f[4];
-        P.ty[i] = f[5];
-        P.tz[i] = f[6];
-      }
-    if (gravity_)
-      for (size_t i = a; i < b; ++i) P.fz[i] -= MASS[i] * mg;
-    kick_rows(tail, a, b, m2);
+    // the sums (and gravity) into the rows' forces and torques, then the tail's kicks
+    if (direct) {
+      if (gravity_)
+        for (size_t i = a; i < b; ++i) P.fz[i] -= MASS[i] * mg;
+      kick_rows(tail, F6, 0, a, b, m2);
+    } else {
+      finish_rows(tail, a, b, m2);
+    }
     A.max_overlap = max_ov;
     A.max_approach = max_app;
     A.pair_contacts = static_cast<long>(nb);

@@ -325,7 +325,8 @@ class Engine {
   void forces(Tail tail);
   void compute_forces(Tail tail = Tail::None);
   void drift_kick();
-  void kick_rows(Tail tail, size_t i0, size_t i1, double& m2);
+  void kick_rows(Tail tail, const double* const F[6], size_t f0, size_t i0, size_t i1, double& m2);
+  void finish_rows(Tail tail, size_t a, size_t b, double& m2);
   void index_wall_rows();
   bool large_heap() const;
   void partition_rows();
