@@ -297,10 +297,14 @@ namespace {
 // the same order as two calls (bit for bit their result), each row read and written once.
 // The forces and torques of row i are F[0..5][i - f0] (the particles' arrays, f0 = 0, or a
 // block of them, Engine::finish_rows).
+// With Drift, m1 likewise: the largest squared displacement since positions x1 y1 z1 (those
+// of the last build of the contact candidates).
 template <int Kicks, bool Drift>
 double verlet(Particles& P, const double* const F[6], size_t f0, const double* __restrict x0,
-              const double* __restrict y0, const double* __restrict z0, size_t i0, size_t i1,
-              double dt, double m2) {
+              const double* __restrict y0, const double* __restrict z0, const double* __restrict x1,
+              const double* __restrict y1, const double* __restrict z1, size_t i0, size_t i1,
+              double dt, double m2, double& m1_out) {
+  double m1 = m1_out;
   const double h = 0.5 * dt;
   double* __restrict x = P.x.data();
   double* __restrict y = P.y.data();
@@ -319,7 +323,7 @@ double verlet(Particles& P, const double* const F[6], size_t f0, const double* _
   const double* __restrict tz = F[5] - f0;
   const double* __restrict inv_m = P.inv_mass.data();
   const double* __restrict inv_i = P.inv_inertia.data();
-#pragma omp simd reduction(max : m2)
+#pragma omp simd reduction(max : m2, m1)
   for (size_t i = i0; i < i1; ++i) {
     const double im = inv_m[i], ii = inv_i[i];
     double ux = vx[i], uy = vy[i], uz = vz[i], ox = wx[i], oy = wy[i], oz = wz[i];
@@ -344,35 +348,47 @@ double verlet(Particles& P, const double* const F[6], size_t f0, const double* _
       const double dx = x[i] - x0[i], dy = y[i] - y0[i], dz = z[i] - z0[i];
       const double d2 = dx * dx + dy * dy + dz * dz;
       m2 = d2 > m2 ? d2 : m2;
+      const double ex = x[i] - x1[i], ey = y[i] - y1[i], ez = z[i] - z1[i];
+      const double e2 = ex * ex + ey * ey + ez * ez;
+      m1 = e2 > m1 ? e2 : m1;
     }
   }
+  m1_out = m1;
   return m2;
 }
 }  // namespace
 
 // (each thread its rows of the force pass, which it kicks at the end of that pass: chunk_)
 void Engine::drift_kick() {
-  double m2 = max_disp2_;
+  double m2 = max_disp2_, m1 = 0;
   Particles& P = p_;
   const double* const F[6] = {P.fx.data(), P.fy.data(), P.fz.data(),
                               P.tx.data(), P.ty.data(), P.tz.data()};
-#pragma omp parallel num_threads(nthreads_) reduction(max : m2)
+#pragma omp parallel num_threads(nthreads_) reduction(max : m2, m1)
   {
     const int t = omp_get_thread_num();
-    m2 = verlet<1, true>(P, F, 0, x0_.data(), y0_.data(), z0_.data(), chunk_[t], chunk_[t + 1],
-                         prm_.dt, m2);
+    kick_rows(Tail::Start, F, 0, chunk_[t], chunk_[t + 1], m2, m1);
   }
   max_disp2_ = m2;
+  cand_disp2_ = m1;
 }
 
 // The end of the force pass for thread t: the tail's kicks (and drift) of its rows, their
 // forces in F (f0 as in verlet).
+// (m1: as in verlet; the candidates' reference positions have a row for every real row once
+// an evaluation has run, which setup() does)
 void Engine::kick_rows(Tail tail, const double* const F[6], size_t f0, size_t i0, size_t i1,
-                       double& m2) {
+                       double& m2, double& m1) {
+  const double *x1 = x1_.data(), *y1 = y1_.data(), *z1 = z1_.data();
   if (tail == Tail::KickDrift)
-    m2 = verlet<2, true>(p_, F, f0, x0_.data(), y0_.data(), z0_.data(), i0, i1, prm_.dt, m2);
+    m2 = verlet<2, true>(p_, F, f0, x0_.data(), y0_.data(), z0_.data(), x1, y1, z1, i0, i1, prm_.dt,
+                         m2, m1);
+  else if (tail == Tail::Start)
+    m2 = verlet<1, true>(p_, F, f0, x0_.data(), y0_.data(), z0_.data(), x1, y1, z1, i0, i1, prm_.dt,
+                         m2, m1);
   else if (tail == Tail::Kick)
-    verlet<1, false>(p_, F, f0, nullptr, nullptr, nullptr, i0, i1, prm_.dt, 0.0);
+    verlet<1, false>(p_, F, f0, nullptr, nullptr, nullptr, nullptr, nullptr, nullptr, i0, i1,
+                     prm_.dt, 0.0, m1);
 }
 
 // The last pass of the force pass over rows [a, b) of a thread, from the accumulators: each
@@ -382,7 +398,7 @@ void Engine::kick_rows(Tail tail, const double* const F[6], size_t f0, size_t i0
 // something reads them after the step (the last step of a call, or no tail): between two
 // steps of one call the kick reads the sums from a block of 64 rows in L1, and at 160,000
 // particles that spares two streams of 48 bytes per row through memory.
-void Engine::finish_rows(Tail tail, size_t a, size_t b, double& m2) {
+void Engine::finish_rows(Tail tail, size_t a, size_t b, double& m2, double& m1) {
   constexpr size_t kB = 64;
   alignas(64) double sf[6][kB];
   const double* const F[6] = {sf[0], sf[1], sf[2], sf[3], sf[4], sf[5]};
@@ -408,7 +424,7 @@ void Engine::finish_rows(Tail tail, size_t a, size_t b, double& m2) {
       for (size_t k = 0; k < m; ++k) sf[2][k] -= MASS[r0 + k] * mg;
     if (keep)
       for (int c = 0; c < 6; ++c) std::copy(sf[c], sf[c] + m, PF[c] + r0);
-    kick_rows(tail, F, r0, r0, r1, m2);
+    kick_rows(tail, F, r0, r0, r1, m2, m1);
   }
 }
 
@@ -1020,6 +1036,9 @@ void build_candidates(const PairList& L, size_t a, size_t b, size_t tile, RowPos
     }
   }
   N.tile.push_back(N.i.size());
+  N.reach.assign(N.tile.size() - 1, 0);
+  for (size_t q = 0; q + 1 < N.tile.size(); ++q)
+    for (size_t e = N.tile[q]; e < N.tile[q + 1]; ++e) N.reach[q] = std::max(N.reach[q], N.j[e]);
   // (first build of a list: the vectors grew by doubling, up to twice what they hold)
   if (N.i.capacity() > N.i.size() + N.i.size() / 4 + 64)
     for (auto* v : {&N.i, &N.j, &N.k}) v->shrink_to_fit();
@@ -1646,6 +1665,7 @@ void Engine::build_all_candidates() {
   x1_ = p_.x;
   y1_ = p_.y;
   z1_ = p_.z;
+  cand_disp2_ = 0;
   cand_dirty_ = false;
 }
 
@@ -1699,9 +1719,11 @@ void Engine::forces(Tail tail) {
   double* const X1 = x1_.data();
   double* const Y1 = y1_.data();
   double* const Z1 = z1_.data();
-  double disp2 = 0;
   // the candidates are built again when two particles may together have closed a gap of
-  // s_in since the last build (disp2: the largest displacement since, reduced below)
+  // s_in since the last build (disp2: the largest displacement since; the drift's of the real
+  // rows, as it is for the rebuild's criterion: positions change only through step(), and
+  // the ghost rows', reduced below)
+  double disp2 = cand_dirty ? 0.0 : cand_disp2_;
   auto candidates_due = [&] { return cand_dirty || 4.0 * disp2 >= s_in * s_in; };
   const bool trim = large_heap();
   // (page-aligned: no 32-byte block of a record straddles two cache lines)
@@ -1724,29 +1746,40 @@ void Engine::forces(Tail tail) {
   };
   constexpr bool kTorque = Model::kTangential || Model::kRolling;
 
-  double m2 = max_disp2_;  // (the tail's drift)
-#pragma omp parallel num_threads(T) reduction(max : m2)
+  double m2 = max_disp2_, m1 = 0;  // (the tail's drift)
+#pragma omp parallel num_threads(T) reduction(max : m2, m1)
   {
     const int t = omp_get_thread_num();
-    // the records of every row (ghosts included) at this evaluation's positions and
-    // half-step velocities (and the largest displacement of any row since the last build of
-    // the candidates), each thread those of its own rows, which it moved, and of their images
-    // at the seams, which it moves here (where the ghost layer splits)
-    {
-      const size_t g0 = gchunk_[t], g1 = gchunk_[t + 1];
-      if (split_ghosts) ghosts_->update_ghosts(P, g0, g1);
-      double d2 = 0;
-      for (const auto& [r0, r1] :
-           {std::pair{chunk_[t], chunk_[t + 1]}, std::pair{n + g0, n + g1}}) {
-        fill_records(P, hot, r0, r1);
-        if (!cand_dirty) d2 = max_displacement2(P, X1, Y1, Z1, r0, r1, d2);
+    const size_t a = chunk_[t], b = chunk_[t + 1];
+    // The records of this evaluation's positions and half-step velocities, each thread those
+    // of its own rows, which it moved, written in order of rows just before the tiles that
+    // read them (fill): at 160,000 particles records written in a pass of their own were out
+    // of cache again when the pairs read them. First: the images at the seams of its rows,
+    // which it moves here where the ghost layer splits (with their displacement since the
+    // candidates' build), and its first rows up to the last one that the pairs of the
+    // threads before it reach; the others then read nothing of it that is not written.
+    size_t filled = a;
+    auto fill = [&](size_t upto) {  // the records of rows [filled, upto)
+      if (upto > filled) {
+        fill_records(P, hot, filled, upto);
+        filled = upto;
       }
+    };
+    {
+      const size_t g0 = n + gchunk_[t], g1 = n + gchunk_[t + 1];
+      if (split_ghosts) ghosts_->update_ghosts(P, g0 - n, g1 - n);
+      fill_records(P, hot, g0, g1);
+      const double d2 = cand_dirty ? 0.0 : max_displacement2(P, X1, Y1, Z1, g0, g1, 0.0);
+      size_t reached = a;
+      for (int s = 0; s < t; ++s) reached = std::max(reached, hi_[s] + 1);
+      fill(std::min(b, reached));
 #pragma omp critical
       disp2 = std::max(disp2, d2);
 #pragma omp barrier
     }
     // the candidates of this thread's rows (every thread takes the same decision)
     if (candidates_due()) {
+      fill(b);
       // The run's peak of memory: a build holds the old and the new candidates, and the old
       // ones stay resident in the heap until trimmed. The accumulators are rewritten in full
       // below, so where the candidates are large (trim) their pages go back during the build,
@@ -1773,7 +1806,6 @@ void Engine::forces(Tail tail) {
     }
     ThreadAcc& A = acc[t];
     if (walls_on_) A.loads.assign(walls_.size(), WallLoad{});
-    const size_t a = chunk_[t], b = chunk_[t + 1];
     // own rows in place (the accumulators, acc_, all zeros here: finish_rows), partners
     // beyond them in the thread's buffer (size_buffers), its base shifted so that row j is
     // at kAcc * j
@@ -1802,7 +1834,9 @@ void Engine::forces(Tail tail) {
       const bool gh = pass == 1;
       ContactBatch& B = gh ? gbatch_[t] : batch_[t];
       Candidates& C = gh ? gcand_[t] : cand_[t];
+      if (gh) fill(b);  // (the rows that no pair tile reached)
       for (size_t q = 0; q + 1 < C.tile.size(); ++q) {
+        if (!gh) fill(std::min(b, std::max(a + (q + 1) * kTile, size_t(C.reach[q]) + 1)));
         const size_t m_n = touching<H>(C, C.tile[q], C.tile[q + 1], hot, B);
         pack<H>(B, m_n, C.h.data(), hot);
         eval_pairs(model, B, m_n, mu_pp, dt, max_ov, max_app);
@@ -1934,9 +1968,9 @@ void Engine::forces(Tail tail) {
     if (direct) {
       if (gravity_)
         for (size_t i = a; i < b; ++i) P.fz[i] -= MASS[i] * mg;
-      kick_rows(tail, F6, 0, a, b, m2);
+      kick_rows(tail, F6, 0, a, b, m2, m1);
     } else {
-      finish_rows(tail, a, b, m2);
+      finish_rows(tail, a, b, m2, m1);
     }
     A.max_overlap = max_ov;
     A.max_approach = max_app;
@@ -1970,6 +2004,12 @@ void Engine::forces(Tail tail) {
   stats_.wall_contacts = nw;
   stats_.ghost_contacts = ngh;
   max_disp2_ = m2;
+  // (the displacement since the candidates' build: the tail's drift, else none since a build
+  // in this evaluation)
+  if (tail == Tail::KickDrift)
+    cand_disp2_ = m1;
+  else if (candidates_due())
+    cand_disp2_ = 0;
   cand_dirty_ = false;
   // a recording evaluation is followed by a snapshot's writer: the per-row records are
   // rewritten in full by the next evaluation, so their pages are not needed meanwhile

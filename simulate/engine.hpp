@@ -211,6 +211,7 @@ struct Candidates {
   std::vector<double> h;       // history, H doubles per candidate (as PairList::hist)
   std::vector<uint8_t> touch;  // 1 if in contact at the last evaluation
   std::vector<size_t> tile;
+  std::vector<uint32_t> reach;  // per tile: the largest partner row (0: none)
 };
 
 /// Statistics gathered during force evaluations since the last reset_stats().
@@ -320,13 +321,15 @@ class Engine {
   friend class EngineMirror;  // the picture of a decomposed run as a whole (domain_mpi.hpp)
   // what the force pass does last, each thread on its own rows: nothing, the step's final
   // half kick, or that kick and the next step's half kick and drift
-  enum class Tail { None, Kick, KickDrift };
+  // (Start: the half kick and drift that open a call's first step, drift_kick)
+  enum class Tail { None, Kick, KickDrift, Start };
   template <class Model>
   void forces(Tail tail);
   void compute_forces(Tail tail = Tail::None);
   void drift_kick();
-  void kick_rows(Tail tail, const double* const F[6], size_t f0, size_t i0, size_t i1, double& m2);
-  void finish_rows(Tail tail, size_t a, size_t b, double& m2);
+  void kick_rows(Tail tail, const double* const F[6], size_t f0, size_t i0, size_t i1, double& m2,
+                 double& m1);
+  void finish_rows(Tail tail, size_t a, size_t b, double& m2, double& m1);
   void index_wall_rows();
   bool large_heap() const;
   void partition_rows();
@@ -355,6 +358,7 @@ class Engine {
   std::vector<double> x0_, y0_, z0_;  // positions at the last rebuild
   double t_build_ = 0;
   double max_disp2_ = 0;      // max squared displacement since the last rebuild
+  double cand_disp2_ = 0;     // max squared displacement of a real row since x1_ (the drift)
   double rho_max_build_ = 0;  // max distance from the z axis at the last rebuild
 
   // what the scene switches on (chosen in setup): the contact model is a compile-time
