@@ -698,16 +698,24 @@ void Engine::rebuild_with() {
       for (const S& a : act) nid = std::max<uint64_t>(nid, a.owner + 1);
     }
   }
-  // 2. spatial sort of the real particles by linked cell (z-major, x fastest): partners are
-  //    near in memory, and the partners j > i of a thread's rows stay close to its block.
+  // 2. spatial sort of the real particles by linked cell, the axis with the most cells
+  //    slowest and the one with the fewest fastest: partners are near in memory, within one
+  //    layer of cells across the two shorter extents, and the partners j > i of a thread's
+  //    rows stay close to its block. (Sorted z-major, a flat bed of 160,000 particles has
+  //    ~3 layers: a row's partners lay a third of the bed away, out of cache, and the threads'
+  //    blocks met across a third of the rows; 2 threads ran it 1.55x slower.)
   {
     double rmax = 0;
     for (size_t i = 0; i < n; ++i) rmax = std::max(rmax, p_.radius[i]);
     Grid g = make_grid(p_, n, 2 * rmax + prm_.skin);
     const size_t nc = size_t(g.n[0]) * g.n[1] * g.n[2];
+    int ax[3] = {0, 1, 2};  // fastest .. slowest
+    std::stable_sort(ax, ax + 3, [&](int a, int b) { return g.n[a] < g.n[b]; });
     std::vector<uint32_t> cnt(nc + 1, 0), cell(n);
     for (size_t i = 0; i < n; ++i) {
-      cell[i] = g.cell_of(p_.x[i], p_.y[i], p_.z[i]);
+      const int c = g.cell_of(p_.x[i], p_.y[i], p_.z[i]);
+      const int k[3] = {c % g.n[0], (c / g.n[0]) % g.n[1], c / (g.n[0] * g.n[1])};
+      cell[i] = (uint32_t(k[ax[2]]) * g.n[ax[1]] + k[ax[1]]) * g.n[ax[0]] + k[ax[0]];
       cnt[cell[i] + 1]++;
     }
     for (size_t c = 0; c < nc; ++c) cnt[c + 1] += cnt[c];

@@ -148,8 +148,12 @@ TEST_CASE("the fast pack (fcc fill, soft pour, drag) pours the small cell's bed 
           "[blackbox][vane]") {
   // the paper wedge's method (data/scenes/paper-wedge.toml [pack]) on the small cell of the
   // demo: the same checks as the default pour's bed, and the same material state to within
-  // the spread of packings (0.004 in phi between seeds of this cell; 0.015 is also far inside
-  // the range from random loose, ~0.58, to random close packing, ~0.64)
+  // the spread of packings. Measured over seeds 1-4 (2 threads, 2026-12-22): the default
+  // pour's bulk phi 0.616-0.631, the fast pack's 0.614-0.628, their difference per seed
+  // -0.012 to +0.017 (spread ~0.009); the bound 0.025 is ~3 of it, and far inside the range
+  // from random loose, ~0.58, to random close packing, ~0.64. (It was 0.015, from a spread
+  // of 0.004 that more seeds did not bear out: seed 1 of a build that only reorders the rows
+  // in memory gave a difference of 0.017.)
   const std::string scene = std::string(VANECELL_ROOT) + "/data/scenes/small.toml";
   const auto slow = tmp("small_default.h5"), fast = tmp("small_fast.h5");
   Result r = sim("pack --scene " + scene + " --out " + slow + " --quiet");
@@ -180,7 +184,7 @@ TEST_CASE("the fast pack (fcc fill, soft pour, drag) pours the small cell's bed 
   const double phi_slow = check_pack(slow, kSmallCell);
   const double phi_fast = check_pack(fast, kSmallCell);
   INFO("phi: default " << phi_slow << ", fast " << phi_fast);
-  CHECK(std::fabs(phi_fast - phi_slow) < 0.015);
+  CHECK(std::fabs(phi_fast - phi_slow) < 0.025);
   // the method is stored with the pack (provenance), so a run knows how its bed was made
   const auto toml = ff.attr_string("/", "scene");
   CHECK(toml.find("fill = \"fcc\"") != std::string::npos);
