@@ -51,6 +51,30 @@ double image_distance(const Engine& w, size_t i, const Engine& r, size_t j, int 
   }
   return best;
 }
+// A frictional cluster straddling the seam at angle 0, squeezed together by a converging
+// velocity field (many contacts, several across the seam): positions, velocities, radii.
+struct Cluster {
+  std::vector<double> X, Y, Z, VX, VY, VZ, RR;
+};
+Cluster seam_cluster() {
+  Cluster k;
+  Rng rng(11);
+  const double cx = 6e-3, cy = 0;
+  for (int a = 0; a < 4; ++a)
+    for (int b = -3; b < 3; ++b)
+      for (int c = 0; c < 3; ++c) {
+        const double x = cx + (a - 1.5) * 1.1e-3, y = cy + (b + 0.5) * 1.1e-3, z = c * 1.1e-3;
+        k.X.push_back(x);
+        k.Y.push_back(y);
+        k.Z.push_back(z);
+        k.RR.push_back(R * (0.85 + 0.15 * rng.uniform()));
+        // converging at 0.25 m/s per mm from the centre, plus noise
+        k.VX.push_back(-250 * (x - cx) + 0.05 * (rng.uniform() - 0.5));
+        k.VY.push_back(-250 * (y - cy) + 0.05 * (rng.uniform() - 0.5));
+        k.VZ.push_back(-250 * (z - 1.1e-3));
+      }
+  return k;
+}
 }  // namespace
 
 TEST_CASE("a contact crossing the seam keeps its tangential spring and conserves Lz",
@@ -143,22 +167,7 @@ TEST_CASE("wedge with ghosts evolves as the full cell of its periodic copies", "
   // of its reference particle (to rounding, amplified by the collisions).
   const int P = 3;
   const double alpha = kTwoPi / P;
-  Rng rng(11);
-  std::vector<double> X, Y, Z, VX, VY, VZ, RR;
-  const double cx = 6e-3, cy = 0;
-  for (int a = 0; a < 4; ++a)
-    for (int b = -3; b < 3; ++b)
-      for (int c = 0; c < 3; ++c) {
-        const double x = cx + (a - 1.5) * 1.1e-3, y = cy + (b + 0.5) * 1.1e-3, z = c * 1.1e-3;
-        X.push_back(x);
-        Y.push_back(y);
-        Z.push_back(z);
-        RR.push_back(R * (0.85 + 0.15 * rng.uniform()));
-        // converging at 0.25 m/s per mm from the centre, plus noise
-        VX.push_back(-250 * (x - cx) + 0.05 * (rng.uniform() - 0.5));
-        VY.push_back(-250 * (y - cy) + 0.05 * (rng.uniform() - 0.5));
-        VZ.push_back(-250 * (z - 1.1e-3));
-      }
+  const auto [X, Y, Z, VX, VY, VZ, RR] = seam_cluster();
   const size_t n = X.size();
   auto prm = params(0.7, 0.4, 0.2, 0.85 * R, 0, 1e-5);
   Engine full(prm), w(prm);
@@ -206,4 +215,52 @@ TEST_CASE("wedge with ghosts evolves as the full cell of its periodic copies", "
   CHECK(worst < 1e-9);  // 1e-6 d after 1500 steps of collisions
   CHECK(Lz(full) / Lz(w) == Approx(3.0).epsilon(1e-9));
   CHECK(worst_L < 1e-10 * (std::fabs(L0) + 1e-12));
+}
+
+TEST_CASE("a wedge's seam contacts do not depend on the thread count",
+          "[physics][wedge][threads]") {
+  // The seam cluster on 1, 3 and 4 threads, in calls of 15 steps (each thread moves the seam
+  // images of its own rows, and writes the records that other threads read before they read
+  // them; with 72 particles a thread holds ~20 rows, so the rows other threads reach span
+  // several threads). The sums differ only in the order of the threads' buffers: positions
+  // must agree to rounding, amplified by 1,500 steps of collisions.
+  const int P = 3;
+  const auto k = seam_cluster();
+  auto run = [&](int threads, long* seam, long* wraps) {
+    Engine w(params(0.7, 0.4, 0.2, 0.85 * R, 0, 1e-5, threads));
+    for (size_t i = 0; i < k.X.size(); ++i) {
+      w.particles().add(k.X[i], k.Y[i], k.Z[i], k.RR[i], kRho);
+      w.particles().vx[i] = k.VX[i];
+      w.particles().vy[i] = k.VY[i];
+      w.particles().vz[i] = k.VZ[i];
+    }
+    w.set_ghost_layer(std::make_unique<WedgeGhosts>(P, 0.0, 0.0, 2 * R + 1e-5));
+    w.setup();
+    *seam = 0;
+    for (int s = 0; s < 100; ++s) {
+      w.step(15);
+      *seam = std::max(*seam, w.stats().ghost_contacts);
+    }
+    *wraps = w.stats().wraps;
+    return w;
+  };
+  long seam1 = 0, wraps1 = 0;
+  const Engine one = run(1, &seam1, &wraps1);
+  REQUIRE(seam1 > 4);
+  REQUIRE(wraps1 > 0);
+  for (int t : {3, 4}) {
+    long seam = 0, wraps = 0;
+    const Engine w = run(t, &seam, &wraps);
+    double worst = 0;
+    for (uint64_t id = 0; id < k.X.size(); ++id) {
+      const auto &a = w.particles(), &b = one.particles();
+      const size_t i = row_of(w, id), j = row_of(one, id);
+      worst = std::max(worst,
+                       std::hypot(std::hypot(a.x[i] - b.x[j], a.y[i] - b.y[j]), a.z[i] - b.z[j]));
+    }
+    INFO(t << " threads: seam contacts " << seam << " (1 thread " << seam1 << "), wraps " << wraps
+           << ", worst position difference " << worst << " m");
+    CHECK(worst < 1e-12);  // measured 6e-16 m (2026-12-22); 1e-9 d
+    CHECK(wraps == wraps1);
+  }
 }
