@@ -959,7 +959,20 @@ void Engine::size_buffers() {
 //   4. accumulate: force on i and -force on j (Newton's third law; a ghost partner is the
 //      image of a real particle that gets its share from its own image pair across the
 //      other seam, so only i is accumulated), torques, records.
-// Walls are few contacts (a closest-point query per kind of wall): the same law, one by one.
+// Walls: a closest-point query per entry (a switch on the kind of wall), then the same law
+// over a batch of the touching ones (eval_walls, vectorised: one by one it cost ~34 ns per
+// contact, 14 % of the small wedge's run at 1 thread), then the sums and the walls' loads.
+
+void WallBatch::reserve(size_t n) {
+  if (k.size() >= n) return;
+  n += n / 4 + 16;
+  k.resize(n);
+  for (auto* set : {&in[0], &out[0], &h[0], &q[0]}) {
+    const int c = set == &in[0] ? kIn : set == &out[0] ? kOut : set == &h[0] ? kMaxHist : 3;
+    for (int m = 0; m < c; ++m) set[m].resize(n);
+  }
+  arm.resize(n);
+}
 
 void ContactBatch::reserve(size_t n) {
   i.resize(n);
@@ -1218,6 +1231,37 @@ double max_displacement2(const Particles& P, const double* __restrict x1,
 enum In { DX, DY, DZ, RI, RJ, MI, MJ, DVX, DVY, DVZ, WIX, WIY, WIZ, WJX, WJY, WJZ };
 static_assert(WJZ + 1 == ContactBatch::kIn, "ContactBatch::kIn");
 
+// Contact m's history to and from its arrays by component (inlined into the batch loops,
+// which keep one named pointer per array).
+template <int H>
+inline void hist_in(double* h, const double* h0, const double* h1, const double* h2,
+                    const double* h3, const double* h4, const double* h5, size_t m) {
+  if (H > 0) {
+    h[0] = h0[m];
+    h[1] = h1[m];
+    h[2] = h2[m];
+  }
+  if (H > 3) {
+    h[3] = h3[m];
+    h[4] = h4[m];
+    h[5] = h5[m];
+  }
+}
+template <int H>
+inline void hist_out(const double* h, double* h0, double* h1, double* h2, double* h3, double* h4,
+                     double* h5, size_t m) {
+  if (H > 0) {
+    h0[m] = h[0];
+    h1[m] = h[1];
+    h2[m] = h[2];
+  }
+  if (H > 3) {
+    h3[m] = h[3];
+    h4[m] = h[4];
+    h5[m] = h[5];
+  }
+}
+
 // Pass 1b: copy what the law reads of each touching pair (x_i - x_j, radii, masses,
 // v_i - v_j, both spins, the history) from the per-row records into the batch. This copy is
 // the only place that follows the row indices: the law itself then reads contiguous arrays
@@ -1253,17 +1297,7 @@ void pack(ContactBatch& B, size_t nb, const double* hist, const double* __restri
   double* __restrict h4 = B.h[4].data();
   double* __restrict h5 = B.h[5].data();
   auto copy_history = [&](size_t m) {
-    const double* hk = hist + size_t(H) * BK[m];
-    if (H > 0) {
-      h0[m] = hk[0];
-      h1[m] = hk[1];
-      h2[m] = hk[2];
-    }
-    if (H > 3) {
-      h3[m] = hk[3];
-      h4[m] = hk[4];
-      h5[m] = hk[5];
-    }
+    hist_out<H>(hist + size_t(H) * BK[m], h0, h1, h2, h3, h4, h5, m);
   };
   size_t m0 = 0;
 #ifdef __AVX2__
@@ -1342,19 +1376,7 @@ void unpack_history(const ContactBatch& B, size_t nb, double* hist) {
   const double* __restrict h3 = B.h[3].data();
   const double* __restrict h4 = B.h[4].data();
   const double* __restrict h5 = B.h[5].data();
-  for (size_t m = 0; m < nb; ++m) {
-    double* hk = hist + size_t(H) * BK[m];
-    if (H > 0) {
-      hk[0] = h0[m];
-      hk[1] = h1[m];
-      hk[2] = h2[m];
-    }
-    if (H > 3) {
-      hk[3] = h3[m];
-      hk[4] = h4[m];
-      hk[5] = h5[m];
-    }
-  }
+  for (size_t m = 0; m < nb; ++m) hist_in<H>(hist + size_t(H) * BK[m], h0, h1, h2, h3, h4, h5, m);
 }
 
 // Pass 4: Newton's third law into the per-row accumulators (Engine::acc_): 8 doubles per row,
@@ -1536,27 +1558,9 @@ void eval_pairs(const Model& M, ContactBatch& B, size_t nb, double mu, double dt
     } else
       c.wx = c.wy = c.wz = 0;
     double h[kMaxHist];
-    if (H > 0) {
-      h[0] = h0[m];
-      h[1] = h1[m];
-      h[2] = h2[m];
-    }
-    if (H > 3) {
-      h[3] = h3[m];
-      h[4] = h4[m];
-      h[5] = h5[m];
-    }
+    hist_in<H>(h, h0, h1, h2, h3, h4, h5, m);
     const ContactOut o = M.eval(c, mu, h, dt);
-    if (H > 0) {
-      h0[m] = h[0];
-      h1[m] = h[1];
-      h2[m] = h[2];
-    }
-    if (H > 3) {
-      h3[m] = h[3];
-      h4[m] = h[4];
-      h5[m] = h[5];
-    }
+    hist_out<H>(h, h0, h1, h2, h3, h4, h5, m);
     o0[m] = o.fx;
     o1[m] = o.fy;
     o2[m] = o.fz;
@@ -1579,6 +1583,74 @@ void eval_pairs(const Model& M, ContactBatch& B, size_t nb, double mu, double dt
   }
   max_ov = mo;
   max_app = ma;
+}
+
+// The law over a batch of touching wall contacts (the wall: infinite radius and mass, so
+// R* = R_i and m* = m_i), vectorised like eval_pairs.
+template <class Model>
+void eval_walls(const Model& M, WallBatch& B, size_t nb, double dt) {
+  constexpr int H = Model::kHist;
+  const double* __restrict pnx = B.in[0].data();
+  const double* __restrict pny = B.in[1].data();
+  const double* __restrict pnz = B.in[2].data();
+  const double* __restrict pde = B.in[3].data();
+  const double* __restrict prs = B.in[4].data();
+  const double* __restrict pms = B.in[5].data();
+  const double* __restrict pvx = B.in[6].data();
+  const double* __restrict pvy = B.in[7].data();
+  const double* __restrict pvz = B.in[8].data();
+  const double* __restrict pwx = B.in[9].data();
+  const double* __restrict pwy = B.in[10].data();
+  const double* __restrict pwz = B.in[11].data();
+  const double* __restrict pmu = B.in[12].data();
+  double* __restrict h0 = B.h[0].data();
+  double* __restrict h1 = B.h[1].data();
+  double* __restrict h2 = B.h[2].data();
+  double* __restrict h3 = B.h[3].data();
+  double* __restrict h4 = B.h[4].data();
+  double* __restrict h5 = B.h[5].data();
+  double* __restrict o0 = B.out[0].data();
+  double* __restrict o1 = B.out[1].data();
+  double* __restrict o2 = B.out[2].data();
+  double* __restrict o3 = B.out[3].data();
+  double* __restrict o4 = B.out[4].data();
+  double* __restrict o5 = B.out[5].data();
+  double* __restrict o6 = B.out[6].data();
+  double* __restrict o7 = B.out[7].data();
+  double* __restrict o8 = B.out[8].data();
+  double* __restrict o9 = B.out[9].data();
+#pragma GCC ivdep
+  for (size_t m = 0; m < nb; ++m) {
+    ContactIn c;
+    c.nx = pnx[m];
+    c.ny = pny[m];
+    c.nz = pnz[m];
+    c.delta = pde[m];
+    c.Rs = prs[m];
+    c.ms = pms[m];
+    c.a = std::sqrt(c.Rs * c.delta);
+    c.q = std::sqrt(c.a * c.ms);
+    c.vx = pvx[m];
+    c.vy = pvy[m];
+    c.vz = pvz[m];
+    c.wx = pwx[m];
+    c.wy = pwy[m];
+    c.wz = pwz[m];
+    double h[kMaxHist];
+    hist_in<H>(h, h0, h1, h2, h3, h4, h5, m);
+    const ContactOut o = M.eval(c, pmu[m], h, dt);
+    hist_out<H>(h, h0, h1, h2, h3, h4, h5, m);
+    o0[m] = o.fx;
+    o1[m] = o.fy;
+    o2[m] = o.fz;
+    o3[m] = o.ftx;
+    o4[m] = o.fty;
+    o5[m] = o.ftz;
+    o6[m] = o.mx;
+    o7[m] = o.my;
+    o8[m] = o.mz;
+    o9[m] = o.vn;
+  }
 }
 
 ContactRecord pair_record(const Particles& P, uint32_t i, uint32_t j, double fx, double fy,
@@ -1711,6 +1783,7 @@ void Engine::forces(Tail tail) {
     batch_.resize(T);
     gbatch_.resize(T);
   }
+  if (wbatch_.size() != size_t(T)) wbatch_.resize(T);
   const size_t nall = P.size();
   hot_.reserve(kHot * nall);
   const double s_in = inner_skin_;
@@ -1884,79 +1957,109 @@ void Engine::forces(Tail tail) {
       // walls: closest point of the wall's surface, the same law with R* = R_i, m* = m_i;
       // the wall's surface moves at Omega z x q and spins at Omega z (rolling). A thread's
       // own rows only, so before the barrier: its shares of pairs and walls are balanced as a
-      // whole (partition_rows).
+      // whole (partition_rows). (The law's rounding in a batch differs from one by one in the
+      // last bits: positions 1e-13 m after 3,000 steps of the small wedge.)
       const uint32_t* ws = wall_list_.start.data();
       double* whist = wall_list_.hist.data();
-      for (uint32_t k = ws[a]; k < ws[b]; ++k) {
-        const uint32_t i = wall_rows_[k];
-        const uint32_t wk = wall_list_.j[k];
-        const Wall& w = walls_[wk];
-        const WallPose& ps = poses_[wk];
-        const WallHit hh = wall_query(w, ps, X[i], Y[i], Z[i]);
-        const double ri = RAD[i];
-        const double delta = ri - hh.D;
-        if (delta <= 0) {
-          wall_list_.touch[k] = 0;
-          continue;
+      WallBatch& WB = wbatch_[t];
+      // in blocks of entries, so that a block's batch stays in cache (and small)
+      constexpr uint32_t kWallBlock = 256;
+      WB.reserve(kWallBlock);
+      for (uint32_t k0 = ws[a]; k0 < ws[b]; k0 += kWallBlock) {
+        const uint32_t k1 = std::min(ws[b], k0 + kWallBlock);
+        // 1. closest points and the law's inputs of the touching entries, into the batch
+        size_t nwb = 0;
+        for (uint32_t k = k0; k < k1; ++k) {
+          const uint32_t i = wall_rows_[k];
+          const uint32_t wk = wall_list_.j[k];
+          const Wall& w = walls_[wk];
+          const WallPose& ps = poses_[wk];
+          const WallHit hh = wall_query(w, ps, X[i], Y[i], Z[i]);
+          const double ri = RAD[i];
+          const double delta = ri - hh.D;
+          if (delta <= 0) {
+            wall_list_.touch[k] = 0;
+            continue;
+          }
+          double* wh = whist + size_t(H) * k;
+          if (H > 0 && !wall_list_.touch[k])
+            for (int q = 0; q < H; ++q) wh[q] = 0.0;
+          wall_list_.touch[k] = 1;
+          const size_t e = nwb++;
+          WB.k[e] = k;
+          const double arm = hh.D;  // centre to contact point: -D n
+          const double vwx = -ps.omega * hh.qy, vwy = ps.omega * hh.qx;
+          WB.in[0][e] = hh.nx;
+          WB.in[1][e] = hh.ny;
+          WB.in[2][e] = hh.nz;
+          WB.in[3][e] = delta;
+          WB.in[4][e] = ri;
+          WB.in[5][e] = MASS[i];
+          WB.in[6][e] = P.vx[i] - arm * (P.wy[i] * hh.nz - P.wz[i] * hh.ny) - vwx;
+          WB.in[7][e] = P.vy[i] - arm * (P.wz[i] * hh.nx - P.wx[i] * hh.nz) - vwy;
+          WB.in[8][e] = P.vz[i] - arm * (P.wx[i] * hh.ny - P.wy[i] * hh.nx);
+          WB.in[9][e] = P.wx[i];
+          WB.in[10][e] = P.wy[i];
+          WB.in[11][e] = P.wz[i] - ps.omega;
+          WB.in[12][e] = w.friction;
+          for (int q = 0; q < H; ++q) WB.h[q][e] = wh[q];
+          WB.arm[e] = arm;
+          WB.q[0][e] = hh.qx;
+          WB.q[1][e] = hh.qy;
+          WB.q[2][e] = hh.qz;
         }
-        double* wh = whist + size_t(H) * k;
-        if (H > 0 && !wall_list_.touch[k])
-          for (int q = 0; q < H; ++q) wh[q] = 0.0;
-        wall_list_.touch[k] = 1;
-        ContactIn c;
-        c.nx = hh.nx;
-        c.ny = hh.ny;
-        c.nz = hh.nz;
-        c.delta = delta;
-        c.Rs = ri;
-        c.ms = MASS[i];
-        c.a = std::sqrt(ri * delta);
-        c.q = std::sqrt(c.a * c.ms);
-        const double arm = hh.D;  // centre to contact point: -D n
-        const double vwx = -ps.omega * hh.qy, vwy = ps.omega * hh.qx;
-        c.vx = P.vx[i] - arm * (P.wy[i] * c.nz - P.wz[i] * c.ny) - vwx;
-        c.vy = P.vy[i] - arm * (P.wz[i] * c.nx - P.wx[i] * c.nz) - vwy;
-        c.vz = P.vz[i] - arm * (P.wx[i] * c.ny - P.wy[i] * c.nx);
-        c.wx = P.wx[i];
-        c.wy = P.wy[i];
-        c.wz = P.wz[i] - ps.omega;
-        const ContactOut o = model.eval(c, w.friction, wh, dt);
-        // (row i's sums: fx fy fz - tx ty tz in the accumulators, or the particles' arrays)
-        double* const fs[7] = {&sum_at(i, 0), &sum_at(i, 1), &sum_at(i, 2), nullptr,
-                               &sum_at(i, 4), &sum_at(i, 5), &sum_at(i, 6)};
-        *fs[0] += o.fx;
-        *fs[1] += o.fy;
-        *fs[2] += o.fz;
-        if (Model::kTangential || Model::kRolling) {
-          const double cx = c.ny * o.ftz - c.nz * o.fty, cy = c.nz * o.ftx - c.nx * o.ftz,
-                       cz = c.nx * o.fty - c.ny * o.ftx;
-          *fs[4] += o.mx - arm * cx;
-          *fs[5] += o.my - arm * cy;
-          *fs[6] += o.mz - arm * cz;
-        }
-        // the reaction on the wall: -F at q, and the rolling torque -M
-        WallLoad& wl = A.loads[wk];
-        wl.f[0] -= o.fx;
-        wl.f[1] -= o.fy;
-        wl.f[2] -= o.fz;
-        wl.torque_z -= hh.qx * o.fy - hh.qy * o.fx + o.mz;
-        ++nwall;
-        max_ov = std::max(max_ov, delta / ri);
-        max_app = std::max(max_app, -o.vn);
-        if (record) {
-          ContactRecord cr;
-          cr.i = static_cast<int32_t>(P.id[i]);
-          cr.j = -static_cast<int32_t>(wk) - 1;
-          cr.f[0] = o.fx;
-          cr.f[1] = o.fy;
-          cr.f[2] = o.fz;
-          cr.branch[0] = hh.qx - X[i];
-          cr.branch[1] = hh.qy - Y[i];
-          cr.branch[2] = hh.qz - Z[i];
-          cr.point[0] = hh.qx;
-          cr.point[1] = hh.qy;
-          cr.point[2] = hh.qz;
-          A.rec.whole.push_back(cr);
+        // 2. the law over the batch
+        eval_walls(model, WB, nwb, dt);
+        // 3. history back, sums, the walls' reactions, statistics, records
+        for (size_t e = 0; e < nwb; ++e) {
+          const uint32_t k = WB.k[e];
+          const uint32_t i = wall_rows_[k];
+          const uint32_t wk = wall_list_.j[k];
+          double* wh = whist + size_t(H) * k;
+          for (int q = 0; q < H; ++q) wh[q] = WB.h[q][e];
+          const double fx = WB.out[0][e], fy = WB.out[1][e], fz = WB.out[2][e];
+          const double ftx = WB.out[3][e], fty = WB.out[4][e], ftz = WB.out[5][e];
+          const double mx = WB.out[6][e], my = WB.out[7][e], mz = WB.out[8][e];
+          const double nx = WB.in[0][e], ny = WB.in[1][e], nz = WB.in[2][e];
+          const double arm = WB.arm[e], qx = WB.q[0][e], qy = WB.q[1][e], qz = WB.q[2][e];
+          // (row i's sums: fx fy fz - tx ty tz in the accumulators, or the particles' arrays)
+          double* const fs[7] = {&sum_at(i, 0), &sum_at(i, 1), &sum_at(i, 2), nullptr,
+                                 &sum_at(i, 4), &sum_at(i, 5), &sum_at(i, 6)};
+          *fs[0] += fx;
+          *fs[1] += fy;
+          *fs[2] += fz;
+          if (Model::kTangential || Model::kRolling) {
+            const double cx = ny * ftz - nz * fty, cy = nz * ftx - nx * ftz,
+                         cz = nx * fty - ny * ftx;
+            *fs[4] += mx - arm * cx;
+            *fs[5] += my - arm * cy;
+            *fs[6] += mz - arm * cz;
+          }
+          // the reaction on the wall: -F at q, and the rolling torque -M
+          WallLoad& wl = A.loads[wk];
+          wl.f[0] -= fx;
+          wl.f[1] -= fy;
+          wl.f[2] -= fz;
+          wl.torque_z -= qx * fy - qy * fx + mz;
+          ++nwall;
+          const double ri = RAD[i];
+          max_ov = std::max(max_ov, WB.in[3][e] / ri);
+          max_app = std::max(max_app, -WB.out[9][e]);
+          if (record) {
+            ContactRecord cr;
+            cr.i = static_cast<int32_t>(P.id[i]);
+            cr.j = -static_cast<int32_t>(wk) - 1;
+            cr.f[0] = fx;
+            cr.f[1] = fy;
+            cr.f[2] = fz;
+            cr.branch[0] = qx - X[i];
+            cr.branch[1] = qy - Y[i];
+            cr.branch[2] = qz - Z[i];
+            cr.point[0] = qx;
+            cr.point[1] = qy;
+            cr.point[2] = qz;
+            A.rec.whole.push_back(cr);
+          }
         }
       }
     }

@@ -201,6 +201,18 @@ struct ContactBatch {
   void reserve(size_t n);
 };
 
+/// The touching wall contacts of one thread's rows, by quantity, for the law over them in
+/// one vectorised loop (engine.cpp, eval_walls): inputs (WIn), history, outputs (WOut).
+struct WallBatch {
+  static constexpr int kIn = 13, kOut = 10;
+  std::vector<uint32_t> k;      // wall list entry
+  std::vector<double> in[kIn];  // nx ny nz delta Rs ms vx vy vz wx wy wz mu
+  std::vector<double> h[kMaxHist];
+  std::vector<double> out[kOut];  // fx fy fz ftx fty ftz mx my mz vn
+  std::vector<double> arm, q[3];  // centre to contact distance D, contact point
+  void reserve(size_t n);
+};
+
 /// The contact candidates of one thread's rows in a neighbour list: the entries (row i,
 /// partner j, entry k) whose gap was below the inner skin at their last build, in list
 /// order, and where each tile of rows starts (engine.cpp, build_candidates). They hold the
@@ -384,6 +396,7 @@ class Engine {
   PageArray acc_;
   // per thread: the touching pairs of its rows (pairs and seam ghosts)
   std::vector<ContactBatch> batch_, gbatch_;
+  std::vector<WallBatch> wbatch_;
   // per row, what the pair kernel reads of it in one record (engine.cpp, kHot), refreshed
   // at every force evaluation; on pages of their own, handed back after an evaluation that
   // recorded its contacts (a snapshot's writer then needs memory, the records do not)
