@@ -967,10 +967,10 @@ void WallBatch::reserve(size_t n) {
   if (k.size() >= n) return;
   n += n / 4 + 16;
   k.resize(n);
-  for (auto* set : {&in[0], &out[0], &h[0], &q[0]}) {
-    const int c = set == &in[0] ? kIn : set == &out[0] ? kOut : set == &h[0] ? kMaxHist : 3;
-    for (int m = 0; m < c; ++m) set[m].resize(n);
-  }
+  for (auto& v : in) v.resize(n);
+  for (auto& v : h) v.resize(n);
+  for (auto& v : out) v.resize(n);
+  for (auto& v : q) v.resize(n);
   arm.resize(n);
 }
 
