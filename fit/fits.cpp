@@ -329,6 +329,27 @@ FitResult fit_muKT(const std::vector<double>& phi, const std::vector<double>& I,
   }
   FitResult f = from_nls(fit, pr, solve_nls(pr));
   if (!fit_alpha1) f.derived.push_back({"alpha1", cp.alpha1, 0, false});
+  // Over the narrow range of phi that one cell spans, alpha3 and b2 trade against each other
+  // along a valley of chi2 (correlation ~0.98 on the small cell): realisations of the same
+  // physics move them by many standard errors while the curve over the data holds still. The
+  // combination the data do determine is the dense term mu_1 = alpha3 w^b2 (w = phi_c - phi)
+  // at the pivot w*, where its error is smallest: with L = ln w,
+  //   var(ln mu_1) = var(alpha3)/alpha3^2 + 2 L cov(alpha3, b2)/alpha3 + L^2 var(b2),
+  // least at L* = -cov/(alpha3 var(b2)), kept inside the data's range of w.
+  {
+    const size_t P = f.names.size();
+    const double a3 = f.value[0], b2 = f.value[1];
+    const double vaa = f.cov[0], vab = f.cov[1], vbb = f.cov[P + 1];
+    const auto [wlo, whi] = std::minmax_element(w.begin(), w.end());
+    double L = vbb > 0 && a3 > 0 ? -vab / (a3 * vbb) : std::log(*wlo * *whi) / 2;
+    L = std::clamp(L, std::log(*wlo), std::log(*whi));
+    const double mu1 = a3 * std::exp(b2 * L);
+    const double var_ln = vaa / (a3 * a3) + 2 * L * vab / a3 + L * L * vbb;
+    const double r = vaa > 0 && vbb > 0 ? vab / std::sqrt(vaa * vbb) : 0.0;
+    f.derived.push_back({"corr_alpha3_b2", r, 0, false});
+    f.derived.push_back({"phi_pivot", cp.phi_c - std::exp(L), 0, false});
+    f.derived.push_back({"mu1_pivot", mu1, mu1 * std::sqrt(std::max(var_ln, 0.0))});
+  }
   f.attrs.push_back({"phi_c", cp.phi_c});
   f.attrs.push_back({"alpha1_fitted", fit_alpha1 ? 1.0 : 0.0});
   if (!fit_alpha1) f.attrs.push_back({"alpha1", cp.alpha1});
@@ -612,16 +633,29 @@ std::vector<FitResult> fits_from_fields(const std::vector<FieldsData>& fields,
   });
 
   // (5) mu_KT of Eq. 33 away from the tip layer (where mu(I) holds instead).
+  // Only the dense region, where its ingredients were fitted: bins near the free surface (phi
+  // 0.3-0.55 on the small cell, where a bin is partly above the bed) have a low mu that is no
+  // dense term's, and whether a realisation's bed height puts one or two such bins among the
+  // points swung alpha3 between 0.3 and 0.86 (README, "The demo's mu_KT fit").
   run("mu_KT", "/mu_KT", "", "", [&] {
     std::vector<double> x, xi, y, s;
+    int below = 0;
+    const double phimin = opt.muKT_phi_min_frac * cp.phi_c;
     depth_points(true, {G::rheology}, [&](const FieldsData& F, size_t id) {
       if (!(F.phi[id] > 0 && F.phi[id] < cp.phi_c)) return;
+      if (!(F.phi[id] > phimin)) {
+        ++below;
+        return;
+      }
       x.push_back(F.phi[id]);
       xi.push_back(F.I[id]);
       y.push_back(F.mu[id]);
       s.push_back(F.se_mu[id]);
     });
-    return fit_muKT(x, xi, y, s, cp, opt.fit_alpha1);
+    FitResult r = fit_muKT(x, xi, y, s, cp, opt.fit_alpha1);
+    r.attrs.push_back({"phi_min", phimin});
+    r.attrs.push_back({"excluded_phi_le_phi_min", double(below)});
+    return r;
   });
 
   // (6) correlation length from the local balance tau gamma_dot = chi (Eq. 44 with Eq. 27).

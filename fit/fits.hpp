@@ -76,6 +76,9 @@ struct FitOptions {
   double T_phi_min = 0.59;         // T scaling uses phi > this (paper section 5.1)
   double visc_phi_min_frac = 0.9;  // viscosity uses phi > this * phi_c (dense region, Fig. 7)
   double DT_phi_min = 0.49, DT_phi_max = 0.636;  // dense range of Eq. 22's average (sec. 6.3)
+  // mu_KT (Eq. 33) uses phi > this * phi_c: Eq. 33 is Eq. 30 with the viscosity of Eq. 28 and
+  // the scaling of Fig. 6, so its domain is theirs (the dense region of Fig. 7)
+  double muKT_phi_min_frac = 0.9;
   double zmin = -1.0;  // lowest height / d; < 0: the scene's analysis.zmin
 };
 

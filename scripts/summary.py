@@ -18,6 +18,16 @@ if os.path.exists(path):
         if line.startswith("#") or len(p) < 5:
             continue
         rows[(p[0], p[1])] = p[2:5]
+# alpha3 and b2 are nearly degenerate over one cell's range of phi (bin/fit, fit_muKT): the
+# dense term at the fit's pivot phi is what the data determine; the paper's Eq. 33 there
+if ("mu_KT", "phi_pivot") in rows:
+    phi = float(rows[("mu_KT", "phi_pivot")][0])
+    ref = dict(paper)
+    paper = {}
+    for key, val in ref.items():
+        paper[key] = val
+        if key == ("mu_KT", "b2"):
+            paper[("mu_KT", "mu1_pivot")] = 0.68 * (0.64 - phi) ** 0.233
 print(f"\nFigures: {os.path.join(data, 'figures')}/")
 for f in sorted(glob.glob(os.path.join(data, "figures", "*.png"))):
     print("  " + f)
@@ -26,3 +36,6 @@ print(f"  {'fit':<12} {'parameter':<10} {'ours':>12} {'+-':>10} {'n':>5} {'paper
 for (fit, par), ref in paper.items():
     v, se, n = rows.get((fit, par), ["-", "-", "-"])
     print(f"  {fit:<12} {par:<10} {v:>12} {se:>10} {n:>5} {ref:>10.4g}")
+if ("mu_KT", "phi_pivot") in rows:
+    print(f"  (mu1_pivot: alpha3 (0.64 - phi)^b2 at phi = {phi:.4f}, where the data fix it best;"
+          f" alpha3 and b2 correlate at {float(rows[('mu_KT', 'corr_alpha3_b2')][0]):.3f})")

@@ -275,6 +275,61 @@ TEST_CASE("recovery and the paper's numbers: mu_KT alpha3, b2 (Eq. 33)",
   CHECK(r3.value[2] == Approx(0.58).epsilon(1e-4));
 }
 
+TEST_CASE("mu_KT over one cell's narrow phi range: alpha3 and b2 degenerate, the pivot holds",
+          "[physics][fit][recovery]") {
+  // The small cell's points span phi ~0.60-0.625 (make demo). There, noise moves alpha3 and
+  // b2 along their valley (correlation > 0.95), while the dense term at the fit's pivot,
+  // mu1 = alpha3 (phi_c - phi*)^b2, is recovered with the error it reports.
+  C::ClosureParams cp;
+  std::vector<double> phi, I, t;
+  for (double p : linspace(0.60, 0.625, 8))
+    for (int k = 0; k < 4; ++k) {
+      phi.push_back(p);
+      I.push_back(0.003 * std::pow(0.03 / 0.003, k / 3.0));
+      t.push_back(C::muKT_eq33(p, I.back(), cp));
+    }
+  auto derived = [](const FitResult& r, const std::string& name) {
+    for (const Row& d : r.derived)
+      if (d.parameter == name) return d;
+    FAIL("no derived row " << name);
+    return Row{};
+  };
+  std::mt19937 rng(2468);
+  const int draws = 200;
+  std::vector<double> a3, mu1, mu1_se, pull;
+  for (int k = 0; k < draws; ++k) {
+    std::vector<double> y, s;
+    noisy(rng, t, 0.01, y, s);
+    FitResult r = fit_muKT(phi, I, y, s, cp, false);
+    CHECK(derived(r, "corr_alpha3_b2").value > 0.95);
+    const double ph = derived(r, "phi_pivot").value;
+    CHECK(ph >= 0.60);
+    CHECK(ph <= 0.625);
+    const Row m = derived(r, "mu1_pivot");
+    CHECK(m.value == Approx(r.value[0] * std::pow(cp.phi_c - ph, r.value[1])).epsilon(1e-12));
+    a3.push_back(r.value[0]);
+    mu1.push_back(m.value);
+    mu1_se.push_back(m.stderr_);
+    pull.push_back((m.value - cp.alpha3 * std::pow(cp.phi_c - ph, cp.b2)) / m.stderr_);
+  }
+  auto mean = [](const std::vector<double>& v) {
+    return std::accumulate(v.begin(), v.end(), 0.0) / v.size();
+  };
+  auto sd = [&](const std::vector<double>& v) {
+    const double m = mean(v);
+    double s2 = 0;
+    for (double x : v) s2 += (x - m) * (x - m);
+    return std::sqrt(s2 / (v.size() - 1));
+  };
+  // relative scatter: mu1 several times steadier than alpha3
+  CHECK(sd(mu1) / mean(mu1) < sd(a3) / mean(a3) / 3);
+  // the reported error is the realised one: pulls of unit spread (200 draws: sd of an sd
+  // ~5 %, bounds at ~4 of it) and no bias beyond 3 / sqrt(draws)
+  CHECK(sd(pull) > 0.8);
+  CHECK(sd(pull) < 1.2);
+  CHECK(std::fabs(mean(pull)) < 3.0 / std::sqrt(double(draws)));
+}
+
 TEST_CASE("recovery: correlation length (Eqs. 41, 43)", "[physics][fit][recovery]") {
   C::ClosureParams cp;
   auto phi = linspace(0.59, 0.635, 30);
@@ -333,6 +388,61 @@ TEST_CASE("each fit takes the bins of the field groups it reads; version 1 files
     CHECK(rb[k].state == (profile ? "ok" : "failed"));
     if (profile) CHECK(rb[k].value == ra[k].value);
   }
+}
+
+TEST_CASE("mu_KT fits the dense region only; the bins below it are counted", "[fit][valid]") {
+  // Bins at the free surface are partly above the bed: a low phi and a mu that is no dense
+  // term's. B: the bins below 0.9 phi_c given mu = 0.15. The fit over the dense region must
+  // not see them; with the bound off, it does.
+  synth::Laws L;
+  std::vector<FieldsData> A;
+  for (size_t s = 0; s < 3; ++s) {
+    const std::string a = tmpname("dense_a.h5");
+    synth::write_fields(a, s, 3, L, 40 + s);
+    A.push_back(read_fields(a));
+    std::remove(a.c_str());
+  }
+  const double phimin = 0.9 * C::ClosureParams{}.phi_c;
+  std::vector<FieldsData> B = A;
+  int weak = 0;
+  for (FieldsData& F : B)
+    for (size_t id = 0; id < F.phi.size(); ++id)
+      if (F.phi[id] > 0 && F.phi[id] <= phimin) {
+        F.mu[id] = 0.15;
+        ++weak;
+      }
+  REQUIRE(weak > 0);
+  auto muKT = [](const std::vector<FieldsData>& F, double frac) {
+    FitOptions o;
+    o.skip_failed = true;
+    o.depths = {20, 30};
+    o.muKT_phi_min_frac = frac;
+    for (FitResult& r : fits_from_fields(F, o))
+      if (r.fit == "mu_KT") return r;
+    FAIL("no mu_KT fit");
+    return FitResult{};
+  };
+  auto attr = [](const FitResult& r, const std::string& k) {
+    for (const auto& [name, v] : r.attrs)
+      if (name == k) return v;
+    FAIL("no attribute " << k);
+    return 0.0;
+  };
+  const FitResult a = muKT(A, 0.9), b = muKT(B, 0.9), off = muKT(B, 0.0);
+  REQUIRE(a.state == "ok");
+  REQUIRE(b.state == "ok");
+  REQUIRE(off.state == "ok");
+  CHECK(attr(a, "phi_min") == Approx(phimin));
+  CHECK(attr(a, "excluded_phi_le_phi_min") > 0);
+  CHECK(attr(b, "excluded_phi_le_phi_min") == attr(a, "excluded_phi_le_phi_min"));
+  CHECK(b.value == a.value);
+  CHECK(b.n_points == a.n_points);
+  // Eq. 33 (the synthetic laws: alpha3 0.68, b2 0.233) within 3 SE of the dense points' fit
+  CHECK(std::fabs(a.value[0] - L.alpha3) < 3 * a.se[0]);
+  CHECK(std::fabs(a.value[1] - L.b2) < 3 * a.se[1]);
+  // the bound off: the weak points join and the law no longer follows the points
+  CHECK(off.n_points == a.n_points + int(attr(a, "excluded_phi_le_phi_min")));
+  CHECK(off.chi2_red > 5 * std::max(a.chi2_red, 1.0));
 }
 
 TEST_CASE("the velocity profile ends at its first bin with v_theta <= 0", "[fit][valid]") {
@@ -581,15 +691,17 @@ TEST_CASE("a failing fit stops the tool unless --skip-failed", "[blackbox][fit][
   synth::write_fields(slow, 0, 7, synth::Laws{}, 6);
   synth::write_fields(fast, 6, 7, synth::Laws{}, 7);
   synth::write_fields(fin, 3, 7, synth::Laws{}, 5, [](auto& F, auto& valid, size_t, size_t nz) {
-    size_t id = 16 * nz + 4;  // a gap bin of a depth row (z = 9 d, depth 30)
-    F[10][id] = NAN;          // mu
+    // a dense gap bin of a depth row (r = 43 d, 6 bins beyond the tip: phi ~0.585, inside
+    // mu_KT's domain; z = 9 d, depth 30)
+    size_t id = 21 * nz + 4;
+    F[10][id] = NAN;  // mu
     (void)valid;
   });
   r = run_fit("--fields " + fin + others + " --out " + out + " --depths 20,30");
   CHECK(r.code == 1);
   CHECK_THAT(r.err, Contains("mu_KT: non-finite mu"));
   synth::write_fields(fin, 3, 7, synth::Laws{}, 5, [](auto& F, auto& valid, size_t, size_t nz) {
-    size_t id = 16 * nz + 4;
+    size_t id = 21 * nz + 4;
     F[10][id] = NAN;
     valid[id] = 0;
   });
