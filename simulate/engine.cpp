@@ -1230,6 +1230,13 @@ double max_displacement2(const Particles& P, const double* __restrict x1,
 // Inputs of the law per touching pair, one contiguous array each (ContactBatch::in).
 enum In { DX, DY, DZ, RI, RJ, MI, MJ, DVX, DVY, DVZ, WIX, WIY, WIZ, WJX, WJY, WJZ };
 static_assert(WJZ + 1 == ContactBatch::kIn, "ContactBatch::kIn");
+// Inputs and outputs of the law per touching wall contact (WallBatch::in, out): the normal
+// (wall to particle), overlap, the particle's radius and mass, the relative velocity at the
+// contact point, the particle's spin relative to the wall's, the wall's friction | force,
+// its tangential part, rolling torque, normal velocity.
+enum WIn { NX, NY, NZ, DELTA, RS, MS, VX, VY, VZ, WX, WY, WZ, MU };
+enum WOut { FX, FY, FZ, FTX, FTY, FTZ, MX, MY, MZ, VN };
+static_assert(MU + 1 == WallBatch::kIn && VN + 1 == WallBatch::kOut, "WallBatch::kIn, kOut");
 
 // Contact m's history to and from its arrays by component (inlined into the batch loops,
 // which keep one named pointer per array).
@@ -1590,35 +1597,35 @@ void eval_pairs(const Model& M, ContactBatch& B, size_t nb, double mu, double dt
 template <class Model>
 void eval_walls(const Model& M, WallBatch& B, size_t nb, double dt) {
   constexpr int H = Model::kHist;
-  const double* __restrict pnx = B.in[0].data();
-  const double* __restrict pny = B.in[1].data();
-  const double* __restrict pnz = B.in[2].data();
-  const double* __restrict pde = B.in[3].data();
-  const double* __restrict prs = B.in[4].data();
-  const double* __restrict pms = B.in[5].data();
-  const double* __restrict pvx = B.in[6].data();
-  const double* __restrict pvy = B.in[7].data();
-  const double* __restrict pvz = B.in[8].data();
-  const double* __restrict pwx = B.in[9].data();
-  const double* __restrict pwy = B.in[10].data();
-  const double* __restrict pwz = B.in[11].data();
-  const double* __restrict pmu = B.in[12].data();
+  const double* __restrict pnx = B.in[NX].data();
+  const double* __restrict pny = B.in[NY].data();
+  const double* __restrict pnz = B.in[NZ].data();
+  const double* __restrict pde = B.in[DELTA].data();
+  const double* __restrict prs = B.in[RS].data();
+  const double* __restrict pms = B.in[MS].data();
+  const double* __restrict pvx = B.in[VX].data();
+  const double* __restrict pvy = B.in[VY].data();
+  const double* __restrict pvz = B.in[VZ].data();
+  const double* __restrict pwx = B.in[WX].data();
+  const double* __restrict pwy = B.in[WY].data();
+  const double* __restrict pwz = B.in[WZ].data();
+  const double* __restrict pmu = B.in[MU].data();
   double* __restrict h0 = B.h[0].data();
   double* __restrict h1 = B.h[1].data();
   double* __restrict h2 = B.h[2].data();
   double* __restrict h3 = B.h[3].data();
   double* __restrict h4 = B.h[4].data();
   double* __restrict h5 = B.h[5].data();
-  double* __restrict o0 = B.out[0].data();
-  double* __restrict o1 = B.out[1].data();
-  double* __restrict o2 = B.out[2].data();
-  double* __restrict o3 = B.out[3].data();
-  double* __restrict o4 = B.out[4].data();
-  double* __restrict o5 = B.out[5].data();
-  double* __restrict o6 = B.out[6].data();
-  double* __restrict o7 = B.out[7].data();
-  double* __restrict o8 = B.out[8].data();
-  double* __restrict o9 = B.out[9].data();
+  double* __restrict o0 = B.out[FX].data();
+  double* __restrict o1 = B.out[FY].data();
+  double* __restrict o2 = B.out[FZ].data();
+  double* __restrict o3 = B.out[FTX].data();
+  double* __restrict o4 = B.out[FTY].data();
+  double* __restrict o5 = B.out[FTZ].data();
+  double* __restrict o6 = B.out[MX].data();
+  double* __restrict o7 = B.out[MY].data();
+  double* __restrict o8 = B.out[MZ].data();
+  double* __restrict o9 = B.out[VN].data();
 #pragma GCC ivdep
   for (size_t m = 0; m < nb; ++m) {
     ContactIn c;
@@ -1989,19 +1996,19 @@ void Engine::forces(Tail tail) {
           WB.k[e] = k;
           const double arm = hh.D;  // centre to contact point: -D n
           const double vwx = -ps.omega * hh.qy, vwy = ps.omega * hh.qx;
-          WB.in[0][e] = hh.nx;
-          WB.in[1][e] = hh.ny;
-          WB.in[2][e] = hh.nz;
-          WB.in[3][e] = delta;
-          WB.in[4][e] = ri;
-          WB.in[5][e] = MASS[i];
-          WB.in[6][e] = P.vx[i] - arm * (P.wy[i] * hh.nz - P.wz[i] * hh.ny) - vwx;
-          WB.in[7][e] = P.vy[i] - arm * (P.wz[i] * hh.nx - P.wx[i] * hh.nz) - vwy;
-          WB.in[8][e] = P.vz[i] - arm * (P.wx[i] * hh.ny - P.wy[i] * hh.nx);
-          WB.in[9][e] = P.wx[i];
-          WB.in[10][e] = P.wy[i];
-          WB.in[11][e] = P.wz[i] - ps.omega;
-          WB.in[12][e] = w.friction;
+          WB.in[NX][e] = hh.nx;
+          WB.in[NY][e] = hh.ny;
+          WB.in[NZ][e] = hh.nz;
+          WB.in[DELTA][e] = delta;
+          WB.in[RS][e] = ri;
+          WB.in[MS][e] = MASS[i];
+          WB.in[VX][e] = P.vx[i] - arm * (P.wy[i] * hh.nz - P.wz[i] * hh.ny) - vwx;
+          WB.in[VY][e] = P.vy[i] - arm * (P.wz[i] * hh.nx - P.wx[i] * hh.nz) - vwy;
+          WB.in[VZ][e] = P.vz[i] - arm * (P.wx[i] * hh.ny - P.wy[i] * hh.nx);
+          WB.in[WX][e] = P.wx[i];
+          WB.in[WY][e] = P.wy[i];
+          WB.in[WZ][e] = P.wz[i] - ps.omega;
+          WB.in[MU][e] = w.friction;
           for (int q = 0; q < H; ++q) WB.h[q][e] = wh[q];
           WB.arm[e] = arm;
           WB.q[0][e] = hh.qx;
@@ -2017,10 +2024,10 @@ void Engine::forces(Tail tail) {
           const uint32_t wk = wall_list_.j[k];
           double* wh = whist + size_t(H) * k;
           for (int q = 0; q < H; ++q) wh[q] = WB.h[q][e];
-          const double fx = WB.out[0][e], fy = WB.out[1][e], fz = WB.out[2][e];
-          const double ftx = WB.out[3][e], fty = WB.out[4][e], ftz = WB.out[5][e];
-          const double mx = WB.out[6][e], my = WB.out[7][e], mz = WB.out[8][e];
-          const double nx = WB.in[0][e], ny = WB.in[1][e], nz = WB.in[2][e];
+          const double fx = WB.out[FX][e], fy = WB.out[FY][e], fz = WB.out[FZ][e];
+          const double ftx = WB.out[FTX][e], fty = WB.out[FTY][e], ftz = WB.out[FTZ][e];
+          const double mx = WB.out[MX][e], my = WB.out[MY][e], mz = WB.out[MZ][e];
+          const double nx = WB.in[NX][e], ny = WB.in[NY][e], nz = WB.in[NZ][e];
           const double arm = WB.arm[e], qx = WB.q[0][e], qy = WB.q[1][e], qz = WB.q[2][e];
           // (row i's sums: fx fy fz - tx ty tz in the accumulators, or the particles' arrays)
           double* const fs[7] = {&sum_at(i, 0), &sum_at(i, 1), &sum_at(i, 2), nullptr,
@@ -2043,8 +2050,8 @@ void Engine::forces(Tail tail) {
           wl.torque_z -= qx * fy - qy * fx + mz;
           ++nwall;
           const double ri = RAD[i];
-          max_ov = std::max(max_ov, WB.in[3][e] / ri);
-          max_app = std::max(max_app, -WB.out[9][e]);
+          max_ov = std::max(max_ov, WB.in[DELTA][e] / ri);
+          max_app = std::max(max_app, -WB.out[VN][e]);
           if (record) {
             ContactRecord cr;
             cr.i = static_cast<int32_t>(P.id[i]);

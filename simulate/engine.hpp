@@ -202,8 +202,8 @@ struct ContactBatch {
 };
 
 /// The touching wall contacts of one thread's rows, by quantity, for the law over them in
-/// one vectorised loop (engine.cpp, eval_walls): inputs, history, outputs, by the index
-/// given beside each.
+/// one vectorised loop (engine.cpp, eval_walls): inputs, history, outputs, each indexed by
+/// the WIn and WOut enums of engine.cpp.
 struct WallBatch {
   static constexpr int kIn = 13, kOut = 10;
   std::vector<uint32_t> k;      // wall list entry
