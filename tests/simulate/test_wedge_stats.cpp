@@ -181,7 +181,20 @@ TEST_CASE("wedge and full cell give the same v_theta(r) and phi(r) within statis
   // weight of the difference (wedge - full: 1 + 1/3; full - full: 1/3 + 1/3)
   REQUIRE(pf.v_sector.size() == 3);
   const size_t nb = pw.v.size();
-  auto compare = [&](const Profile& pa, const Profile& pb, double frozen, const char* what) {
+  // Those estimates come from 6 blocks and 3 sectors: few degrees of freedom, so in one run
+  // they fall now and then far below the scatter between realisations (seed 1 after the
+  // walls' batch moved to the pair tiles, 2026-12-22: phi in annulus 6 off by 0.013 with an
+  // estimated error of 0.002, z = -6.5). The wedge-minus-full differences of 20 independent
+  // realisations (packs of seeds 1, 3, 5-12, each run by two engine builds whose rounding
+  // differs) have mean ~0 (|mean| < 2 SE in every annulus: no bias) and the rms below; a
+  // run's error is not taken below them (largest |z| over the 20 then: 2.6).
+  constexpr double kPhiScatter[8] = {0.0071, 0.0065, 0.0049, 0.0079,
+                                     0.0074, 0.0074, 0.0060, 0.0043};
+  constexpr double kVScatter[8] = {0.0381, 0.0208, 0.0078, 0.0047,
+                                   0.0028, 0.0021, 0.0017, 0.0016};  // v / (Omega Ri)
+  REQUIRE(nb == 8);
+  auto compare = [&](const Profile& pa, const Profile& pb, double frozen, const char* what,
+                     bool floors) {
     double chi2_v = 0, chi2_phi = 0;
     for (size_t k = 0; k < nb; ++k) {
       auto scatter = [&](const std::vector<std::vector<double>>& sec) {
@@ -191,9 +204,9 @@ TEST_CASE("wedge and full cell give the same v_theta(r) and phi(r) within statis
         return v2;
       };
       const double sv2 = scatter(pf.v_sector), sp2 = scatter(pf.phi_sector);
-      const double zv =
-          (pa.v[k] - pb.v[k]) /
+      const double ev =
           std::sqrt(pa.v_se[k] * pa.v_se[k] + pb.v_se[k] * pb.v_se[k] + sv2 * frozen + 1e-12);
+      const double zv = (pa.v[k] - pb.v[k]) / (floors ? std::max(ev, kVScatter[k]) : ev);
       // Non-stationarity: the packing starts looser than the sheared bed and the outer annuli
       // are still compacting while they are sampled (annulus 7 of one run: phi 0.534 in the
       // first tenth, 0.556 at the start of the window, 0.563 at its end). When that slow
@@ -202,9 +215,9 @@ TEST_CASE("wedge and full cell give the same v_theta(r) and phi(r) within statis
       // (fluctuations about a drifting mean) nor the sector scatter (sectors that compact
       // together) see: half the drift between the window's halves is added for each run.
       const double dw = 0.5 * pa.phi_drift[k], df = 0.5 * pb.phi_drift[k];
-      const double zp = (pa.phi[k] - pb.phi[k]) /
-                        std::sqrt(pa.phi_se[k] * pa.phi_se[k] + pb.phi_se[k] * pb.phi_se[k] +
+      const double ep = std::sqrt(pa.phi_se[k] * pa.phi_se[k] + pb.phi_se[k] * pb.phi_se[k] +
                                   sp2 * frozen + dw * dw + df * df + 1e-12);
+      const double zp = (pa.phi[k] - pb.phi[k]) / (floors ? std::max(ep, kPhiScatter[k]) : ep);
       INFO(what << ": sector scatter of phi " << std::sqrt(sp2) << ", of v " << std::sqrt(sv2));
       INFO("annulus " << k << ": v/(Omega Ri) " << pa.v[k] << " +- " << pa.v_se[k] << " against "
                       << pb.v[k] << " +- " << pb.v_se[k] << " (z = " << zv << "); phi " << pa.phi[k]
@@ -218,14 +231,25 @@ TEST_CASE("wedge and full cell give the same v_theta(r) and phi(r) within statis
     }
     return std::pair<double, double>(chi2_v, chi2_phi);
   };
-  const auto [chi2_v, chi2_phi] = compare(pw, pf, 4.0 / 3.0, "wedge against full cell");
+  const auto [chi2_v, chi2_phi] = compare(pw, pf, 4.0 / 3.0, "wedge against full cell", true);
+  // A bias of the slow outer region as a whole (the missed seam contacts of fe2fc5c packed it
+  // 2 % denser, +0.012) shows in the mean difference over annuli 3-7 more than in any one:
+  // its rms over the 20 realisations above is 0.0039 (largest 0.0073), bound at 3 of it (a
+  // shift of +0.012 is caught in about half the runs; the annuli are not independent).
+  double outer = 0;
+  for (size_t k = 3; k < nb; ++k) outer += (pw.phi[k] - pf.phi[k]) / double(nb - 3);
+  INFO("mean phi difference over annuli 3-7: " << outer);
+  CHECK(std::fabs(outer) < 3 * 0.0039);
   // The flow is sheared: near the vane v/(Omega Ri) is O(0.5), far out it decays.
   CHECK(pw.v[0] > 0.2);
   CHECK(pw.v[0] > 3 * pw.v[nb - 1]);
   // The errors are estimated from 6 blocks and 3 sectors (few degrees of freedom), so z is
   // closer to a Student t with ~5 dof (variance 5/3) than to a unit normal: E[chi2] ~ 13 over
   // 8 annuli and the 99.9% point ~40. A single-annulus |z| < 4 and chi2 < 5 nb are the test
-  // (before the seam-sweep rebuild fix the wedge's outer annuli were off by z = 5 to 8).
+  // (before the seam-sweep rebuild fix the wedge's outer annuli were off by z = 5 to 8 with
+  // the run's own errors; with the floors above that bias is what the outer mean checks).
+  // Over the 20 realisations: chi2 phi 2.3-52 with the run's own errors, 1.5-15 with the
+  // floors; chi2 v (12 of them) 1.9-29 and 1.9-14.
   INFO("chi2 v = " << chi2_v << ", chi2 phi = " << chi2_phi << " over " << nb << " annuli");
   CHECK(chi2_v < 5.0 * nb);
   CHECK(chi2_phi < 5.0 * nb);
@@ -241,7 +265,7 @@ TEST_CASE("wedge and full cell give the same v_theta(r) and phi(r) within statis
     const int st = std::system(cmd.c_str());
     REQUIRE((WIFEXITED(st) && WEXITSTATUS(st) == 0));
     const Profile pm = profiles(tmp("m.h5"), 2 * kPi, 40, 6);
-    const auto [cv, cp] = compare(pm, pf, 2.0 / 3.0, "2 ranks against 1");
+    const auto [cv, cp] = compare(pm, pf, 2.0 / 3.0, "2 ranks against 1", false);
     INFO("2 ranks against 1: chi2 v = " << cv << ", chi2 phi = " << cp << " over " << nb
                                         << " annuli");
     CHECK(cv < 5.0 * nb);
