@@ -1846,6 +1846,8 @@ void Engine::forces(Tail tail) {
     // which it moves here where the ghost layer splits (with their displacement since the
     // candidates' build), and its first rows up to the last one that the pairs of the
     // threads before it reach; the others then read nothing of it that is not written.
+    size_t reached = a;  // (the rows up to which the pairs of threads s < t reach)
+    for (int s = 0; s < t; ++s) reached = std::max(reached, hi_[s] + 1);
     size_t filled = a;
     auto fill = [&](size_t upto) {  // the records of rows [filled, upto)
       if (upto > filled) {
@@ -1858,8 +1860,6 @@ void Engine::forces(Tail tail) {
       if (split_ghosts) ghosts_->update_ghosts(P, g0 - n, g1 - n);
       fill_records(P, hot, g0, g1);
       const double d2 = cand_dirty ? 0.0 : max_displacement2(P, X1, Y1, Z1, g0, g1, 0.0);
-      size_t reached = a;
-      for (int s = 0; s < t; ++s) reached = std::max(reached, hi_[s] + 1);
       fill(std::min(b, reached));
 #pragma omp critical
       disp2 = std::max(disp2, d2);
@@ -1914,17 +1914,34 @@ void Engine::forces(Tail tail) {
     using Torque = std::integral_constant<bool, kTorque>;
     double max_ov = 0, max_app = 0;
 
-    // Particle pairs, then seam ghosts (full style: force on i only), in tiles of rows so
-    // that a tile's batch stays in cache between its three passes (a whole thread's batch of
-    // a 40,000-particle bed is ~8 MB and made the cost per particle-step grow with N).
+    // Particle pairs, then seam ghosts (full style: force on i only), then walls, in tiles of
+    // rows so that a tile's batch stays in cache between its three passes (a whole thread's
+    // batch of a 40,000-particle bed is ~8 MB and made the cost per particle-step grow with
+    // N). A row's sums are complete once its own tile is: its pairs with lower rows came from
+    // earlier tiles (the list is half, j > i), its seam and wall contacts are its own. So the
+    // tile's rows are kicked (and drifted) at once, while their sums and state are in cache.
+    // The exception is the band of rows that the pairs of earlier threads reach: they wait
+    // for those threads' buffers, after the barrier. (A drifted row is not read again in this
+    // pass: the pairs read the records, filled ahead of the tiles, and later tiles reach only
+    // later rows. An evaluation that records its contacts sums into the particles' arrays
+    // and kicks after the barrier.)
     size_t nb = 0, ng = 0;
-    for (int pass = 0; pass < (ghosts ? 2 : 1); ++pass) {
-      const bool gh = pass == 1;
-      ContactBatch& B = gh ? gbatch_[t] : batch_[t];
-      Candidates& C = gh ? gcand_[t] : cand_[t];
-      if (gh) fill(b);  // (the rows that no pair tile reached)
-      for (size_t q = 0; q + 1 < C.tile.size(); ++q) {
-        if (!gh) fill(std::min(b, std::max(a + (q + 1) * kTile, size_t(C.reach[q]) + 1)));
+    long nwall = 0;
+    const uint32_t* ws = walls_on_ ? wall_list_.start.data() : nullptr;
+    double* whist = walls_on_ ? wall_list_.hist.data() : nullptr;
+    WallBatch& WB = wbatch_[t];
+    // in blocks of entries, so that a block's batch stays in cache (and small)
+    constexpr uint32_t kWallBlock = 256;
+    if (walls_on_) WB.reserve(kWallBlock);
+    const size_t band = direct ? b : std::min(b, reached);
+    const size_t ntile = (b - a + kTile - 1) / kTile;
+    for (size_t q = 0; q < ntile; ++q) {
+      const size_t r0 = a + q * kTile, r1 = std::min(b, r0 + kTile);
+      fill(std::min(b, std::max(r1, size_t(cand_[t].reach[q]) + 1)));
+      for (int pass = 0; pass < (ghosts ? 2 : 1); ++pass) {
+        const bool gh = pass == 1;
+        ContactBatch& B = gh ? gbatch_[t] : batch_[t];
+        Candidates& C = gh ? gcand_[t] : cand_[t];
         const size_t m_n = touching<H>(C, C.tile[q], C.tile[q + 1], hot, B);
         pack<H>(B, m_n, C.h.data(), hot);
         eval_pairs(model, B, m_n, mu_pp, dt, max_ov, max_app);
@@ -1957,118 +1974,111 @@ void Engine::forces(Tail tail) {
             }
         }
       }
-    }
-
-    long nwall = 0;
-    if (walls_on_) {
-      // walls: closest point of the wall's surface, the same law with R* = R_i, m* = m_i;
-      // the wall's surface moves at Omega z x q and spins at Omega z (rolling). A thread's
-      // own rows only, so before the barrier: its shares of pairs and walls are balanced as a
-      // whole (partition_rows). (The law's rounding in a batch differs from one by one in the
-      // last bits: positions 1e-13 m after 3,000 steps of the small wedge.)
-      const uint32_t* ws = wall_list_.start.data();
-      double* whist = wall_list_.hist.data();
-      WallBatch& WB = wbatch_[t];
-      // in blocks of entries, so that a block's batch stays in cache (and small)
-      constexpr uint32_t kWallBlock = 256;
-      WB.reserve(kWallBlock);
-      for (uint32_t k0 = ws[a]; k0 < ws[b]; k0 += kWallBlock) {
-        const uint32_t k1 = std::min(ws[b], k0 + kWallBlock);
-        // 1. closest points and the law's inputs of the touching entries, into the batch
-        size_t nwb = 0;
-        for (uint32_t k = k0; k < k1; ++k) {
-          const uint32_t i = wall_rows_[k];
-          const uint32_t wk = wall_list_.j[k];
-          const Wall& w = walls_[wk];
-          const WallPose& ps = poses_[wk];
-          const WallHit hh = wall_query(w, ps, X[i], Y[i], Z[i]);
-          const double ri = RAD[i];
-          const double delta = ri - hh.D;
-          if (delta <= 0) {
-            wall_list_.touch[k] = 0;
-            continue;
+      if (walls_on_) {
+        // walls: closest point of the wall's surface, the same law with R* = R_i, m* = m_i;
+        // the wall's surface moves at Omega z x q and spins at Omega z (rolling). A thread's
+        // own rows only, so before the barrier: its shares of pairs and walls are balanced as a
+        // whole (partition_rows). (The law's rounding in a batch differs from one by one in the
+        // last bits: positions 1e-13 m after 3,000 steps of the small wedge.)
+        for (uint32_t k0 = ws[r0]; k0 < ws[r1]; k0 += kWallBlock) {
+          const uint32_t k1 = std::min(ws[r1], k0 + kWallBlock);
+          // 1. closest points and the law's inputs of the touching entries, into the batch
+          size_t nwb = 0;
+          for (uint32_t k = k0; k < k1; ++k) {
+            const uint32_t i = wall_rows_[k];
+            const uint32_t wk = wall_list_.j[k];
+            const Wall& w = walls_[wk];
+            const WallPose& ps = poses_[wk];
+            const WallHit hh = wall_query(w, ps, X[i], Y[i], Z[i]);
+            const double ri = RAD[i];
+            const double delta = ri - hh.D;
+            if (delta <= 0) {
+              wall_list_.touch[k] = 0;
+              continue;
+            }
+            double* wh = whist + size_t(H) * k;
+            if (H > 0 && !wall_list_.touch[k])
+              for (int q = 0; q < H; ++q) wh[q] = 0.0;
+            wall_list_.touch[k] = 1;
+            const size_t e = nwb++;
+            WB.k[e] = k;
+            const double arm = hh.D;  // centre to contact point: -D n
+            const double vwx = -ps.omega * hh.qy, vwy = ps.omega * hh.qx;
+            WB.in[NX][e] = hh.nx;
+            WB.in[NY][e] = hh.ny;
+            WB.in[NZ][e] = hh.nz;
+            WB.in[DELTA][e] = delta;
+            WB.in[RS][e] = ri;
+            WB.in[MS][e] = MASS[i];
+            WB.in[VX][e] = P.vx[i] - arm * (P.wy[i] * hh.nz - P.wz[i] * hh.ny) - vwx;
+            WB.in[VY][e] = P.vy[i] - arm * (P.wz[i] * hh.nx - P.wx[i] * hh.nz) - vwy;
+            WB.in[VZ][e] = P.vz[i] - arm * (P.wx[i] * hh.ny - P.wy[i] * hh.nx);
+            WB.in[WX][e] = P.wx[i];
+            WB.in[WY][e] = P.wy[i];
+            WB.in[WZ][e] = P.wz[i] - ps.omega;
+            WB.in[MU][e] = w.friction;
+            for (int q = 0; q < H; ++q) WB.h[q][e] = wh[q];
+            WB.arm[e] = arm;
+            WB.q[0][e] = hh.qx;
+            WB.q[1][e] = hh.qy;
+            WB.q[2][e] = hh.qz;
           }
-          double* wh = whist + size_t(H) * k;
-          if (H > 0 && !wall_list_.touch[k])
-            for (int q = 0; q < H; ++q) wh[q] = 0.0;
-          wall_list_.touch[k] = 1;
-          const size_t e = nwb++;
-          WB.k[e] = k;
-          const double arm = hh.D;  // centre to contact point: -D n
-          const double vwx = -ps.omega * hh.qy, vwy = ps.omega * hh.qx;
-          WB.in[NX][e] = hh.nx;
-          WB.in[NY][e] = hh.ny;
-          WB.in[NZ][e] = hh.nz;
-          WB.in[DELTA][e] = delta;
-          WB.in[RS][e] = ri;
-          WB.in[MS][e] = MASS[i];
-          WB.in[VX][e] = P.vx[i] - arm * (P.wy[i] * hh.nz - P.wz[i] * hh.ny) - vwx;
-          WB.in[VY][e] = P.vy[i] - arm * (P.wz[i] * hh.nx - P.wx[i] * hh.nz) - vwy;
-          WB.in[VZ][e] = P.vz[i] - arm * (P.wx[i] * hh.ny - P.wy[i] * hh.nx);
-          WB.in[WX][e] = P.wx[i];
-          WB.in[WY][e] = P.wy[i];
-          WB.in[WZ][e] = P.wz[i] - ps.omega;
-          WB.in[MU][e] = w.friction;
-          for (int q = 0; q < H; ++q) WB.h[q][e] = wh[q];
-          WB.arm[e] = arm;
-          WB.q[0][e] = hh.qx;
-          WB.q[1][e] = hh.qy;
-          WB.q[2][e] = hh.qz;
-        }
-        // 2. the law over the batch
-        eval_walls(model, WB, nwb, dt);
-        // 3. history back, sums, the walls' reactions, statistics, records
-        for (size_t e = 0; e < nwb; ++e) {
-          const uint32_t k = WB.k[e];
-          const uint32_t i = wall_rows_[k];
-          const uint32_t wk = wall_list_.j[k];
-          double* wh = whist + size_t(H) * k;
-          for (int q = 0; q < H; ++q) wh[q] = WB.h[q][e];
-          const double fx = WB.out[FX][e], fy = WB.out[FY][e], fz = WB.out[FZ][e];
-          const double ftx = WB.out[FTX][e], fty = WB.out[FTY][e], ftz = WB.out[FTZ][e];
-          const double mx = WB.out[MX][e], my = WB.out[MY][e], mz = WB.out[MZ][e];
-          const double nx = WB.in[NX][e], ny = WB.in[NY][e], nz = WB.in[NZ][e];
-          const double arm = WB.arm[e], qx = WB.q[0][e], qy = WB.q[1][e], qz = WB.q[2][e];
-          // (row i's sums: fx fy fz - tx ty tz in the accumulators, or the particles' arrays)
-          double* const fs[7] = {&sum_at(i, 0), &sum_at(i, 1), &sum_at(i, 2), nullptr,
-                                 &sum_at(i, 4), &sum_at(i, 5), &sum_at(i, 6)};
-          *fs[0] += fx;
-          *fs[1] += fy;
-          *fs[2] += fz;
-          if (Model::kTangential || Model::kRolling) {
-            const double cx = ny * ftz - nz * fty, cy = nz * ftx - nx * ftz,
-                         cz = nx * fty - ny * ftx;
-            *fs[4] += mx - arm * cx;
-            *fs[5] += my - arm * cy;
-            *fs[6] += mz - arm * cz;
-          }
-          // the reaction on the wall: -F at q, and the rolling torque -M
-          WallLoad& wl = A.loads[wk];
-          wl.f[0] -= fx;
-          wl.f[1] -= fy;
-          wl.f[2] -= fz;
-          wl.torque_z -= qx * fy - qy * fx + mz;
-          ++nwall;
-          const double ri = RAD[i];
-          max_ov = std::max(max_ov, WB.in[DELTA][e] / ri);
-          max_app = std::max(max_app, -WB.out[VN][e]);
-          if (record) {
-            ContactRecord cr;
-            cr.i = static_cast<int32_t>(P.id[i]);
-            cr.j = -static_cast<int32_t>(wk) - 1;
-            cr.f[0] = fx;
-            cr.f[1] = fy;
-            cr.f[2] = fz;
-            cr.branch[0] = qx - X[i];
-            cr.branch[1] = qy - Y[i];
-            cr.branch[2] = qz - Z[i];
-            cr.point[0] = qx;
-            cr.point[1] = qy;
-            cr.point[2] = qz;
-            A.rec.whole.push_back(cr);
+          // 2. the law over the batch
+          eval_walls(model, WB, nwb, dt);
+          // 3. history back, sums, the walls' reactions, statistics, records
+          for (size_t e = 0; e < nwb; ++e) {
+            const uint32_t k = WB.k[e];
+            const uint32_t i = wall_rows_[k];
+            const uint32_t wk = wall_list_.j[k];
+            double* wh = whist + size_t(H) * k;
+            for (int q = 0; q < H; ++q) wh[q] = WB.h[q][e];
+            const double fx = WB.out[FX][e], fy = WB.out[FY][e], fz = WB.out[FZ][e];
+            const double ftx = WB.out[FTX][e], fty = WB.out[FTY][e], ftz = WB.out[FTZ][e];
+            const double mx = WB.out[MX][e], my = WB.out[MY][e], mz = WB.out[MZ][e];
+            const double nx = WB.in[NX][e], ny = WB.in[NY][e], nz = WB.in[NZ][e];
+            const double arm = WB.arm[e], qx = WB.q[0][e], qy = WB.q[1][e], qz = WB.q[2][e];
+            // (row i's sums: fx fy fz - tx ty tz in the accumulators, or the particles' arrays)
+            double* const fs[7] = {&sum_at(i, 0), &sum_at(i, 1), &sum_at(i, 2), nullptr,
+                                   &sum_at(i, 4), &sum_at(i, 5), &sum_at(i, 6)};
+            *fs[0] += fx;
+            *fs[1] += fy;
+            *fs[2] += fz;
+            if (Model::kTangential || Model::kRolling) {
+              const double cx = ny * ftz - nz * fty, cy = nz * ftx - nx * ftz,
+                           cz = nx * fty - ny * ftx;
+              *fs[4] += mx - arm * cx;
+              *fs[5] += my - arm * cy;
+              *fs[6] += mz - arm * cz;
+            }
+            // the reaction on the wall: -F at q, and the rolling torque -M
+            WallLoad& wl = A.loads[wk];
+            wl.f[0] -= fx;
+            wl.f[1] -= fy;
+            wl.f[2] -= fz;
+            wl.torque_z -= qx * fy - qy * fx + mz;
+            ++nwall;
+            const double ri = RAD[i];
+            max_ov = std::max(max_ov, WB.in[DELTA][e] / ri);
+            max_app = std::max(max_app, -WB.out[VN][e]);
+            if (record) {
+              ContactRecord cr;
+              cr.i = static_cast<int32_t>(P.id[i]);
+              cr.j = -static_cast<int32_t>(wk) - 1;
+              cr.f[0] = fx;
+              cr.f[1] = fy;
+              cr.f[2] = fz;
+              cr.branch[0] = qx - X[i];
+              cr.branch[1] = qy - Y[i];
+              cr.branch[2] = qz - Z[i];
+              cr.point[0] = qx;
+              cr.point[1] = qy;
+              cr.point[2] = qz;
+              A.rec.whole.push_back(cr);
+            }
           }
         }
       }
+      if (r1 > band) finish_rows(tail, std::max(r0, band), r1, m2, m1);
     }
 #pragma omp barrier
     if (T > 1) {
@@ -2088,7 +2098,7 @@ void Engine::forces(Tail tail) {
         for (size_t i = a; i < b; ++i) P.fz[i] -= MASS[i] * mg;
       kick_rows(tail, F6, 0, a, b, m2, m1);
     } else {
-      finish_rows(tail, a, b, m2, m1);
+      finish_rows(tail, a, band, m2, m1);
     }
     A.max_overlap = max_ov;
     A.max_approach = max_app;
