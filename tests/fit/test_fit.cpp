@@ -86,6 +86,19 @@ void check_recovery(const std::vector<double>& truth, int draws, Fit fit) {
 }
 
 /// y_i = truth_i (1 + rel N) with sigma_i = rel truth_i.
+// Eq. 33 on a grid: nphi solid fractions in [phi_lo, phi_hi], nI inertial numbers from 0.003
+// to I_max (log-spaced) at each.
+void muKT_grid(const C::ClosureParams& cp, double phi_lo, double phi_hi, int nphi, int nI,
+               double I_max, std::vector<double>& phi, std::vector<double>& I,
+               std::vector<double>& t) {
+  for (double p : linspace(phi_lo, phi_hi, nphi))
+    for (int k = 0; k < nI; ++k) {
+      phi.push_back(p);
+      I.push_back(0.003 * std::pow(I_max / 0.003, k / double(nI - 1)));
+      t.push_back(C::muKT_eq33(p, I.back(), cp));
+    }
+}
+
 void noisy(std::mt19937& rng, const std::vector<double>& t, double rel, std::vector<double>& y,
            std::vector<double>& s) {
   std::normal_distribution<double> N(0, 1);
@@ -254,12 +267,7 @@ TEST_CASE("recovery and the paper's numbers: mu_KT alpha3, b2 (Eq. 33)",
           "[physics][fit][recovery][paper]") {
   C::ClosureParams cp;  // alpha3 0.68, b2 0.233, alpha1 0.58
   std::vector<double> phi, I, t;
-  for (double p : linspace(0.55, 0.635, 10))
-    for (int k = 0; k < 8; ++k) {
-      phi.push_back(p);
-      I.push_back(0.003 * std::pow(0.2 / 0.003, k / 7.0));
-      t.push_back(C::muKT_eq33(p, I.back(), cp));
-    }
+  muKT_grid(cp, 0.55, 0.635, 10, 8, 0.2, phi, I, t);
   check_recovery({0.68, 0.233}, 100, [&](std::mt19937& rng) {
     std::vector<double> y, s;
     noisy(rng, t, 0.01, y, s);
@@ -282,12 +290,7 @@ TEST_CASE("mu_KT over one cell's narrow phi range: alpha3 and b2 degenerate, the
   // mu1 = alpha3 (phi_c - phi*)^b2, is recovered with the error it reports.
   C::ClosureParams cp;
   std::vector<double> phi, I, t;
-  for (double p : linspace(0.60, 0.625, 8))
-    for (int k = 0; k < 4; ++k) {
-      phi.push_back(p);
-      I.push_back(0.003 * std::pow(0.03 / 0.003, k / 3.0));
-      t.push_back(C::muKT_eq33(p, I.back(), cp));
-    }
+  muKT_grid(cp, 0.60, 0.625, 8, 4, 0.03, phi, I, t);
   auto derived = [](const FitResult& r, const std::string& name) {
     for (const Row& d : r.derived)
       if (d.parameter == name) return d;
