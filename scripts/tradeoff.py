@@ -25,7 +25,8 @@ Observables, all over the same bins (valid in the run and in the reference) of t
             distance to the reference, and the rms over columns of z
   T_prof    T/(Omega Ri)^2, the same
   phi_gap   packing fraction over the same columns
-  alpha3, b2 of mu_KT and A_over_Ri2 at depth 3 d: the fitted closure parameters (bin/fit);
+  alpha3, b2 of mu_KT, its dense term at the pivot phi (mu1_pivot) and A_over_Ri2 at depth
+  3 d: the fitted closure parameters (bin/fit);
   mu_s, dmu, I0 of mu(I) (Eq. 1) where the speeds of TRADE_SPEEDS determine them.
 Bins differ between settings of the bin knob: the reference (1 d) is then re-binned onto the
 coarser grid (volume weights for stresses, mass weights for velocity and T), so the change is
@@ -65,8 +66,10 @@ BAND = 6.0     # columns within BAND d of the vane tip
 FIELDS = ("mu", "tau", "P", "v_theta", "T", "phi")
 SCALARS = ("mu_tip", "A_stress", "phi_gap")
 PROFILES = ("v_prof", "T_prof")
-FITTED = (("mu_KT", "alpha3"), ("mu_KT", "b2"), ("stress", "A_over_Ri2", "depth=3"),
-          ("mu_I", "mu_s"), ("mu_I", "dmu"), ("mu_I", "I0"))
+# (mu1_pivot: the dense term of Eq. 33 at the fit's pivot phi, which the data fix where alpha3
+# and b2, nearly degenerate over one cell, move together: bin/fit)
+FITTED = (("mu_KT", "alpha3"), ("mu_KT", "b2"), ("mu_KT", "mu1_pivot"),
+          ("stress", "A_over_Ri2", "depth=3"), ("mu_I", "mu_s"), ("mu_I", "dmu"), ("mu_I", "I0"))
 
 
 def scene_value(scene, section, key, default):
@@ -465,12 +468,12 @@ def main():
         f.write(f"Small cell, V = {V:g}, {len(seeds)} seeds; each cell: change against the knob's reference "
                 "setting, relative (%) and in standard errors (z); profiles: rms z over the columns within 6 d of the tip.\n\n")
         f.write("| knob | value | ref | N | particle-steps | wall s | mu_tip | dmu % (z) | A | dA % (z) | phi | dphi % (z) "
-                "| v L2 % (rms z) | T L2 % (rms z) | alpha3 (z) | b2 (z) |\n")
-        f.write("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n")
+                "| v L2 % (rms z) | T L2 % (rms z) | alpha3 (z) | b2 (z) | mu1 at pivot (z) |\n")
+        f.write("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n")
         for r in rows:
             if r["failed"] and not r["seeds"]:
                 f.write(f"| {r['knob']} | {r['value']:g} | {r['reference']:g} | | | | failed: {r['failed'].replace('|', '/')} "
-                        "| | | | | | | | | |\n")
+                        "| | | | | | | | | | |\n")
                 continue
             if not r["seeds"]:
                 continue
@@ -480,7 +483,7 @@ def main():
                     f"{r['A_stress']:.3f} | {100 * r['A_stress_rel']:+.1f} ({zf(r, 'A_stress')}) | "
                     f"{r['phi_gap']:.3f} | {100 * r['phi_gap_rel']:+.2f} ({zf(r, 'phi_gap')}) | "
                     f"{100 * r['v_prof_rel']:.1f} ({r['v_prof_z']:.1f}) | {100 * r['T_prof_rel']:.0f} ({r['T_prof_z']:.1f}) | "
-                    f"{vz(r, 'alpha3', '.2f')} | {vz(r, 'b2', '.3f')} |\n")
+                    f"{vz(r, 'alpha3', '.2f')} | {vz(r, 'b2', '.3f')} | {vz(r, 'mu1_pivot', '.4f')} |\n")
         f.write("\nSeed-to-seed scatter / internal (time-block or fit) standard error, pooled over the independent "
                 "settings (the internal errors are scaled up by this factor where it exceeds 1): " +
                 ", ".join(f"{key} {val:.2f} ({n})" for key, (val, n) in K.items() if n) + "\n")
