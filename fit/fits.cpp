@@ -343,12 +343,13 @@ FitResult fit_muKT(const std::vector<double>& phi, const std::vector<double>& I,
     const auto [wlo, whi] = std::minmax_element(w.begin(), w.end());
     double L = vbb > 0 && a3 > 0 ? -vab / (a3 * vbb) : std::log(*wlo * *whi) / 2;
     L = std::clamp(L, std::log(*wlo), std::log(*whi));
-    const double mu1 = a3 * std::exp(b2 * L);
-    const double var_ln = vaa / (a3 * a3) + 2 * L * vab / a3 + L * L * vbb;
+    // (mu1^2 var(ln mu1), written without dividing by alpha3: finite for any fitted alpha3)
+    const double e = std::exp(b2 * L), mu1 = a3 * e;
+    const double var_mu1 = e * e * (vaa + 2 * a3 * L * vab + a3 * a3 * L * L * vbb);
     const double r = vaa > 0 && vbb > 0 ? vab / std::sqrt(vaa * vbb) : 0.0;
     f.derived.push_back({"corr_alpha3_b2", r, 0, false});
     f.derived.push_back({"phi_pivot", cp.phi_c - std::exp(L), 0, false});
-    f.derived.push_back({"mu1_pivot", mu1, mu1 * std::sqrt(std::max(var_ln, 0.0))});
+    f.derived.push_back({"mu1_pivot", mu1, std::sqrt(std::max(var_mu1, 0.0))});
   }
   f.attrs.push_back({"phi_c", cp.phi_c});
   f.attrs.push_back({"alpha1_fitted", fit_alpha1 ? 1.0 : 0.0});
