@@ -1933,8 +1933,112 @@ void Engine::forces(Tail tail) {
     // in blocks of entries, so that a block's batch stays in cache (and small)
     constexpr uint32_t kWallBlock = 256;
     if (walls_on_) WB.reserve(kWallBlock);
+    auto wall_pass = [&](size_t r0, size_t r1) {
+      // walls: closest point of the wall's surface, the same law with R* = R_i, m* = m_i;
+      // the wall's surface moves at Omega z x q and spins at Omega z (rolling). A thread's
+      // own rows only, so before the barrier: its shares of pairs and walls are balanced as a
+      // whole (partition_rows). (The law's rounding in a batch differs from one by one in the
+      // last bits: positions 1e-13 m after 3,000 steps of the small wedge.)
+      for (uint32_t k0 = ws[r0]; k0 < ws[r1]; k0 += kWallBlock) {
+        const uint32_t k1 = std::min(ws[r1], k0 + kWallBlock);
+        // 1. closest points and the law's inputs of the touching entries, into the batch
+        size_t nwb = 0;
+        for (uint32_t k = k0; k < k1; ++k) {
+          const uint32_t i = wall_rows_[k];
+          const uint32_t wk = wall_list_.j[k];
+          const Wall& w = walls_[wk];
+          const WallPose& ps = poses_[wk];
+          const WallHit hh = wall_query(w, ps, X[i], Y[i], Z[i]);
+          const double ri = RAD[i];
+          const double delta = ri - hh.D;
+          if (delta <= 0) {
+            wall_list_.touch[k] = 0;
+            continue;
+          }
+          double* wh = whist + size_t(H) * k;
+          if (H > 0 && !wall_list_.touch[k])
+            for (int q = 0; q < H; ++q) wh[q] = 0.0;
+          wall_list_.touch[k] = 1;
+          const size_t e = nwb++;
+          WB.k[e] = k;
+          const double arm = hh.D;  // centre to contact point: -D n
+          const double vwx = -ps.omega * hh.qy, vwy = ps.omega * hh.qx;
+          WB.in[NX][e] = hh.nx;
+          WB.in[NY][e] = hh.ny;
+          WB.in[NZ][e] = hh.nz;
+          WB.in[DELTA][e] = delta;
+          WB.in[RS][e] = ri;
+          WB.in[MS][e] = MASS[i];
+          WB.in[VX][e] = P.vx[i] - arm * (P.wy[i] * hh.nz - P.wz[i] * hh.ny) - vwx;
+          WB.in[VY][e] = P.vy[i] - arm * (P.wz[i] * hh.nx - P.wx[i] * hh.nz) - vwy;
+          WB.in[VZ][e] = P.vz[i] - arm * (P.wx[i] * hh.ny - P.wy[i] * hh.nx);
+          WB.in[WX][e] = P.wx[i];
+          WB.in[WY][e] = P.wy[i];
+          WB.in[WZ][e] = P.wz[i] - ps.omega;
+          WB.in[MU][e] = w.friction;
+          for (int q = 0; q < H; ++q) WB.h[q][e] = wh[q];
+          WB.arm[e] = arm;
+          WB.q[0][e] = hh.qx;
+          WB.q[1][e] = hh.qy;
+          WB.q[2][e] = hh.qz;
+        }
+        // 2. the law over the batch
+        eval_walls(model, WB, nwb, dt);
+        // 3. history back, sums, the walls' reactions, statistics, records
+        for (size_t e = 0; e < nwb; ++e) {
+          const uint32_t k = WB.k[e];
+          const uint32_t i = wall_rows_[k];
+          const uint32_t wk = wall_list_.j[k];
+          double* wh = whist + size_t(H) * k;
+          for (int q = 0; q < H; ++q) wh[q] = WB.h[q][e];
+          const double fx = WB.out[FX][e], fy = WB.out[FY][e], fz = WB.out[FZ][e];
+          const double ftx = WB.out[FTX][e], fty = WB.out[FTY][e], ftz = WB.out[FTZ][e];
+          const double mx = WB.out[MX][e], my = WB.out[MY][e], mz = WB.out[MZ][e];
+          const double nx = WB.in[NX][e], ny = WB.in[NY][e], nz = WB.in[NZ][e];
+          const double arm = WB.arm[e], qx = WB.q[0][e], qy = WB.q[1][e], qz = WB.q[2][e];
+          // (row i's sums: fx fy fz - tx ty tz in the accumulators, or the particles' arrays)
+          double* const fs[7] = {&sum_at(i, 0), &sum_at(i, 1), &sum_at(i, 2), nullptr,
+                                 &sum_at(i, 4), &sum_at(i, 5), &sum_at(i, 6)};
+          *fs[0] += fx;
+          *fs[1] += fy;
+          *fs[2] += fz;
+          if (Model::kTangential || Model::kRolling) {
+            const double cx = ny * ftz - nz * fty, cy = nz * ftx - nx * ftz,
+                         cz = nx * fty - ny * ftx;
+            *fs[4] += mx - arm * cx;
+            *fs[5] += my - arm * cy;
+            *fs[6] += mz - arm * cz;
+          }
+          // the reaction on the wall: -F at q, and the rolling torque -M
+          WallLoad& wl = A.loads[wk];
+          wl.f[0] -= fx;
+          wl.f[1] -= fy;
+          wl.f[2] -= fz;
+          wl.torque_z -= qx * fy - qy * fx + mz;
+          ++nwall;
+          const double ri = RAD[i];
+          max_ov = std::max(max_ov, WB.in[DELTA][e] / ri);
+          max_app = std::max(max_app, -WB.out[VN][e]);
+          if (record) {
+            ContactRecord cr;
+            cr.i = static_cast<int32_t>(P.id[i]);
+            cr.j = -static_cast<int32_t>(wk) - 1;
+            cr.f[0] = fx;
+            cr.f[1] = fy;
+            cr.f[2] = fz;
+            cr.branch[0] = qx - X[i];
+            cr.branch[1] = qy - Y[i];
+            cr.branch[2] = qz - Z[i];
+            cr.point[0] = qx;
+            cr.point[1] = qy;
+            cr.point[2] = qz;
+            A.rec.whole.push_back(cr);
+          }
+        }
+      }
+    };
     const size_t band = direct ? b : std::min(b, reached);
-    const size_t ntile = (b - a + kTile - 1) / kTile;
+    const size_t ntile = cand_[t].tile.size() - 1;  // (tiles of kTile rows from a)
     for (size_t q = 0; q < ntile; ++q) {
       const size_t r0 = a + q * kTile, r1 = std::min(b, r0 + kTile);
       fill(std::min(b, std::max(r1, size_t(cand_[t].reach[q]) + 1)));
@@ -1974,110 +2078,7 @@ void Engine::forces(Tail tail) {
             }
         }
       }
-      if (walls_on_) {
-        // walls: closest point of the wall's surface, the same law with R* = R_i, m* = m_i;
-        // the wall's surface moves at Omega z x q and spins at Omega z (rolling). A thread's
-        // own rows only, so before the barrier: its shares of pairs and walls are balanced as a
-        // whole (partition_rows). (The law's rounding in a batch differs from one by one in the
-        // last bits: positions 1e-13 m after 3,000 steps of the small wedge.)
-        for (uint32_t k0 = ws[r0]; k0 < ws[r1]; k0 += kWallBlock) {
-          const uint32_t k1 = std::min(ws[r1], k0 + kWallBlock);
-          // 1. closest points and the law's inputs of the touching entries, into the batch
-          size_t nwb = 0;
-          for (uint32_t k = k0; k < k1; ++k) {
-            const uint32_t i = wall_rows_[k];
-            const uint32_t wk = wall_list_.j[k];
-            const Wall& w = walls_[wk];
-            const WallPose& ps = poses_[wk];
-            const WallHit hh = wall_query(w, ps, X[i], Y[i], Z[i]);
-            const double ri = RAD[i];
-            const double delta = ri - hh.D;
-            if (delta <= 0) {
-              wall_list_.touch[k] = 0;
-              continue;
-            }
-            double* wh = whist + size_t(H) * k;
-            if (H > 0 && !wall_list_.touch[k])
-              for (int q = 0; q < H; ++q) wh[q] = 0.0;
-            wall_list_.touch[k] = 1;
-            const size_t e = nwb++;
-            WB.k[e] = k;
-            const double arm = hh.D;  // centre to contact point: -D n
-            const double vwx = -ps.omega * hh.qy, vwy = ps.omega * hh.qx;
-            WB.in[NX][e] = hh.nx;
-            WB.in[NY][e] = hh.ny;
-            WB.in[NZ][e] = hh.nz;
-            WB.in[DELTA][e] = delta;
-            WB.in[RS][e] = ri;
-            WB.in[MS][e] = MASS[i];
-            WB.in[VX][e] = P.vx[i] - arm * (P.wy[i] * hh.nz - P.wz[i] * hh.ny) - vwx;
-            WB.in[VY][e] = P.vy[i] - arm * (P.wz[i] * hh.nx - P.wx[i] * hh.nz) - vwy;
-            WB.in[VZ][e] = P.vz[i] - arm * (P.wx[i] * hh.ny - P.wy[i] * hh.nx);
-            WB.in[WX][e] = P.wx[i];
-            WB.in[WY][e] = P.wy[i];
-            WB.in[WZ][e] = P.wz[i] - ps.omega;
-            WB.in[MU][e] = w.friction;
-            for (int q = 0; q < H; ++q) WB.h[q][e] = wh[q];
-            WB.arm[e] = arm;
-            WB.q[0][e] = hh.qx;
-            WB.q[1][e] = hh.qy;
-            WB.q[2][e] = hh.qz;
-          }
-          // 2. the law over the batch
-          eval_walls(model, WB, nwb, dt);
-          // 3. history back, sums, the walls' reactions, statistics, records
-          for (size_t e = 0; e < nwb; ++e) {
-            const uint32_t k = WB.k[e];
-            const uint32_t i = wall_rows_[k];
-            const uint32_t wk = wall_list_.j[k];
-            double* wh = whist + size_t(H) * k;
-            for (int q = 0; q < H; ++q) wh[q] = WB.h[q][e];
-            const double fx = WB.out[FX][e], fy = WB.out[FY][e], fz = WB.out[FZ][e];
-            const double ftx = WB.out[FTX][e], fty = WB.out[FTY][e], ftz = WB.out[FTZ][e];
-            const double mx = WB.out[MX][e], my = WB.out[MY][e], mz = WB.out[MZ][e];
-            const double nx = WB.in[NX][e], ny = WB.in[NY][e], nz = WB.in[NZ][e];
-            const double arm = WB.arm[e], qx = WB.q[0][e], qy = WB.q[1][e], qz = WB.q[2][e];
-            // (row i's sums: fx fy fz - tx ty tz in the accumulators, or the particles' arrays)
-            double* const fs[7] = {&sum_at(i, 0), &sum_at(i, 1), &sum_at(i, 2), nullptr,
-                                   &sum_at(i, 4), &sum_at(i, 5), &sum_at(i, 6)};
-            *fs[0] += fx;
-            *fs[1] += fy;
-            *fs[2] += fz;
-            if (Model::kTangential || Model::kRolling) {
-              const double cx = ny * ftz - nz * fty, cy = nz * ftx - nx * ftz,
-                           cz = nx * fty - ny * ftx;
-              *fs[4] += mx - arm * cx;
-              *fs[5] += my - arm * cy;
-              *fs[6] += mz - arm * cz;
-            }
-            // the reaction on the wall: -F at q, and the rolling torque -M
-            WallLoad& wl = A.loads[wk];
-            wl.f[0] -= fx;
-            wl.f[1] -= fy;
-            wl.f[2] -= fz;
-            wl.torque_z -= qx * fy - qy * fx + mz;
-            ++nwall;
-            const double ri = RAD[i];
-            max_ov = std::max(max_ov, WB.in[DELTA][e] / ri);
-            max_app = std::max(max_app, -WB.out[VN][e]);
-            if (record) {
-              ContactRecord cr;
-              cr.i = static_cast<int32_t>(P.id[i]);
-              cr.j = -static_cast<int32_t>(wk) - 1;
-              cr.f[0] = fx;
-              cr.f[1] = fy;
-              cr.f[2] = fz;
-              cr.branch[0] = qx - X[i];
-              cr.branch[1] = qy - Y[i];
-              cr.branch[2] = qz - Z[i];
-              cr.point[0] = qx;
-              cr.point[1] = qy;
-              cr.point[2] = qz;
-              A.rec.whole.push_back(cr);
-            }
-          }
-        }
-      }
+      if (walls_on_) wall_pass(r0, r1);
       if (r1 > band) finish_rows(tail, std::max(r0, band), r1, m2, m1);
     }
 #pragma omp barrier
