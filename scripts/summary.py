@@ -20,14 +20,13 @@ if os.path.exists(path):
         rows[(p[0], p[1])] = p[2:5]
 # alpha3 and b2 are nearly degenerate over one cell's range of phi (bin/fit, fit_muKT): the
 # dense term at the fit's pivot phi is what the data determine; the paper's Eq. 33 there
+# (phi_c = 0.64, fit's default), listed after b2
 if ("mu_KT", "phi_pivot") in rows:
     phi = float(rows[("mu_KT", "phi_pivot")][0])
-    ref = dict(paper)
-    paper = {}
-    for key, val in ref.items():
-        paper[key] = val
-        if key == ("mu_KT", "b2"):
-            paper[("mu_KT", "mu1_pivot")] = 0.68 * (0.64 - phi) ** 0.233
+    mu1 = paper[("mu_KT", "alpha3")] * (0.64 - phi) ** paper[("mu_KT", "b2")]
+    items = list(paper.items())
+    at = [k for k, _ in items].index(("mu_KT", "b2")) + 1
+    paper = dict(items[:at] + [(("mu_KT", "mu1_pivot"), mu1)] + items[at:])
 print(f"\nFigures: {os.path.join(data, 'figures')}/")
 for f in sorted(glob.glob(os.path.join(data, "figures", "*.png"))):
     print("  " + f)
