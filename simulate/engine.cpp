@@ -17,7 +17,7 @@
 namespace vc::sim {
 
 namespace {
-constexpr size_t kAcc = 8;  // doubles per row of the force accumulators (Engine::acc_)
+constexpr size_t kAcc = 8;  // doubles per row of the force accumulators (Engine::Buffer)
 }  // namespace
 
 Engine::Engine(const EngineParams& prm) : prm_(prm) {
@@ -393,16 +393,16 @@ void Engine::kick_rows(Tail tail, const double* const F[6], size_t f0, size_t i0
 
 // The last pass of the force pass over rows [a, b) of a thread, from the accumulators: each
 // row's sums (and gravity) become its force and torque, the tail kicks it, and its
-// accumulator is zeroed for the next evaluation (acc_ is all zeros between evaluations, so
-// no pass clears it before the sums). The particles' force arrays are written only where
-// something reads them after the step (the last step of a call, or no tail): between two
+// accumulator is zeroed for the next evaluation (the accumulators are all zeros between
+// evaluations, so no pass clears them before the sums). The particles' force arrays are written
+// only where something reads them after the step (the last step of a call, or no tail): between two
 // steps of one call the kick reads the sums from a block of 64 rows in L1, and at 160,000
 // particles that spares two streams of 48 bytes per row through memory.
-void Engine::finish_rows(Tail tail, size_t a, size_t b, double& m2, double& m1) {
+void Engine::finish_rows(Tail tail, double* FA, size_t off, size_t mask, size_t a, size_t b,
+                         double& m2, double& m1) {
   constexpr size_t kB = 64;
   alignas(64) double sf[6][kB];
   const double* const F[6] = {sf[0], sf[1], sf[2], sf[3], sf[4], sf[5]};
-  double* __restrict FA = acc_.data();
   const double* __restrict MASS = p_.mass.data();
   const double mg = prm_.gravity;
   const bool keep = tail != Tail::KickDrift;
@@ -411,7 +411,7 @@ void Engine::finish_rows(Tail tail, size_t a, size_t b, double& m2, double& m1) 
   for (size_t r0 = a; r0 < b; r0 += kB) {
     const size_t r1 = std::min(b, r0 + kB), m = r1 - r0;
     for (size_t k = 0; k < m; ++k) {
-      double* f = FA + kAcc * (r0 + k);
+      double* f = FA + kAcc * ((r0 + k - off) & mask);
       sf[0][k] = f[0];
       sf[1][k] = f[1];
       sf[2][k] = f[2];
@@ -1386,7 +1386,8 @@ void unpack_history(const ContactBatch& B, size_t nb, double* hist) {
   for (size_t m = 0; m < nb; ++m) hist_in<H>(hist + size_t(H) * BK[m], h0, h1, h2, h3, h4, h5, m);
 }
 
-// Pass 4: Newton's third law into the per-row accumulators (Engine::acc_): 8 doubles per row,
+// Pass 4: Newton's third law into the per-row accumulators (Engine::Buffer; row i at slot
+// i & mask of the thread's ring): 8 doubles per row,
 // fx fy fz - | tx ty tz -, one cache line, so that a pair adds to its two rows in four
 // 32-byte read-modify-writes instead of twelve scalar ones in six arrays (the partner's row
 // is the random access of the pass: one line to fetch instead of six). i gets +F and its
@@ -1397,13 +1398,16 @@ void unpack_history(const ContactBatch& B, size_t nb, double* hist) {
 // order, each component the same additions as a scalar loop: the sums are bit for bit the
 // same, whatever the vector width.
 template <bool Torque, bool Pair, bool Split>
-void accumulate(const ContactBatch& B, size_t nb, double* __restrict acc, double* over, size_t b) {
+void accumulate(const ContactBatch& B, size_t nb, double* __restrict acc, size_t mask, double* over,
+                size_t b) {
   const uint32_t* __restrict BI = B.i.data();
   const uint32_t* __restrict BJ = B.j.data();
   const double *o0 = B.f[0].data(), *o1 = B.f[1].data(), *o2 = B.f[2].data();
   const double *o3 = B.f[3].data(), *o4 = B.f[4].data(), *o5 = B.f[5].data();
   const double *o6 = B.f[6].data(), *o7 = B.f[7].data(), *o8 = B.f[8].data();
-  auto row_j = [&](uint32_t j) { return (!Split || j < b ? acc : over) + kAcc * j; };
+  auto row_j = [&](uint32_t j) {
+    return !Split || j < b ? acc + kAcc * (j & mask) : over + kAcc * j;
+  };
   size_t m0 = 0;
 #ifdef __AVX2__
   // four pairs at a time: the batch's columns transposed into one (x, y, z, 0) vector per
@@ -1418,7 +1422,7 @@ void accumulate(const ContactBatch& B, size_t nb, double* __restrict acc, double
     if (Torque) rows(o3, o4, o5, m0, ti);
     if (Torque && Pair) rows(o6, o7, o8, m0, tj);
     for (int k = 0; k < 4; ++k) {
-      double* pi = acc + kAcc * BI[m0 + k];
+      double* pi = acc + kAcc * (BI[m0 + k] & mask);
       _mm256_store_pd(pi, _mm256_add_pd(_mm256_load_pd(pi), f[k]));
       if (Torque) _mm256_store_pd(pi + 4, _mm256_add_pd(_mm256_load_pd(pi + 4), ti[k]));
       if (Pair) {
@@ -1430,7 +1434,7 @@ void accumulate(const ContactBatch& B, size_t nb, double* __restrict acc, double
   }
 #endif
   for (size_t m = m0; m < nb; ++m) {
-    double* pi = acc + kAcc * BI[m];
+    double* pi = acc + kAcc * (BI[m] & mask);
     pi[0] += o0[m];
     pi[1] += o1[m];
     pi[2] += o2[m];
@@ -1816,22 +1820,12 @@ void Engine::forces(Tail tail) {
   const bool trim = large_heap();
   // (page-aligned: no 32-byte block of a record straddles two cache lines)
   double* const hot = hot_.data();
-  // Where the sums go: the per-row accumulators, or in an evaluation that records its
-  // contacts (followed by a snapshot) the particles' arrays directly: its records then grow
-  // while the accumulators' pages are handed back, and the snapshot's peak of memory does
-  // not hold them (64 B per row).
+  // Where the sums go: each thread's accumulators (Buffer), or in an evaluation that records
+  // its contacts (followed by a snapshot) the particles' arrays directly, as the records'
+  // order of sums wants them.
   const bool direct = record;
-  if (direct)
-    acc_.release();
-  else
-    acc_.reserve(kAcc * n);
-  double* const FA = direct ? nullptr : acc_.data();
   double* const F6[6] = {P.fx.data(), P.fy.data(), P.fz.data(),
                          P.tx.data(), P.ty.data(), P.tz.data()};
-  // component c (0-2 force, 4-6 torque, the accumulators' layout) of row i's sums
-  auto sum_at = [&](size_t i, int c) -> double& {
-    return direct ? F6[c < 3 ? c : c - 1][i] : FA[kAcc * i + c];
-  };
   constexpr bool kTorque = Model::kTangential || Model::kRolling;
 
   double m2 = max_disp2_, m1 = 0;  // (the tail's drift)
@@ -1869,14 +1863,7 @@ void Engine::forces(Tail tail) {
     if (candidates_due()) {
       fill(b);
       // The run's peak of memory: a build holds the old and the new candidates, and the old
-      // ones stay resident in the heap until trimmed. The accumulators are rewritten in full
-      // below, so where the candidates are large (trim) their pages go back during the build,
-      // and the heap is trimmed before they are written again (no thread writes them before
-      // the single's barrier). (Releasing them at every build cost the small wedge 2.5 %.)
-      if (trim) {
-#pragma omp master
-        acc_.release();
-      }
+      // ones stay resident in the heap until trimmed (below, where they are large).
       const RowPos q{hot, hot + 1, hot + 2, hot + 3, kHot};
       build_candidates(pairs_, chunk_[t], chunk_[t + 1], kTile, q, s_in, H, cand_[t]);
       if (ghosts)
@@ -1894,22 +1881,58 @@ void Engine::forces(Tail tail) {
     }
     ThreadAcc& A = acc[t];
     if (walls_on_) A.loads.assign(walls_.size(), WallLoad{});
-    // own rows in place (the accumulators, acc_, all zeros here: finish_rows), partners
+    // (the band: rows that the pairs of earlier threads reach, kicked after the barrier)
+    const size_t band = direct ? b : std::min(b, reached);
+    // Own rows in the ring (all zeros here: finish_rows), then the band's in `band`, partners
     // beyond them in the thread's buffer (size_buffers), its base shifted so that row j is
-    // at kAcc * j
+    // at kAcc * j. The ring holds the widest window of rows whose sums are open at once: a
+    // tile's first row up to the farthest partner of it and the tiles before it, from the
+    // thread's first row while the tile holds band rows (they stay until the band's move
+    // below).
     if (direct)
       for (double* F : F6) std::fill(F + a, F + b, 0.0);
     Buffer& Bf = buf_[t];
+    double* RA = nullptr;  // the ring (row i at slot i & mask)
+    double* BA = nullptr;  // the band (row i at i - a)
+    size_t mask = 0;
+    if (!direct) {
+      const Candidates& C = cand_[t];
+      size_t need = 1, end = a;  // (end: the farthest row that a tile so far has opened)
+      for (size_t q = 0; q + 1 < C.tile.size(); ++q) {
+        const size_t r0 = a + q * kTile, r1 = std::min(b, r0 + kTile);
+        end = std::max(end, std::min(b, std::max(r1, size_t(C.reach[q]) + 1)));
+        need = std::max(need, end - (r0 < band ? a : r0));
+      }
+      size_t w = 1;
+      while (w < need) w *= 2;
+      // (a fresh ring where it must grow, or where it is 4x wider than the window: pages
+      // mapped anew are zeros)
+      if (w > Bf.ring_rows || 4 * w < Bf.ring_rows) {
+        Bf.ring = PageArray{};
+        Bf.ring.reserve(kAcc * w);
+        Bf.ring_rows = w;
+      }
+      RA = Bf.ring.data();
+      mask = Bf.ring_rows - 1;
+      if (band > a) {
+        Bf.band.reserve(kAcc * (band - a));
+        BA = Bf.band.data();
+      }
+    }
+    // component c (0-2 force, 4-6 torque, the accumulators' layout) of own row i's sums
+    auto sum_at = [&](size_t i, int c) -> double& {
+      return direct ? F6[c < 3 ? c : c - 1][i] : RA[kAcc * (i & mask) + c];
+    };
     const size_t len = Bf.rows;
     if (len) std::fill(Bf.f.data(), Bf.f.data() + kAcc * len, 0.0);
-    double* const over = len ? Bf.f.data() - kAcc * b : FA;
+    double* const over = len ? Bf.f.data() - kAcc * b : RA;
     auto sums = [&](auto torque, auto pair, auto split, const ContactBatch& B, size_t m_n) {
       constexpr bool Tq = decltype(torque)::value, Pr = decltype(pair)::value,
                      Sp = decltype(split)::value;
       if (direct)
         accumulate_direct<Tq, Pr, Sp>(B, m_n, F6, over, b);
       else
-        accumulate<Tq, Pr, Sp>(B, m_n, FA, over, b);
+        accumulate<Tq, Pr, Sp>(B, m_n, RA, mask, over, b);
     };
     using Torque = std::integral_constant<bool, kTorque>;
     double max_ov = 0, max_app = 0;
@@ -2037,7 +2060,6 @@ void Engine::forces(Tail tail) {
         }
       }
     };
-    const size_t band = direct ? b : std::min(b, reached);
     const size_t ntile = cand_[t].tile.size() - 1;  // (tiles of kTile rows from a)
     for (size_t q = 0; q < ntile; ++q) {
       const size_t r0 = a + q * kTile, r1 = std::min(b, r0 + kTile);
@@ -2079,7 +2101,16 @@ void Engine::forces(Tail tail) {
         }
       }
       if (walls_on_) wall_pass(r0, r1);
-      if (r1 > band) finish_rows(tail, std::max(r0, band), r1, m2, m1);
+      if (!direct && r0 < band && band <= r1) {
+        // the thread's own sums of its band rows are complete (later tiles' pairs reach only
+        // later rows): out of the ring, whose slots later rows take
+        for (size_t i = a; i < band; ++i) {
+          double* f = RA + kAcc * (i & mask);
+          std::copy(f, f + kAcc, BA + kAcc * (i - a));
+          std::fill(f, f + kAcc, 0.0);
+        }
+      }
+      if (r1 > band) finish_rows(tail, RA, 0, mask, std::max(r0, band), r1, m2, m1);
     }
 #pragma omp barrier
     if (T > 1) {
@@ -2089,8 +2120,9 @@ void Engine::forces(Tail tail) {
         const double* Sf = buf_[s].f.data();
         const size_t slen = buf_[s].rows, sb = chunk_[s + 1];
         const size_t lo = std::max(a, sb), hi = std::min(b, sb + slen);
-        for (size_t i = lo; i < hi; ++i)
-          for (int c : {0, 1, 2, 4, 5, 6}) sum_at(i, c) += Sf[kAcc * (i - sb) + c];
+        for (size_t i = lo; i < hi; ++i)  // (within the band: hi_s < reached)
+          for (int c : {0, 1, 2, 4, 5, 6})
+            (direct ? F6[c < 3 ? c : c - 1][i] : BA[kAcc * (i - a) + c]) += Sf[kAcc * (i - sb) + c];
       }
     }
     // the sums (and gravity) into the rows' forces and torques, then the tail's kicks
@@ -2099,7 +2131,7 @@ void Engine::forces(Tail tail) {
         for (size_t i = a; i < b; ++i) P.fz[i] -= MASS[i] * mg;
       kick_rows(tail, F6, 0, a, b, m2, m1);
     } else {
-      finish_rows(tail, a, band, m2, m1);
+      finish_rows(tail, BA, a, ~size_t(0), a, band, m2, m1);
     }
     A.max_overlap = max_ov;
     A.max_approach = max_app;

@@ -342,7 +342,9 @@ class Engine {
   void drift_kick();
   void kick_rows(Tail tail, const double* const F[6], size_t f0, size_t i0, size_t i1, double& m2,
                  double& m1);
-  void finish_rows(Tail tail, size_t a, size_t b, double& m2, double& m1);
+  // (row i's sums at FA + kAcc * ((i - off) & mask): a thread's ring or its band, Buffer)
+  void finish_rows(Tail tail, double* FA, size_t off, size_t mask, size_t a, size_t b, double& m2,
+                   double& m1);
   void index_wall_rows();
   bool large_heap() const;
   void partition_rows();
@@ -386,15 +388,24 @@ class Engine {
   // and the ghost rows [n_real + gchunk_[t], n_real + gchunk_[t+1]): where the ghost layer
   // splits, the images of its own rows (it moves them in the force pass), else equal shares
   std::vector<size_t> gchunk_;
+  // Per thread, the sums of the pair, seam and wall forces and torques of one evaluation,
+  // one cache line per row: fx fy fz - | tx ty tz - (engine.cpp, accumulate), copied into
+  // the particles' arrays by the kicks (an evaluation that records its contacts sums into
+  // those directly). A row's sums live only from its first pair with an earlier row to its
+  // kick, a window of rows that moves along with the tiles: row i sums at slot i & (ring
+  // rows - 1) of a ring that holds the widest window (Engine::forces), so the slots stay in
+  // cache where one line per row of the bed came from memory at every step (160,000
+  // particles: 10 MB). The rows that earlier threads' pairs reach (the band, kicked after
+  // the barrier) move out of the ring into `band` once the thread's own pairs with them are
+  // summed; its partners beyond its rows go to `f`. All zeros between evaluations.
   struct Buffer {
-    PageArray f;  // rows x 8 doubles, as acc_
+    PageArray f;  // rows [chunk_t+1, hi_t] x 8 doubles
     size_t rows = 0;
-  };  // the rows beyond the thread's own
+    PageArray ring;  // ring_rows x 8 doubles (a power of two)
+    size_t ring_rows = 0;
+    PageArray band;  // rows [chunk_t, band) x 8 doubles
+  };
   std::vector<Buffer> buf_;
-  // per row, the sums of the pair, seam and wall forces and torques of one evaluation: fx fy
-  // fz - | tx ty tz -, one cache line (engine.cpp, accumulate), copied into the particles'
-  // arrays (an evaluation that records its contacts sums into those directly)
-  PageArray acc_;
   // per thread: the touching pairs of its rows (pairs and seam ghosts)
   std::vector<ContactBatch> batch_, gbatch_;
   std::vector<WallBatch> wbatch_;
