@@ -18,6 +18,11 @@ namespace vc::sim {
 
 namespace {
 constexpr size_t kAcc = 8;  // doubles per row of the force accumulators (Engine::Buffer)
+// The per-row record the pair passes read (Engine::hot_): x y z r | vx vy vz m | wx wy wz -.
+// A list entry's partner is then one 32-byte block (touching) or three (pack), instead of
+// one cache line in each of up to eleven arrays. Between two steps of one call the records
+// are the rows' state (Engine::hot_fresh_).
+constexpr size_t kHot = 12;
 }  // namespace
 
 Engine::Engine(const EngineParams& prm) : prm_(prm) {
@@ -296,25 +301,26 @@ namespace {
 // Kicks = 2 is the final kick of a step and the first of the next: the same operations in
 // the same order as two calls (bit for bit their result), each row read and written once.
 // The forces and torques of row i are F[0..5][i - f0] (the particles' arrays, f0 = 0, or a
-// block of them, Engine::finish_rows).
+// block of them, Engine::finish_rows); its state is U[0..8][S * i] (x y z vx vy vz wx wy wz:
+// the particles' arrays, S = 1, or the per-row records, S = kHot).
 // With Drift, m1 likewise: the largest squared displacement since positions x1 y1 z1 (those
 // of the last build of the contact candidates).
-template <int Kicks, bool Drift>
-double verlet(Particles& P, const double* const F[6], size_t f0, const double* __restrict x0,
-              const double* __restrict y0, const double* __restrict z0, const double* __restrict x1,
-              const double* __restrict y1, const double* __restrict z1, size_t i0, size_t i1,
-              double dt, double m2, double& m1_out) {
+template <int Kicks, bool Drift, size_t S>
+double verlet(const Particles& P, double* const U[9], const double* const F[6], size_t f0,
+              const double* __restrict x0, const double* __restrict y0, const double* __restrict z0,
+              const double* __restrict x1, const double* __restrict y1, const double* __restrict z1,
+              size_t i0, size_t i1, double dt, double m2, double& m1_out) {
   double m1 = m1_out;
   const double h = 0.5 * dt;
-  double* __restrict x = P.x.data();
-  double* __restrict y = P.y.data();
-  double* __restrict z = P.z.data();
-  double* __restrict vx = P.vx.data();
-  double* __restrict vy = P.vy.data();
-  double* __restrict vz = P.vz.data();
-  double* __restrict wx = P.wx.data();
-  double* __restrict wy = P.wy.data();
-  double* __restrict wz = P.wz.data();
+  double* __restrict x = U[0];
+  double* __restrict y = U[1];
+  double* __restrict z = U[2];
+  double* __restrict vx = U[3];
+  double* __restrict vy = U[4];
+  double* __restrict vz = U[5];
+  double* __restrict wx = U[6];
+  double* __restrict wy = U[7];
+  double* __restrict wz = U[8];
   const double* __restrict fx = F[0] - f0;
   const double* __restrict fy = F[1] - f0;
   const double* __restrict fz = F[2] - f0;
@@ -326,7 +332,8 @@ double verlet(Particles& P, const double* const F[6], size_t f0, const double* _
 #pragma omp simd reduction(max : m2, m1)
   for (size_t i = i0; i < i1; ++i) {
     const double im = inv_m[i], ii = inv_i[i];
-    double ux = vx[i], uy = vy[i], uz = vz[i], ox = wx[i], oy = wy[i], oz = wz[i];
+    double ux = vx[S * i], uy = vy[S * i], uz = vz[S * i], ox = wx[S * i], oy = wy[S * i],
+           oz = wz[S * i];
     for (int k = 0; k < Kicks; ++k) {
       ux += h * fx[i] * im;
       uy += h * fy[i] * im;
@@ -335,20 +342,20 @@ double verlet(Particles& P, const double* const F[6], size_t f0, const double* _
       oy += h * ty[i] * ii;
       oz += h * tz[i] * ii;
     }
-    vx[i] = ux;
-    vy[i] = uy;
-    vz[i] = uz;
-    wx[i] = ox;
-    wy[i] = oy;
-    wz[i] = oz;
+    vx[S * i] = ux;
+    vy[S * i] = uy;
+    vz[S * i] = uz;
+    wx[S * i] = ox;
+    wy[S * i] = oy;
+    wz[S * i] = oz;
     if (Drift) {
-      x[i] += dt * ux;
-      y[i] += dt * uy;
-      z[i] += dt * uz;
-      const double dx = x[i] - x0[i], dy = y[i] - y0[i], dz = z[i] - z0[i];
+      x[S * i] += dt * ux;
+      y[S * i] += dt * uy;
+      z[S * i] += dt * uz;
+      const double dx = x[S * i] - x0[i], dy = y[S * i] - y0[i], dz = z[S * i] - z0[i];
       const double d2 = dx * dx + dy * dy + dz * dz;
       m2 = d2 > m2 ? d2 : m2;
-      const double ex = x[i] - x1[i], ey = y[i] - y1[i], ez = z[i] - z1[i];
+      const double ex = x[S * i] - x1[i], ey = y[S * i] - y1[i], ez = z[S * i] - z1[i];
       const double e2 = ex * ex + ey * ey + ez * ez;
       m1 = e2 > m1 ? e2 : m1;
     }
@@ -360,6 +367,7 @@ double verlet(Particles& P, const double* const F[6], size_t f0, const double* _
 
 // (each thread its rows of the force pass, which it kicks at the end of that pass: chunk_)
 void Engine::drift_kick() {
+  hot_fresh_ = false;  // (a call's first step: the arrays hold the state)
   double m2 = max_disp2_, m1 = 0;
   Particles& P = p_;
   const double* const F[6] = {P.fx.data(), P.fy.data(), P.fz.data(),
@@ -374,32 +382,136 @@ void Engine::drift_kick() {
 }
 
 // The end of the force pass for thread t: the tail's kicks (and drift) of its rows, their
-// forces in F (f0 as in verlet).
+// forces in F (f0 as in verlet), their state in the records (rec, hot_fresh_: a tail that
+// ends the call writes it back to the arrays) or in the arrays (rec = nullptr).
 // (m1: as in verlet; the candidates' reference positions have a row for every real row once
 // an evaluation has run, which setup() does)
 void Engine::kick_rows(Tail tail, const double* const F[6], size_t f0, size_t i0, size_t i1,
-                       double& m2, double& m1) {
+                       double& m2, double& m1, double* rec) {
+  Particles& P = p_;
+  double* const U[9] = {P.x.data(),  P.y.data(),  P.z.data(),  P.vx.data(), P.vy.data(),
+                        P.vz.data(), P.wx.data(), P.wy.data(), P.wz.data()};
+  double* const R[9] = {rec,     rec + 1, rec + 2, rec + 4, rec + 5,
+                        rec + 6, rec + 8, rec + 9, rec + 10};
   const double *x1 = x1_.data(), *y1 = y1_.data(), *z1 = z1_.data();
+  const double *x0 = x0_.data(), *y0 = y0_.data(), *z0 = z0_.data();
+  const double dt = prm_.dt;
   if (tail == Tail::KickDrift)
-    m2 = verlet<2, true>(p_, F, f0, x0_.data(), y0_.data(), z0_.data(), x1, y1, z1, i0, i1, prm_.dt,
-                         m2, m1);
+    m2 = rec ? verlet<2, true, kHot>(P, R, F, f0, x0, y0, z0, x1, y1, z1, i0, i1, dt, m2, m1)
+             : verlet<2, true, 1>(P, U, F, f0, x0, y0, z0, x1, y1, z1, i0, i1, dt, m2, m1);
   else if (tail == Tail::Start)
-    m2 = verlet<1, true>(p_, F, f0, x0_.data(), y0_.data(), z0_.data(), x1, y1, z1, i0, i1, prm_.dt,
-                         m2, m1);
+    m2 = verlet<1, true, 1>(P, U, F, f0, x0, y0, z0, x1, y1, z1, i0, i1, dt, m2, m1);
   else if (tail == Tail::Kick)
-    verlet<1, false>(p_, F, f0, nullptr, nullptr, nullptr, nullptr, nullptr, nullptr, i0, i1,
-                     prm_.dt, 0.0, m1);
+    rec ? verlet<1, false, kHot>(P, R, F, f0, x0, y0, z0, x1, y1, z1, i0, i1, dt, 0.0, m1)
+        : verlet<1, false, 1>(P, U, F, f0, x0, y0, z0, x1, y1, z1, i0, i1, dt, 0.0, m1);
+  if (rec && tail != Tail::KickDrift) records_to_arrays(i0, i1);
 }
+
+// The state of rows [a, b) from their records into the particles' arrays (positions,
+// velocities, angular velocities): where the records hold it (hot_fresh_) and something
+// else is about to read the arrays.
+void Engine::records_to_arrays(size_t a, size_t b) {
+  Particles& P = p_;
+  const double* rec = hot_.data();
+  double* const U[9] = {P.x.data(),  P.y.data(),  P.z.data(),  P.vx.data(), P.vy.data(),
+                        P.vz.data(), P.wx.data(), P.wy.data(), P.wz.data()};
+  constexpr int kCol[9] = {0, 1, 2, 4, 5, 6, 8, 9, 10};
+  for (size_t i = a; i < b; ++i)
+    for (int c = 0; c < 9; ++c) U[c][i] = rec[kHot * i + kCol[c]];
+}
+
+#ifdef __AVX2__
+namespace {
+// The tail's kicks (and drift) of rows [a, b) whose state is in their records (rec, kHot)
+// and whose sums are in the accumulators (row i at FA + kAcc * ((i - off) & mask), zeroed
+// here), each row's three 32-byte blocks as vectors: (vx vy vz m) += dt/2 (fx fy fz 0) / m and
+// (wx wy wz 0) += dt/2 (tx ty tz 0) / I, Kicks times, then (x y z r) += dt (vx vy vz 0).
+// The unused lanes stay as they are (m + 0, r + 0). Gravity (mg: m g, 0 without) joins the
+// sums first; PF (or nullptr) gets the forces and torques where something reads them after
+// the step. m2 and m1: the largest squared displacements since x0 and x1, as in verlet.
+template <int Kicks, bool Drift>
+void kick_records(double* __restrict rec, double* __restrict FA, size_t off, size_t mask,
+                  const double* __restrict inv_m, const double* __restrict inv_i,
+                  const double* __restrict mass, double mg, double* const PF[6],
+                  const double* const X0[3], const double* const X1[3], size_t a, size_t b,
+                  double dt, double& m2, double& m1) {
+  const __m256d h4 = _mm256_set1_pd(0.5 * dt), dt4 = _mm256_set1_pd(dt);
+  const __m256d g4 = _mm256_setr_pd(0.0, 0.0, mg, 0.0), zero = _mm256_setzero_pd();
+  for (size_t i = a; i < b; ++i) {
+    double* f = FA + kAcc * ((i - off) & mask);
+    __m256d F = _mm256_load_pd(f);
+    const __m256d T = _mm256_load_pd(f + 4);
+    _mm256_store_pd(f, zero);
+    _mm256_store_pd(f + 4, zero);
+    F = _mm256_sub_pd(F, _mm256_mul_pd(_mm256_set1_pd(mass[i]), g4));
+    if (PF) {
+      alignas(32) double s[8];
+      _mm256_store_pd(s, F);
+      _mm256_store_pd(s + 4, T);
+      for (int c = 0; c < 3; ++c) {
+        PF[c][i] = s[c];
+        PF[3 + c][i] = s[4 + c];
+      }
+    }
+    double* q = rec + kHot * i;
+    if (Kicks > 0) {
+      const __m256d im = _mm256_set1_pd(inv_m[i]), ii = _mm256_set1_pd(inv_i[i]);
+      __m256d v = _mm256_load_pd(q + 4), w = _mm256_load_pd(q + 8);
+      const __m256d dv = _mm256_mul_pd(h4, F), dw = _mm256_mul_pd(h4, T);
+      for (int k = 0; k < Kicks; ++k) {
+        v = _mm256_fmadd_pd(dv, im, v);
+        w = _mm256_fmadd_pd(dw, ii, w);
+      }
+      _mm256_store_pd(q + 4, v);
+      _mm256_store_pd(q + 8, w);
+      if (Drift) {
+        const __m256d x = _mm256_fmadd_pd(dt4, _mm256_blend_pd(v, zero, 0x8), _mm256_load_pd(q));
+        _mm256_store_pd(q, x);
+        const double dx = q[0] - X0[0][i], dy = q[1] - X0[1][i], dz = q[2] - X0[2][i];
+        const double d2 = dx * dx + dy * dy + dz * dz;
+        m2 = d2 > m2 ? d2 : m2;
+        const double ex = q[0] - X1[0][i], ey = q[1] - X1[1][i], ez = q[2] - X1[2][i];
+        const double e2 = ex * ex + ey * ey + ez * ez;
+        m1 = e2 > m1 ? e2 : m1;
+      }
+    }
+  }
+}
+}  // namespace
+#endif
 
 // The last pass of the force pass over rows [a, b) of a thread, from the accumulators: each
 // row's sums (and gravity) become its force and torque, the tail kicks it, and its
 // accumulator is zeroed for the next evaluation (the accumulators are all zeros between
-// evaluations, so no pass clears them before the sums). The particles' force arrays are written
-// only where something reads them after the step (the last step of a call, or no tail): between two
-// steps of one call the kick reads the sums from a block of 64 rows in L1, and at 160,000
-// particles that spares two streams of 48 bytes per row through memory.
+// evaluations, so no pass clears them before the sums). The particles' force arrays are
+// written only where something reads them after the step (the last step of a call, or no
+// tail): at 160,000 particles that spares two streams of 48 bytes per row through memory.
+// With rec, the rows' state is in their records (hot_fresh_): the kicks read and write
+// those, one row's three blocks at a time from its accumulator's line (kick_records; on a
+// machine without AVX2 through verlet, from blocks of 64 rows), and a tail that ends the
+// call writes the state back to the arrays. Else from blocks of 64 rows in L1 into verlet.
 void Engine::finish_rows(Tail tail, double* FA, size_t off, size_t mask, size_t a, size_t b,
-                         double& m2, double& m1) {
+                         double& m2, double& m1, double* rec) {
+#ifdef __AVX2__
+  if (rec) {  // (the rows' state in their records: each row's blocks as vectors)
+    const Particles& P = p_;
+    const double mg = gravity_ ? prm_.gravity : 0.0;
+    double* const PF[6] = {p_.fx.data(), p_.fy.data(), p_.fz.data(),
+                           p_.tx.data(), p_.ty.data(), p_.tz.data()};
+    const double* const X0[3] = {x0_.data(), y0_.data(), z0_.data()};
+    const double* const X1[3] = {x1_.data(), y1_.data(), z1_.data()};
+    const double *im = P.inv_mass.data(), *ii = P.inv_inertia.data(), *ms = P.mass.data();
+    const double dt = prm_.dt;
+    if (tail == Tail::KickDrift)
+      kick_records<2, true>(rec, FA, off, mask, im, ii, ms, mg, nullptr, X0, X1, a, b, dt, m2, m1);
+    else if (tail == Tail::Kick)
+      kick_records<1, false>(rec, FA, off, mask, im, ii, ms, mg, PF, X0, X1, a, b, dt, m2, m1);
+    else  // (None: the sums only; Start is drift_kick's)
+      kick_records<0, false>(rec, FA, off, mask, im, ii, ms, mg, PF, X0, X1, a, b, dt, m2, m1);
+    if (tail != Tail::KickDrift) records_to_arrays(a, b);
+    return;
+  }
+#endif
   constexpr size_t kB = 64;
   alignas(64) double sf[6][kB];
   const double* const F[6] = {sf[0], sf[1], sf[2], sf[3], sf[4], sf[5]};
@@ -424,7 +536,7 @@ void Engine::finish_rows(Tail tail, double* FA, size_t off, size_t mask, size_t 
       for (size_t k = 0; k < m; ++k) sf[2][k] -= MASS[r0 + k] * mg;
     if (keep)
       for (int c = 0; c < 6; ++c) std::copy(sf[c], sf[c] + m, PF[c] + r0);
-    kick_rows(tail, F, r0, r0, r1, m2, m1);
+    kick_rows(tail, F, r0, r0, r1, m2, m1, rec);
   }
 }
 
@@ -595,6 +707,8 @@ void remap_springs(std::vector<Active>& act, const std::vector<std::pair<uint64_
 }  // namespace
 
 void Engine::rebuild() {
+  if (hot_fresh_) records_to_arrays(0, p_.n_real);  // (the rebuild sorts and wraps the arrays)
+  hot_fresh_ = false;
   ++stats_.rebuilds;
   // (ids fit 31 bits: configure() refuses others, and without a ghost layer no row arrives)
   if (!ghosts_ && H_ <= 3 && pending_.empty() && walls_.size() < kWall32)
@@ -986,11 +1100,6 @@ void ContactBatch::reserve(size_t n) {
 }
 
 namespace {
-
-// The per-row record the pair passes read (Engine::hot_): x y z r | vx vy vz m | wx wy wz -.
-// A list entry's partner is then one 32-byte block (touching) or three (pack), instead of
-// one cache line in each of up to eleven arrays.
-constexpr size_t kHot = 12;
 
 #ifdef __AVX2__
 // The 4 x 4 transpose of four 32-byte vectors: out[k] holds element k of a, b, c and d (the
@@ -1773,10 +1882,6 @@ void Engine::forces(Tail tail) {
   const bool ghosts = !ghost_pairs_.j.empty();
   const bool split_ghosts = ghosts_ && ghosts_->splits();
   Particles& P = p_;
-  const double* __restrict X = P.x.data();
-  const double* __restrict Y = P.y.data();
-  const double* __restrict Z = P.z.data();
-  const double* __restrict RAD = P.radius.data();
   const double* __restrict MASS = P.mass.data();
 
   for (size_t k = 0; k < walls_.size(); ++k) {
@@ -1796,7 +1901,13 @@ void Engine::forces(Tail tail) {
   }
   if (wbatch_.size() != size_t(T)) wbatch_.resize(T);
   const size_t nall = P.size();
+  const double* const hot_was = hot_.data();
   hot_.reserve(kHot * nall);
+  // The rows' state in the records between two steps of one call (hot_fresh_), where every
+  // reader of it is in this pass: not with ghosts from other domains (their update reads
+  // the arrays between the steps).
+  const bool primary = !ghosts_ || ghosts_->splits();
+  const bool fresh = hot_fresh_ && hot_.data() == hot_was;
   const double s_in = inner_skin_;
   const bool cand_dirty = cand_dirty_ || x1_.size() != nall;
   if (x1_.size() != nall) {
@@ -1820,6 +1931,7 @@ void Engine::forces(Tail tail) {
   const bool trim = large_heap();
   // (page-aligned: no 32-byte block of a record straddles two cache lines)
   double* const hot = hot_.data();
+  double* const rec = primary ? hot : nullptr;  // (where the kicks read and write the state)
   // Where the sums go: each thread's accumulators (Buffer), or in an evaluation that records
   // its contacts (followed by a snapshot) the particles' arrays directly, as the records'
   // order of sums wants them.
@@ -1842,7 +1954,7 @@ void Engine::forces(Tail tail) {
     // threads before it reach; the others then read nothing of it that is not written.
     size_t reached = a;  // (the rows up to which the pairs of threads s < t reach)
     for (int s = 0; s < t; ++s) reached = std::max(reached, hi_[s] + 1);
-    size_t filled = a;
+    size_t filled = fresh ? b : a;  // (fresh: the last evaluation's kicks wrote them)
     auto fill = [&](size_t upto) {  // the records of rows [filled, upto)
       if (upto > filled) {
         fill_records(P, hot, filled, upto);
@@ -1851,7 +1963,14 @@ void Engine::forces(Tail tail) {
     };
     {
       const size_t g0 = n + gchunk_[t], g1 = n + gchunk_[t + 1];
-      if (split_ghosts) ghosts_->update_ghosts(P, g0 - n, g1 - n);
+      if (split_ghosts) {
+        if (fresh)  // (the images' owners are this thread's rows)
+          for (size_t g = g0 - n; g < g1 - n; ++g) {
+            const size_t o = ghosts_->owner(g);
+            records_to_arrays(o, o + 1);
+          }
+        ghosts_->update_ghosts(P, g0 - n, g1 - n);
+      }
       fill_records(P, hot, g0, g1);
       const double d2 = cand_dirty ? 0.0 : max_displacement2(P, X1, Y1, Z1, g0, g1, 0.0);
       fill(std::min(b, reached));
@@ -1870,9 +1989,10 @@ void Engine::forces(Tail tail) {
         build_candidates(ghost_pairs_, chunk_[t], chunk_[t + 1], kTile, q, s_in, H, gcand_[t]);
 #pragma omp for schedule(static)
       for (size_t r = 0; r < nall; ++r) {
-        X1[r] = P.x[r];
-        Y1[r] = P.y[r];
-        Z1[r] = P.z[r];
+        const bool in_rec = fresh && r < n;
+        X1[r] = in_rec ? hot[kHot * r] : P.x[r];
+        Y1[r] = in_rec ? hot[kHot * r + 1] : P.y[r];
+        Z1[r] = in_rec ? hot[kHot * r + 2] : P.z[r];
       }
       if (trim) {
 #pragma omp single
@@ -1971,8 +2091,9 @@ void Engine::forces(Tail tail) {
           const uint32_t wk = wall_list_.j[k];
           const Wall& w = walls_[wk];
           const WallPose& ps = poses_[wk];
-          const WallHit hh = wall_query(w, ps, X[i], Y[i], Z[i]);
-          const double ri = RAD[i];
+          const double* hr = hot + kHot * i;  // x y z r | vx vy vz m | wx wy wz
+          const WallHit hh = wall_query(w, ps, hr[0], hr[1], hr[2]);
+          const double ri = hr[3];
           const double delta = ri - hh.D;
           if (delta <= 0) {
             wall_list_.touch[k] = 0;
@@ -1986,18 +2107,19 @@ void Engine::forces(Tail tail) {
           WB.k[e] = k;
           const double arm = hh.D;  // centre to contact point: -D n
           const double vwx = -ps.omega * hh.qy, vwy = ps.omega * hh.qx;
+          const double vx = hr[4], vy = hr[5], vz = hr[6], wx = hr[8], wy = hr[9], wz = hr[10];
           WB.in[NX][e] = hh.nx;
           WB.in[NY][e] = hh.ny;
           WB.in[NZ][e] = hh.nz;
           WB.in[DELTA][e] = delta;
           WB.in[RS][e] = ri;
-          WB.in[MS][e] = MASS[i];
-          WB.in[VX][e] = P.vx[i] - arm * (P.wy[i] * hh.nz - P.wz[i] * hh.ny) - vwx;
-          WB.in[VY][e] = P.vy[i] - arm * (P.wz[i] * hh.nx - P.wx[i] * hh.nz) - vwy;
-          WB.in[VZ][e] = P.vz[i] - arm * (P.wx[i] * hh.ny - P.wy[i] * hh.nx);
-          WB.in[WX][e] = P.wx[i];
-          WB.in[WY][e] = P.wy[i];
-          WB.in[WZ][e] = P.wz[i] - ps.omega;
+          WB.in[MS][e] = hr[7];
+          WB.in[VX][e] = vx - arm * (wy * hh.nz - wz * hh.ny) - vwx;
+          WB.in[VY][e] = vy - arm * (wz * hh.nx - wx * hh.nz) - vwy;
+          WB.in[VZ][e] = vz - arm * (wx * hh.ny - wy * hh.nx);
+          WB.in[WX][e] = wx;
+          WB.in[WY][e] = wy;
+          WB.in[WZ][e] = wz - ps.omega;
           WB.in[MU][e] = w.friction;
           for (int q = 0; q < H; ++q) WB.h[q][e] = wh[q];
           WB.arm[e] = arm;
@@ -2039,7 +2161,7 @@ void Engine::forces(Tail tail) {
           wl.f[2] -= fz;
           wl.torque_z -= qx * fy - qy * fx + mz;
           ++nwall;
-          const double ri = RAD[i];
+          const double ri = WB.in[RS][e];
           max_ov = std::max(max_ov, WB.in[DELTA][e] / ri);
           max_app = std::max(max_app, -WB.out[VN][e]);
           if (record) {
@@ -2049,9 +2171,9 @@ void Engine::forces(Tail tail) {
             cr.f[0] = fx;
             cr.f[1] = fy;
             cr.f[2] = fz;
-            cr.branch[0] = qx - X[i];
-            cr.branch[1] = qy - Y[i];
-            cr.branch[2] = qz - Z[i];
+            cr.branch[0] = qx - hot[kHot * i];
+            cr.branch[1] = qy - hot[kHot * i + 1];
+            cr.branch[2] = qz - hot[kHot * i + 2];
             cr.point[0] = qx;
             cr.point[1] = qy;
             cr.point[2] = qz;
@@ -2110,7 +2232,7 @@ void Engine::forces(Tail tail) {
           std::fill(f, f + kAcc, 0.0);
         }
       }
-      if (r1 > band) finish_rows(tail, RA, 0, mask, std::max(r0, band), r1, m2, m1);
+      if (r1 > band) finish_rows(tail, RA, 0, mask, std::max(r0, band), r1, m2, m1, rec);
     }
 #pragma omp barrier
     if (T > 1) {
@@ -2129,9 +2251,10 @@ void Engine::forces(Tail tail) {
     if (direct) {
       if (gravity_)
         for (size_t i = a; i < b; ++i) P.fz[i] -= MASS[i] * mg;
-      kick_rows(tail, F6, 0, a, b, m2, m1);
+      kick_rows(tail, F6, 0, a, b, m2, m1, rec);
+      if (rec && tail == Tail::KickDrift) records_to_arrays(a, b);  // (released below)
     } else {
-      finish_rows(tail, BA, a, ~size_t(0), a, band, m2, m1);
+      finish_rows(tail, BA, a, ~size_t(0), a, band, m2, m1, rec);
     }
     A.max_overlap = max_ov;
     A.max_approach = max_app;
@@ -2176,6 +2299,7 @@ void Engine::forces(Tail tail) {
   // rewritten in full by the next evaluation, so their pages are not needed meanwhile
   // (96 B per row off the run's peak resident set, which is the snapshot's)
   if (record) hot_.release();
+  hot_fresh_ = primary && tail == Tail::KickDrift && !record;
 }
 
 ContactSpans Engine::contacts() const {

@@ -150,6 +150,8 @@ class GhostLayer {
   /// ghosts [g0, g1) only.
   virtual size_t ghosts_below(size_t /*row*/) const { return 0; }
   virtual void update_ghosts(Particles& p, size_t /*g0*/, size_t /*g1*/) { update(p); }
+  /// Where splits(): the real row whose image ghost g is.
+  virtual size_t owner(size_t /*g*/) const { return 0; }
   /// Number of distinct images (shifts are taken modulo this).
   virtual int period() const = 0;
   /// Angular speed of the seams (rad/s): a seam sweeping past particles at rest must trigger
@@ -340,11 +342,13 @@ class Engine {
   void forces(Tail tail);
   void compute_forces(Tail tail = Tail::None);
   void drift_kick();
+  // (rec: the rows' state in the per-row records, hot_, else in the particles' arrays)
   void kick_rows(Tail tail, const double* const F[6], size_t f0, size_t i0, size_t i1, double& m2,
-                 double& m1);
+                 double& m1, double* rec = nullptr);
+  void records_to_arrays(size_t a, size_t b);
   // (row i's sums at FA + kAcc * ((i - off) & mask): a thread's ring or its band, Buffer)
   void finish_rows(Tail tail, double* FA, size_t off, size_t mask, size_t a, size_t b, double& m2,
-                   double& m1);
+                   double& m1, double* rec);
   void index_wall_rows();
   bool large_heap() const;
   void partition_rows();
@@ -413,6 +417,12 @@ class Engine {
   // at every force evaluation; on pages of their own, handed back after an evaluation that
   // recorded its contacts (a snapshot's writer then needs memory, the records do not)
   PageArray hot_;
+  // Whether the real rows' records hold their state and the arrays are stale: between two
+  // steps of one call the kicks and drift read and write the records only, so the rows'
+  // state crosses memory once per step (160,000 particles: the arrays were read for the
+  // records and read and written again by the kicks). The arrays are brought up to date
+  // where anything else reads them: the last step of a call, a rebuild, the seam images.
+  bool hot_fresh_ = false;
   // contact candidates per thread (pairs, seam ghosts) with the pairs' history: built again
   // (the history carried over) after every rebuild of the lists, on resume, and when a row
   // has moved by inner_skin_ / 2 since x1_..z1_ (all rows)
