@@ -434,7 +434,8 @@ void kick_records(double* __restrict rec, double* __restrict FA, size_t off, siz
                   const double* __restrict inv_m, const double* __restrict inv_i,
                   const double* __restrict mass, double mg, double* const PF[6],
                   const double* const X0[3], const double* const X1[3], size_t a, size_t b,
-                  double dt, double& m2, double& m1) {
+                  double dt, double& m2_out, double& m1_out) {
+  double m2 = m2_out, m1 = m1_out;  // (in registers: the references may alias the arrays)
   const __m256d h4 = _mm256_set1_pd(0.5 * dt), dt4 = _mm256_set1_pd(dt);
   const __m256d g4 = _mm256_setr_pd(0.0, 0.0, mg, 0.0), zero = _mm256_setzero_pd();
   for (size_t i = a; i < b; ++i) {
@@ -476,6 +477,8 @@ void kick_records(double* __restrict rec, double* __restrict FA, size_t off, siz
       }
     }
   }
+  m2_out = m2;
+  m1_out = m1;
 }
 }  // namespace
 #endif
