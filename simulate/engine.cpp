@@ -18,6 +18,12 @@ namespace vc::sim {
 
 namespace {
 constexpr size_t kAcc = 8;  // doubles per row of the force accumulators (Engine::Buffer)
+// (a spin-wait's pause: the other hardware thread of the core gets the pipeline)
+inline void cpu_relax() {
+#if defined(__x86_64__) || defined(__i386__)
+  __builtin_ia32_pause();
+#endif
+}
 // The per-row record the pair passes read (Engine::hot_): x y z r | vx vy vz m | wx wy wz -.
 // A list entry's partner is then one 32-byte block (touching) or three (pack), instead of
 // one cache line in each of up to eleven arrays. Between two steps of one call the records
@@ -787,6 +793,14 @@ void Engine::rebuild_with() {
               hist_of(&wall_list_.hist[H * k], 1.0, p_.id[i], kWallKey | wall_list_.j[k]));
         }
       }
+      // (the inbound pairs: rows of earlier threads, after the own ones)
+      for (e = C.in0; e < C.i.size(); ++e) {
+        if (!C.touch[e]) continue;
+        const double* h = &C.h[size_t(H) * e];
+        const uint64_t a = p_.id[C.i[e]], b = p_.id[C.j[e]];
+        act.push_back(hist_of(h, 1.0, a, b));
+        if (both) act.push_back(hist_of(h, -1.0, b, a));
+      }
     }
   }
   // the candidates are built again below: freed now, they do not add to the rebuild's peak
@@ -1005,15 +1019,21 @@ void Engine::build_lists() {
 // vane wedge, 1 thread): a pair or seam list entry ~16 ns (its touching test and, for the
 // touching ~60 %, copy, law and sums), a wall entry ~50 ns (closest point and a scalar law),
 // a row ~4 ns (records, sums); weights 4, 12 and 1. With equal rows, the thread holding
-// the floor and the deep bed of a vane cell had ~14 % more work than the other. hi_[t]: the
-// last row a pair of thread t reaches (its force buffer covers rows chunk_[t+1] .. hi_[t]).
+// the floor and the deep bed of a vane cell had ~14 % more work than the other. A pair is
+// the work of the thread that owns its partner j (Engine::forces: inbound pairs). lo_in_[t]:
+// the first row of an earlier thread with a partner in t's rows (its buffer covers rows
+// lo_in_[t] .. chunk_[t] - 1); tail_[t]: t's first row that a later thread's pairs reach.
 // A function of the lists alone: a resumed run (restore_state) gets the same partition.
 void Engine::partition_rows() {
   const size_t n = p_.n_real;
   const int T = nthreads_;
+  // A pair is evaluated by the thread that owns its partner j (for its own pairs that is
+  // also the owner of i), so its cost counts at row j.
+  std::vector<uint32_t> in(n, 0);
+  for (uint32_t j : pairs_.j) ++in[j];
   auto weight = [&](size_t i) {
     const auto entries = [i](const PairList& L) { return uint64_t(L.start[i + 1] - L.start[i]); };
-    return 1 + 4 * (entries(pairs_) + entries(ghost_pairs_)) + 12 * entries(wall_list_);
+    return 1 + 4 * (uint64_t(in[i]) + entries(ghost_pairs_)) + 12 * entries(wall_list_);
   };
   uint64_t total = 0;
   for (size_t i = 0; i < n; ++i) total += weight(i);
@@ -1025,12 +1045,26 @@ void Engine::partition_rows() {
     sum += weight(i);
     while (t < T && sum * uint64_t(T) >= total * uint64_t(t)) chunk_[t++] = i + 1;
   }
-  hi_.assign(T, 0);
+  // the inbound pairs of each thread: from rows lo_in_[t] .. chunk_[t] - 1
+  lo_in_.assign(T, 0);
+  for (t = 0; t < T; ++t) lo_in_[t] = chunk_[t];
+  t = 0;
+  for (size_t i = 0; i < n; ++i) {
+    while (t + 1 < T && i >= chunk_[t + 1]) ++t;
+    for (uint32_t k = pairs_.start[i]; k < pairs_.start[i + 1]; ++k) {
+      const uint32_t j = pairs_.j[k];
+      if (j < chunk_[t + 1]) continue;
+      const int u =
+          int(std::upper_bound(chunk_.begin(), chunk_.end(), size_t(j)) - chunk_.begin()) - 1;
+      lo_in_[u] = std::min(lo_in_[u], i);
+    }
+  }
+  // the rows of each thread that later threads' inbound pairs reach
+  tail_.assign(T, 0);
   for (t = 0; t < T; ++t) {
-    size_t hi = chunk_[t + 1] > 0 ? chunk_[t + 1] - 1 : 0;
-    for (uint32_t k = pairs_.start[chunk_[t]]; k < pairs_.start[chunk_[t + 1]]; ++k)
-      hi = std::max<size_t>(hi, pairs_.j[k]);
-    hi_[t] = hi;
+    size_t lo = chunk_[t + 1];
+    for (int u = t + 1; u < T; ++u) lo = std::min(lo, lo_in_[u]);
+    tail_[t] = std::clamp(lo, chunk_[t], chunk_[t + 1]);
   }
   const size_t ng = p_.size() - n;
   const bool own = ghosts_ && ghosts_->splits();
@@ -1047,18 +1081,18 @@ void Engine::index_wall_rows() {
     for (uint32_t k = ws[i]; k < ws[i + 1]; ++k) wall_rows_[k] = static_cast<uint32_t>(i);
 }
 
-// A thread adds the forces of its pairs to its own rows [chunk_t, chunk_t+1) in place and to
-// a buffer for the partners beyond them, rows [chunk_t+1, hi_t]: with rows sorted in space
+// A thread adds the forces of its pairs to its own rows in place, and the inbound pairs'
+// share of earlier threads' rows [lo_in_t, chunk_t) to a buffer: with rows sorted in space
 // that is a thin layer, so the buffers cost a few rows instead of a copy of every force.
 void Engine::size_buffers() {
   const int T = nthreads_;
   buf_.resize(T);
   for (int t = 0; t < T; ++t) {
-    const size_t b = chunk_[t + 1];
-    const size_t len = T > 1 && chunk_[t + 1] > chunk_[t] && hi_[t] >= b ? hi_[t] - b + 1 : 0;
-    buf_[t].f.reserve(kAcc * len);
+    const size_t len = chunk_[t] - lo_in_[t];
+    buf_[t].back.reserve(kAcc * len);
     buf_[t].rows = len;
   }
+  done_.reset(new Flag[T]);  // (all below the next evaluation's epoch)
 }
 
 // --- forces -----------------------------------------------------------------------------
@@ -1146,18 +1180,18 @@ struct RowPos {
   size_t stride;
 };
 
-void build_candidates(const PairList& L, size_t a, size_t b, size_t tile, RowPos q, double s_in,
-                      int H, Candidates& C) {
+void build_candidates(const PairList& L, size_t a, size_t b, size_t lo_in, size_t jend, size_t tile,
+                      RowPos q, double s_in, int H, Candidates& C) {
   Candidates N;
   const size_t guess = C.k.size() + C.k.size() / 8 + 64;
   N.i.reserve(guess);
   N.j.reserve(guess);
   N.k.reserve(guess);
-  for (size_t i = a; i < b; ++i) {
-    if ((i - a) % tile == 0) N.tile.push_back(N.i.size());
+  auto scan = [&](size_t i, size_t j0) {  // the candidates of row i with partners in [j0, jend)
     const size_t si = q.stride * i;
     for (uint32_t k = L.start[i]; k < L.start[i + 1]; ++k) {
       const uint32_t j = L.j[k];
+      if (j < j0 || j >= jend) continue;
       const size_t sj = q.stride * j;
       const double dx = q.x[si] - q.x[sj], dy = q.y[si] - q.y[sj], dz = q.z[si] - q.z[sj],
                    rs = q.r[si] + q.r[sj] + s_in;
@@ -1167,11 +1201,18 @@ void build_candidates(const PairList& L, size_t a, size_t b, size_t tile, RowPos
         N.k.push_back(k);
       }
     }
+  };
+  for (size_t i = a; i < b; ++i) {
+    if ((i - a) % tile == 0) N.tile.push_back(N.i.size());
+    scan(i, 0);
   }
   N.tile.push_back(N.i.size());
+  N.in0 = N.i.size();
+  for (size_t i = lo_in; i < a; ++i) scan(i, a);
   N.reach.assign(N.tile.size() - 1, 0);
   for (size_t q = 0; q + 1 < N.tile.size(); ++q)
     for (size_t e = N.tile[q]; e < N.tile[q + 1]; ++e) N.reach[q] = std::max(N.reach[q], N.j[e]);
+  for (size_t e = N.in0; e < N.j.size(); ++e) N.in_reach = std::max(N.in_reach, N.j[e]);
   // (first build of a list: the vectors grew by doubling, up to twice what they hold)
   if (N.i.capacity() > N.i.size() + N.i.size() / 4 + 64)
     for (auto* v : {&N.i, &N.j, &N.k}) v->shrink_to_fit();
@@ -1182,13 +1223,20 @@ void build_candidates(const PairList& L, size_t a, size_t b, size_t tile, RowPos
   const size_t m = N.k.size();
   N.h.assign(size_t(H) * m, 0.0);
   N.touch.assign(m, 0);
-  for (size_t e = 0, o = 0; e < m; ++e) {
-    while (o < C.k.size() && C.k[o] < N.k[e]) ++o;  // both in list order
-    if (o < C.k.size() && C.k[o] == N.k[e] && C.touch[o]) {
-      N.touch[e] = 1;
-      for (int c = 0; c < H; ++c) N.h[size_t(H) * e + c] = C.h[size_t(H) * o + c];
+  // (each of the two parts in list order; the rows keep their threads between two builds
+  // of the lists, so an entry stays in its part)
+  auto carry = [&](size_t e0, size_t e1, size_t o0, size_t o1) {
+    for (size_t e = e0, o = o0; e < e1; ++e) {
+      while (o < o1 && C.k[o] < N.k[e]) ++o;
+      if (o < o1 && C.k[o] == N.k[e] && C.touch[o]) {
+        N.touch[e] = 1;
+        for (int c = 0; c < H; ++c) N.h[size_t(H) * e + c] = C.h[size_t(H) * o + c];
+      }
     }
-  }
+  };
+  const size_t cin0 = std::min(C.in0, C.k.size());
+  carry(0, N.in0, 0, cin0);
+  carry(N.in0, m, cin0, C.k.size());
   C = std::move(N);
 }
 
@@ -1504,22 +1552,20 @@ void unpack_history(const ContactBatch& B, size_t nb, double* hist) {
 // 32-byte read-modify-writes instead of twelve scalar ones in six arrays (the partner's row
 // is the random access of the pass: one line to fetch instead of six). i gets +F and its
 // torque, j gets -F and its own torque (Pair = false: a seam ghost, whose real particle gets
-// its share from its own image pair, so only i). A partner j >= b (beyond the thread's rows)
-// goes to the thread's buffer `over` (a compile-time variant: one thread, or one without
-// partners beyond its rows, pays no select). The pairs are added one after the other in batch
-// order, each component the same additions as a scalar loop: the sums are bit for bit the
-// same, whatever the vector width.
-template <bool Torque, bool Pair, bool Split>
-void accumulate(const ContactBatch& B, size_t nb, double* __restrict acc, size_t mask, double* over,
-                size_t b) {
+// its share from its own image pair, so only i). With Back (inbound pairs: i in an earlier
+// thread's rows) row i's share goes to the thread's buffer, `back` + kAcc * i (its base
+// shifted). The pairs are added one after the other in batch order, each component the same
+// additions as a scalar loop: the sums are bit for bit the same, whatever the vector width.
+template <bool Torque, bool Pair, bool Back>
+void accumulate(const ContactBatch& B, size_t nb, double* __restrict acc, size_t mask,
+                double* back) {
   const uint32_t* __restrict BI = B.i.data();
   const uint32_t* __restrict BJ = B.j.data();
   const double *o0 = B.f[0].data(), *o1 = B.f[1].data(), *o2 = B.f[2].data();
   const double *o3 = B.f[3].data(), *o4 = B.f[4].data(), *o5 = B.f[5].data();
   const double *o6 = B.f[6].data(), *o7 = B.f[7].data(), *o8 = B.f[8].data();
-  auto row_j = [&](uint32_t j) {
-    return !Split || j < b ? acc + kAcc * (j & mask) : over + kAcc * j;
-  };
+  auto row_i = [&](uint32_t i) { return Back ? back + kAcc * i : acc + kAcc * (i & mask); };
+  auto row_j = [&](uint32_t j) { return acc + kAcc * (j & mask); };
   size_t m0 = 0;
 #ifdef __AVX2__
   // four pairs at a time: the batch's columns transposed into one (x, y, z, 0) vector per
@@ -1534,7 +1580,7 @@ void accumulate(const ContactBatch& B, size_t nb, double* __restrict acc, size_t
     if (Torque) rows(o3, o4, o5, m0, ti);
     if (Torque && Pair) rows(o6, o7, o8, m0, tj);
     for (int k = 0; k < 4; ++k) {
-      double* pi = acc + kAcc * (BI[m0 + k] & mask);
+      double* pi = row_i(BI[m0 + k]);
       _mm256_store_pd(pi, _mm256_add_pd(_mm256_load_pd(pi), f[k]));
       if (Torque) _mm256_store_pd(pi + 4, _mm256_add_pd(_mm256_load_pd(pi + 4), ti[k]));
       if (Pair) {
@@ -1546,7 +1592,7 @@ void accumulate(const ContactBatch& B, size_t nb, double* __restrict acc, size_t
   }
 #endif
   for (size_t m = m0; m < nb; ++m) {
-    double* pi = acc + kAcc * (BI[m] & mask);
+    double* pi = row_i(BI[m]);
     pi[0] += o0[m];
     pi[1] += o1[m];
     pi[2] += o2[m];
@@ -1570,12 +1616,11 @@ void accumulate(const ContactBatch& B, size_t nb, double* __restrict acc, size_t
 }
 
 // The same sums straight into the particles' six arrays F (fx fy fz tx ty tz), for an
-// evaluation that records its contacts (Engine::forces: the accumulators' pages are then not
-// resident while the records grow); the partners beyond the thread's rows into its buffer
-// as above. Each component gets the same additions in the same order as accumulate().
-template <bool Torque, bool Pair, bool Split>
-void accumulate_direct(const ContactBatch& B, size_t nb, double* const F[6], double* over,
-                       size_t b) {
+// evaluation that records its contacts (Engine::forces); the inbound pairs' share of
+// earlier threads' rows into the buffer as above. Each component gets the same additions in
+// the same order as accumulate().
+template <bool Torque, bool Pair, bool Back>
+void accumulate_direct(const ContactBatch& B, size_t nb, double* const F[6], double* back) {
   const uint32_t* __restrict BI = B.i.data();
   const uint32_t* __restrict BJ = B.j.data();
   const double* const o[9] = {B.f[0].data(), B.f[1].data(), B.f[2].data(),
@@ -1583,21 +1628,21 @@ void accumulate_direct(const ContactBatch& B, size_t nb, double* const F[6], dou
                               B.f[6].data(), B.f[7].data(), B.f[8].data()};
   for (size_t m = 0; m < nb; ++m) {
     const uint32_t i = BI[m];
-    for (int c = 0; c < 3; ++c) F[c][i] += o[c][m];
-    if (Torque)
-      for (int c = 0; c < 3; ++c) F[3 + c][i] += o[3 + c][m];
+    if (Back) {
+      double* pi = back + kAcc * i;
+      for (int c = 0; c < 3; ++c) pi[c] += o[c][m];
+      if (Torque)
+        for (int c = 0; c < 3; ++c) pi[4 + c] += o[3 + c][m];
+    } else {
+      for (int c = 0; c < 3; ++c) F[c][i] += o[c][m];
+      if (Torque)
+        for (int c = 0; c < 3; ++c) F[3 + c][i] += o[3 + c][m];
+    }
     if (Pair) {
       const uint32_t j = BJ[m];
-      if (!Split || j < b) {
-        for (int c = 0; c < 3; ++c) F[c][j] -= o[c][m];
-        if (Torque)
-          for (int c = 0; c < 3; ++c) F[3 + c][j] += o[6 + c][m];
-      } else {
-        double* pj = over + kAcc * j;
-        for (int c = 0; c < 3; ++c) pj[c] -= o[c][m];
-        if (Torque)
-          for (int c = 0; c < 3; ++c) pj[4 + c] += o[6 + c][m];
-      }
+      for (int c = 0; c < 3; ++c) F[c][j] -= o[c][m];
+      if (Torque)
+        for (int c = 0; c < 3; ++c) F[3 + c][j] += o[6 + c][m];
     }
   }
 }
@@ -1860,10 +1905,11 @@ void Engine::build_all_candidates() {
   const bool ghosts = !ghost_pairs_.j.empty();
 #pragma omp parallel for num_threads(T) schedule(static, 1)
   for (int t = 0; t < T; ++t) {
-    build_candidates(pairs_, chunk_[t], chunk_[t + 1], kTile, q, inner_skin_, H_, cand_[t]);
+    build_candidates(pairs_, chunk_[t], chunk_[t + 1], lo_in_[t], chunk_[t + 1], kTile, q,
+                     inner_skin_, H_, cand_[t]);
     if (ghosts)
-      build_candidates(ghost_pairs_, chunk_[t], chunk_[t + 1], kTile, q, inner_skin_, H_,
-                       gcand_[t]);
+      build_candidates(ghost_pairs_, chunk_[t], chunk_[t + 1], chunk_[t], SIZE_MAX, kTile, q,
+                       inner_skin_, H_, gcand_[t]);
   }
   x1_ = p_.x;
   y1_ = p_.y;
@@ -1943,7 +1989,9 @@ void Engine::forces(Tail tail) {
                          P.tx.data(), P.ty.data(), P.tz.data()};
   constexpr bool kTorque = Model::kTangential || Model::kRolling;
 
-  double m2 = max_disp2_, m1 = 0;  // (the tail's drift)
+  double m2 = max_disp2_, m1 = 0;   // (the tail's drift)
+  const uint64_t epoch = ++epoch_;  // (the threads' flags: Flag)
+  const bool sync_start = !fresh || nall > n;
 #pragma omp parallel num_threads(T) reduction(max : m2, m1)
   {
     const int t = omp_get_thread_num();
@@ -1953,12 +2001,12 @@ void Engine::forces(Tail tail) {
     // read them (fill): at 160,000 particles records written in a pass of their own were out
     // of cache again when the pairs read them. First: the images at the seams of its rows,
     // which it moves here where the ghost layer splits (with their displacement since the
-    // candidates' build), and its first rows up to the last one that the pairs of the
-    // threads before it reach; the others then read nothing of it that is not written.
-    size_t reached = a;  // (the rows up to which the pairs of threads s < t reach)
-    for (int s = 0; s < t; ++s) reached = std::max(reached, hi_[s] + 1);
+    // candidates' build), and its last rows, from the first one that the inbound pairs of
+    // later threads reach (tail_); the others then read nothing of it that is not written.
+    const size_t tail_row = direct ? a : tail_[t];  // (own rows from here wait: later threads)
     size_t filled = fresh ? b : a;  // (fresh: the last evaluation's kicks wrote them)
-    auto fill = [&](size_t upto) {  // the records of rows [filled, upto)
+    auto fill = [&](size_t upto) {  // the records of rows [filled, upto), up to the tail's
+      upto = std::min(upto, tail_[t]);
       if (upto > filled) {
         fill_records(P, hot, filled, upto);
         filled = upto;
@@ -1976,10 +2024,14 @@ void Engine::forces(Tail tail) {
       }
       fill_records(P, hot, g0, g1);
       const double d2 = cand_dirty ? 0.0 : max_displacement2(P, X1, Y1, Z1, g0, g1, 0.0);
-      fill(std::min(b, reached));
+      if (!fresh) fill_records(P, hot, tail_[t], b);
+      // (nothing to wait for where the records are the last kicks' and there are no seam
+      // images: every thread takes the same branch)
+      if (sync_start) {
 #pragma omp critical
-      disp2 = std::max(disp2, d2);
+        disp2 = std::max(disp2, d2);
 #pragma omp barrier
+      }
     }
     // the candidates of this thread's rows (every thread takes the same decision)
     if (candidates_due()) {
@@ -1987,9 +2039,8 @@ void Engine::forces(Tail tail) {
       // The run's peak of memory: a build holds the old and the new candidates, and the old
       // ones stay resident in the heap until trimmed (below, where they are large).
       const RowPos q{hot, hot + 1, hot + 2, hot + 3, kHot};
-      build_candidates(pairs_, chunk_[t], chunk_[t + 1], kTile, q, s_in, H, cand_[t]);
-      if (ghosts)
-        build_candidates(ghost_pairs_, chunk_[t], chunk_[t + 1], kTile, q, s_in, H, gcand_[t]);
+      build_candidates(pairs_, a, b, lo_in_[t], b, kTile, q, s_in, H, cand_[t]);
+      if (ghosts) build_candidates(ghost_pairs_, a, b, a, SIZE_MAX, kTile, q, s_in, H, gcand_[t]);
 #pragma omp for schedule(static)
       for (size_t r = 0; r < nall; ++r) {
         const bool in_rec = fresh && r < n;
@@ -2004,27 +2055,25 @@ void Engine::forces(Tail tail) {
     }
     ThreadAcc& A = acc[t];
     if (walls_on_) A.loads.assign(walls_.size(), WallLoad{});
-    // (the band: rows that the pairs of earlier threads reach, kicked after the barrier)
-    const size_t band = direct ? b : std::min(b, reached);
-    // Own rows in the ring (all zeros here: finish_rows), then the band's in `band`, partners
-    // beyond them in the thread's buffer (size_buffers), its base shifted so that row j is
-    // at kAcc * j. The ring holds the widest window of rows whose sums are open at once: a
-    // tile's first row up to the farthest partner of it and the tiles before it, from the
-    // thread's first row while the tile holds band rows (they stay until the band's move
-    // below).
+    // Own rows in the ring (all zeros here: finish_rows), the inbound pairs' share of
+    // earlier threads' rows in the thread's buffer (size_buffers), its base shifted so that
+    // row i is at kAcc * i. The ring holds the widest window of rows whose sums are open at
+    // once: a tile's first row (the tail's first, where the tile reaches the tail rows, which
+    // stay open to the end) up to the farthest partner of it, of the tiles before it and of
+    // the inbound pairs.
     if (direct)
       for (double* F : F6) std::fill(F + a, F + b, 0.0);
     Buffer& Bf = buf_[t];
     double* RA = nullptr;  // the ring (row i at slot i & mask)
-    double* BA = nullptr;  // the band (row i at i - a)
     size_t mask = 0;
     if (!direct) {
       const Candidates& C = cand_[t];
-      size_t need = 1, end = a;  // (end: the farthest row that a tile so far has opened)
+      // (end: the farthest row that the inbound pairs and the tiles so far have opened)
+      size_t need = 1, end = C.in0 < C.k.size() ? size_t(C.in_reach) + 1 : a;
       for (size_t q = 0; q + 1 < C.tile.size(); ++q) {
         const size_t r0 = a + q * kTile, r1 = std::min(b, r0 + kTile);
         end = std::max(end, std::min(b, std::max(r1, size_t(C.reach[q]) + 1)));
-        need = std::max(need, end - (r0 < band ? a : r0));
+        need = std::max(need, end - std::min(r0, tail_row));
       }
       size_t w = 1;
       while (w < need) w *= 2;
@@ -2037,25 +2086,21 @@ void Engine::forces(Tail tail) {
       }
       RA = Bf.ring.data();
       mask = Bf.ring_rows - 1;
-      if (band > a) {
-        Bf.band.reserve(kAcc * (band - a));
-        BA = Bf.band.data();
-      }
     }
     // component c (0-2 force, 4-6 torque, the accumulators' layout) of own row i's sums
     auto sum_at = [&](size_t i, int c) -> double& {
       return direct ? F6[c < 3 ? c : c - 1][i] : RA[kAcc * (i & mask) + c];
     };
     const size_t len = Bf.rows;
-    if (len) std::fill(Bf.f.data(), Bf.f.data() + kAcc * len, 0.0);
-    double* const over = len ? Bf.f.data() - kAcc * b : RA;
-    auto sums = [&](auto torque, auto pair, auto split, const ContactBatch& B, size_t m_n) {
+    if (len) std::fill(Bf.back.data(), Bf.back.data() + kAcc * len, 0.0);
+    double* const back = len ? Bf.back.data() - kAcc * lo_in_[t] : RA;
+    auto sums = [&](auto torque, auto pair, auto inbound, const ContactBatch& B, size_t m_n) {
       constexpr bool Tq = decltype(torque)::value, Pr = decltype(pair)::value,
-                     Sp = decltype(split)::value;
+                     In = decltype(inbound)::value;
       if (direct)
-        accumulate_direct<Tq, Pr, Sp>(B, m_n, F6, over, b);
+        accumulate_direct<Tq, Pr, In>(B, m_n, F6, back);
       else
-        accumulate<Tq, Pr, Sp>(B, m_n, RA, mask, over, b);
+        accumulate<Tq, Pr, In>(B, m_n, RA, mask, back);
     };
     using Torque = std::integral_constant<bool, kTorque>;
     double max_ov = 0, max_app = 0;
@@ -2066,11 +2111,14 @@ void Engine::forces(Tail tail) {
     // N). A row's sums are complete once its own tile is: its pairs with lower rows came from
     // earlier tiles (the list is half, j > i), its seam and wall contacts are its own. So the
     // tile's rows are kicked (and drifted) at once, while their sums and state are in cache.
-    // The exception is the band of rows that the pairs of earlier threads reach: they wait
-    // for those threads' buffers, after the barrier. (A drifted row is not read again in this
-    // pass: the pairs read the records, filled ahead of the tiles, and later tiles reach only
-    // later rows. An evaluation that records its contacts sums into the particles' arrays
-    // and kicks after the barrier.)
+    // A pair whose partner is in a later thread's rows is that thread's (inbound, evaluated
+    // first), so the only rows that wait are the thread's last ones, which later threads'
+    // inbound pairs reach (tail_): they take those threads' buffers after the last tile, with
+    // no barrier (each thread flags its buffer complete). (A drifted row is not read again in
+    // this pass: the pairs read the records, filled ahead of the tiles, later tiles reach
+    // only later rows, and later threads read the tail rows only, before their flag. An
+    // evaluation that records its contacts sums into the particles' arrays and kicks at the
+    // end.)
     size_t nb = 0, ng = 0;
     long nwall = 0;
     const uint32_t* ws = walls_on_ ? wall_list_.start.data() : nullptr;
@@ -2082,8 +2130,8 @@ void Engine::forces(Tail tail) {
     auto wall_pass = [&](size_t r0, size_t r1) {
       // walls: closest point of the wall's surface, the same law with R* = R_i, m* = m_i;
       // the wall's surface moves at Omega z x q and spins at Omega z (rolling). A thread's
-      // own rows only, so before the barrier: its shares of pairs and walls are balanced as a
-      // whole (partition_rows). (The law's rounding in a batch differs from one by one in the
+      // own rows only: its shares of pairs and walls are balanced as a whole
+      // (partition_rows). (The law's rounding in a batch differs from one by one in the
       // last bits: positions 1e-13 m after 3,000 steps of the small wedge.)
       for (uint32_t k0 = ws[r0]; k0 < ws[r1]; k0 += kWallBlock) {
         const uint32_t k1 = std::min(ws[r1], k0 + kWallBlock);
@@ -2185,70 +2233,77 @@ void Engine::forces(Tail tail) {
         }
       }
     };
+    // the touching pairs of candidates [e0, e1) of C through the law, their sums (Back: row
+    // i's share into the buffer) and records
+    auto pair_pass = [&](Candidates& C, size_t e0, size_t e1, auto inbound) {
+      ContactBatch& B = batch_[t];
+      const size_t m_n = touching<H>(C, e0, e1, hot, B);
+      pack<H>(B, m_n, C.h.data(), hot);
+      eval_pairs(model, B, m_n, mu_pp, dt, max_ov, max_app);
+      if (H > 0) unpack_history<H>(B, m_n, C.h.data());
+      nb += m_n;
+      sums(Torque{}, std::true_type{}, inbound, B, m_n);
+      if (record) {
+        const uint32_t* BI = B.i.data();
+        const uint32_t* BJ = B.j.data();
+        const double *o0 = B.f[0].data(), *o1 = B.f[1].data(), *o2 = B.f[2].data();
+        for (size_t m = 0; m < m_n; ++m)
+          A.rec.pairs.push_back({BI[m], BJ[m], {o0[m], o1[m], o2[m]}});
+      }
+    };
+    // The inbound pairs first: their share of earlier threads' rows is then complete long
+    // before those threads need it, after their own tiles (the flag says when).
+    {
+      Candidates& C = cand_[t];
+      if (C.in0 < C.k.size()) fill(size_t(C.in_reach) + 1);
+      constexpr size_t kChunk = 4 * kTile;  // (entries per batch)
+      for (size_t e0 = C.in0; e0 < C.k.size(); e0 += kChunk)
+        pair_pass(C, e0, std::min(C.k.size(), e0 + kChunk), std::true_type{});
+      done_[t].v.store(epoch, std::memory_order_release);
+    }
     const size_t ntile = cand_[t].tile.size() - 1;  // (tiles of kTile rows from a)
     for (size_t q = 0; q < ntile; ++q) {
       const size_t r0 = a + q * kTile, r1 = std::min(b, r0 + kTile);
-      fill(std::min(b, std::max(r1, size_t(cand_[t].reach[q]) + 1)));
-      for (int pass = 0; pass < (ghosts ? 2 : 1); ++pass) {
-        const bool gh = pass == 1;
-        ContactBatch& B = gh ? gbatch_[t] : batch_[t];
-        Candidates& C = gh ? gcand_[t] : cand_[t];
+      fill(std::max(r1, size_t(cand_[t].reach[q]) + 1));
+      pair_pass(cand_[t], cand_[t].tile[q], cand_[t].tile[q + 1], std::false_type{});
+      if (ghosts) {
+        ContactBatch& B = gbatch_[t];
+        Candidates& C = gcand_[t];
         const size_t m_n = touching<H>(C, C.tile[q], C.tile[q + 1], hot, B);
         pack<H>(B, m_n, C.h.data(), hot);
         eval_pairs(model, B, m_n, mu_pp, dt, max_ov, max_app);
         if (H > 0) unpack_history<H>(B, m_n, C.h.data());
-        const uint32_t* BI = B.i.data();
-        const uint32_t* BJ = B.j.data();
-        const double *o0 = B.f[0].data(), *o1 = B.f[1].data(), *o2 = B.f[2].data();
-        if (!gh) {
-          nb += m_n;
-          if (len == 0)
-            sums(Torque{}, std::true_type{}, std::false_type{}, B, m_n);
-          else
-            sums(Torque{}, std::true_type{}, std::true_type{}, B, m_n);
-          if (record)
-            for (size_t m = 0; m < m_n; ++m)
-              A.rec.pairs.push_back({BI[m], BJ[m], {o0[m], o1[m], o2[m]}});
-        } else {
-          ng += m_n;
-          sums(Torque{}, std::false_type{}, std::false_type{}, B, m_n);
-          if (record)
-            for (size_t m = 0; m < m_n; ++m) {
-              const uint32_t i = BI[m];
-              // each seam pair is evaluated from both sides; write it once (from the smaller
-              // id; a particle touching its own image: from the image of shift 1), the branch
-              // vector pointing to the image, as the contact is seen by i
-              const uint32_t j = BJ[m];
-              const uint64_t gid = P.id[j];
-              if (P.id[i] < gid || (P.id[i] == gid && (ghost_keys_[j - n] >> 32) == 1))
-                A.rec.pairs.push_back({i, j, {o0[m], o1[m], o2[m]}});
-            }
+        ng += m_n;
+        sums(Torque{}, std::false_type{}, std::false_type{}, B, m_n);
+        if (record) {
+          const uint32_t* BI = B.i.data();
+          const uint32_t* BJ = B.j.data();
+          const double *o0 = B.f[0].data(), *o1 = B.f[1].data(), *o2 = B.f[2].data();
+          for (size_t m = 0; m < m_n; ++m) {
+            const uint32_t i = BI[m];
+            // each seam pair is evaluated from both sides; write it once (from the smaller
+            // id; a particle touching its own image: from the image of shift 1), the branch
+            // vector pointing to the image, as the contact is seen by i
+            const uint32_t j = BJ[m];
+            const uint64_t gid = P.id[j];
+            if (P.id[i] < gid || (P.id[i] == gid && (ghost_keys_[j - n] >> 32) == 1))
+              A.rec.pairs.push_back({i, j, {o0[m], o1[m], o2[m]}});
+          }
         }
       }
       if (walls_on_) wall_pass(r0, r1);
-      if (!direct && r0 < band && band <= r1) {
-        // the thread's own sums of its band rows are complete (later tiles' pairs reach only
-        // later rows): out of the ring, whose slots later rows take
-        for (size_t i = a; i < band; ++i) {
-          double* f = RA + kAcc * (i & mask);
-          std::copy(f, f + kAcc, BA + kAcc * (i - a));
-          std::fill(f, f + kAcc, 0.0);
-        }
-      }
-      if (r1 > band) finish_rows(tail, RA, 0, mask, std::max(r0, band), r1, m2, m1, rec);
+      if (std::min(r1, tail_row) > r0)
+        finish_rows(tail, RA, 0, mask, r0, std::min(r1, tail_row), m2, m1, rec);
     }
-#pragma omp barrier
-    if (T > 1) {
-      // deterministic reduction: row i adds the buffers of the threads s < t whose partners
-      // reach it, in thread order
-      for (int s = 0; s < t; ++s) {
-        const double* Sf = buf_[s].f.data();
-        const size_t slen = buf_[s].rows, sb = chunk_[s + 1];
-        const size_t lo = std::max(a, sb), hi = std::min(b, sb + slen);
-        for (size_t i = lo; i < hi; ++i)  // (within the band: hi_s < reached)
-          for (int c : {0, 1, 2, 4, 5, 6})
-            (direct ? F6[c < 3 ? c : c - 1][i] : BA[kAcc * (i - a) + c]) += Sf[kAcc * (i - sb) + c];
-      }
+    // The tail rows: the later threads' inbound share of them, in thread order (deterministic),
+    // once each has summed it (it did so first: the wait is normally none).
+    for (int u = t + 1; u < T; ++u) {
+      const size_t lo = std::max(a, lo_in_[u]), hi = std::min(b, chunk_[u]);
+      if (lo >= hi) continue;
+      while (done_[u].v.load(std::memory_order_acquire) != epoch) cpu_relax();
+      const double* Sb = buf_[u].back.data() - kAcc * lo_in_[u];
+      for (size_t i = lo; i < hi; ++i)
+        for (int c : {0, 1, 2, 4, 5, 6}) sum_at(i, c) += Sb[kAcc * i + c];
     }
     // the sums (and gravity) into the rows' forces and torques, then the tail's kicks
     if (direct) {
@@ -2256,8 +2311,8 @@ void Engine::forces(Tail tail) {
         for (size_t i = a; i < b; ++i) P.fz[i] -= MASS[i] * mg;
       kick_rows(tail, F6, 0, a, b, m2, m1, rec);
       if (rec && tail == Tail::KickDrift) records_to_arrays(a, b);  // (released below)
-    } else {
-      finish_rows(tail, BA, a, ~size_t(0), a, band, m2, m1, rec);
+    } else if (tail_row < b) {
+      finish_rows(tail, RA, 0, mask, tail_row, b, m2, m1, rec);
     }
     A.max_overlap = max_ov;
     A.max_approach = max_app;

@@ -29,6 +29,7 @@
 //   its own image pair across the other seam. Ghost springs are keyed by the ghost's key
 //   (image << 32 | owner id) so they survive rebuilds as well.
 #pragma once
+#include <atomic>
 #include <cstdint>
 #include <functional>
 #include <initializer_list>
@@ -221,12 +222,18 @@ struct WallBatch {
 /// order, and where each tile of rows starts (engine.cpp, build_candidates). They hold the
 /// pairs' contact history: only a candidate can be touching, and there are ~4 of them per
 /// particle against ~6-8 list entries, so the history costs 40 % less than beside the list.
+/// A thread's list holds its own rows' entries whose partner is its own too, in tiles, then
+/// from `in0` on the entries of earlier threads' rows whose partner is its own (inbound:
+/// it evaluates every pair whose partner it owns, so that each row's sums but those of the
+/// rows that later threads' inbound pairs reach are its own thread's).
 struct Candidates {
   std::vector<uint32_t> i, j, k;
   std::vector<double> h;       // history, H doubles per candidate (as PairList::hist)
   std::vector<uint8_t> touch;  // 1 if in contact at the last evaluation
   std::vector<size_t> tile;
   std::vector<uint32_t> reach;  // per tile: the largest partner row (0: none)
+  size_t in0 = 0;               // the first inbound entry
+  uint32_t in_reach = 0;        // the largest partner row of the inbound entries (0: none)
 };
 
 /// Statistics gathered during force evaluations since the last reset_stats().
@@ -385,10 +392,12 @@ class Engine {
   bool friction_ = false, rolling_ = false, gravity_ = false, walls_on_ = false;
   int H_ = 0;  // history doubles per contact: [tangential | rolling]
 
-  // threading: thread t owns rows [chunk_[t], chunk_[t+1]) and a force buffer covering
-  // rows [chunk_[t+1], hi_[t]] (its pairs' partners j > i beyond its rows)
+  // threading: thread t owns rows [chunk_[t], chunk_[t+1]) and evaluates every pair whose
+  // partner j is one of them: its inbound pairs come from rows [lo_in_[t], chunk_[t]) of
+  // earlier threads, whose share (+F on i) goes to its buffer `back`; from row tail_[t] on,
+  // its own rows wait for the buffers of the later threads whose inbound pairs reach them
   int nthreads_ = 1;
-  std::vector<size_t> chunk_, hi_;
+  std::vector<size_t> chunk_, lo_in_, tail_;
   // and the ghost rows [n_real + gchunk_[t], n_real + gchunk_[t+1]): where the ghost layer
   // splits, the images of its own rows (it moves them in the force pass), else equal shares
   std::vector<size_t> gchunk_;
@@ -399,17 +408,21 @@ class Engine {
   // kick, a window of rows that moves along with the tiles: row i sums at slot i & (ring
   // rows - 1) of a ring that holds the widest window (Engine::forces), so the slots stay in
   // cache where one line per row of the bed came from memory at every step (160,000
-  // particles: 10 MB). The rows that earlier threads' pairs reach (the band, kicked after
-  // the barrier) move out of the ring into `band` once the thread's own pairs with them are
-  // summed; its partners beyond its rows go to `f`. All zeros between evaluations.
+  // particles: 10 MB). The inbound pairs' share of earlier threads' rows goes to `back`.
+  // All zeros between evaluations.
   struct Buffer {
-    PageArray f;  // rows [chunk_t+1, hi_t] x 8 doubles
+    PageArray back;  // rows [lo_in_t, chunk_t) x 8 doubles
     size_t rows = 0;
     PageArray ring;  // ring_rows x 8 doubles (a power of two)
     size_t ring_rows = 0;
-    PageArray band;  // rows [chunk_t, band) x 8 doubles
   };
   std::vector<Buffer> buf_;
+  // per thread, the evaluation whose inbound pairs it has summed (back complete)
+  struct alignas(64) Flag {
+    std::atomic<uint64_t> v{0};
+  };
+  std::unique_ptr<Flag[]> done_;
+  uint64_t epoch_ = 0;  // evaluations so far
   // per thread: the touching pairs of its rows (pairs and seam ghosts)
   std::vector<ContactBatch> batch_, gbatch_;
   std::vector<WallBatch> wbatch_;
