@@ -1031,45 +1031,60 @@ void Engine::partition_rows() {
   // also the owner of i), so its cost counts at row j.
   std::vector<uint32_t> in(n, 0);
   for (uint32_t j : pairs_.j) ++in[j];
+  // A row that waits for a later thread's buffer (tail_) costs more: its records and sums
+  // were read and written on the other core, and it is kicked after the last tile (box
+  // pour of 2,500 at 2 threads: ~18 ns more per row, weight kTailW). The split is made
+  // twice: the second with the first one's tail rows weighted.
+  constexpr uint64_t kTailW = 4;
+  std::vector<uint8_t> late(n, 0);
   auto weight = [&](size_t i) {
     const auto entries = [i](const PairList& L) { return uint64_t(L.start[i + 1] - L.start[i]); };
-    return 1 + 4 * (uint64_t(in[i]) + entries(ghost_pairs_)) + 12 * entries(wall_list_);
+    return 1 + kTailW * late[i] + 4 * (uint64_t(in[i]) + entries(ghost_pairs_)) +
+           12 * entries(wall_list_);
   };
-  uint64_t total = 0;
-  for (size_t i = 0; i < n; ++i) total += weight(i);
-  chunk_.assign(T + 1, n);
-  chunk_[0] = 0;
-  uint64_t sum = 0;
-  int t = 1;
-  for (size_t i = 0; i < n && t < T; ++i) {
-    sum += weight(i);
-    while (t < T && sum * uint64_t(T) >= total * uint64_t(t)) chunk_[t++] = i + 1;
-  }
-  // the inbound pairs of each thread: from rows lo_in_[t] .. chunk_[t] - 1
-  lo_in_.assign(T, 0);
-  for (t = 0; t < T; ++t) lo_in_[t] = chunk_[t];
-  t = 0;
-  for (size_t i = 0; i < n; ++i) {
-    while (t + 1 < T && i >= chunk_[t + 1]) ++t;
-    for (uint32_t k = pairs_.start[i]; k < pairs_.start[i + 1]; ++k) {
-      const uint32_t j = pairs_.j[k];
-      if (j < chunk_[t + 1]) continue;
-      const int u =
-          int(std::upper_bound(chunk_.begin(), chunk_.end(), size_t(j)) - chunk_.begin()) - 1;
-      lo_in_[u] = std::min(lo_in_[u], i);
+  auto split = [&] {
+    uint64_t total = 0;
+    for (size_t i = 0; i < n; ++i) total += weight(i);
+    chunk_.assign(T + 1, n);
+    chunk_[0] = 0;
+    uint64_t sum = 0;
+    int t = 1;
+    for (size_t i = 0; i < n && t < T; ++i) {
+      sum += weight(i);
+      while (t < T && sum * uint64_t(T) >= total * uint64_t(t)) chunk_[t++] = i + 1;
     }
-  }
-  // the rows of each thread that later threads' inbound pairs reach
-  tail_.assign(T, 0);
-  for (t = 0; t < T; ++t) {
-    size_t lo = chunk_[t + 1];
-    for (int u = t + 1; u < T; ++u) lo = std::min(lo, lo_in_[u]);
-    tail_[t] = std::clamp(lo, chunk_[t], chunk_[t + 1]);
+    // the inbound pairs of each thread: from rows lo_in_[t] .. chunk_[t] - 1
+    lo_in_.assign(T, 0);
+    for (t = 0; t < T; ++t) lo_in_[t] = chunk_[t];
+    t = 0;
+    for (size_t i = 0; i < n; ++i) {
+      while (t + 1 < T && i >= chunk_[t + 1]) ++t;
+      for (uint32_t k = pairs_.start[i]; k < pairs_.start[i + 1]; ++k) {
+        const uint32_t j = pairs_.j[k];
+        if (j < chunk_[t + 1]) continue;
+        const int u =
+            int(std::upper_bound(chunk_.begin(), chunk_.end(), size_t(j)) - chunk_.begin()) - 1;
+        lo_in_[u] = std::min(lo_in_[u], i);
+      }
+    }
+    // the rows of each thread that later threads' inbound pairs reach
+    tail_.assign(T, 0);
+    for (t = 0; t < T; ++t) {
+      size_t lo = chunk_[t + 1];
+      for (int u = t + 1; u < T; ++u) lo = std::min(lo, lo_in_[u]);
+      tail_[t] = std::clamp(lo, chunk_[t], chunk_[t + 1]);
+    }
+  };
+  split();
+  if (T > 1) {
+    for (int t = 0; t < T; ++t)
+      for (size_t i = tail_[t]; i < chunk_[t + 1]; ++i) late[i] = 1;
+    split();
   }
   const size_t ng = p_.size() - n;
   const bool own = ghosts_ && ghosts_->splits();
   gchunk_.assign(T + 1, ng);
-  for (t = 0; t < T; ++t) gchunk_[t] = own ? ghosts_->ghosts_below(chunk_[t]) : ng * t / T;
+  for (int t = 0; t < T; ++t) gchunk_[t] = own ? ghosts_->ghosts_below(chunk_[t]) : ng * t / T;
   size_buffers();
 }
 
