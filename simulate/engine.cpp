@@ -1167,6 +1167,9 @@ inline void transpose4(__m256d a, __m256d b, __m256d c, __m256d d, __m256d out[4
 #endif
 // How many candidates ahead pass 1 prefetches a partner's record (tuned on the paper wedge).
 constexpr size_t kAhead = 32;
+// and the candidates' history, 96 candidates ahead, for the copy that reads it (pack): at
+// 160,000 particles it is a stream from memory that the hardware did not fetch in time
+constexpr size_t kAheadH = 96;
 // Rows per tile of the pair passes: a tile's batch stays in cache between its passes.
 constexpr size_t kTile = 256;
 
@@ -1302,6 +1305,10 @@ size_t touching(Candidates& C, size_t e0, size_t e1, const double* __restrict ho
   for (; e + 4 <= e1; e += 4) {
     for (size_t k = 0; k < 4; ++k)
       if (e + k + kAhead < e1) __builtin_prefetch(hot + kHot * size_t(CJ[e + k + kAhead]));
+    if (H > 0 && e + kAheadH < e1) {
+      __builtin_prefetch(hist + size_t(H) * (e + kAheadH), 1);
+      __builtin_prefetch(hist + size_t(H) * (e + kAheadH) + 8, 1);
+    }
     const __m128i ci = _mm_loadu_si128(reinterpret_cast<const __m128i*>(CI + e));
     const __m128i cj = _mm_loadu_si128(reinterpret_cast<const __m128i*>(CJ + e));
     __m256d d[4], s[4];
