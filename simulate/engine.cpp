@@ -10,6 +10,7 @@
 #include <cmath>
 #include <cstring>
 #include <limits>
+#include <thread>
 #include <type_traits>
 
 #include "error.hpp"
@@ -2322,7 +2323,12 @@ void Engine::forces(Tail tail) {
     for (int u = t + 1; u < T; ++u) {
       const size_t lo = std::max(a, lo_in_[u]), hi = std::min(b, chunk_[u]);
       if (lo >= hi) continue;
-      while (done_[u].v.load(std::memory_order_acquire) != epoch) cpu_relax();
+      // (more threads than cores: after a while the waiting thread lets the others run)
+      for (int spin = 0; done_[u].v.load(std::memory_order_acquire) != epoch; ++spin)
+        if (spin < 4096)
+          cpu_relax();
+        else
+          std::this_thread::yield();
       const double* Sb = buf_[u].back.data() - kAcc * lo_in_[u];
       for (size_t i = lo; i < hi; ++i)
         for (int c : {0, 1, 2, 4, 5, 6}) sum_at(i, c) += Sb[kAcc * i + c];

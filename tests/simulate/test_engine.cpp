@@ -246,9 +246,12 @@ TEST_CASE("same thread count, same result: bit-identical runs with 2 threads",
 
 TEST_CASE("forces and recorded contacts do not depend on the thread count", "[unit][threads]") {
   // a compressed frictional cluster (every lattice neighbour overlaps, spins and velocities
-  // random): threads split the rows, each adds its pairs to its own rows in place and to a
-  // buffer for partners in the next threads' rows; the sums must be those of one thread to
-  // rounding, and the contacts recorded thread by thread the same set
+  // random): threads split the rows, each evaluates the pairs whose partner is in its rows
+  // and adds the share of earlier threads' rows to a buffer that their owners add at the end
+  // (with 8 threads on 600 rows, more threads than cores, some waiting for others that the
+  // kernel has not run yet); the steps before the recorded one kick from the records; the
+  // sums must be those of one
+  // thread to rounding, and the contacts recorded thread by thread the same set
   auto run = [](int threads, size_t* ncontacts, double* fsum) {
     Engine e(params(0.5, 0.5, 0.2, R, 9.81, 2e-4, threads));
     e.add_wall(Wall::plane("bottom", 0, 0, 0, 0, 0, 1));
@@ -286,7 +289,7 @@ TEST_CASE("forces and recorded contacts do not depend on the thread count", "[un
   double scale = 0;
   for (double v : f1) scale = std::max(scale, std::fabs(v));
   REQUIRE(n1 > 1200);  // a dense cluster: most lattice neighbours touch
-  for (int t : {2, 3, 4}) {
+  for (int t : {2, 3, 4, 8}) {
     size_t n = 0;
     double s = 0;
     const auto f = run(t, &n, &s);
