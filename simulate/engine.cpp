@@ -430,14 +430,14 @@ void Engine::records_to_arrays(size_t a, size_t b) {
 #ifdef __AVX2__
 namespace {
 // The tail's kicks (and drift) of rows [a, b) whose state is in their records (rec, kHot)
-// and whose sums are in the accumulators (row i at FA + kAcc * ((i - off) & mask), zeroed
+// and whose sums are in the accumulators (row i at FA + kAcc * (i & mask), zeroed
 // here), each row's three 32-byte blocks as vectors: (vx vy vz m) += dt/2 (fx fy fz 0) / m and
 // (wx wy wz 0) += dt/2 (tx ty tz 0) / I, Kicks times, then (x y z r) += dt (vx vy vz 0).
 // The unused lanes stay as they are (m + 0, r + 0). Gravity (mg: m g, 0 without) joins the
 // sums first; PF (or nullptr) gets the forces and torques where something reads them after
 // the step. m2 and m1: the largest squared displacements since x0 and x1, as in verlet.
 template <int Kicks, bool Drift>
-void kick_records(double* __restrict rec, double* __restrict FA, size_t off, size_t mask,
+void kick_records(double* __restrict rec, double* __restrict FA, size_t mask,
                   const double* __restrict inv_m, const double* __restrict inv_i,
                   const double* __restrict mass, double mg, double* const PF[6],
                   const double* const X0[3], const double* const X1[3], size_t a, size_t b,
@@ -446,7 +446,7 @@ void kick_records(double* __restrict rec, double* __restrict FA, size_t off, siz
   const __m256d h4 = _mm256_set1_pd(0.5 * dt), dt4 = _mm256_set1_pd(dt);
   const __m256d g4 = _mm256_setr_pd(0.0, 0.0, mg, 0.0), zero = _mm256_setzero_pd();
   for (size_t i = a; i < b; ++i) {
-    double* f = FA + kAcc * ((i - off) & mask);
+    double* f = FA + kAcc * (i & mask);
     __m256d F = _mm256_load_pd(f);
     const __m256d T = _mm256_load_pd(f + 4);
     _mm256_store_pd(f, zero);
@@ -500,8 +500,8 @@ void kick_records(double* __restrict rec, double* __restrict FA, size_t off, siz
 // those, one row's three blocks at a time from its accumulator's line (kick_records; on a
 // machine without AVX2 through verlet, from blocks of 64 rows), and a tail that ends the
 // call writes the state back to the arrays. Else from blocks of 64 rows in L1 into verlet.
-void Engine::finish_rows(Tail tail, double* FA, size_t off, size_t mask, size_t a, size_t b,
-                         double& m2, double& m1, double* rec) {
+void Engine::finish_rows(Tail tail, double* FA, size_t mask, size_t a, size_t b, double& m2,
+                         double& m1, double* rec) {
 #ifdef __AVX2__
   if (rec) {  // (the rows' state in their records: each row's blocks as vectors)
     const Particles& P = p_;
@@ -513,11 +513,11 @@ void Engine::finish_rows(Tail tail, double* FA, size_t off, size_t mask, size_t 
     const double *im = P.inv_mass.data(), *ii = P.inv_inertia.data(), *ms = P.mass.data();
     const double dt = prm_.dt;
     if (tail == Tail::KickDrift)
-      kick_records<2, true>(rec, FA, off, mask, im, ii, ms, mg, nullptr, X0, X1, a, b, dt, m2, m1);
+      kick_records<2, true>(rec, FA, mask, im, ii, ms, mg, nullptr, X0, X1, a, b, dt, m2, m1);
     else if (tail == Tail::Kick)
-      kick_records<1, false>(rec, FA, off, mask, im, ii, ms, mg, PF, X0, X1, a, b, dt, m2, m1);
+      kick_records<1, false>(rec, FA, mask, im, ii, ms, mg, PF, X0, X1, a, b, dt, m2, m1);
     else  // (None: the sums only; Start is drift_kick's)
-      kick_records<0, false>(rec, FA, off, mask, im, ii, ms, mg, PF, X0, X1, a, b, dt, m2, m1);
+      kick_records<0, false>(rec, FA, mask, im, ii, ms, mg, PF, X0, X1, a, b, dt, m2, m1);
     if (tail != Tail::KickDrift) records_to_arrays(a, b);
     return;
   }
@@ -533,7 +533,7 @@ void Engine::finish_rows(Tail tail, double* FA, size_t off, size_t mask, size_t 
   for (size_t r0 = a; r0 < b; r0 += kB) {
     const size_t r1 = std::min(b, r0 + kB), m = r1 - r0;
     for (size_t k = 0; k < m; ++k) {
-      double* f = FA + kAcc * ((r0 + k - off) & mask);
+      double* f = FA + kAcc * ((r0 + k) & mask);
       sf[0][k] = f[0];
       sf[1][k] = f[1];
       sf[2][k] = f[2];
@@ -2256,14 +2256,19 @@ void Engine::forces(Tail tail) {
         }
       }
     };
-    // the touching pairs of candidates [e0, e1) of C through the law, their sums (Back: row
-    // i's share into the buffer) and records
-    auto pair_pass = [&](Candidates& C, size_t e0, size_t e1, auto inbound) {
-      ContactBatch& B = batch_[t];
+    // the touching ones of candidates [e0, e1) of C through the law into B, the history back;
+    // returns their number
+    auto law_pass = [&](Candidates& C, size_t e0, size_t e1, ContactBatch& B) {
       const size_t m_n = touching<H>(C, e0, e1, hot, B);
       pack<H>(B, m_n, C.h.data(), hot);
       eval_pairs(model, B, m_n, mu_pp, dt, max_ov, max_app);
       if (H > 0) unpack_history<H>(B, m_n, C.h.data());
+      return m_n;
+    };
+    // the same for pairs, and their sums (inbound: row i's share into the buffer) and records
+    auto pair_pass = [&](Candidates& C, size_t e0, size_t e1, auto inbound) {
+      ContactBatch& B = batch_[t];
+      const size_t m_n = law_pass(C, e0, e1, B);
       nb += m_n;
       sums(Torque{}, std::true_type{}, inbound, B, m_n);
       if (record) {
@@ -2292,10 +2297,7 @@ void Engine::forces(Tail tail) {
       if (ghosts) {
         ContactBatch& B = gbatch_[t];
         Candidates& C = gcand_[t];
-        const size_t m_n = touching<H>(C, C.tile[q], C.tile[q + 1], hot, B);
-        pack<H>(B, m_n, C.h.data(), hot);
-        eval_pairs(model, B, m_n, mu_pp, dt, max_ov, max_app);
-        if (H > 0) unpack_history<H>(B, m_n, C.h.data());
+        const size_t m_n = law_pass(C, C.tile[q], C.tile[q + 1], B);
         ng += m_n;
         sums(Torque{}, std::false_type{}, std::false_type{}, B, m_n);
         if (record) {
@@ -2316,7 +2318,7 @@ void Engine::forces(Tail tail) {
       }
       if (walls_on_) wall_pass(r0, r1);
       if (std::min(r1, tail_row) > r0)
-        finish_rows(tail, RA, 0, mask, r0, std::min(r1, tail_row), m2, m1, rec);
+        finish_rows(tail, RA, mask, r0, std::min(r1, tail_row), m2, m1, rec);
     }
     // The tail rows: the later threads' inbound share of them, in thread order (deterministic),
     // once each has summed it (it did so first: the wait is normally none).
@@ -2340,7 +2342,7 @@ void Engine::forces(Tail tail) {
       kick_rows(tail, F6, 0, a, b, m2, m1, rec);
       if (rec && tail == Tail::KickDrift) records_to_arrays(a, b);  // (released below)
     } else if (tail_row < b) {
-      finish_rows(tail, RA, 0, mask, tail_row, b, m2, m1, rec);
+      finish_rows(tail, RA, mask, tail_row, b, m2, m1, rec);
     }
     A.max_overlap = max_ov;
     A.max_approach = max_app;

@@ -353,9 +353,9 @@ class Engine {
   void kick_rows(Tail tail, const double* const F[6], size_t f0, size_t i0, size_t i1, double& m2,
                  double& m1, double* rec = nullptr);
   void records_to_arrays(size_t a, size_t b);
-  // (row i's sums at FA + kAcc * ((i - off) & mask): a thread's ring or its band, Buffer)
-  void finish_rows(Tail tail, double* FA, size_t off, size_t mask, size_t a, size_t b, double& m2,
-                   double& m1, double* rec);
+  // (row i's sums at FA + kAcc * (i & mask): the thread's ring, Buffer)
+  void finish_rows(Tail tail, double* FA, size_t mask, size_t a, size_t b, double& m2, double& m1,
+                   double* rec);
   void index_wall_rows();
   bool large_heap() const;
   void partition_rows();
