@@ -11,6 +11,7 @@
 #include <catch2/catch.hpp>
 
 #include <chrono>
+#include <cstdio>
 #include <cstdlib>
 #include <cstring>
 #include <fstream>
@@ -78,7 +79,23 @@ struct Fixture {
       " run --scene " + scene + " --init " + bed + " --steps 6000 --sample-every 500 --quiet";
   std::string ref = tmp("ref.h5");
   Fixture() {
-    if (!exists(ref)) REQUIRE(std::system((env + sim + args + " --out " + ref).c_str()) == 0);
+    // one uninterrupted reference per test process, made by its first fixture and removed
+    // at its exit: a file of that name left by an earlier process with the same pid (another
+    // build, other bits) is not it
+    struct Made {
+      std::string path;
+      bool done = false;
+      ~Made() {
+        std::remove(path.c_str());
+        std::remove(tmp("ref.xdmf").c_str());
+      }
+    };
+    static Made made{ref};
+    if (!made.done) {
+      std::remove(ref.c_str());
+      REQUIRE(std::system((env + sim + args + " --out " + ref).c_str()) == 0);
+      made.done = true;
+    }
   }
   // Starts a checkpointed run, sends sig once its checkpoint reaches `step`; exit status and
   // stderr.
