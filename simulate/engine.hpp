@@ -345,9 +345,13 @@ class Engine {
   // half kick, or that kick and the next step's half kick and drift
   // (Start: the half kick and drift that open a call's first step, drift_kick)
   enum class Tail { None, Kick, KickDrift, Start };
+  // One force evaluation (steps = 1), or those of up to `steps` steps of one call in one
+  // parallel region: each but the call's last ends with Tail::KickDrift, that one with
+  // `last`. Returns the steps evaluated: the pass stops before a step that needs a rebuild
+  // (time_ is then the last evaluated step's).
   template <class Model>
-  void forces(Tail tail);
-  void compute_forces(Tail tail = Tail::None);
+  long forces(Tail last, long steps);
+  long compute_forces(Tail last = Tail::None, long steps = 1);
   void drift_kick();
   // (rec: the rows' state in the per-row records, hot_, else in the particles' arrays)
   void kick_rows(Tail tail, const double* const F[6], size_t f0, size_t i0, size_t i1, double& m2,
@@ -359,7 +363,9 @@ class Engine {
   void index_wall_rows();
   bool large_heap() const;
   void partition_rows();
-  bool need_rebuild() const;
+  bool need_rebuild() const { return need_rebuild(max_disp2_, time_); }
+  // (disp2: the largest squared displacement since the last rebuild, at time)
+  bool need_rebuild(double disp2, double time) const;
   void rebuild();
   template <class S>
   void rebuild_with();  // rebuild() with springs of type S (engine.cpp)
@@ -423,6 +429,23 @@ class Engine {
   };
   std::unique_ptr<Flag[]> done_;
   uint64_t epoch_ = 0;  // evaluations so far
+  // The steps of one call evaluated in one parallel region (forces): the threads meet once
+  // per step, at a barrier that spins (an OpenMP barrier wakes its waiters with a system
+  // call: 1.3 us against 0.2 us on this 2-core VM; the region's fork and join cost ~4.5 us
+  // of a 67 us step of 2,500 particles at 2 threads), and hand each other their largest
+  // displacements there, in slots by the step's parity (a thread that runs ahead writes the
+  // other one).
+  struct SpinBarrier {
+    alignas(64) std::atomic<uint32_t> count{0};
+    alignas(64) std::atomic<uint32_t> gen{0};
+    void wait(int threads);
+  };
+  struct alignas(64) Slot {
+    double m2 = 0, m1 = 0, d2 = 0;  // (as in forces: since the rebuild, the candidates; ghosts)
+  };
+  std::unique_ptr<SpinBarrier> bar_;
+  std::unique_ptr<Slot[]> slots_;  // 2 per thread
+  std::vector<WallPose> tposes_;   // per thread, the walls' poses at its step
   // per thread: the touching pairs of its rows (pairs and seam ghosts)
   std::vector<ContactBatch> batch_, gbatch_;
   std::vector<WallBatch> wbatch_;
