@@ -2201,68 +2201,96 @@ long Engine::forces(Tail last, long steps) {
         // own rows only: its shares of pairs and walls are balanced as a whole
         // (partition_rows). (The law's rounding in a batch differs from one by one in the
         // last bits: positions 1e-13 m after 3,000 steps of the small wedge.)
+        // Everything the loops use in locals of their own: a store of a touch flag (a byte)
+        // may alias any object whose address is known outside, so GCC reloaded the batch's
+        // array pointers, the records' base and the ring after each one (and a sum or a
+        // wall's load, doubles, the statistics' references).
+        const double* const rec_of = hot;  // x y z r | vx vy vz m | wx wy wz per row
+        const uint32_t* const rows = wall_rows_.data();
+        const uint32_t* const wall_of = wall_list_.j.data();
+        uint8_t* const touch = wall_list_.touch.data();
+        const Wall* const W = walls_.data();
+        double* const hist = whist;
+        uint32_t* const bk = WB.k.data();
+        double* in[WallBatch::kIn];
+        double* out[WallBatch::kOut];
+        double* bh[kMaxHist];
+        for (int c = 0; c < WallBatch::kIn; ++c) in[c] = WB.in[c].data();
+        for (int c = 0; c < WallBatch::kOut; ++c) out[c] = WB.out[c].data();
+        for (int q = 0; q < kMaxHist; ++q) bh[q] = WB.h[q].data();
+        double* const barm = WB.arm.data();
+        double* const bq[3] = {WB.q[0].data(), WB.q[1].data(), WB.q[2].data()};
+        WallLoad* const loads = A.loads.data();
+        double* const ring = RA;
+        const size_t ring_mask = mask;
+        const bool to_arrays = direct;
+        double mo = max_ov, ma = max_app;
+        long touching_walls = 0;
         for (uint32_t k0 = ws[r0]; k0 < ws[r1]; k0 += kWallBlock) {
           const uint32_t k1 = std::min(ws[r1], k0 + kWallBlock);
           // 1. closest points and the law's inputs of the touching entries, into the batch
           size_t nwb = 0;
           for (uint32_t k = k0; k < k1; ++k) {
-            const uint32_t i = wall_rows_[k];
-            const uint32_t wk = wall_list_.j[k];
-            const Wall& w = walls_[wk];
+            const uint32_t i = rows[k];
+            const uint32_t wk = wall_of[k];
+            const Wall& w = W[wk];
             const WallPose& ps = poses[wk];
-            const double* hr = hot + kHot * i;  // x y z r | vx vy vz m | wx wy wz
+            const double* hr = rec_of + kHot * i;
             const WallHit hh = wall_query(w, ps, hr[0], hr[1], hr[2]);
             const double ri = hr[3];
             const double delta = ri - hh.D;
             if (delta <= 0) {
-              wall_list_.touch[k] = 0;
+              touch[k] = 0;
               continue;
             }
-            double* wh = whist + size_t(H) * k;
-            if (H > 0 && !wall_list_.touch[k])
+            double* wh = hist + size_t(H) * k;
+            if (H > 0 && !touch[k])
               for (int q = 0; q < H; ++q) wh[q] = 0.0;
-            wall_list_.touch[k] = 1;
+            touch[k] = 1;
             const size_t e = nwb++;
-            WB.k[e] = k;
+            bk[e] = k;
             const double arm = hh.D;  // centre to contact point: -D n
             const double vwx = -ps.omega * hh.qy, vwy = ps.omega * hh.qx;
             const double vx = hr[4], vy = hr[5], vz = hr[6], wx = hr[8], wy = hr[9], wz = hr[10];
-            WB.in[NX][e] = hh.nx;
-            WB.in[NY][e] = hh.ny;
-            WB.in[NZ][e] = hh.nz;
-            WB.in[DELTA][e] = delta;
-            WB.in[RS][e] = ri;
-            WB.in[MS][e] = hr[7];
-            WB.in[VX][e] = vx - arm * (wy * hh.nz - wz * hh.ny) - vwx;
-            WB.in[VY][e] = vy - arm * (wz * hh.nx - wx * hh.nz) - vwy;
-            WB.in[VZ][e] = vz - arm * (wx * hh.ny - wy * hh.nx);
-            WB.in[WX][e] = wx;
-            WB.in[WY][e] = wy;
-            WB.in[WZ][e] = wz - ps.omega;
-            WB.in[MU][e] = w.friction;
-            for (int q = 0; q < H; ++q) WB.h[q][e] = wh[q];
-            WB.arm[e] = arm;
-            WB.q[0][e] = hh.qx;
-            WB.q[1][e] = hh.qy;
-            WB.q[2][e] = hh.qz;
+            in[NX][e] = hh.nx;
+            in[NY][e] = hh.ny;
+            in[NZ][e] = hh.nz;
+            in[DELTA][e] = delta;
+            in[RS][e] = ri;
+            in[MS][e] = hr[7];
+            in[VX][e] = vx - arm * (wy * hh.nz - wz * hh.ny) - vwx;
+            in[VY][e] = vy - arm * (wz * hh.nx - wx * hh.nz) - vwy;
+            in[VZ][e] = vz - arm * (wx * hh.ny - wy * hh.nx);
+            in[WX][e] = wx;
+            in[WY][e] = wy;
+            in[WZ][e] = wz - ps.omega;
+            in[MU][e] = w.friction;
+            for (int q = 0; q < H; ++q) bh[q][e] = wh[q];
+            barm[e] = arm;
+            bq[0][e] = hh.qx;
+            bq[1][e] = hh.qy;
+            bq[2][e] = hh.qz;
           }
           // 2. the law over the batch
           eval_walls(model, WB, nwb, dt);
           // 3. history back, sums, the walls' reactions, statistics, records
           for (size_t e = 0; e < nwb; ++e) {
-            const uint32_t k = WB.k[e];
-            const uint32_t i = wall_rows_[k];
-            const uint32_t wk = wall_list_.j[k];
-            double* wh = whist + size_t(H) * k;
-            for (int q = 0; q < H; ++q) wh[q] = WB.h[q][e];
-            const double fx = WB.out[FX][e], fy = WB.out[FY][e], fz = WB.out[FZ][e];
-            const double ftx = WB.out[FTX][e], fty = WB.out[FTY][e], ftz = WB.out[FTZ][e];
-            const double mx = WB.out[MX][e], my = WB.out[MY][e], mz = WB.out[MZ][e];
-            const double nx = WB.in[NX][e], ny = WB.in[NY][e], nz = WB.in[NZ][e];
-            const double arm = WB.arm[e], qx = WB.q[0][e], qy = WB.q[1][e], qz = WB.q[2][e];
-            // (row i's sums: fx fy fz - tx ty tz in the accumulators, or the particles' arrays)
-            double* const fs[7] = {&sum_at(i, 0), &sum_at(i, 1), &sum_at(i, 2), nullptr,
-                                   &sum_at(i, 4), &sum_at(i, 5), &sum_at(i, 6)};
+            const uint32_t k = bk[e];
+            const uint32_t i = rows[k];
+            const uint32_t wk = wall_of[k];
+            double* wh = hist + size_t(H) * k;
+            for (int q = 0; q < H; ++q) wh[q] = bh[q][e];
+            const double fx = out[FX][e], fy = out[FY][e], fz = out[FZ][e];
+            const double ftx = out[FTX][e], fty = out[FTY][e], ftz = out[FTZ][e];
+            const double mx = out[MX][e], my = out[MY][e], mz = out[MZ][e];
+            const double nx = in[NX][e], ny = in[NY][e], nz = in[NZ][e];
+            const double arm = barm[e], qx = bq[0][e], qy = bq[1][e], qz = bq[2][e];
+            // row i's sums: fx fy fz - tx ty tz in the ring, or the particles' arrays
+            double* const f = ring + kAcc * (i & ring_mask);
+            double* const fs[7] = {to_arrays ? F6[0] + i : f,     to_arrays ? F6[1] + i : f + 1,
+                                   to_arrays ? F6[2] + i : f + 2, nullptr,
+                                   to_arrays ? F6[3] + i : f + 4, to_arrays ? F6[4] + i : f + 5,
+                                   to_arrays ? F6[5] + i : f + 6};
             *fs[0] += fx;
             *fs[1] += fy;
             *fs[2] += fz;
@@ -2274,15 +2302,15 @@ long Engine::forces(Tail last, long steps) {
               *fs[6] += mz - arm * cz;
             }
             // the reaction on the wall: -F at q, and the rolling torque -M
-            WallLoad& wl = A.loads[wk];
+            WallLoad& wl = loads[wk];
             wl.f[0] -= fx;
             wl.f[1] -= fy;
             wl.f[2] -= fz;
             wl.torque_z -= qx * fy - qy * fx + mz;
-            ++nwall;
-            const double ri = WB.in[RS][e];
-            max_ov = std::max(max_ov, WB.in[DELTA][e] / ri);
-            max_app = std::max(max_app, -WB.out[VN][e]);
+            ++touching_walls;
+            const double ri = in[RS][e];
+            mo = std::max(mo, in[DELTA][e] / ri);
+            ma = std::max(ma, -out[VN][e]);
             if (record) {
               ContactRecord cr;
               cr.i = static_cast<int32_t>(P.id[i]);
@@ -2290,9 +2318,9 @@ long Engine::forces(Tail last, long steps) {
               cr.f[0] = fx;
               cr.f[1] = fy;
               cr.f[2] = fz;
-              cr.branch[0] = qx - hot[kHot * i];
-              cr.branch[1] = qy - hot[kHot * i + 1];
-              cr.branch[2] = qz - hot[kHot * i + 2];
+              cr.branch[0] = qx - rec_of[kHot * i];
+              cr.branch[1] = qy - rec_of[kHot * i + 1];
+              cr.branch[2] = qz - rec_of[kHot * i + 2];
               cr.point[0] = qx;
               cr.point[1] = qy;
               cr.point[2] = qz;
@@ -2300,6 +2328,9 @@ long Engine::forces(Tail last, long steps) {
             }
           }
         }
+        max_ov = mo;
+        max_app = ma;
+        nwall += touching_walls;
       };
       // the touching ones of candidates [e0, e1) of C through the law into B, the history back;
       // returns their number
