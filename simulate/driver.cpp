@@ -24,6 +24,13 @@ namespace {
 int thread_count(const Scene& s) {
   int t = s.run.threads > 0 ? s.run.threads : omp_get_max_threads();
   omp_set_dynamic(0);
+  // (the engine's threads wait for each other by count: a smaller team would wait forever)
+  const int limit = std::max(1, omp_get_thread_limit());
+  if (t > limit) {
+    warn("simulate", "run.threads = " + std::to_string(t) + " is above OMP_THREAD_LIMIT = " +
+                         std::to_string(limit) + ": running " + std::to_string(limit));
+    t = limit;
+  }
   return std::max(1, t);
 }
 

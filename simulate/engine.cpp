@@ -53,7 +53,9 @@ void Engine::SpinBarrier::wait(int threads) {
 Engine::Engine(const EngineParams& prm) : prm_(prm) {
   if (!(prm_.dt > 0)) throw Error("engine: time step must be > 0");
   if (!(prm_.skin > 0)) throw Error("engine: skin must be > 0");
-  nthreads_ = std::max(1, prm_.threads);
+  // (the force pass's threads wait for each other by count: a team smaller than asked for,
+  // under OMP_THREAD_LIMIT, would wait forever)
+  nthreads_ = std::clamp(prm_.threads, 1, std::max(1, omp_get_thread_limit()));
 }
 Engine::~Engine() = default;
 

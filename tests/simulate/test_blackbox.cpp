@@ -131,6 +131,35 @@ TEST_CASE("two runs with the same threads and seed give bit-identical files",
   std::remove(b.c_str());
 }
 
+TEST_CASE("a thread limit below run.threads: that many threads, a warning, no hang",
+          "[blackbox][threads]") {
+  // The force pass's threads wait for each other by count; a team smaller than asked for
+  // (OMP_THREAD_LIMIT) had waited forever. Now the run takes the limit, says so, and gives
+  // what a run asked for one thread gives, bit for bit.
+  const auto scene = write(
+      "lim.toml", "[geometry]\nkind = \"box\"\nbox = [6.0, 6.0, 20.0]\n[particles]\ncount = 150\n");
+  std::ostringstream t;
+  for (int k = 0; k < 150; ++k)
+    t << 0.8e-3 + 1.1e-3 * (k % 4) << " " << 0.8e-3 + 1.1e-3 * ((k / 4) % 4) << " "
+      << 1e-3 + 1.2e-3 * (k / 16) << " 0 0 0 0 0 0 " << 0.45e-3 + 0.01e-3 * (k % 10) << "\n";
+  const auto table = write("lim.tsv", t.str());
+  const auto a = tmp("limA.h5"), b = tmp("limB.h5");
+  const std::string args =
+      "run --scene " + scene + " --init " + table + " --steps 600 --sample-every 300 --out ";
+  const Result limited = vc::testing::run_command("timeout 120 env OMP_THREAD_LIMIT=1 " +
+                                                  std::string(VANECELL_BIN_DIR) + "/simulate " +
+                                                  args + a + " --run.threads 2 --quiet");
+  REQUIRE(limited.code == 0);
+  CHECK(vc::testing::lines_with(limited.err, "warning:") == 1);
+  CHECK(limited.err.find("OMP_THREAD_LIMIT = 1") != std::string::npos);
+  REQUIRE(sim(args + b + " --run.threads 1 --quiet").code == 0);
+  auto fa = vc::h5::File::open(a), fb = vc::h5::File::open(b);
+  for (const char* d : {L::position, L::velocity, L::angular_velocity, L::contact_force})
+    CHECK(fa.read<double>(d) == fb.read<double>(d));
+  std::remove(a.c_str());
+  std::remove(b.c_str());
+}
+
 TEST_CASE("rejected inputs: one-line error, non-zero exit, no output file", "[blackbox][errors]") {
   const auto scene = write("none2.toml", kNoneScene);
   const auto table = write("pair2.tsv", kPairTable);
