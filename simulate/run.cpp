@@ -321,8 +321,11 @@ class RunLoop {
   // The steps up to the next one the loop must look at (a monitor row, a snapshot, a
   // periodic checkpoint, the end of sampling), at most kChunk, go to the engine in one call:
   // within a call each step's final kick and the next one's drift are one pass over the rows
-  // (bit for bit the same state). The wall clock and signals are looked at after each call.
-  static constexpr long kChunk = 16;
+  // (bit for bit the same state), and the steps of a call share one parallel region. The
+  // wall clock and signals are looked at after each call: 64 steps are ~0.3 s of the
+  // 72,000-particle paper wedge at 1 thread (16 before: 2,500 box bed at 2 threads 3-5 %
+  // slower, the vane wedge 0-4 %).
+  static constexpr long kChunk = 64;
   long steps_to_event(long done) const {
     // the first step after `done` of the form from + k every (k >= 0)
     auto up = [done](long every, long from) {
