@@ -1189,8 +1189,11 @@ inline void transpose4(__m256d a, __m256d b, __m256d c, __m256d d, __m256d out[4
   out[3] = _mm256_permute2f128_pd(t1, t3, 0x31);
 }
 #endif
-// How many candidates ahead pass 1 prefetches a partner's record (tuned on the paper wedge).
-constexpr size_t kAhead = 32;
+// How many candidates ahead pass 1 prefetches a partner's record: 32 when it was tuned on the
+// paper wedge (8 to 40 tried), 64 since the pass got ~3x faster per candidate and a record at
+// the leading edge of the partners' window came from memory too late at 160,000 particles
+// (1 thread +3-8 %, 2 threads +0-4 %; 40,000 and the small wedge unchanged; 192 worse).
+constexpr size_t kAhead = 64;
 // and the candidates' history, 96 candidates ahead, for the copy that reads it (pack): at
 // 160,000 particles it is a stream from memory that the hardware did not fetch in time
 constexpr size_t kAheadH = 96;
