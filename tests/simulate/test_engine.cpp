@@ -244,6 +244,37 @@ TEST_CASE("same thread count, same result: bit-identical runs with 2 threads",
   CHECK(worst < 1e-3);
 }
 
+TEST_CASE("the bits do not depend on how the steps are handed to the engine",
+          "[unit][determinism]") {
+  // The steps of one Engine::step(n) call run in one parallel region, which ends before a
+  // step that needs a rebuild and goes on after it (engine.cpp, forces): the same 2,000
+  // steps in one call, in calls of one step and in calls of 7 give the same bits, rebuilds
+  // and candidate builds included, at 1, 2 and 3 threads.
+  for (int threads : {1, 2, 3}) {
+    auto run = [threads](long per_call) {
+      Engine e = gas(0.2, 0.8, 0.2, 9.81, threads, true);
+      for (long done = 0; done < 2000; done += per_call) e.step(std::min(per_call, 2000 - done));
+      const auto& p = e.particles();
+      std::vector<double> s(7 * p.n_real);
+      for (size_t i = 0; i < p.n_real; ++i) {
+        const size_t r = p.id[i];
+        const double v[7] = {p.x[i], p.y[i], p.z[i], p.vx[i], p.vz[i], p.wx[i], p.wz[i]};
+        std::copy(v, v + 7, s.begin() + 7 * r);
+      }
+      s.push_back(e.time());
+      s.push_back(double(e.stats().rebuilds));
+      return s;
+    };
+    const auto whole = run(2000), ones = run(1), sevens = run(7);
+    INFO(threads << " threads, " << whole.back() << " rebuilds");
+    CHECK(whole.back() >= 5);  // (the runs cross rebuilds)
+    REQUIRE(whole.size() == ones.size());
+    REQUIRE(whole.size() == sevens.size());
+    CHECK(std::memcmp(whole.data(), ones.data(), whole.size() * sizeof(double)) == 0);
+    CHECK(std::memcmp(whole.data(), sevens.data(), whole.size() * sizeof(double)) == 0);
+  }
+}
+
 TEST_CASE("forces and recorded contacts do not depend on the thread count", "[unit][threads]") {
   // a compressed frictional cluster (every lattice neighbour overlaps, spins and velocities
   // random): threads split the rows, each evaluates the pairs whose partner is in its rows
