@@ -1420,16 +1420,15 @@ void fill_records(const Particles& P, double* __restrict hot, size_t r0, size_t 
   }
 }
 
-// max(m2, the largest squared displacement of rows [r0, r1) since positions x1 y1 z1)
-double max_displacement2(const Particles& P, const double* __restrict x1,
-                         const double* __restrict y1, const double* __restrict z1, size_t r0,
-                         size_t r1, double m2) {
-  const double* __restrict x = P.x.data();
-  const double* __restrict y = P.y.data();
-  const double* __restrict z = P.z.data();
-#pragma omp simd reduction(max : m2)
+// The largest squared displacement of rows [r0, r1) since positions x1 y1 z1, from the rows'
+// records (the seam images' positions, which the force pass writes there).
+double record_displacement2(const double* __restrict hot, const double* __restrict x1,
+                            const double* __restrict y1, const double* __restrict z1, size_t r0,
+                            size_t r1) {
+  double m2 = 0;
   for (size_t r = r0; r < r1; ++r) {
-    const double dx = x[r] - x1[r], dy = y[r] - y1[r], dz = z[r] - z1[r];
+    const double* q = hot + kHot * r;
+    const double dx = q[0] - x1[r], dy = q[1] - y1[r], dz = q[2] - z1[r];
     const double d2 = dx * dx + dy * dy + dz * dz;
     m2 = d2 > m2 ? d2 : m2;
   }
@@ -2086,16 +2085,23 @@ long Engine::forces(Tail last, long steps) {
       };
       {
         const size_t g0 = n + gchunk_[t], g1 = n + gchunk_[t + 1];
-        if (split_ghosts) {
-          if (fresh)  // (the images' owners are this thread's rows)
-            for (size_t g = g0 - n; g < g1 - n; ++g) {
-              const size_t o = ghosts_->owner(g);
-              records_to_arrays(o, o + 1);
-            }
-          ghosts_->update_ghosts(P, g0 - n, g1 - n);
+        // (where the owners' state is in their records, the images are made from those
+        // directly, not through the arrays: 7 % of the small wedge's samples at 2 threads
+        // went to the owners' records into the arrays, the images' arrays and their records;
+        // not for an evaluation that records its contacts, whose images' arrays are read)
+        if (!(split_ghosts && fresh && !record &&
+              ghosts_->update_ghost_records(hot, n, g0 - n, g1 - n))) {
+          if (split_ghosts) {
+            if (fresh)  // (the images' owners are this thread's rows)
+              for (size_t g = g0 - n; g < g1 - n; ++g) {
+                const size_t o = ghosts_->owner(g);
+                records_to_arrays(o, o + 1);
+              }
+            ghosts_->update_ghosts(P, g0 - n, g1 - n);
+          }
+          fill_records(P, hot, g0, g1);
         }
-        fill_records(P, hot, g0, g1);
-        const double d2 = cand_dirty ? 0.0 : max_displacement2(P, X1, Y1, Z1, g0, g1, 0.0);
+        const double d2 = cand_dirty ? 0.0 : record_displacement2(hot, X1, Y1, Z1, g0, g1);
         if (!fresh) fill_records(P, hot, tail_[t], b);
         // (nothing to wait for where the records are the last kicks' and there are no seam
         // images: every thread takes the same branch)
@@ -2117,7 +2123,7 @@ long Engine::forces(Tail last, long steps) {
         if (ghosts) build_candidates(ghost_pairs_, a, b, a, SIZE_MAX, kTile, q, s_in, H, gcand_[t]);
 #pragma omp for schedule(static)
         for (size_t r = 0; r < nall; ++r) {
-          const bool in_rec = fresh && r < n;
+          const bool in_rec = (fresh && r < n) || r >= n;  // (the images: always)
           X1[r] = in_rec ? hot[kHot * r] : P.x[r];
           Y1[r] = in_rec ? hot[kHot * r + 1] : P.y[r];
           Z1[r] = in_rec ? hot[kHot * r + 2] : P.z[r];

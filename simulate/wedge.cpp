@@ -126,4 +126,28 @@ void WedgeGhosts::update_ghosts(Particles& p, size_t g0, size_t g1) {
   }
 }
 
+// (update_ghosts' arithmetic, term for term, on the records: x y z r | vx vy vz m | wx wy wz 0)
+bool WedgeGhosts::update_ghost_records(double* rec, size_t n, size_t g0, size_t g1) const {
+  constexpr size_t S = 12;
+  for (size_t g = g0; g < g1; ++g) {
+    const double* q = rec + S * owner_[g];
+    double* d = rec + S * (n + g);
+    const double c = c_[which_[g]], s = s_[which_[g]];
+    const double x = q[0], y = q[1], vx = q[4], vy = q[5], wx = q[8], wy = q[9];
+    d[0] = c * x - s * y;
+    d[1] = s * x + c * y;
+    d[2] = q[2];
+    d[3] = q[3];
+    d[4] = c * vx - s * vy;
+    d[5] = s * vx + c * vy;
+    d[6] = q[6];
+    d[7] = q[7];
+    d[8] = c * wx - s * wy;
+    d[9] = s * wx + c * wy;
+    d[10] = q[10];
+    d[11] = 0.0;
+  }
+  return true;
+}
+
 }  // namespace vc::sim
