@@ -365,6 +365,7 @@ TEST_CASE(
                  << (at > 0 ? at * dt * omega : 0) << " rad)");
         const std::string out = tmp(tag + "_killed.h5"), ck = tmp(tag + "_run.ck");
         std::remove(out.c_str());
+        std::remove((out + ".lock").c_str());
         std::remove(ck.c_str());
         const std::string opts = " --out " + out + " --checkpoint " + ck + " --checkpoint-every " +
                                  (at < 0 ? "40000" : "3000");
@@ -376,7 +377,13 @@ TEST_CASE(
           _exit(127);
         }
         if (at < 0) {
-          std::this_thread::sleep_for(std::chrono::milliseconds(600));
+          // as soon as the run has claimed its output (the lock: it steps from there on): a
+          // fixed 600 ms had become the whole run of this tiny cell, up to its last
+          // checkpoint, once the engine got faster
+          const auto t0 = std::chrono::steady_clock::now();
+          while (!exists(out + ".lock") &&
+                 std::chrono::steady_clock::now() - t0 < std::chrono::seconds(60))
+            std::this_thread::sleep_for(std::chrono::milliseconds(2));
         } else {
           const auto t0 = std::chrono::steady_clock::now();
           while (checkpoint_steps(ck) < at &&
