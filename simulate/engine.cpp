@@ -966,6 +966,7 @@ void Engine::build_lists() {
     for (size_t i = part[t]; i < part[t + 1]; ++i) {
       const int c = static_cast<int>(cell[i]);
       const int cx = c % g.n[0], cy = (c / g.n[0]) % g.n[1], cz = c / (g.n[0] * g.n[1]);
+      const double xi = P.x[i], yi = P.y[i], zi = P.z[i], ri = P.radius[i];
       const size_t j0 = J.size(), g0 = G.size();
       for (int dz = -1; dz <= 1; ++dz) {
         const int z = cz + dz;
@@ -973,21 +974,20 @@ void Engine::build_lists() {
         for (int dy = -1; dy <= 1; ++dy) {
           const int y = cy + dy;
           if (y < 0 || y >= g.n[1]) continue;
-          for (int dx = -1; dx <= 1; ++dx) {
-            const int x = cx + dx;
-            if (x < 0 || x >= g.n[0]) continue;
-            const int cc = (z * g.n[1] + y) * g.n[0] + x;
-            for (uint32_t q = cstart[cc]; q < cstart[cc + 1]; ++q) {
-              const uint32_t j = rows[q];
-              if (j < n && j <= i) continue;  // half list among real particles
-              const double ddx = P.x[i] - P.x[j], ddy = P.y[i] - P.y[j], ddz = P.z[i] - P.z[j];
-              const double cut = P.radius[i] + P.radius[j] + skin;
-              if (ddx * ddx + ddy * ddy + ddz * ddz < cut * cut) {
-                if (j < n)
-                  J.push_back(j);
-                else
-                  G.push_back(j);
-              }
+          // the three cells x - 1 .. x + 1 of a row of cells are consecutive, and so are
+          // their particles in `rows`: one loop (the same partners in the same order)
+          const int x0 = std::max(cx - 1, 0), x1 = std::min(cx + 1, g.n[0] - 1);
+          const int c0 = (z * g.n[1] + y) * g.n[0];
+          for (uint32_t q = cstart[c0 + x0]; q < cstart[c0 + x1 + 1]; ++q) {
+            const uint32_t j = rows[q];
+            if (j < n && j <= i) continue;  // half list among real particles
+            const double ddx = xi - P.x[j], ddy = yi - P.y[j], ddz = zi - P.z[j];
+            const double cut = ri + P.radius[j] + skin;
+            if (ddx * ddx + ddy * ddy + ddz * ddz < cut * cut) {
+              if (j < n)
+                J.push_back(j);
+              else
+                G.push_back(j);
             }
           }
         }
