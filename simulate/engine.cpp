@@ -2090,7 +2090,7 @@ long Engine::forces(Tail last, long steps) {
         // went to the owners' records into the arrays, the images' arrays and their records;
         // not for an evaluation that records its contacts, whose images' arrays are read)
         if (!(split_ghosts && fresh && !record &&
-              ghosts_->update_ghost_records(hot, n, g0 - n, g1 - n))) {
+              ghosts_->update_ghost_records(hot, kHot, n, g0 - n, g1 - n))) {
           if (split_ghosts) {
             if (fresh)  // (the images' owners are this thread's rows)
               for (size_t g = g0 - n; g < g1 - n; ++g) {

@@ -154,12 +154,12 @@ class GhostLayer {
   /// Where splits(): the real row whose image ghost g is.
   virtual size_t owner(size_t /*g*/) const { return 0; }
   /// Where splits(), and where it can: update_ghosts() of ghosts [g0, g1) done on the
-  /// engine's per-row records instead of the particles' arrays (rec: row r at rec + 12 r,
+  /// engine's per-row records instead of the particles' arrays (rec: row r at rec + stride r,
   /// x y z r | vx vy vz m | wx wy wz 0), each image from its owner's record by the same
   /// arithmetic; returns false where it cannot (the engine then goes through the arrays).
   /// The images' arrays are then not moved.
-  virtual bool update_ghost_records(double* /*rec*/, size_t /*n_real*/, size_t /*g0*/,
-                                    size_t /*g1*/) const {
+  virtual bool update_ghost_records(double* /*rec*/, size_t /*stride*/, size_t /*n_real*/,
+                                    size_t /*g0*/, size_t /*g1*/) const {
     return false;
   }
   /// Number of distinct images (shifts are taken modulo this).

@@ -9,7 +9,15 @@ namespace vc::sim {
 
 namespace {
 constexpr double kTwoPi = 6.28318530717958647692;
+// The image of the horizontal part (x, y) of a position or vector, turned by the angle of
+// cosine c and sine s: the one expression both ways of moving the images use (the arrays,
+// update_ghosts, and the engine's records, update_ghost_records), so that they agree bit for
+// bit.
+inline void turn(double c, double s, double x, double y, double& ox, double& oy) {
+  ox = c * x - s * y;
+  oy = s * x + c * y;
 }
+}  // namespace
 
 WedgeGhosts::WedgeGhosts(int period, double omega, double beta0, double cutoff)
     : period_(period), alpha_(kTwoPi / period), omega_(omega), beta0_(beta0), cutoff_(cutoff) {
@@ -114,38 +122,27 @@ void WedgeGhosts::update_ghosts(Particles& p, size_t g0, size_t g1) {
   for (size_t g = g0; g < g1; ++g) {
     const size_t o = owner_[g], r = n + g;
     const double c = c_[which_[g]], s = s_[which_[g]];
-    p.x[r] = c * p.x[o] - s * p.y[o];
-    p.y[r] = s * p.x[o] + c * p.y[o];
+    turn(c, s, p.x[o], p.y[o], p.x[r], p.y[r]);
     p.z[r] = p.z[o];
-    p.vx[r] = c * p.vx[o] - s * p.vy[o];
-    p.vy[r] = s * p.vx[o] + c * p.vy[o];
+    turn(c, s, p.vx[o], p.vy[o], p.vx[r], p.vy[r]);
     p.vz[r] = p.vz[o];
-    p.wx[r] = c * p.wx[o] - s * p.wy[o];
-    p.wy[r] = s * p.wx[o] + c * p.wy[o];
+    turn(c, s, p.wx[o], p.wy[o], p.wx[r], p.wy[r]);
     p.wz[r] = p.wz[o];
   }
 }
 
-// (update_ghosts' arithmetic, term for term, on the records: x y z r | vx vy vz m | wx wy wz 0)
-bool WedgeGhosts::update_ghost_records(double* rec, size_t n, size_t g0, size_t g1) const {
-  constexpr size_t S = 12;
+// (update_ghosts on the records: x y z r | vx vy vz m | wx wy wz 0, row r at rec + stride r)
+bool WedgeGhosts::update_ghost_records(double* rec, size_t stride, size_t n, size_t g0,
+                                       size_t g1) const {
   for (size_t g = g0; g < g1; ++g) {
-    const double* q = rec + S * owner_[g];
-    double* d = rec + S * (n + g);
+    const double* q = rec + stride * owner_[g];
+    double* d = rec + stride * (n + g);
     const double c = c_[which_[g]], s = s_[which_[g]];
-    const double x = q[0], y = q[1], vx = q[4], vy = q[5], wx = q[8], wy = q[9];
-    d[0] = c * x - s * y;
-    d[1] = s * x + c * y;
-    d[2] = q[2];
-    d[3] = q[3];
-    d[4] = c * vx - s * vy;
-    d[5] = s * vx + c * vy;
-    d[6] = q[6];
-    d[7] = q[7];
-    d[8] = c * wx - s * wy;
-    d[9] = s * wx + c * wy;
-    d[10] = q[10];
-    d[11] = 0.0;
+    for (int b = 0; b < 12; b += 4) {  // (each 32-byte block: x, y turned, the other two kept)
+      turn(c, s, q[b], q[b + 1], d[b], d[b + 1]);
+      d[b + 2] = q[b + 2];
+      d[b + 3] = q[b + 3];
+    }
   }
   return true;
 }

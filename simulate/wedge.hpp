@@ -42,7 +42,8 @@ class WedgeGhosts : public GhostLayer {
   bool splits() const override { return true; }
   size_t ghosts_below(size_t row) const override;
   void update_ghosts(Particles& p, size_t g0, size_t g1) override;
-  bool update_ghost_records(double* rec, size_t n_real, size_t g0, size_t g1) const override;
+  bool update_ghost_records(double* rec, size_t stride, size_t n_real, size_t g0,
+                            size_t g1) const override;
   size_t owner(size_t g) const override { return owner_[g]; }
   int period() const override { return period_; }
   double seam_omega() const override { return omega_; }
