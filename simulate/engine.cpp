@@ -794,17 +794,17 @@ void Engine::rebuild_with() {
     for (size_t t = 0; t < cand_.size(); ++t) {
       const Candidates& C = cand_[t];
       const Candidates& G = gcand_[t];
+      auto pair_spring = [&](size_t e) {  // (candidate e of C, if touching)
+        if (!C.touch[e]) return;
+        const double* h = &C.h[size_t(H) * e];
+        const uint64_t a = p_.id[C.i[e]], b = p_.id[C.j[e]];
+        // seen from the other side, the tangential spring and the rolling torque change sign
+        act.push_back(hist_of(h, 1.0, a, b));
+        if (both) act.push_back(hist_of(h, -1.0, b, a));
+      };
       size_t e = 0, g = 0;
       for (size_t i = chunk_[t]; i < chunk_[t + 1]; ++i) {
-        for (; e < C.i.size() && C.i[e] == i; ++e) {
-          if (!C.touch[e]) continue;
-          const double* h = &C.h[size_t(H) * e];
-          const uint64_t a = p_.id[i], b = p_.id[C.j[e]];
-          // seen from the other side, the tangential spring and the rolling torque change
-          // sign
-          act.push_back(hist_of(h, 1.0, a, b));
-          if (both) act.push_back(hist_of(h, -1.0, b, a));
-        }
+        for (; e < C.i.size() && C.i[e] == i; ++e) pair_spring(e);
         for (; g < G.i.size() && G.i[g] == i; ++g) {
           if (!G.touch[g]) continue;
           act.push_back(hist_of(&G.h[size_t(H) * g], 1.0, p_.id[i], ghost_keys_[G.j[g] - n]));
@@ -816,13 +816,7 @@ void Engine::rebuild_with() {
         }
       }
       // (the inbound pairs: rows of earlier threads, after the own ones)
-      for (e = C.in0; e < C.i.size(); ++e) {
-        if (!C.touch[e]) continue;
-        const double* h = &C.h[size_t(H) * e];
-        const uint64_t a = p_.id[C.i[e]], b = p_.id[C.j[e]];
-        act.push_back(hist_of(h, 1.0, a, b));
-        if (both) act.push_back(hist_of(h, -1.0, b, a));
-      }
+      for (e = C.in0; e < C.i.size(); ++e) pair_spring(e);
     }
   }
   // the candidates are built again below: freed now, they do not add to the rebuild's peak
