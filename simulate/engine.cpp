@@ -2226,9 +2226,10 @@ long Engine::forces(Tail last, long steps) {
         double* const barm = WB.arm.data();
         double* const bq[3] = {WB.q[0].data(), WB.q[1].data(), WB.q[2].data()};
         WallLoad* const loads = A.loads.data();
-        double* const ring = RA;
-        const size_t ring_mask = mask;
-        const bool to_arrays = direct;
+        // (sum_at, on copies of its inputs)
+        auto sum_of = [direct = direct, RA = RA, mask = mask, F6](size_t i, int c) {
+          return direct ? F6[c < 3 ? c : c - 1] + i : RA + kAcc * (i & mask) + c;
+        };
         double mo = max_ov, ma = max_app;
         long touching_walls = 0;
         for (uint32_t k0 = ws[r0]; k0 < ws[r1]; k0 += kWallBlock) {
@@ -2290,12 +2291,9 @@ long Engine::forces(Tail last, long steps) {
             const double mx = out[MX][e], my = out[MY][e], mz = out[MZ][e];
             const double nx = in[NX][e], ny = in[NY][e], nz = in[NZ][e];
             const double arm = barm[e], qx = bq[0][e], qy = bq[1][e], qz = bq[2][e];
-            // row i's sums: fx fy fz - tx ty tz in the ring, or the particles' arrays
-            double* const f = ring + kAcc * (i & ring_mask);
-            double* const fs[7] = {to_arrays ? F6[0] + i : f,     to_arrays ? F6[1] + i : f + 1,
-                                   to_arrays ? F6[2] + i : f + 2, nullptr,
-                                   to_arrays ? F6[3] + i : f + 4, to_arrays ? F6[4] + i : f + 5,
-                                   to_arrays ? F6[5] + i : f + 6};
+            // (row i's sums: fx fy fz - tx ty tz in the accumulators, or the particles' arrays)
+            double* const fs[7] = {sum_of(i, 0), sum_of(i, 1), sum_of(i, 2), nullptr,
+                                   sum_of(i, 4), sum_of(i, 5), sum_of(i, 6)};
             *fs[0] += fx;
             *fs[1] += fy;
             *fs[2] += fz;
