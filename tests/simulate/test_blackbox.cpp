@@ -33,6 +33,16 @@ const char* kPairTable =
     "# x y z vx vy vz wx wy wz radius\n"
     "-0.0006 0 0  0.02 0 0  0 0 5  0.0005\n"
     " 0.0006 0.0001 0 -0.02 0 0  0 0 0  0.0005  # comment\n";
+// 150 spheres on a 4 x 4 lattice of columns in the 6 d box of the determinism tests, as a
+// table: a table of falling spheres (moving: with small horizontal velocities)
+std::string lattice_table(const std::string& name, bool moving) {
+  std::ostringstream t;
+  for (int k = 0; k < 150; ++k)
+    t << 0.8e-3 + 1.1e-3 * (k % 4) << " " << 0.8e-3 + 1.1e-3 * ((k / 4) % 4) << " "
+      << 1e-3 + 1.2e-3 * (k / 16) << " " << (moving ? 0.01 * ((k * 7) % 5 - 2) : 0.0)
+      << " 0 0 0 0 0 " << 0.45e-3 + 0.01e-3 * (k % 10) << "\n";
+  return write(name, t.str());
+}
 }  // namespace
 
 TEST_CASE("simulate run writes the particle file (docs/DESIGN.md §2)", "[blackbox]") {
@@ -109,12 +119,7 @@ TEST_CASE("two runs with the same threads and seed give bit-identical files",
             "[geometry]\nkind = \"box\"\nbox = [6.0, 6.0, 20.0]\n[particles]\ncount = 150\n"
             "[run]\nthreads = 2\n");
   // start from a generated lattice: a table of falling spheres
-  std::ostringstream t;
-  for (int k = 0; k < 150; ++k)
-    t << 0.8e-3 + 1.1e-3 * (k % 4) << " " << 0.8e-3 + 1.1e-3 * ((k / 4) % 4) << " "
-      << 1e-3 + 1.2e-3 * (k / 16) << " " << 0.01 * ((k * 7) % 5 - 2) << " 0 0 0 0 0 "
-      << 0.45e-3 + 0.01e-3 * (k % 10) << "\n";
-  const auto table = write("det.tsv", t.str());
+  const auto table = lattice_table("det.tsv", true);
   const auto a = tmp("detA.h5"), b = tmp("detB.h5");
   REQUIRE(sim("run --scene " + scene + " --init " + table +
               " --steps 3000 --sample-every 1000 --out " + a + " --quiet")
@@ -138,11 +143,7 @@ TEST_CASE("a thread limit below run.threads: that many threads, a warning, no ha
   // what a run asked for one thread gives, bit for bit.
   const auto scene = write(
       "lim.toml", "[geometry]\nkind = \"box\"\nbox = [6.0, 6.0, 20.0]\n[particles]\ncount = 150\n");
-  std::ostringstream t;
-  for (int k = 0; k < 150; ++k)
-    t << 0.8e-3 + 1.1e-3 * (k % 4) << " " << 0.8e-3 + 1.1e-3 * ((k / 4) % 4) << " "
-      << 1e-3 + 1.2e-3 * (k / 16) << " 0 0 0 0 0 0 " << 0.45e-3 + 0.01e-3 * (k % 10) << "\n";
-  const auto table = write("lim.tsv", t.str());
+  const auto table = lattice_table("lim.tsv", false);
   const auto a = tmp("limA.h5"), b = tmp("limB.h5");
   const std::string args =
       "run --scene " + scene + " --init " + table + " --steps 600 --sample-every 300 --out ";

@@ -281,8 +281,8 @@ TEST_CASE("forces and recorded contacts do not depend on the thread count", "[un
   // and adds the share of earlier threads' rows to a buffer that their owners add at the end
   // (with 8 threads on 600 rows, more threads than cores, some waiting for others that the
   // kernel has not run yet); the steps before the recorded one kick from the records; the
-  // sums must be those of one
-  // thread to rounding, and the contacts recorded thread by thread the same set
+  // sums must be those of one thread to rounding, and the contacts recorded thread by thread
+  // the same set
   auto run = [](int threads, size_t* ncontacts, double* fsum) {
     Engine e(params(0.5, 0.5, 0.2, R, 9.81, 2e-4, threads));
     e.add_wall(Wall::plane("bottom", 0, 0, 0, 0, 0, 1));
