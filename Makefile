@@ -58,7 +58,7 @@ TOOLS := simulate average fit solve_profile
 AREAS := common $(TOOLS)
 
 # Library sources of an area: every .cpp of its folder but main.cpp.
-lib_srcs = $(filter-out $(1)/main.cpp,$(wildcard $(1)/*.cpp))
+lib_srcs = $(filter-out $(1)/main.cpp,$(wildcard $(1)/*.cpp $(1)/*/*.cpp))
 lib_objs = $(patsubst %.cpp,$(B)/%.o,$(call lib_srcs,$(1)))
 # Which libraries each tool links (common last).
 LIBS_simulate      := simulate common
@@ -159,9 +159,10 @@ SCENE_MK   := $(B)/scene/$(SCENE).mk
 # no goal needs the speeds. A new target that does not read SPEEDS belongs in the list.)
 NO_SPEED_GOALS := all tools tests test test-run deps demo bench bench-% clean help print-compile \
                   tradeoff% test-sanitize sanitize-corpus resume-study% test-faults-mpi crosscheck \
-                  check-paraview \
+                  check-paraview check-includes test-portable \
                   campaign-closures \
-                  $(BIN)/% bin/% bin-asan/% $(B)/% build/% build-asan/% $(OUT_DIR)/tradeoff/%
+                  $(BIN)/% bin/% bin-asan/% bin-portable/% $(B)/% build/% build-asan/% \
+                  build-portable/% $(OUT_DIR)/tradeoff/%
 PIPELINE_GOALS := $(filter-out $(NO_SPEED_GOALS),$(GOALS))
 ifneq ($(PIPELINE_GOALS),)
 -include $(SCENE_MK)
@@ -278,9 +279,16 @@ deps:
 test: deps
 	@$(MAKE) --no-print-directory -j$$(nproc) tools tests
 	@$(MAKE) --no-print-directory test-run
+	@$(MAKE) --no-print-directory test-portable
 ## test-run: run the tests as built, without deps
-test-run: tools tests
+test-run: tools tests check-includes
 	@VANECELL_TEST_MPI=$(BIN)/test_mpi scripts/run-tests.sh $(addprefix $(BIN)/test_,$(TEST_AREAS)) $(if $(MPI_TESTS),tests/mpi/launch.sh $(BIN)/test_mpi_faults)
+
+# simulate's folders include one way (docs/DESIGN.md §5 "Where a change goes").
+.PHONY: check-includes
+## check-includes: simulate's includes run one way between its folders
+check-includes:
+	@python3 scripts/check_includes.py
 
 # The main command of the front page: the small scene end to end (what it gives:
 # docs/results.md "Results of `make demo` (small cell, our data)").

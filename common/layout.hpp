@@ -19,7 +19,7 @@ inline constexpr const char* velocity = "/snapshots/velocity";
 inline constexpr const char* angular_velocity = "/snapshots/angular_velocity";
 // additive (simulate run): /snapshot_views/<s>/<position|velocity|angular_velocity>, snapshot
 // s of each [S,N,3] set as an [N,3] virtual dataset (no data of its own), for readers that
-// cannot select a slab (ParaView's Xdmf3 readers: simulate/xdmf.hpp)
+// cannot select a slab (ParaView's Xdmf3 readers: simulate/run/xdmf.hpp)
 inline constexpr const char* snapshot_views = "/snapshot_views";
 inline constexpr const char* contact_offset = "/contacts/offset";
 inline constexpr const char* contact_i = "/contacts/i";

@@ -15,14 +15,14 @@ class App;
 namespace vc {
 
 struct GeometryParams {
-  std::string kind = "vane";                  // vane | box | none
-  double Ri = 27.5;                           // blade tip radius / d
-  double Ro = 57.5;                           // outer wall radius / d
-  double height = 38.0;                       // bed height after cutting / d
-  double Hm = 25.0;                           // reference depth / d (Eq. 2 and Pm)
-  int blades = 6;                             // number of vane blades
-  double blade_thickness = 1.0;               // / d
-  double shaft_radius = 2.0;                  // / d (0: no shaft)
+  std::string kind = "vane";     // vane | box | none
+  double Ri = 27.5;              // blade tip radius / d
+  double Ro = 57.5;              // outer wall radius / d
+  double height = 38.0;          // bed height after cutting / d
+  double Hm = 25.0;              // reference depth / d (Eq. 2 and Pm)
+  int blades = 6;                // number of vane blades
+  double blade_thickness = 1.0;  // / d
+  double shaft_radius = 2.0;     // / d (0: no shaft)
   // angle of blade 0 at t = 0 / degrees; blade k at blade_phase + 360 k / blades. The default
   // puts the 6 blades midway between the seams of any periodic wedge (30 + 60 k).
   double blade_phase = 30.0;
@@ -43,13 +43,15 @@ struct MaterialParams {
   double restitution = 0.8;    // normal coefficient of restitution, (0, 1]
   double friction = 0.2;       // particle-particle sliding friction
   double wall_friction = 0.2;  // particle-wall sliding friction
-  // the contact law, composed of parts (simulate/contact.hpp)
+  // the contact law, composed of parts (simulate/contact/contact.hpp)
   std::string normal = "hertz";        // hertz | hooke
   std::string tangential = "mindlin";  // mindlin | none
   std::string rolling = "none";        // none | epsd
   double rolling_friction = 0.0;       // mu_r of epsd: torque mu_r R* Fn (dimensionless)
   double hooke_kn = 0.0;               // hooke stiffness / N m-1 (0: from hooke_velocity)
   double hooke_velocity = 0.1;         // m/s: impact speed at which hooke's peak overlap is Hertz's
+  std::string cohesion = "none";       // none | sjkr
+  double cohesion_energy_density = 0;  // k_c of sjkr / J m-3: attraction k_c times the contact area
 };
 
 struct RunParams {
@@ -140,6 +142,9 @@ void visit_scene(S& s, F&& f) {
     "hooke normal stiffness / N m-1 (0: from hooke_velocity)");
   f("material", "hooke_velocity", s.material.hooke_velocity,
     "impact speed at which hooke matches hertz / m s-1");
+  f("material", "cohesion", s.material.cohesion, "cohesion: none | sjkr");
+  f("material", "cohesion_energy_density", s.material.cohesion_energy_density,
+    "k_c of sjkr: attraction k_c times the contact area / J m-3");
   f("run", "gravity", s.run.gravity, "gravity along -z / m s-2");
   f("run", "dt_fraction", s.run.dt_fraction,
     "time step / time scale of the law (hertz: Rayleigh time, hooke: collision time)");

@@ -12,14 +12,15 @@
 #include <iostream>
 #include <type_traits>
 
-#include "domain.hpp"
-#include "domain_mpi.hpp"
-#include "driver.hpp"
 #include "error.hpp"
-#include "import.hpp"
-#include "plan.hpp"
 #include "scene.hpp"
 #include "signals.hpp"
+#include "simulate/parallel/domain.hpp"
+#include "simulate/parallel/domain_mpi.hpp"
+#include "simulate/run/options.hpp"
+#include "simulate/stages/import.hpp"
+#include "simulate/stages/plan.hpp"
+#include "simulate/stages/stages.hpp"
 
 namespace {
 

@@ -7,7 +7,7 @@
 # times the first `steps` steps of the run at V = 0.01 (the bed collapses under gravity meanwhile;
 # contacts per particle are then fewer than in the sheared bed: a mild overestimate).
 # Projection for one speed of the paper's protocol with the automatic schedule
-# (simulate/schedule.hpp): spin-up >= (K + 1) = 4 blocks of 10 d/(Omega Ri) (the minimum; a
+# (simulate/run/schedule.hpp): spin-up >= (K + 1) = 4 blocks of 10 d/(Omega Ri) (the minimum; a
 # typical run needs ~10), then a window W = strain / gamma_dot with gamma_dot the tip-layer
 # estimate (GAMMA_OVER_TIP = gamma_dot d / (Omega Ri), default 0.3 as measured in the small
 # cell); wall time = N * steps / rate(2 threads).

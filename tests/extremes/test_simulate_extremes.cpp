@@ -19,8 +19,14 @@
 #include "helpers.hpp"
 #include "layout.hpp"
 #include "scene.hpp"
-#include "simulate/contact.hpp"
-#include "simulate/driver.hpp"
+#include "simulate/cell/rng.hpp"
+#include "simulate/cell/scene_engine.hpp"
+#include "simulate/contact/contact.hpp"
+#include "simulate/contact/scene_law.hpp"
+#include "simulate/engine/engine.hpp"
+#include "simulate/run/guards.hpp"
+#include "simulate/run/io.hpp"
+#include "simulate/run/settle.hpp"
 #include "tests/simulate/helpers.hpp"
 
 using namespace vc::sim;

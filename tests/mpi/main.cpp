@@ -8,7 +8,7 @@
 #include <catch2/catch.hpp>
 #include <cstdio>
 
-#include "simulate/domain_mpi.hpp"
+#include "simulate/parallel/domain_mpi.hpp"
 
 int main(int argc, char** argv) {
   vc::sim::mpi_init(&argc, &argv);

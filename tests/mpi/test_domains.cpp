@@ -1,5 +1,5 @@
-// The engine decomposed over MPI ranks (simulate/domain_mpi.hpp) against the same engine on
-// one process, which every rank also runs for itself as the reference:
+// The engine decomposed over MPI ranks (simulate/parallel/domain_mpi.hpp) against the same engine
+// on one process, which every rank also runs for itself as the reference:
 // - a sheared bed in a box split into slabs and a rotating bed in a periodic wedge split into
 //   sectors, whose particles cross rank boundaries (and the wedge's seam) and carry their
 //   springs along, follow the one-process trajectories to 1e-10 m over 600 steps;
@@ -14,9 +14,10 @@
 #include <map>
 #include <memory>
 
-#include "simulate/domain_mpi.hpp"
-#include "simulate/driver.hpp"
-#include "simulate/wedge.hpp"
+#include "simulate/cell/rng.hpp"
+#include "simulate/engine/engine.hpp"
+#include "simulate/engine/wedge.hpp"
+#include "simulate/parallel/domain_mpi.hpp"
 #include "tests/simulate/helpers.hpp"
 
 using namespace vc::sim;

@@ -4,8 +4,8 @@
 #include <algorithm>
 #include <cmath>
 
-#include "simulate/contact.hpp"
-#include "simulate/engine.hpp"
+#include "simulate/contact/contact.hpp"
+#include "simulate/engine/engine.hpp"
 
 namespace vc::sim::test {
 

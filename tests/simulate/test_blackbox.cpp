@@ -12,7 +12,7 @@
 
 #include "h5.hpp"
 #include "layout.hpp"
-#include "simulate/xdmf.hpp"
+#include "simulate/run/xdmf.hpp"
 #include "tests/support/tool_run.hpp"
 
 namespace L = vc::layout::samples;

@@ -19,9 +19,12 @@
 #include "h5.hpp"
 #include "helpers.hpp"
 #include "layout.hpp"
-#include "simulate/checkpoint.hpp"
-#include "simulate/driver.hpp"
-#include "simulate/schedule.hpp"
+#include "simulate/cell/rng.hpp"
+#include "simulate/cell/scene_engine.hpp"
+#include "simulate/engine/engine.hpp"
+#include "simulate/run/checkpoint.hpp"
+#include "simulate/run/io.hpp"
+#include "simulate/run/schedule.hpp"
 
 namespace L = vc::layout::samples;
 using namespace vc::sim;

@@ -1,13 +1,13 @@
-// The decomposition geometry (simulate/domain.hpp), without MPI: owners, distances to a
+// The decomposition geometry (simulate/parallel/domain.hpp), without MPI: owners, distances to a
 // part, and the halo targets against a brute-force search over every part and image.
 #include <catch2/catch.hpp>
 #include <cmath>
 #include <cstdlib>
 #include <set>
 
-#include "simulate/domain.hpp"
-#include "simulate/driver.hpp"
-#include "simulate/plan.hpp"
+#include "simulate/cell/rng.hpp"
+#include "simulate/parallel/domain.hpp"
+#include "simulate/stages/plan.hpp"
 
 using namespace vc::sim;
 

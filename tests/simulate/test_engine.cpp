@@ -7,7 +7,8 @@
 #include <cstring>
 
 #include "helpers.hpp"
-#include "simulate/driver.hpp"
+#include "simulate/cell/rng.hpp"
+#include "simulate/engine/engine.hpp"
 
 using namespace vc::sim;
 using namespace vc::sim::test;

@@ -20,8 +20,11 @@
 #include "h5.hpp"
 #include "helpers.hpp"
 #include "layout.hpp"
-#include "simulate/driver.hpp"
-#include "simulate/io.hpp"
+#include "simulate/cell/rng.hpp"
+#include "simulate/cell/scene_engine.hpp"
+#include "simulate/engine/engine.hpp"
+#include "simulate/run/guards.hpp"
+#include "simulate/run/io.hpp"
 #include "tests/support/tool_run.hpp"
 
 namespace L = vc::layout::samples;

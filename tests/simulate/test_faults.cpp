@@ -21,8 +21,8 @@
 
 #include "h5.hpp"
 #include "layout.hpp"
-#include "simulate/checkpoint.hpp"
-#include "simulate/driver.hpp"
+#include "simulate/cell/rng.hpp"
+#include "simulate/run/checkpoint.hpp"
 #include "tests/support/tool_run.hpp"
 
 namespace L = vc::layout::samples;

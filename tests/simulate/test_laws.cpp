@@ -17,7 +17,7 @@
 #include <string>
 
 #include "helpers.hpp"
-#include "simulate/driver.hpp"
+#include "simulate/engine/engine.hpp"
 
 using namespace vc::sim;
 using namespace vc::sim::test;
@@ -40,10 +40,27 @@ const LawCase kLaws[] = {
     {"hooke+mindlin+epsd", "hooke", "mindlin", "epsd", 0.05},
 };
 
+// The law's parameters of the test material (glass) with these parts.
+LawParams params(const char* normal, const char* tangential, const char* rolling, double e_rest,
+                 double mu, double mu_r, double hooke_kn = 0.0, double hooke_v = 0.1) {
+  LawParams p;
+  p.normal = normal;
+  p.tangential = tangential;
+  p.rolling = rolling;
+  p.young = kYoung;
+  p.poisson = kNu;
+  p.restitution = e_rest;
+  p.friction = mu;
+  p.rolling_friction = mu_r;
+  p.hooke_kn = hooke_kn;
+  p.hooke_velocity = hooke_v;
+  p.r_ref = R;
+  p.m_ref = sphere_mass(R);
+  return p;
+}
+
 ContactLaw law_of(const LawCase& c, double e_rest, double mu) {
-  const double m = sphere_mass(R);
-  return ContactLaw::from_parts(c.normal, c.tangential, c.rolling, kYoung, kNu, e_rest, mu, c.mu_r,
-                                0.0, 0.1, R, m);
+  return ContactLaw::from_parts(params(c.normal, c.tangential, c.rolling, e_rest, mu, c.mu_r));
 }
 
 // The normal force of each normal part, written out again from the formulas (not the
@@ -51,7 +68,7 @@ ContactLaw law_of(const LawCase& c, double e_rest, double mu) {
 double normal_force(const ContactLaw& L, double d, double u, double ms, double Rs) {
   if (d <= 0) return 0;
   double fn;
-  if (L.normal == NormalKind::Hooke) {
+  if (L.uses<HookeNormal>()) {
     const double gamma = 2 * std::fabs(L.beta) * std::sqrt(L.kn * ms);
     fn = L.kn * d + gamma * u;
   } else {
@@ -187,7 +204,7 @@ TEST_CASE("every contact law: head-on contact time and restitution against its o
                    << "), t_c " << im.duration << " (ODE " << t_ref << ")");
       CHECK(std::fabs(im.v_after / v - e_ref) < 0.003);
       CHECK(std::fabs(im.duration / t_ref - 1) < 0.005);
-      if (L.normal == NormalKind::Hooke) {
+      if (L.uses<HookeNormal>()) {
         // the closed form of the linear spring-dashpot: undamped t_c = pi sqrt(m*/k) and
         // e = 1 exactly; damped, the Fn >= 0 clamp ends the contact a little early
         if (e_rest == 1.0) {
@@ -221,7 +238,7 @@ TEST_CASE("every contact law: energy error of an elastic impact falls with the i
     INFO(lc.name << ": |1 - e| at tc/25 " << e1 << ", at tc/50 " << e2);
     const double order = std::log2(e1 / e2);
     INFO("order " << order);
-    if (L.normal == NormalKind::Hooke) {
+    if (L.uses<HookeNormal>()) {
       CHECK(order > 1.8);
       CHECK(order < 2.4);
     } else {
@@ -241,14 +258,14 @@ TEST_CASE("every contact law: oblique impact, sliding impulse ratio and sticking
     // sliding: vt0 = 1 m/s at vn0 = 0.2 m/s slides for the whole contact
     const Oblique o = oblique(L, 1.0, 0.2, mu, dt);
     const double Jt = m * (1.0 - o.vx), Jn = m * (o.vz + 0.2);
-    if (L.tangential == TangentialKind::None) {
+    if (L.uses<NoTangential>()) {
       CHECK(Jt == 0.0);
       CHECK(o.wy == 0.0);
       continue;
     }
     INFO("Jt/Jn = " << Jt / Jn);
     CHECK(std::fabs(Jt / Jn / mu - 1) < 0.005);
-    if (L.rolling != RollingKind::None) continue;  // the reference has no rolling torque
+    if (!L.uses<NoRolling>()) continue;  // the reference has no rolling torque
     // sticking: a slow tangential speed; spin and tangential speed against the reference
     const Oblique s = oblique(L, 0.01, 0.2, mu, dt), ref = oblique_reference(L, 0.01, 0.2, mu);
     INFO("sticking spin " << s.wy << " (reference " << ref.wy << "), vx " << s.vx << " (" << ref.vx
@@ -268,16 +285,14 @@ TEST_CASE(
     const ContactLaw L = law_of(lc, 0.8, 0.5);
     const double m = sphere_mass(R);
     Engine e(params_of(
-        L, 0.2 * L.time_scale(R, kRho, kYoung, kNu) * (L.normal == NormalKind::Hooke ? 0.25 : 1.0),
-        g));
+        L, 0.2 * L.time_scale(R, kRho, kYoung, kNu) * (L.uses<HookeNormal>() ? 0.25 : 1.0), g));
     Wall w = Wall::plane("floor", 0, 0, 0, 0, 0, 1);
     w.friction = 0.5;
     e.add_wall(w);
     auto& p = e.particles();
     // resting on the floor at its static overlap, rolling without slip
-    const double d_static = L.normal == NormalKind::Hooke
-                                ? m * g / L.kn
-                                : std::pow(m * g / (L.kn43 * std::sqrt(R)), 2.0 / 3.0);
+    const double d_static =
+        L.uses<HookeNormal>() ? m * g / L.kn : std::pow(m * g / (L.kn43 * std::sqrt(R)), 2.0 / 3.0);
     p.add(0, 0, R - d_static, R, kRho);
     p.vx[0] = v0;
     p.wy[0] = v0 / R;
@@ -311,11 +326,21 @@ TEST_CASE(
 
 TEST_CASE("bad law input: unknown part, parameter out of range, impossible combination",
           "[unit][laws]") {
-  const double m = sphere_mass(R);
   auto make = [&](const char* n, const char* t, const char* r, double mu_r, double kn = 0,
                   double v = 0.1) {
-    return ContactLaw::from_parts(n, t, r, kYoung, kNu, 0.8, 0.2, mu_r, kn, v, R, m);
+    return ContactLaw::from_parts(params(n, t, r, 0.8, 0.2, mu_r, kn, v));
   };
+  auto cohesive = [&](const char* c, double k_c) {
+    LawParams p = params("hertz", "mindlin", "none", 0.8, 0.2, 0.0);
+    p.cohesion = c;
+    p.cohesion_energy_density = k_c;
+    return ContactLaw::from_parts(p);
+  };
+  CHECK_THROWS_WITH(cohesive("jkr", 1e5), Catch::Contains("material.cohesion = 'jkr'"));
+  CHECK_THROWS_WITH(cohesive("sjkr", 0),
+                    Catch::Contains("needs material.cohesion_energy_density > 0"));
+  CHECK_THROWS_WITH(cohesive("none", -1), Catch::Contains("cohesion_energy_density must be >= 0"));
+  CHECK(cohesive("sjkr", 1e5).name() == "hertz+mindlin+sjkr");
   CHECK_THROWS_WITH(make("hertzian", "mindlin", "none", 0),
                     Catch::Contains("material.normal = 'hertzian'"));
   CHECK_THROWS_WITH(make("hertz", "coulomb", "none", 0),
@@ -344,7 +369,9 @@ TEST_CASE("bad law input: unknown part, parameter out of range, impossible combi
   for (const std::string bad :
        {"--material.normal hertzian", "--material.rolling epsd --material.rolling_friction -1",
         "--material.normal hooke --material.hooke_kn -3",
-        "--material.tangential none --material.rolling epsd --material.rolling_friction 0.1"}) {
+        "--material.tangential none --material.rolling epsd --material.rolling_friction 0.1",
+        "--material.cohesion sjkr", "--material.cohesion glue",
+        "--material.cohesion sjkr --material.cohesion_energy_density nan"}) {
     const std::string cmd = std::string(VANECELL_BIN_DIR) + "/simulate run --scene " + scene +
                             " --init " + table + " --steps 10 --out " + out + " " + bad + " 2>" +
                             err;
@@ -359,4 +386,83 @@ TEST_CASE("bad law input: unknown part, parameter out of range, impossible combi
     CHECK(!std::ifstream(out).good());
   }
   std::system(("rm -rf " + dir).c_str());
+}
+
+namespace {
+// The overlap at which the elastic Hertz force (4/3) E* sqrt(R*) delta^(3/2) balances the SJKR
+// attraction k_c pi lens2(delta) plus an external load F (bisection to machine precision:
+// the function below changes sign once on (d_lo, d_hi), the stable equilibrium).
+template <class Lens>
+double sjkr_equilibrium(const ContactLaw& L, double Rs, double k_c, double F, Lens lens2,
+                        double d_lo, double d_hi) {
+  auto excess = [&](double d) {
+    return L.kn43 * std::sqrt(Rs) * std::pow(d, 1.5) - k_c * 3.14159265358979323846 * lens2(d) - F;
+  };
+  REQUIRE(excess(d_lo) < 0);
+  REQUIRE(excess(d_hi) > 0);
+  for (int k = 0; k < 200; ++k) {
+    const double mid = 0.5 * (d_lo + d_hi);
+    (excess(mid) < 0 ? d_lo : d_hi) = mid;
+  }
+  return 0.5 * (d_lo + d_hi);
+}
+}  // namespace
+
+TEST_CASE(
+    "cohesion sjkr: a sphere on a wall and two spheres held together rest at the analytic "
+    "equilibrium overlap",
+    "[physics][laws][cohesion]") {
+  // k_c = 1e5 J/m3 holds a 1 mm glass sphere about 9x deeper than its weight does, so a law
+  // that dropped the cohesion, or took the area of another circle, misses by far more than the
+  // tolerance. At rest, velocity Verlet's fixed point is the exact force balance: the overlap
+  // matches the root to round-off once the damped oscillation (restitution 0.5, a period of
+  // ~55 steps) has died out, 1e-6 relative is far above that and far below the 2x of a wrong
+  // area (the Hertz area pi R* delta instead of the intersection circle's ~2 pi R* delta).
+  const double k_c = 1e5, g = 9.81;
+  LawParams lp = params("hertz", "mindlin", "none", 0.5, 0.3, 0.0);
+  lp.cohesion = "sjkr";
+  lp.cohesion_energy_density = k_c;
+  const ContactLaw L = ContactLaw::from_parts(lp);
+  REQUIRE(L.uses<SjkrCohesion>());
+  const double dt = 0.2 * L.time_scale(0.8 * R, kRho, kYoung, kNu);
+  const double m = sphere_mass(R);
+
+  SECTION("a sphere resting on a wall under gravity") {
+    const double d_eq = sjkr_equilibrium(
+        L, R, k_c, m * g, [](double d) { return d * (2 * R - d); }, 1e-9, 0.1 * R);
+    const double d_weight = std::pow(m * g / (L.kn43 * std::sqrt(R)), 2.0 / 3.0);
+    INFO("equilibrium overlap " << d_eq << " m, by the weight alone " << d_weight << " m");
+    REQUIRE(d_weight < 0.2 * d_eq);
+    Engine e(params_of(L, dt, g));
+    e.add_wall(Wall::plane("floor", 0, 0, 0, 0, 0, 1));
+    e.particles().add(0, 0, R - 0.5 * d_eq, R, kRho);
+    e.setup();
+    e.step(20000);
+    const auto& p = e.particles();
+    const double d = R - p.z[0];
+    INFO("overlap " << d << " m against " << d_eq << " m; vz " << p.vz[0] << " m/s");
+    CHECK(std::fabs(d / d_eq - 1) < 1e-6);
+    // the wall carries the weight: cohesion and elasticity balance inside the contact
+    CHECK(std::fabs(e.wall_loads()[0].f[2] / (-m * g) - 1) < 1e-6);
+  }
+  SECTION("two spheres of different radii without gravity") {
+    const double ri = R, rj = 0.8 * R, Rs = ri * rj / (ri + rj);
+    auto lens2 = [&](double d) {
+      const double r = ri + rj - d;
+      return d * (2 * (ri + rj) - d) * (2 * ri - d) * (2 * rj - d) / (4 * r * r);
+    };
+    const double d_eq = sjkr_equilibrium(L, Rs, k_c, 0.0, lens2, 1e-12, 0.1 * rj);
+    INFO("equilibrium overlap " << d_eq << " m (" << d_eq / rj << " of the smaller radius)");
+    Engine e(params_of(L, dt));
+    e.particles().add(0, 0, 0, ri, kRho);
+    e.particles().add(ri + rj - 0.5 * d_eq, 0, 0, rj, kRho);
+    e.setup();
+    e.step(20000);
+    const auto& p = e.particles();
+    const double d = ri + rj - std::fabs(p.x[1] - p.x[0]);
+    INFO("overlap " << d << " m against " << d_eq << " m");
+    CHECK(std::fabs(d / d_eq - 1) < 1e-6);
+    // momentum: the attraction is a pair of equal and opposite forces
+    CHECK(std::fabs(p.mass[0] * p.vx[0] + p.mass[1] * p.vx[1]) < 1e-15);
+  }
 }

@@ -17,8 +17,8 @@
 
 #include "h5.hpp"
 #include "layout.hpp"
-#include "simulate/checkpoint.hpp"
-#include "simulate/xdmf.hpp"
+#include "simulate/run/checkpoint.hpp"
+#include "simulate/run/xdmf.hpp"
 #include "tests/support/monitor_stats.hpp"
 #include "tests/support/tool_run.hpp"
 

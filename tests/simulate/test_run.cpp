@@ -13,10 +13,10 @@
 
 #include "h5.hpp"
 #include "layout.hpp"
-#include "simulate/driver.hpp"
-#include "simulate/io.hpp"
-#include "simulate/schedule.hpp"
-#include "simulate/xdmf.hpp"
+#include "simulate/cell/rng.hpp"
+#include "simulate/run/io.hpp"
+#include "simulate/run/schedule.hpp"
+#include "simulate/run/xdmf.hpp"
 #include "tests/support/xdmf_check.hpp"
 
 using namespace vc::sim;
@@ -160,9 +160,8 @@ TEST_CASE("sampling plan: the snapshots span the requested strain, and not much 
   CHECK(vc::omega_from_speed(s, 0.04) * 1e-3 / std::sqrt(9.81 * 5e-3) == Approx(0.04));
 }
 
-TEST_CASE(
-    "xdmf sidecar: well-formed XDMF 3, one temporal grid per snapshot, whole-dataset items",
-    "[unit][xdmf]") {
+TEST_CASE("xdmf sidecar: well-formed XDMF 3, one temporal grid per snapshot, whole-dataset items",
+          "[unit][xdmf]") {
   const std::string x = xdmf_text("samples.h5", 3, 17, {0.1, 0.2, 0.3});
   std::string why;
   INFO(why);
@@ -180,7 +179,8 @@ TEST_CASE(
   CHECK(count(x, "Dimensions=\"17 3\" NumberType=\"Float\" Precision=\"8\"") == 9);
   CHECK(count(x, "samples.h5:/particles/radius</DataItem>") == 3);
   // the id as the vertex of each row and as an array, signed (Xdmf3 has no unsigned 64-bit)
-  CHECK(count(x, "NumberType=\"Int\" Precision=\"8\" Format=\"HDF\">samples.h5:/particles/id<") == 6);
+  CHECK(count(x, "NumberType=\"Int\" Precision=\"8\" Format=\"HDF\">samples.h5:/particles/id<") ==
+        6);
   for (const char* a :
        {"Name=\"radius\"", "Name=\"velocity\"", "Name=\"angular_velocity\"", "Name=\"id\""})
     CHECK(count(x, a) == 3);

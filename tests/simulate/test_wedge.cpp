@@ -1,14 +1,15 @@
-// The rotational-periodic wedge (simulate/wedge.hpp): ghosts across the seams, wrapping with the
-// contact springs carried along, z-angular momentum conservation. Reference: the same
-// particles in the full cell (all periodic copies real, no ghosts) or in free space.
+// The rotational-periodic wedge (simulate/engine/wedge.hpp): ghosts across the seams, wrapping with
+// the contact springs carried along, z-angular momentum conservation. Reference: the same particles
+// in the full cell (all periodic copies real, no ghosts) or in free space.
 #include <catch2/catch.hpp>
 
 #include <cmath>
 #include <memory>
 
 #include "helpers.hpp"
-#include "simulate/driver.hpp"
-#include "simulate/wedge.hpp"
+#include "simulate/cell/rng.hpp"
+#include "simulate/engine/engine.hpp"
+#include "simulate/engine/wedge.hpp"
 
 using namespace vc::sim;
 using namespace vc::sim::test;

@@ -5,9 +5,9 @@
 // compared with an uninterrupted one: bit for bit at the same rank count. The variants with
 // another rank count after a fault are tagged [.slow] (make test-faults-mpi).
 #ifdef VC_MPI
+#include <hdf5.h>
 #include <signal.h>
 #include <sys/wait.h>
-#include <hdf5.h>
 #include <unistd.h>
 
 #include <catch2/catch.hpp>
@@ -23,8 +23,8 @@
 #include "error.hpp"
 #include "h5.hpp"
 #include "layout.hpp"
-#include "simulate/checkpoint.hpp"
-#include "simulate/xdmf.hpp"
+#include "simulate/run/checkpoint.hpp"
+#include "simulate/run/xdmf.hpp"
 #include "tests/support/monitor_stats.hpp"
 #include "tests/support/tool_run.hpp"
 
@@ -231,7 +231,9 @@ TEST_CASE("a damaged rank file of a checkpoint is refused in one line from rank 
   REQUIRE(vc::testing::run_command("cp " + rank_file + " " + saved).code == 0);
   const std::string bytes = vc::testing::slurp(saved);
   REQUIRE(bytes.size() > 1000);
-  auto restore = [&] { REQUIRE(vc::testing::run_command("cp " + saved + " " + rank_file).code == 0); };
+  auto restore = [&] {
+    REQUIRE(vc::testing::run_command("cp " + saved + " " + rank_file).code == 0);
+  };
   auto refused = [&](const std::string& what, const std::string& says) {
     INFO(what);
     const Result r = launch(2, c.ck_args() + " --resume");
@@ -286,8 +288,7 @@ TEST_CASE("a full disk on one rank during a checkpoint keeps the previous genera
   const auto ck = vc::sim::read_checkpoint(c.ck);
   REQUIRE(ck.generation >= 2);
   CHECK(r.err.find(domain_path(c.ck, ck.generation + 1, 1)) != std::string::npos);  // the file
-  CHECK(r.err.find("still names generation " + std::to_string(ck.generation)) !=
-        std::string::npos);
+  CHECK(r.err.find("still names generation " + std::to_string(ck.generation)) != std::string::npos);
   CHECK(vc::testing::exists(domain_path(c.ck, ck.generation, 1)));
   CHECK_FALSE(vc::testing::exists(domain_path(c.ck, ck.generation + 1, 1)));
   CHECK_FALSE(vc::testing::exists(domain_path(c.ck, ck.generation + 1, 1) + ".tmp"));
@@ -348,7 +349,8 @@ TEST_CASE("after a lost rank, a resume at 1 or 4 ranks continues the same flow",
     // flow; the late means agree within the bounds (and for the reasons) of the whole-group
     // kill in tests/simulate/test_mpi_run.cpp
     for (const char* ds : {L::monitor_kinetic_energy, L::monitor_vane_torque}) {
-      const auto ma = vc::testing::mean_late(tmp("ref.h5"), ds), mb = vc::testing::mean_late(c.out, ds);
+      const auto ma = vc::testing::mean_late(tmp("ref.h5"), ds),
+                 mb = vc::testing::mean_late(c.out, ds);
       const double se = std::hypot(ma[1], mb[1]);
       INFO(ds << ": " << ma[0] << " +- " << ma[1] << " against " << mb[0] << " +- " << mb[1]);
       CHECK(ma[2] == mb[2]);
