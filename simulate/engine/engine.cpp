@@ -13,24 +13,6 @@ namespace vc::sim {
 
 using namespace tuning;
 
-// (the last thread to arrive opens the next generation; the count is reset before, so a
-// thread that goes on to the next barrier counts there; with more threads than cores a
-// waiter lets the others run after a while, as at the force pass's flags)
-void Engine::SpinBarrier::wait(int threads) {
-  if (threads == 1) return;
-  const uint32_t g = gen.load(std::memory_order_acquire);
-  if (count.fetch_add(1, std::memory_order_acq_rel) + 1 == uint32_t(threads)) {
-    count.store(0, std::memory_order_relaxed);
-    gen.store(g + 1, std::memory_order_release);
-    return;
-  }
-  for (int spin = 0; gen.load(std::memory_order_acquire) == g; ++spin)
-    if (spin < kSpinsBeforeYield)
-      cpu_relax();
-    else
-      std::this_thread::yield();
-}
-
 Engine::Engine(const EngineParams& prm) : prm_(prm) {
   if (!(prm_.dt > 0)) throw Error("engine: time step must be > 0");
   if (!(prm_.skin > 0)) throw Error("engine: skin must be > 0");

@@ -44,6 +44,24 @@ void ContactBatch::reserve(size_t n) {
   approach.resize(n);
 }
 
+// (the last thread to arrive opens the next generation; the count is reset before, so a
+// thread that goes on to the next barrier counts there; with more threads than cores a
+// waiter lets the others run after a while, as at the force pass's flags)
+void Engine::SpinBarrier::wait(int threads) {
+  if (threads == 1) return;
+  const uint32_t g = gen.load(std::memory_order_acquire);
+  if (count.fetch_add(1, std::memory_order_acq_rel) + 1 == uint32_t(threads)) {
+    count.store(0, std::memory_order_relaxed);
+    gen.store(g + 1, std::memory_order_release);
+    return;
+  }
+  for (int spin = 0; gen.load(std::memory_order_acquire) == g; ++spin)
+    if (spin < kSpinsBeforeYield)
+      cpu_relax();
+    else
+      std::this_thread::yield();
+}
+
 long Engine::compute_forces(Tail last, long steps) {
   // one instantiation per combination of the law's parts (a scene pays only for what it
   // switches on); gravity and walls are whole loops that run or not
