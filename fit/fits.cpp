@@ -465,33 +465,41 @@ struct Runner {
 
 double rel2(double se, double v) { return v != 0 ? (se / v) * (se / v) : INFINITY; }
 
-}  // namespace
+// Each fit takes the bins where the field groups it reads are valid (docs/DESIGN.md §2,
+// §7): the stress and velocity profiles span the gap, sheared or not; the rheology fits need
+// a strain rate, which brings the strain criterion of steady shear.
+namespace G = layout::fields::group;
 
-std::vector<FitResult> fits_from_fields(const std::vector<FieldsData>& fields,
-                                        const FitOptions& opt) {
-  if (fields.empty()) throw Error("no fields files given");
-  C::validate(opt.cp);
-  const C::ClosureParams& cp = opt.cp;
-  const FieldsData& F0 = fields[0];
-  std::vector<double> depths = opt.depths.empty() ? F0.scene.analysis.depths : opt.depths;
-  if (depths.empty()) throw Error("no depths given (--depths)");
-  for (double D : depths)
-    if (!(D > 0)) throw Error("depth " + std::to_string(D) + " d must be > 0");
-  const double zmin = opt.zmin >= 0 ? opt.zmin : F0.scene.analysis.zmin;
+// The bins of the depth rows (z indices at the requested depths, per file), every column
+// from the tip layer outwards.
+struct DepthRows {
+  const std::vector<FieldsData>& fields;
+  std::vector<std::vector<size_t>> rows;
+  DepthRows(const std::vector<FieldsData>& f, const std::vector<double>& depths) : fields(f) {
+    rows.resize(f.size());
+    for (size_t k = 0; k < f.size(); ++k)
+      for (double D : depths) rows[k].push_back(f[k].row_at_depth(D));
+  }
+  /// cb(file, bin) for every bin of the depth rows where the groups `needs` are valid
+  /// (skip_tip: from the column after the tip layer).
+  void each(bool skip_tip, std::initializer_list<const char*> needs,
+            const std::function<void(const FieldsData&, size_t)>& cb) const {
+    for (size_t k = 0; k < fields.size(); ++k) {
+      const FieldsData& F = fields[k];
+      size_t i0 = F.tip_column() + (skip_tip ? 1 : 0);
+      const auto ok = F.valid_in(needs);
+      for (size_t j : rows[k])
+        for (size_t i = i0; i < F.nr; ++i) {
+          size_t id = F.idx(i, j);
+          if (ok[id]) cb(F, id);
+        }
+    }
+  }
+};
 
-  std::vector<FitResult> out;
-  Runner run{opt, out};
-
-  // Rows (z indices) at the requested depths, per file.
-  std::vector<std::vector<size_t>> rows(fields.size());
-  for (size_t k = 0; k < fields.size(); ++k)
-    for (double D : depths) rows[k].push_back(fields[k].row_at_depth(D));
-
-  // Each fit takes the bins where the field groups it reads are valid (docs/DESIGN.md §2,
-  // §7): the stress and velocity profiles span the gap, sheared or not; the rheology fits need
-  // a strain rate, which brings the strain criterion of steady shear.
-  namespace G = layout::fields::group;
-
+void profile_fits(const DepthRows& D, const std::vector<double>& depths, Runner& run) {
+  const auto& fields = D.fields;
+  const auto& rows = D.rows;
   // (1) stress A/r^2 and velocity profiles, per speed and depth.
   for (size_t k = 0; k < fields.size(); ++k) {
     const FieldsData& F = fields[k];
@@ -534,7 +542,9 @@ std::vector<FitResult> fits_from_fields(const std::vector<FieldsData>& fields,
       });
     }
   }
+}
 
+void mu_I_fit(const std::vector<FieldsData>& fields, double zmin, Runner& run) {
   // (2) mu(I) on the first layer next to the vane tip, all speeds, all heights above zmin.
   run("mu_I", "/mu_I", "", "", [&] {
     std::vector<double> x, y, s;
@@ -551,28 +561,15 @@ std::vector<FitResult> fits_from_fields(const std::vector<FieldsData>& fields,
     }
     return fit_mu_I(x, y, s);
   });
+}
 
-  // Points of the depth rows, every column from the tip layer outwards, where the groups
-  // `needs` are valid.
-  auto depth_points = [&](bool skip_tip, std::initializer_list<const char*> needs,
-                          const std::function<void(const FieldsData&, size_t)>& cb) {
-    for (size_t k = 0; k < fields.size(); ++k) {
-      const FieldsData& F = fields[k];
-      size_t i0 = F.tip_column() + (skip_tip ? 1 : 0);
-      const auto ok = F.valid_in(needs);
-      for (size_t j : rows[k])
-        for (size_t i = i0; i < F.nr; ++i) {
-          size_t id = F.idx(i, j);
-          if (ok[id]) cb(F, id);
-        }
-    }
-  };
-
+void T_scaling_fit(const DepthRows& D, const FitOptions& opt, Runner& run) {
+  const C::ClosureParams& cp = opt.cp;
   // (3) T/(gamma_dot d)^2 = c (phi_c - phi)^n for phi_min < phi < phi_c.
   run("T_scaling", "/T_scaling", "", "", [&] {
     std::vector<double> x, y, s;
     int excluded = 0;
-    depth_points(false, {G::kinetic, G::strain_rate}, [&](const FieldsData& F, size_t id) {
+    D.each(false, {G::kinetic, G::strain_rate}, [&](const FieldsData& F, size_t id) {
       if (!(F.phi[id] > opt.T_phi_min)) return;
       if (!(F.phi[id] < cp.phi_c)) {
         ++excluded;
@@ -590,13 +587,16 @@ std::vector<FitResult> fits_from_fields(const std::vector<FieldsData>& fields,
     r.attrs.push_back({"excluded_phi_ge_phi_c", double(excluded)});
     return r;
   });
+}
 
+void viscosity_fit(const DepthRows& D, const FitOptions& opt, Runner& run) {
+  const C::ClosureParams& cp = opt.cp;
   // (4) scaled viscosity a, b in the dense region, and Eq. 15 checked against the DEM eta.
   run("viscosity", layout::closures::viscosity, "", "", [&] {
     std::vector<double> x, y, s;
     int excluded = 0;
     const double phimin = opt.visc_phi_min_frac * cp.phi_c;
-    depth_points(false, {G::kinetic, G::rheology}, [&](const FieldsData& F, size_t id) {
+    D.each(false, {G::kinetic, G::rheology}, [&](const FieldsData& F, size_t id) {
       if (!(F.phi[id] > phimin)) return;
       if (!(F.phi[id] < cp.phi_c)) {
         ++excluded;
@@ -616,7 +616,7 @@ std::vector<FitResult> fits_from_fields(const std::vector<FieldsData>& fields,
     q.b = r.value[1];
     double s2 = 0;
     int m = 0;
-    depth_points(false, {G::kinetic, G::rheology}, [&](const FieldsData& F, size_t id) {
+    D.each(false, {G::kinetic, G::rheology}, [&](const FieldsData& F, size_t id) {
       double phi = F.phi[id];
       if (!(phi > 0 && phi < cp.phi_c && F.T[id] > 0 && F.P[id] >= 0 && F.eta[id] > 0)) return;
       double e15 = C::viscosity_eq15(phi, F.T[id], F.P[id], F.rho_p, F.d, q);
@@ -633,7 +633,10 @@ std::vector<FitResult> fits_from_fields(const std::vector<FieldsData>& fields,
     r.attrs.push_back({"excluded_phi_ge_phi_c", double(excluded)});
     return r;
   });
+}
 
+void mu_KT_fit(const DepthRows& D, const FitOptions& opt, Runner& run) {
+  const C::ClosureParams& cp = opt.cp;
   // (5) mu_KT of Eq. 33 away from the tip layer (where mu(I) holds instead).
   // Only the dense region, where its ingredients were fitted: bins near the free surface (phi
   // 0.3-0.55 on the small cell, where a bin is partly above the bed) have a low mu that is no
@@ -644,7 +647,7 @@ std::vector<FitResult> fits_from_fields(const std::vector<FieldsData>& fields,
     std::vector<double> x, xi, y, s;
     int below = 0;
     const double phimin = opt.muKT_phi_min_frac * cp.phi_c;
-    depth_points(true, {G::rheology}, [&](const FieldsData& F, size_t id) {
+    D.each(true, {G::rheology}, [&](const FieldsData& F, size_t id) {
       if (!(F.phi[id] > 0 && F.phi[id] < cp.phi_c)) return;
       if (!(F.phi[id] > phimin)) {
         ++below;
@@ -660,12 +663,15 @@ std::vector<FitResult> fits_from_fields(const std::vector<FieldsData>& fields,
     r.attrs.push_back({"excluded_phi_le_phi_min", double(below)});
     return r;
   });
+}
 
+void correlation_fit(const DepthRows& D, const FitOptions& opt, Runner& run) {
+  const C::ClosureParams& cp = opt.cp;
   // (6) correlation length from the local balance tau gamma_dot = chi (Eq. 44 with Eq. 27).
   run("correlation_length", "/correlation_length", "", "", [&] {
     std::vector<double> x, y, s;
     const double one_m_e = 1.0 - C::e_eff(cp);
-    depth_points(false, {G::kinetic, G::strain_rate}, [&](const FieldsData& F, size_t id) {
+    D.each(false, {G::kinetic, G::strain_rate}, [&](const FieldsData& F, size_t id) {
       if (!(F.phi[id] > opt.T_phi_min && F.phi[id] < cp.phi_c)) return;
       double gd = F.gamma_dot[id] * F.d;
       double v = one_m_e * F.T[id] / (gd * gd);
@@ -676,13 +682,16 @@ std::vector<FitResult> fits_from_fields(const std::vector<FieldsData>& fields,
     });
     return fit_correlation_length(x, y, s, cp);
   });
+}
 
+void diffusion_fit(const DepthRows& D, const FitOptions& opt, Runner& run) {
+  const C::ClosureParams& cp = opt.cp;
   // (7a) D_T from Savage's k/eta over the dense range.
   run("diffusion", "/diffusion", "", "", [&] {
     std::vector<double> x;
     // the phi of the sheared bins, those the closures describe
     const double hi = std::min(opt.DT_phi_max, cp.phi_c);
-    depth_points(false, {G::strain_rate}, [&](const FieldsData& F, size_t id) {
+    D.each(false, {G::strain_rate}, [&](const FieldsData& F, size_t id) {
       if (F.phi[id] >= opt.DT_phi_min && F.phi[id] < hi) x.push_back(F.phi[id]);
     });
     FitResult r = diffusion_DT(x, cp);
@@ -690,7 +699,31 @@ std::vector<FitResult> fits_from_fields(const std::vector<FieldsData>& fields,
     r.attrs.push_back({"phi_max", hi});
     return r;
   });
+}
 
+}  // namespace
+
+std::vector<FitResult> fits_from_fields(const std::vector<FieldsData>& fields,
+                                        const FitOptions& opt) {
+  if (fields.empty()) throw Error("no fields files given");
+  C::validate(opt.cp);
+  const FieldsData& F0 = fields[0];
+  std::vector<double> depths = opt.depths.empty() ? F0.scene.analysis.depths : opt.depths;
+  if (depths.empty()) throw Error("no depths given (--depths)");
+  for (double D : depths)
+    if (!(D > 0)) throw Error("depth " + std::to_string(D) + " d must be > 0");
+  const double zmin = opt.zmin >= 0 ? opt.zmin : F0.scene.analysis.zmin;
+
+  std::vector<FitResult> out;
+  Runner run{opt, out};
+  const DepthRows rows(fields, depths);
+  profile_fits(rows, depths, run);  // (1)
+  mu_I_fit(fields, zmin, run);      // (2)
+  T_scaling_fit(rows, opt, run);    // (3)
+  viscosity_fit(rows, opt, run);    // (4)
+  mu_KT_fit(rows, opt, run);        // (5)
+  correlation_fit(rows, opt, run);  // (6)
+  diffusion_fit(rows, opt, run);    // (7a)
   // (7b) best L~ of Eq. 45 for the given D_T, per speed at depth Hm, and their weighted mean.
   fit_temperature(
       fields, opt,
