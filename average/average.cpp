@@ -51,8 +51,8 @@
 #include <numeric>
 
 #include "atomic.hpp"
-#include "fields_xdmf.hpp"
 #include "error.hpp"
+#include "fields_xdmf.hpp"
 #include "format.hpp"
 #include "h5.hpp"
 #include "layout.hpp"
@@ -525,14 +525,9 @@ void check_finite(const h5::File& f, const char* ds, size_t s, const std::vector
     if (!std::isfinite(x)) f.fail(ds, "non-finite value in snapshot " + std::to_string(s));
 }
 
-}  // namespace
-
-Fields compute_fields(const Params& p) {
-  if (p.in.empty()) throw Error("no input file (--in)");
-  if (!p.out.empty() && p.out == p.in) throw Error("--out must differ from --in");
-  Input in = open_input(p.in);
-  Scene scene = scene_of(in.f);
-  Fields out;
+// The options of the run resolved against the file's scene (bin, zmin, strain_min) and
+// checked; the scene written into the output records them.
+void resolve_options(const Params& p, Scene& scene, Fields& out) {
   out.bin_d = std::isnan(p.bin) ? scene.analysis.bin : p.bin;
   out.zmin = std::isnan(p.zmin) ? scene.analysis.zmin : p.zmin;
   out.strain_min = std::isnan(p.strain_min) ? scene.analysis.strain_min : p.strain_min;
@@ -547,8 +542,10 @@ Fields compute_fields(const Params& p) {
   scene.analysis.zmin = out.zmin;
   scene.analysis.strain_min = out.strain_min;
   out.scene = to_toml(scene);
+}
 
-  // Snapshot selection: index range and time range together.
+// The snapshots selected: index range, stride and time range together.
+std::vector<size_t> select_snapshots(const Params& p, const Input& in) {
   const long S = static_cast<long>(in.S);
   const long last = p.last < 0 ? S - 1 : p.last;
   if (p.first < 0 || p.first >= S)
@@ -562,12 +559,14 @@ Fields compute_fields(const Params& p) {
   for (long s = p.first; s <= last; s += p.stride)
     if (in.time[s] >= p.tmin && in.time[s] <= p.tmax) sel.push_back(static_cast<size_t>(s));
   if (sel.empty()) throw Error(p.in + ": no snapshot in the selected time/index range");
+  return sel;
+}
 
-  if (p.threads > 0) omp_set_num_threads(p.threads);
-  const int nth = omp_get_max_threads();
-
-  // Grid extent: r to the outer wall (or the farthest particle without one), z to the top
-  // of the highest particle of the first selected snapshot (or the bed height if higher).
+// The grid and kernel of the average: r to the outer wall (or the farthest particle without
+// one), z to the top of the highest particle of the first selected snapshot (or the bed
+// height if higher); pos: that snapshot's positions.
+Ctx make_context(const Params& p, const Input& in, const Fields& out, std::vector<double>& pos,
+                 size_t first, double& rmax) {
   const double d = in.d, delta = out.bin_d * d;
   // particle_weights spans at most 64 bins per direction; refuse here, not inside OpenMP
   if (*std::max_element(in.radius.begin(), in.radius.end()) >= 31 * delta)
@@ -584,9 +583,10 @@ Fields compute_fields(const Params& p) {
                   ? "no pair fits, so no strain rate and no valid bin"
                   : "few pairs fit, so many bins lack a strain rate and are not valid") +
              "; phi, velocities, T and stresses are unaffected");
-  std::vector<double> pos = in.f.read_rows<double>(L::position, sel.front(), 1);
-  check_finite(in.f, L::position, sel.front(), pos);
-  double rmax = 0, ztop = in.H;
+  pos = in.f.read_rows<double>(L::position, first, 1);
+  check_finite(in.f, L::position, first, pos);
+  double ztop = in.H;
+  rmax = 0;
   for (size_t k = 0; k < in.N; ++k) {
     rmax = std::max(rmax, std::hypot(pos[3 * k], pos[3 * k + 1]) + in.radius[k]);
     ztop = std::max(ztop, pos[3 * k + 2] + in.radius[k]);
@@ -597,8 +597,90 @@ Fields compute_fields(const Params& p) {
   cx.kernel = p.kernel;
   cx.sigma_k = p.width * delta;
   cx.d = d;
+  return cx;
+}
+
+// What accumulate_snapshot() reads of one snapshot besides its positions.
+struct SnapshotData {
+  std::vector<double> vel, force, branch;
+  std::vector<int64_t> ci, cj;
+};
+
+// Snapshot s's velocities and contacts, checked (finite, rows and walls in range); pos holds
+// its positions (read here unless `have_pos`).
+SnapshotData read_snapshot(const Input& in, size_t s, bool have_pos, std::vector<double>& pos) {
+  SnapshotData sd;
+  if (!have_pos) pos = in.f.read_rows<double>(L::position, s, 1);
+  sd.vel = in.f.read_rows<double>(L::velocity, s, 1);
+  if (!have_pos) check_finite(in.f, L::position, s, pos);
+  check_finite(in.f, L::velocity, s, sd.vel);
+  const hsize_t c0 = in.offset[s], nc = in.offset[s + 1] - in.offset[s];
+  sd.ci = in.f.read_rows<int64_t>(L::contact_i, c0, nc);
+  sd.cj = in.f.read_rows<int64_t>(L::contact_j, c0, nc);
+  sd.force = in.f.read_rows<double>(L::contact_force, c0, nc);
+  sd.branch = in.f.read_rows<double>(L::contact_branch, c0, nc);
+  check_finite(in.f, L::contact_force, s, sd.force);
+  check_finite(in.f, L::contact_branch, s, sd.branch);
+  for (size_t c = 0; c < nc; ++c) {
+    const int64_t i = sd.ci[c], j = sd.cj[c];
+    if (i < 0 || i >= static_cast<int64_t>(in.N))
+      in.f.fail(L::contact_i, "particle row " + std::to_string(i) + " out of range in snapshot " +
+                                  std::to_string(s));
+    if (j >= static_cast<int64_t>(in.N) ||
+        (j < 0 && in.K > 0 && -(j + 1) >= static_cast<int64_t>(in.K)))
+      in.f.fail(L::contact_j, "row or wall " + std::to_string(j) + " out of range in snapshot " +
+                                  std::to_string(s));
+  }
+  return sd;
+}
+
+// The standard error of every scalar field from the scatter of the block means (NaN with
+// fewer than two blocks or a non-finite block mean).
+void block_errors(const std::vector<Values>& per, int B, size_t nb, Fields& out) {
+  for (const auto& n : scalar_field_names()) {
+    auto& se = out.stderr_[n];
+    se.assign(nb, kNaN);
+    if (B < 2) continue;
+    for (size_t q = 0; q < nb; ++q) {
+      double m = 0, m2 = 0;
+      int cnt = 0;
+      for (const auto& f : per) {
+        double x = f.s.at(n)[q];
+        if (!std::isfinite(x)) {
+          cnt = -1;
+          break;
+        }
+        m += x;
+        ++cnt;
+      }
+      if (cnt < 2) continue;
+      m /= cnt;
+      for (const auto& f : per) m2 += (f.s.at(n)[q] - m) * (f.s.at(n)[q] - m);
+      se[q] = std::sqrt(m2 / (cnt * (cnt - 1.0)));
+    }
+  }
+}
+
+}  // namespace
+
+Fields compute_fields(const Params& p) {
+  if (p.in.empty()) throw Error("no input file (--in)");
+  if (!p.out.empty() && p.out == p.in) throw Error("--out must differ from --in");
+  Input in = open_input(p.in);
+  Scene scene = scene_of(in.f);
+  Fields out;
+  resolve_options(p, scene, out);
+
+  const std::vector<size_t> sel = select_snapshots(p, in);
+  if (p.threads > 0) omp_set_num_threads(p.threads);
+  const int nth = omp_get_max_threads();
+
+  std::vector<double> pos;
+  double rmax = 0;
+  const Ctx cx = make_context(p, in, out, pos, sel.front(), rmax);
   const Grid& g = cx.g;
   const size_t nb = g.nbins();
+  const double d = in.d, delta = out.bin_d * d;
 
   const int B = static_cast<int>(std::min<size_t>(p.blocks, sel.size()));
   std::vector<std::vector<Acc>> block(B, std::vector<Acc>(nb, Acc{}));
@@ -608,30 +690,10 @@ Fields compute_fields(const Params& p) {
   const auto t0 = std::chrono::steady_clock::now();
   for (size_t k = 0; k < sel.size(); ++k) {
     const size_t s = sel[k];
-    if (k > 0) pos = in.f.read_rows<double>(L::position, s, 1);
-    std::vector<double> vel = in.f.read_rows<double>(L::velocity, s, 1);
-    if (k > 0) check_finite(in.f, L::position, s, pos);
-    check_finite(in.f, L::velocity, s, vel);
-    const hsize_t c0 = in.offset[s], nc = in.offset[s + 1] - in.offset[s];
-    auto ci = in.f.read_rows<int64_t>(L::contact_i, c0, nc);
-    auto cj = in.f.read_rows<int64_t>(L::contact_j, c0, nc);
-    auto force = in.f.read_rows<double>(L::contact_force, c0, nc);
-    auto branch = in.f.read_rows<double>(L::contact_branch, c0, nc);
-    check_finite(in.f, L::contact_force, s, force);
-    check_finite(in.f, L::contact_branch, s, branch);
-    for (size_t c = 0; c < nc; ++c) {
-      const int64_t i = ci[c], j = cj[c];
-      if (i < 0 || i >= static_cast<int64_t>(in.N))
-        in.f.fail(L::contact_i, "particle row " + std::to_string(i) + " out of range in snapshot " +
-                                    std::to_string(s));
-      if (j >= static_cast<int64_t>(in.N) ||
-          (j < 0 && in.K > 0 && -(j + 1) >= static_cast<int64_t>(in.K)))
-        in.f.fail(L::contact_j, "row or wall " + std::to_string(j) + " out of range in snapshot " +
-                                    std::to_string(s));
-    }
+    SnapshotData sd = read_snapshot(in, s, k == 0, pos);
     // Block b holds snapshots [b*n/B, (b+1)*n/B) of the selection.
     const int b = static_cast<int>((k * B) / sel.size());
-    SnapshotInput si{&pos, &vel, &ci, &cj, &force, &branch};
+    SnapshotInput si{&pos, &sd.vel, &sd.ci, &sd.cj, &sd.force, &sd.branch};
     accumulate_snapshot(cx, in.radius, si, parts, tacc, block[b], outside);
     if (!p.quiet && (k + 1) % std::max<size_t>(1, sel.size() / 10) == 0) {
       const double el =
@@ -668,28 +730,7 @@ Fields compute_fields(const Params& p) {
   for (size_t k = 0; k < g.nz; ++k) out.z.push_back(g.zc(k));
   out.scalar = all.s;
   out.tensor = all.t;
-  for (const auto& n : scalar_field_names()) {
-    auto& se = out.stderr_[n];
-    se.assign(nb, kNaN);
-    if (B < 2) continue;
-    for (size_t q = 0; q < nb; ++q) {
-      double m = 0, m2 = 0;
-      int cnt = 0;
-      for (const auto& f : per) {
-        double x = f.s.at(n)[q];
-        if (!std::isfinite(x)) {
-          cnt = -1;
-          break;
-        }
-        m += x;
-        ++cnt;
-      }
-      if (cnt < 2) continue;
-      m /= cnt;
-      for (const auto& f : per) m2 += (f.s.at(n)[q] - m) * (f.s.at(n)[q] - m);
-      se[q] = std::sqrt(m2 / (cnt * (cnt - 1.0)));
-    }
-  }
+  block_errors(per, B, nb, out);
   // Validity per field set (each judges its own fields, field_sets.hpp); /fields/valid is
   // their conjunction. With one block every /stderr is NaN, so nothing is valid.
   Values se{out.stderr_, {}};
