@@ -592,6 +592,113 @@ double percentile_top(const DumpSnapshot& s) {
   return top[k];
 }
 
+// The contact snapshots of o.contacts in the order of the particle snapshots (timesteps
+// matched one to one).
+std::vector<ContactSnapshot> matched_contacts(const ImportOptions& o,
+                                              const std::vector<DumpSnapshot>& snaps) {
+  std::vector<ContactSnapshot> contacts = read_contact_dumps(o.contacts, o.contact_columns);
+  std::map<long, size_t> by_step;
+  for (size_t k = 0; k < contacts.size(); ++k) by_step[contacts[k].timestep] = k;
+  std::vector<ContactSnapshot> matched;
+  for (const auto& sn : snaps) {
+    auto it = by_step.find(sn.timestep);
+    if (it == by_step.end())
+      throw Error(o.contacts + ": no contact snapshot of timestep " + std::to_string(sn.timestep) +
+                  " of the particle dumps");
+    matched.push_back(std::move(contacts[it->second]));
+  }
+  if (contacts.size() != snaps.size())
+    throw Error(o.contacts + ": " + std::to_string(contacts.size()) + " contact snapshots for " +
+                std::to_string(snaps.size()) +
+                " particle snapshots (timesteps must match one to one)");
+  return matched;
+}
+
+// The root attributes of the imported file: the scene's cell at the given speed and dt.
+SampleAttrs import_attrs(const Scene& s, const ImportOptions& o, double dt) {
+  SampleAttrs a;
+  a.kind = s.geometry.kind;
+  a.speed = o.speed;
+  a.d_mean = s.particles.d_mean;
+  a.rho_p = s.particles.density;
+  a.gravity = s.run.gravity;
+  a.wedge_angle = 2 * kPi;
+  make_cell(s)->attrs(a, s, o.speed);
+  a.dt = dt;
+  return a;
+}
+
+// The contacts of all snapshots as simulate writes them: rows, force, branch, point.
+struct ImportedContacts {
+  std::vector<uint64_t> offset{0};
+  std::vector<int64_t> ci, cj;
+  std::vector<double> cf, cb, cp;
+};
+
+// Snapshot sn's contacts c appended to ic: branch from the dump's centres (minimum image
+// along periodic axes), point where simulate puts it, on the branch at R_i - overlap/2 from
+// the centre of i. Returns the largest overlap / smaller radius.
+double append_contacts(const ImportOptions& o, const DumpSnapshot& sn, const ContactSnapshot& c,
+                       const std::map<int64_t, int64_t>& row, ImportedContacts& ic) {
+  double max_ov = 0;
+  auto& ci = ic.ci;
+  auto& cj = ic.cj;
+  auto& cf = ic.cf;
+  auto& cb = ic.cb;
+  auto& cp = ic.cp;
+  for (size_t q = 0; q < c.id1.size(); ++q) {
+    auto a1 = row.find(c.id1[q]), a2 = row.find(c.id2[q]);
+    if (a1 == row.end() || a2 == row.end())
+      throw Error(o.contacts + ": timestep " + std::to_string(c.timestep) +
+                  ": contact of particle id " +
+                  std::to_string(a1 == row.end() ? c.id1[q] : c.id2[q]) +
+                  ", which the particle dump does not hold");
+    const int64_t i = a1->second, j = a2->second;
+    double b[3], len2 = 0;
+    for (int d = 0; d < 3; ++d) {
+      b[d] = sn.pos[3 * j + d] - sn.pos[3 * i + d];
+      if (sn.periodic[d]) {
+        const double Lp = sn.hi[d] - sn.lo[d];
+        b[d] -= Lp * std::round(b[d] / Lp);
+      }
+      len2 += b[d] * b[d];
+    }
+    const double len = std::sqrt(len2);
+    const double ri = sn.radius[i], rj = sn.radius[j];
+    if (!(len > 0))
+      throw Error(o.contacts + ": timestep " + std::to_string(c.timestep) +
+                  ": contact of coincident particles");
+    const double overlap = ri + rj - len;
+    max_ov = std::max(max_ov, overlap / std::min(ri, rj));
+    const double ai = ri - 0.5 * overlap;
+    ci.push_back(i);
+    cj.push_back(j);
+    for (int d = 0; d < 3; ++d) {
+      cf.push_back(c.force[3 * q + d]);
+      cb.push_back(b[d]);
+      cp.push_back(sn.pos[3 * i + d] + ai * b[d] / len);
+    }
+  }
+  return max_ov;
+}
+
+// Translational plus rotational kinetic energy of a snapshot's particles / J.
+double kinetic_energy(const DumpSnapshot& sn, double density) {
+  const size_t n = sn.radius.size();
+  double e = 0;
+  for (size_t i = 0; i < n; ++i) {
+    const double r = sn.radius[i], m = density * 4.0 / 3.0 * kPi * r * r * r;
+    const double I = 0.4 * m * r * r;
+    double v2 = 0, w2 = 0;
+    for (int d = 0; d < 3; ++d) {
+      v2 += sn.vel[3 * i + d] * sn.vel[3 * i + d];
+      w2 += sn.ang[3 * i + d] * sn.ang[3 * i + d];
+    }
+    e += 0.5 * m * v2 + 0.5 * I * w2;
+  }
+  return e;
+}
+
 }  // namespace
 
 void import_stage(const Scene& s, const std::string& scene_toml, const ImportOptions& o) {
@@ -606,39 +713,13 @@ void import_stage(const Scene& s, const std::string& scene_toml, const ImportOpt
   for (const auto& sn : snaps) check_against_scene(s, sn, o.dump, omega * sn.timestep * dt);
   std::vector<ContactSnapshot> contacts;
   const bool with_contacts = !o.contacts.empty();
-  if (with_contacts) {
-    contacts = read_contact_dumps(o.contacts, o.contact_columns);
-    std::map<long, size_t> by_step;
-    for (size_t k = 0; k < contacts.size(); ++k) by_step[contacts[k].timestep] = k;
-    std::vector<ContactSnapshot> matched;
-    for (const auto& sn : snaps) {
-      auto it = by_step.find(sn.timestep);
-      if (it == by_step.end())
-        throw Error(o.contacts + ": no contact snapshot of timestep " +
-                    std::to_string(sn.timestep) + " of the particle dumps");
-      matched.push_back(std::move(contacts[it->second]));
-    }
-    if (contacts.size() != snaps.size())
-      throw Error(o.contacts + ": " + std::to_string(contacts.size()) + " contact snapshots for " +
-                  std::to_string(snaps.size()) +
-                  " particle snapshots (timesteps must match one to one)");
-    contacts = std::move(matched);
-  }
+  if (with_contacts) contacts = matched_contacts(o, snaps);
 
   // rows: particles in id order; the row of each id
   std::map<int64_t, int64_t> row;
   for (size_t i = 0; i < n; ++i) row[snaps.front().id[i]] = static_cast<int64_t>(i);
 
-  SampleAttrs a;
-  a.kind = s.geometry.kind;
-  a.speed = o.speed;
-  a.d_mean = s.particles.d_mean;
-  a.rho_p = s.particles.density;
-  a.gravity = s.run.gravity;
-  a.wedge_angle = 2 * kPi;
-  make_cell(s)->attrs(a, s, o.speed);
-  a.dt = dt;
-
+  const SampleAttrs a = import_attrs(s, o, dt);
   if (!with_contacts)
     warn("simulate", "no --contacts: " + o.out +
                          " holds no contacts, average will give the kinetic stress only (attribute "
@@ -677,72 +758,24 @@ void import_stage(const Scene& s, const std::string& scene_toml, const ImportOpt
     f.write(L::position, pos, {S, n, 3});
     f.write(L::velocity, vel, {S, n, 3});
     f.write(L::angular_velocity, ang, {S, n, 3});
-    // contacts: branch from the dump's centres (minimum image along periodic axes), point
-    // where simulate puts it: on the branch at R_i - overlap/2 from the centre of i
-    std::vector<uint64_t> offset{0};
-    std::vector<int64_t> ci, cj;
-    std::vector<double> cf, cb, cp;
+    ImportedContacts ic;
     std::vector<double> ke(S), coord(S), max_ov(S, 0.0);
     for (size_t k = 0; k < S; ++k) {
       const auto& sn = snaps[k];
       if (with_contacts) {
-        const auto& c = contacts[k];
-        for (size_t q = 0; q < c.id1.size(); ++q) {
-          auto a1 = row.find(c.id1[q]), a2 = row.find(c.id2[q]);
-          if (a1 == row.end() || a2 == row.end())
-            throw Error(o.contacts + ": timestep " + std::to_string(c.timestep) +
-                        ": contact of particle id " +
-                        std::to_string(a1 == row.end() ? c.id1[q] : c.id2[q]) +
-                        ", which the particle dump does not hold");
-          const int64_t i = a1->second, j = a2->second;
-          double b[3], len2 = 0;
-          for (int d = 0; d < 3; ++d) {
-            b[d] = sn.pos[3 * j + d] - sn.pos[3 * i + d];
-            if (sn.periodic[d]) {
-              const double Lp = sn.hi[d] - sn.lo[d];
-              b[d] -= Lp * std::round(b[d] / Lp);
-            }
-            len2 += b[d] * b[d];
-          }
-          const double len = std::sqrt(len2);
-          const double ri = sn.radius[i], rj = sn.radius[j];
-          if (!(len > 0))
-            throw Error(o.contacts + ": timestep " + std::to_string(c.timestep) +
-                        ": contact of coincident particles");
-          const double overlap = ri + rj - len;
-          max_ov[k] = std::max(max_ov[k], overlap / std::min(ri, rj));
-          const double ai = ri - 0.5 * overlap;
-          ci.push_back(i);
-          cj.push_back(j);
-          for (int d = 0; d < 3; ++d) {
-            cf.push_back(c.force[3 * q + d]);
-            cb.push_back(b[d]);
-            cp.push_back(sn.pos[3 * i + d] + ai * b[d] / len);
-          }
-        }
-        coord[k] = 2.0 * c.id1.size() / n;
+        max_ov[k] = append_contacts(o, sn, contacts[k], row, ic);
+        coord[k] = 2.0 * contacts[k].id1.size() / n;
       }
-      offset.push_back(ci.size());
-      double e = 0;
-      for (size_t i = 0; i < n; ++i) {
-        const double r = sn.radius[i], m = s.particles.density * 4.0 / 3.0 * kPi * r * r * r;
-        const double I = 0.4 * m * r * r;
-        double v2 = 0, w2 = 0;
-        for (int d = 0; d < 3; ++d) {
-          v2 += sn.vel[3 * i + d] * sn.vel[3 * i + d];
-          w2 += sn.ang[3 * i + d] * sn.ang[3 * i + d];
-        }
-        e += 0.5 * m * v2 + 0.5 * I * w2;
-      }
-      ke[k] = e;
+      ic.offset.push_back(ic.ci.size());
+      ke[k] = kinetic_energy(sn, s.particles.density);
     }
-    const size_t C = ci.size();
-    f.write(L::contact_offset, offset);
-    f.write(L::contact_i, ci, {C});
-    f.write(L::contact_j, cj, {C});
-    f.write(L::contact_force, cf, {C, 3});
-    f.write(L::contact_branch, cb, {C, 3});
-    f.write(L::contact_point, cp, {C, 3});
+    const size_t C = ic.ci.size();
+    f.write(L::contact_offset, ic.offset);
+    f.write(L::contact_i, ic.ci, {C});
+    f.write(L::contact_j, ic.cj, {C});
+    f.write(L::contact_force, ic.cf, {C, 3});
+    f.write(L::contact_branch, ic.cb, {C, 3});
+    f.write(L::contact_point, ic.cp, {C, 3});
     f.write_strings(L::wall_name, {});
     std::vector<double> bh(S);
     for (size_t k = 0; k < S; ++k) bh[k] = percentile_top(snaps[k]);
