@@ -34,7 +34,7 @@ endif
 CPPFLAGS := -I. -Icommon -isystem /usr/include/eigen3 $(HDF5_CFLAGS)
 # -fno-math-errno and -fno-trapping-math change no result (no -ffast-math: IEEE arithmetic,
 # no reassociation); they let GCC evaluate a square root or a division on both sides of a
-# select. Without -fno-trapping-math the contact law's batch (engine.cpp, eval_pairs) stays
+# select. Without -fno-trapping-math the contact law's batch (engine/contact_batch.hpp, eval_pairs) stays
 # scalar on AVX2, which has no masked arithmetic (docs/DESIGN.md §13 "-fno-trapping-math: the
 # contact law vectorised on AVX2"). No tool reads the FP exception flags.
 CXXFLAGS := -std=c++17 $(OPT) -fno-math-errno -fno-trapping-math -g -fopenmp -Wall -Wextra -MMD -MP

@@ -205,10 +205,10 @@ struct PairList {
 
 /// The touching pairs of one thread's rows, compacted from a neighbour list, their law
 /// inputs copied into one contiguous array per quantity, and the force and torques of each:
-/// the law then runs over contiguous memory, vectorised without gathers (engine.cpp).
+/// the law then runs over contiguous memory, vectorised without gathers (contact_batch.hpp).
 struct ContactBatch {
   std::vector<uint32_t> i, j, k;  // rows and candidate index of each touching pair
-  // law inputs, by quantity (see the In enum in engine.cpp): x_i - x_j, radii, masses,
+  // law inputs, by quantity (see the In enum in contact_batch.hpp): x_i - x_j, radii, masses,
   // v_i - v_j, omega_i, omega_j
   static constexpr int kIn = 16;
   std::vector<double> in[kIn];
@@ -219,8 +219,8 @@ struct ContactBatch {
 };
 
 /// The touching wall contacts of one thread's rows, by quantity, for the law over them in
-/// one vectorised loop (engine.cpp, eval_walls): inputs, history, outputs, each indexed by
-/// the WIn and WOut enums of engine.cpp.
+/// one vectorised loop (contact_batch.hpp, eval_walls): inputs, history, outputs, each indexed by
+/// the WIn and WOut enums of contact_batch.hpp.
 struct WallBatch {
   static constexpr int kIn = 13, kOut = 10;
   std::vector<uint32_t> k;      // wall list entry
@@ -233,7 +233,7 @@ struct WallBatch {
 
 /// The contact candidates of one thread's rows in a neighbour list: the entries (row i,
 /// partner j, entry k) whose gap was below the inner skin at their last build, in list
-/// order, and where each tile of rows starts (engine.cpp, build_candidates). They hold the
+/// order, and where each tile of rows starts (contact_batch.hpp, build_candidates). They hold the
 /// pairs' contact history: only a candidate can be touching, and there are ~4 of them per
 /// particle against ~6-8 list entries, so the history costs 40 % less than beside the list.
 /// A thread's list holds its own rows' entries whose partner is its own too, in tiles, then
@@ -382,7 +382,13 @@ class Engine {
   bool need_rebuild(double disp2, double time) const;
   void rebuild();
   template <class S>
-  void rebuild_with();  // rebuild() with springs of type S (engine.cpp)
+  void rebuild_with();  // rebuild() with springs of type S (rebuild.cpp), in its steps:
+  template <class S>
+  void gather_springs(std::vector<S>& act) const;
+  void sort_rows();
+  template <class S>
+  void restore_springs(const std::vector<S>& act, uint64_t nid);
+  void mark_rebuild();
   void build_lists();
   // the contact candidates of every thread from the rows' present positions, with no
   // history (rebuild and resume put it in), and their reference positions x1_..z1_
@@ -426,7 +432,7 @@ class Engine {
   // splits, the images of its own rows (it moves them in the force pass), else equal shares
   std::vector<size_t> gchunk_;
   // Per thread, the sums of the pair, seam and wall forces and torques of one evaluation,
-  // one cache line per row: fx fy fz - | tx ty tz - (engine.cpp, accumulate), copied into
+  // one cache line per row: fx fy fz - | tx ty tz - (contact_batch.hpp, accumulate), copied into
   // the particles' arrays by the kicks (an evaluation that records its contacts sums into
   // those directly). A row's sums live only from its first pair with an earlier row to its
   // kick, a window of rows that moves along with the tiles: row i sums at slot i & (ring
@@ -467,7 +473,7 @@ class Engine {
   // per thread: the touching pairs of its rows (pairs and seam ghosts)
   std::vector<ContactBatch> batch_, gbatch_;
   std::vector<WallBatch> wbatch_;
-  // per row, what the pair kernel reads of it in one record (engine.cpp, kHot), refreshed
+  // per row, what the pair kernel reads of it in one record (tuning.hpp, kHot), refreshed
   // at every force evaluation; on pages of their own, handed back after an evaluation that
   // recorded its contacts (a snapshot's writer then needs memory, the records do not)
   PageArray hot_;

@@ -157,6 +157,30 @@ void remap_springs(std::vector<Active>& act, const std::vector<std::pair<uint64_
   }
   act.resize(out);
 }
+// A contact's history as a spring of type S (Spring: full ids; the compact form of a run
+// whose ids and keys fit 32 bits), from owner a's side: sign -1 seen from the partner.
+template <class S>
+S spring_of(const double* h, int H, double sign, uint64_t a, uint64_t b) {
+  S x{};
+  if constexpr (std::is_same<S, Spring>::value) {
+    x.owner = a;
+    x.partner = b;
+  } else {
+    x.owner = static_cast<uint32_t>(a);
+    x.partner = compact_key(b);
+  }
+  for (int c = 0; c < H; ++c) x.xi[c] = sign * h[c];
+  return x;
+}
+// A partner key as springs of type S store it.
+template <class S>
+uint64_t spring_key(uint64_t k) {
+  if constexpr (std::is_same<S, Spring>::value)
+    return k;
+  else
+    return uint64_t(compact_key(k));
+}
+
 }  // namespace
 
 void Engine::rebuild() {
@@ -170,33 +194,12 @@ void Engine::rebuild() {
     rebuild_with<Spring>();
 }
 
+// 1. The springs of the touching pairs, seam pairs and wall contacts, gathered by ids
+// before the rows move.
 template <class S>
-void Engine::rebuild_with() {
-  size_t n = p_.n_real;
-  constexpr bool kFull = std::is_same<S, Spring>::value;
-  // 1. gather the springs of touching pairs before the rows move
-  std::vector<S> act;
-  uint64_t nid = 0;
-  for (size_t i = 0; i < n; ++i) nid = std::max<uint64_t>(nid, p_.id[i] + 1);
+void Engine::gather_springs(std::vector<S>& act) const {
+  const size_t n = p_.n_real;
   const int H = H_;
-  auto hist_of = [H](const double* h, double sign, uint64_t a, uint64_t b) {
-    S x{};
-    if constexpr (kFull) {
-      x.owner = a;
-      x.partner = b;
-    } else {
-      x.owner = static_cast<uint32_t>(a);
-      x.partner = compact_key(b);
-    }
-    for (int c = 0; c < H; ++c) x.xi[c] = sign * h[c];
-    return x;
-  };
-  auto key = [](uint64_t k) {
-    if constexpr (kFull)
-      return k;
-    else
-      return uint64_t(compact_key(k));
-  };
   // (the pairs' history is beside their candidates, those of thread t in cand_[t] and
   // gcand_[t], for the rows of t as the last build_lists() divided them, in row order)
   const bool built = cand_.size() + 1 == chunk_.size() && gcand_.size() == cand_.size();
@@ -221,26 +224,122 @@ void Engine::rebuild_with() {
         const double* h = &C.h[size_t(H) * e];
         const uint64_t a = p_.id[C.i[e]], b = p_.id[C.j[e]];
         // seen from the other side, the tangential spring and the rolling torque change sign
-        act.push_back(hist_of(h, 1.0, a, b));
-        if (both) act.push_back(hist_of(h, -1.0, b, a));
+        act.push_back(spring_of<S>(h, H, 1.0, a, b));
+        if (both) act.push_back(spring_of<S>(h, H, -1.0, b, a));
       };
       size_t e = 0, g = 0;
       for (size_t i = chunk_[t]; i < chunk_[t + 1]; ++i) {
         for (; e < C.i.size() && C.i[e] == i; ++e) pair_spring(e);
         for (; g < G.i.size() && G.i[g] == i; ++g) {
           if (!G.touch[g]) continue;
-          act.push_back(hist_of(&G.h[size_t(H) * g], 1.0, p_.id[i], ghost_keys_[G.j[g] - n]));
+          act.push_back(
+              spring_of<S>(&G.h[size_t(H) * g], H, 1.0, p_.id[i], ghost_keys_[G.j[g] - n]));
         }
         for (uint32_t k = wall_list_.start[i]; k < wall_list_.start[i + 1]; ++k) {
           if (!wall_list_.touch[k]) continue;
           act.push_back(
-              hist_of(&wall_list_.hist[H * k], 1.0, p_.id[i], kWallKey | wall_list_.j[k]));
+              spring_of<S>(&wall_list_.hist[H * k], H, 1.0, p_.id[i], kWallKey | wall_list_.j[k]));
         }
       }
       // (the inbound pairs: rows of earlier threads, after the own ones)
       for (e = C.in0; e < C.i.size(); ++e) pair_spring(e);
     }
   }
+}
+
+// 2. The spatial sort of the real particles by linked cell, the axis with the most cells
+// slowest and the one with the fewest fastest: partners are near in memory, within one layer
+// of cells across the two shorter extents, and the partners j > i of a thread's rows stay
+// close to its block. (Sorted z-major, a flat bed of 160,000 particles has ~3 layers: a row's
+// partners lay a third of the bed away, out of cache, and the threads' blocks met across a
+// third of the rows; 2 threads ran it 1.55x slower.) Ghost rows are dropped.
+void Engine::sort_rows() {
+  const size_t n = p_.n_real;
+  double rmax = 0;
+  for (size_t i = 0; i < n; ++i) rmax = std::max(rmax, p_.radius[i]);
+  Grid g = make_grid(p_, n, 2 * rmax + prm_.skin);
+  const size_t nc = size_t(g.n[0]) * g.n[1] * g.n[2];
+  int ax[3] = {0, 1, 2};  // fastest .. slowest
+  std::stable_sort(ax, ax + 3, [&](int a, int b) { return g.n[a] < g.n[b]; });
+  std::vector<uint32_t> cnt(nc + 1, 0), cell(n);
+  for (size_t i = 0; i < n; ++i) {
+    const int c = g.cell_of(p_.x[i], p_.y[i], p_.z[i]);
+    const int k[3] = {c % g.n[0], (c / g.n[0]) % g.n[1], c / (g.n[0] * g.n[1])};
+    cell[i] = (uint32_t(k[ax[2]]) * g.n[ax[1]] + k[ax[1]]) * g.n[ax[0]] + k[ax[0]];
+    cnt[cell[i] + 1]++;
+  }
+  for (size_t c = 0; c < nc; ++c) cnt[c + 1] += cnt[c];
+  std::vector<uint32_t> order(n);
+  for (size_t i = 0; i < n; ++i) order[cnt[cell[i]]++] = static_cast<uint32_t>(i);
+  p_.resize(n);  // drop ghosts; they are rebuilt from the sorted owners
+  p_.permute(order);
+}
+
+// 5. The springs put back beside the new candidates and wall entries (only a candidate can
+// touch: a pair in contact at the last evaluation is one now); nid: 1 + the largest id.
+template <class S>
+void Engine::restore_springs(const std::vector<S>& act, uint64_t nid) {
+  const size_t n = p_.n_real;
+  const int H = H_;
+  SpringIndex<S> idx;
+  idx.build(act, nid);
+  // (pairs: a spring kept once is found from the other side, with the opposite sign)
+  auto restore = [&](std::vector<Candidates>& cs, auto key_of, bool pairs) {
+#pragma omp parallel for num_threads(nthreads_) schedule(static, 1)
+    for (size_t t = 0; t < cs.size(); ++t) {
+      Candidates& C = cs[t];
+      for (size_t e = 0; e < C.i.size(); ++e) {
+        const uint32_t i = C.i[e], j = C.j[e];
+        double sign = 1.0;
+        const S* a = idx.find(p_.id[i], spring_key<S>(key_of(j)));
+        if (!a && pairs) {
+          a = idx.find(p_.id[j], spring_key<S>(p_.id[i]));
+          sign = -1.0;
+        }
+        if (a) {
+          for (int c = 0; c < H; ++c) C.h[size_t(H) * e + c] = sign * a->xi[c];
+          C.touch[e] = 1;
+        }
+      }
+    }
+  };
+  restore(
+      cand_, [&](uint32_t j) -> uint64_t { return p_.id[j]; }, true);
+  if (!ghost_pairs_.j.empty())
+    restore(
+        gcand_, [&](uint32_t j) -> uint64_t { return ghost_keys_[j - n]; }, false);
+#pragma omp parallel for num_threads(nthreads_) schedule(static)
+  for (size_t i = 0; i < n; ++i)
+    for (uint32_t k = wall_list_.start[i]; k < wall_list_.start[i + 1]; ++k)
+      if (const S* a = idx.find(p_.id[i], spring_key<S>(kWallKey | wall_list_.j[k]))) {
+        for (int c = 0; c < H; ++c) wall_list_.hist[size_t(H) * k + c] = a->xi[c];
+        wall_list_.touch[k] = 1;
+      }
+}
+
+// 6. The reference state of the rebuild criterion.
+void Engine::mark_rebuild() {
+  const size_t n = p_.n_real;
+  x0_.assign(p_.x.begin(), p_.x.begin() + n);
+  y0_.assign(p_.y.begin(), p_.y.begin() + n);
+  z0_.assign(p_.z.begin(), p_.z.begin() + n);
+  max_disp2_ = 0;
+  t_build_ = time_;
+  rho_max_build_ = 0;
+  for (size_t i = 0; i < n; ++i)
+    rho_max_build_ = std::max(rho_max_build_, std::hypot(p_.x[i], p_.y[i]) + p_.radius[i]);
+}
+
+template <class S>
+void Engine::rebuild_with() {
+  size_t n = p_.n_real;
+  constexpr bool kFull = std::is_same<S, Spring>::value;
+  // 1. gather the springs of touching pairs before the rows move
+  std::vector<S> act;
+  uint64_t nid = 0;
+  for (size_t i = 0; i < n; ++i) nid = std::max<uint64_t>(nid, p_.id[i] + 1);
+  const int H = H_;
+  gather_springs(act);
   // the candidates are built again below: freed now, they do not add to the rebuild's peak
   // of memory (the springs gathered here, the index, the new lists)
   const bool trim = large_heap();
@@ -267,32 +366,7 @@ void Engine::rebuild_with() {
       for (const S& a : act) nid = std::max<uint64_t>(nid, a.owner + 1);
     }
   }
-  // 2. spatial sort of the real particles by linked cell, the axis with the most cells
-  //    slowest and the one with the fewest fastest: partners are near in memory, within one
-  //    layer of cells across the two shorter extents, and the partners j > i of a thread's
-  //    rows stay close to its block. (Sorted z-major, a flat bed of 160,000 particles has
-  //    ~3 layers: a row's partners lay a third of the bed away, out of cache, and the threads'
-  //    blocks met across a third of the rows; 2 threads ran it 1.55x slower.)
-  {
-    double rmax = 0;
-    for (size_t i = 0; i < n; ++i) rmax = std::max(rmax, p_.radius[i]);
-    Grid g = make_grid(p_, n, 2 * rmax + prm_.skin);
-    const size_t nc = size_t(g.n[0]) * g.n[1] * g.n[2];
-    int ax[3] = {0, 1, 2};  // fastest .. slowest
-    std::stable_sort(ax, ax + 3, [&](int a, int b) { return g.n[a] < g.n[b]; });
-    std::vector<uint32_t> cnt(nc + 1, 0), cell(n);
-    for (size_t i = 0; i < n; ++i) {
-      const int c = g.cell_of(p_.x[i], p_.y[i], p_.z[i]);
-      const int k[3] = {c % g.n[0], (c / g.n[0]) % g.n[1], c / (g.n[0] * g.n[1])};
-      cell[i] = (uint32_t(k[ax[2]]) * g.n[ax[1]] + k[ax[1]]) * g.n[ax[0]] + k[ax[0]];
-      cnt[cell[i] + 1]++;
-    }
-    for (size_t c = 0; c < nc; ++c) cnt[c + 1] += cnt[c];
-    std::vector<uint32_t> order(n);
-    for (size_t i = 0; i < n; ++i) order[cnt[cell[i]]++] = static_cast<uint32_t>(i);
-    p_.resize(n);  // drop ghosts; they are rebuilt from the sorted owners
-    p_.permute(order);
-  }
+  sort_rows();  // 2.
   // 3. ghosts (the wedge's periodic images) from the sorted owners
   ghost_keys_.clear();
   if (ghosts_) ghosts_->build(p_, ghost_keys_, time_);
@@ -301,51 +375,8 @@ void Engine::rebuild_with() {
   // 5. the contact candidates of the new lists, and the springs put back beside them (only
   //    a candidate can touch: a pair in contact at the last evaluation is one now)
   build_all_candidates();
-  if (!act.empty()) {
-    SpringIndex<S> idx;
-    idx.build(act, nid);
-    // (pairs: a spring kept once is found from the other side, with the opposite sign)
-    auto restore = [&](std::vector<Candidates>& cs, auto key_of, bool pairs) {
-#pragma omp parallel for num_threads(nthreads_) schedule(static, 1)
-      for (size_t t = 0; t < cs.size(); ++t) {
-        Candidates& C = cs[t];
-        for (size_t e = 0; e < C.i.size(); ++e) {
-          const uint32_t i = C.i[e], j = C.j[e];
-          double sign = 1.0;
-          const S* a = idx.find(p_.id[i], key(key_of(j)));
-          if (!a && pairs) {
-            a = idx.find(p_.id[j], key(p_.id[i]));
-            sign = -1.0;
-          }
-          if (a) {
-            for (int c = 0; c < H; ++c) C.h[size_t(H) * e + c] = sign * a->xi[c];
-            C.touch[e] = 1;
-          }
-        }
-      }
-    };
-    restore(
-        cand_, [&](uint32_t j) -> uint64_t { return p_.id[j]; }, true);
-    if (!ghost_pairs_.j.empty())
-      restore(
-          gcand_, [&](uint32_t j) -> uint64_t { return ghost_keys_[j - n]; }, false);
-#pragma omp parallel for num_threads(nthreads_) schedule(static)
-    for (size_t i = 0; i < n; ++i)
-      for (uint32_t k = wall_list_.start[i]; k < wall_list_.start[i + 1]; ++k)
-        if (const S* a = idx.find(p_.id[i], key(kWallKey | wall_list_.j[k]))) {
-          for (int c = 0; c < H; ++c) wall_list_.hist[size_t(H) * k + c] = a->xi[c];
-          wall_list_.touch[k] = 1;
-        }
-  }
-  // 6. reference state of the rebuild criterion
-  x0_.assign(p_.x.begin(), p_.x.begin() + n);
-  y0_.assign(p_.y.begin(), p_.y.begin() + n);
-  z0_.assign(p_.z.begin(), p_.z.begin() + n);
-  max_disp2_ = 0;
-  t_build_ = time_;
-  rho_max_build_ = 0;
-  for (size_t i = 0; i < n; ++i)
-    rho_max_build_ = std::max(rho_max_build_, std::hypot(p_.x[i], p_.y[i]) + p_.radius[i]);
+  if (!act.empty()) restore_springs(act, nid);  // 5.
+  mark_rebuild();  // 6.
   if (trim) malloc_trim(0);
 }
 

@@ -248,7 +248,7 @@ TEST_CASE("same thread count, same result: bit-identical runs with 2 threads",
 TEST_CASE("the bits do not depend on how the steps are handed to the engine",
           "[unit][determinism]") {
   // The steps of one Engine::step(n) call run in one parallel region, which ends before a
-  // step that needs a rebuild and goes on after it (engine.cpp, forces): the same 2,000
+  // step that needs a rebuild and goes on after it (engine/forces.cpp): the same 2,000
   // steps in one call, in calls of one step and in calls of 7 give the same bits, rebuilds
   // and candidate builds included, at 1, 2 and 3 threads.
   for (int threads : {1, 2, 3}) {
