@@ -151,6 +151,20 @@ std::string snapshot_view(long s, const std::string& set) {
          set.substr(set.rfind('/') + 1);
 }
 
+void write_sample_attrs(h5::File& f, const SampleAttrs& a) {
+  f.set_attr("/", L::attr_speed, a.speed);
+  f.set_attr("/", L::attr_omega, a.omega);
+  f.set_attr("/", L::attr_d_mean, a.d_mean);
+  f.set_attr("/", L::attr_rho_p, a.rho_p);
+  f.set_attr("/", L::attr_gravity, a.gravity);
+  f.set_attr("/", L::attr_Ri, a.Ri);
+  f.set_attr("/", L::attr_Ro, a.Ro);
+  f.set_attr("/", L::attr_wedge_angle, a.wedge_angle);
+  f.set_attr("/", L::attr_blades, a.blades);
+  f.set_attr("/", L::attr_dt, a.dt);
+  f.set_attr("/", "kind", a.kind);
+}
+
 SampleWriter::SampleWriter(const std::string& path, const std::string& scene_toml, const Engine& e,
                            const SampleAttrs& a)
     : f_(h5::File::create(path)) {
@@ -158,17 +172,7 @@ SampleWriter::SampleWriter(const std::string& path, const std::string& scene_tom
   n_ = p.n_real;
   nwalls_ = e.walls().size();
   write_provenance(f_, L::schema, "simulate", scene_toml);
-  f_.set_attr("/", L::attr_speed, a.speed);
-  f_.set_attr("/", L::attr_omega, a.omega);
-  f_.set_attr("/", L::attr_d_mean, a.d_mean);
-  f_.set_attr("/", L::attr_rho_p, a.rho_p);
-  f_.set_attr("/", L::attr_gravity, a.gravity);
-  f_.set_attr("/", L::attr_Ri, a.Ri);
-  f_.set_attr("/", L::attr_Ro, a.Ro);
-  f_.set_attr("/", L::attr_wedge_angle, a.wedge_angle);
-  f_.set_attr("/", L::attr_blades, a.blades);
-  f_.set_attr("/", L::attr_dt, a.dt);
-  f_.set_attr("/", "kind", a.kind);
+  write_sample_attrs(f_, a);
   f_.set_attr("/", "variant", e.variant());
   std::vector<double> r(n_);
   std::vector<uint64_t> id(n_);

@@ -72,6 +72,10 @@ extern const char* const kStateSets[3];
 /// through a small buffer, so that the records are held once while a snapshot is written.
 void write_contacts(h5::File& f, uint64_t first, const ContactSpans& c);
 
+/// The root attributes of a sample file (speed, omega, d_mean, rho_p, gravity, Ri, Ro,
+/// wedge_angle, blades, dt, kind): simulate's writer and simulate import write them alike.
+void write_sample_attrs(h5::File& f, const SampleAttrs& a);
+
 class SampleWriter {
  public:
   /// Creates the file at `path` (the caller passes AtomicOutput's tmp path) and writes

@@ -728,17 +728,7 @@ void import_stage(const Scene& s, const std::string& scene_toml, const ImportOpt
   {
     h5::File f = h5::File::create(out.tmp_path());
     write_provenance(f, L::schema, "simulate import", scene_toml);
-    f.set_attr("/", L::attr_speed, a.speed);
-    f.set_attr("/", L::attr_omega, a.omega);
-    f.set_attr("/", L::attr_d_mean, a.d_mean);
-    f.set_attr("/", L::attr_rho_p, a.rho_p);
-    f.set_attr("/", L::attr_gravity, a.gravity);
-    f.set_attr("/", L::attr_Ri, a.Ri);
-    f.set_attr("/", L::attr_Ro, a.Ro);
-    f.set_attr("/", L::attr_wedge_angle, a.wedge_angle);
-    f.set_attr("/", L::attr_blades, a.blades);
-    f.set_attr("/", L::attr_dt, a.dt);
-    f.set_attr("/", "kind", a.kind);
+    write_sample_attrs(f, a);
     f.set_attr("/", "imported_from", o.dump);
     f.set_attr("/", L::attr_contacts,
                with_contacts ? std::string(L::contacts_pairs) : std::string(L::contacts_none));
