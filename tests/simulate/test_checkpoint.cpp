@@ -25,6 +25,7 @@
 #include "simulate/run/checkpoint.hpp"
 #include "simulate/run/io.hpp"
 #include "simulate/run/schedule.hpp"
+#include "tests/support/beds.hpp"
 
 namespace L = vc::layout::samples;
 using namespace vc::sim;
@@ -36,19 +37,8 @@ std::string tmp(const std::string& name) {
 bool exists(const std::string& p) { return std::ifstream(p).good(); }
 // A polydisperse frictional bed falling into a box: many contacts, rebuilds, wall springs.
 std::string write_bed(const std::string& name, int n, uint64_t seed) {
-  Rng rng(seed);
-  std::ostringstream o;
-  o.precision(17);
-  const double d = 1e-3;
-  for (int k = 0; k < n; ++k) {
-    const int ix = k % 9, iy = (k / 9) % 9, iz = k / 81;
-    const double r = 0.5 * d * (0.8 + 0.4 * rng.uniform());
-    o << (ix + 0.8) * 1.15 * d << " " << (iy + 0.8) * 1.15 * d << " " << (iz + 0.6) * 1.15 * d
-      << " " << 0.1 * (rng.uniform() - 0.5) << " " << 0.1 * (rng.uniform() - 0.5) << " 0  0 0 0  "
-      << r << "\n";
-  }
   const std::string p = tmp(name);
-  std::ofstream(p) << o.str();
+  std::ofstream(p) << vc::testing::lattice_bed(n, 9, seed);
   return p;
 }
 const char* kBoxScene =

@@ -21,8 +21,8 @@
 
 #include "h5.hpp"
 #include "layout.hpp"
-#include "simulate/cell/rng.hpp"
 #include "simulate/run/checkpoint.hpp"
+#include "tests/support/beds.hpp"
 #include "tests/support/tool_run.hpp"
 
 namespace L = vc::layout::samples;
@@ -38,18 +38,7 @@ const char* kScene =
     "0.3\ndt_fraction = 0.15\n";
 
 std::string write_bed(const std::string& name, int n, uint64_t seed) {
-  Rng rng(seed);
-  std::ostringstream o;
-  o.precision(17);
-  const double d = 1e-3;
-  for (int k = 0; k < n; ++k) {
-    const int ix = k % 7, iy = (k / 7) % 7, iz = k / 49;
-    const double r = 0.5 * d * (0.8 + 0.4 * rng.uniform());
-    o << (ix + 0.8) * 1.15 * d << " " << (iy + 0.8) * 1.15 * d << " " << (iz + 0.6) * 1.15 * d
-      << " " << 0.1 * (rng.uniform() - 0.5) << " " << 0.1 * (rng.uniform() - 0.5) << " 0  0 0 0  "
-      << r << "\n";
-  }
-  return vc::testing::write_file(tmp(name), o.str());
+  return vc::testing::write_file(tmp(name), vc::testing::lattice_bed(n, 7, seed));
 }
 
 std::string slurp(const std::string& p) { return vc::testing::slurp(p); }
