@@ -288,7 +288,7 @@ test-run: tools tests check-includes
 .PHONY: check-includes
 ## check-includes: simulate's includes run one way between its folders
 check-includes:
-	@python3 scripts/check_includes.py
+	@$(PY) scripts/check_includes.py
 
 # The main command of the front page: the small scene end to end (what it gives:
 # docs/results.md "Results of `make demo` (small cell, our data)").
