@@ -2,8 +2,6 @@
 
 #include <algorithm>
 
-#include "format.hpp"
-
 namespace vc::sim {
 
 ContactLaw contact_law(const Scene& s) {

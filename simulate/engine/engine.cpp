@@ -4,14 +4,10 @@
 
 #include <algorithm>
 #include <cmath>
-#include <thread>
 
 #include "error.hpp"
-#include "simulate/engine/tuning.hpp"
 
 namespace vc::sim {
-
-using namespace tuning;
 
 Engine::Engine(const EngineParams& prm) : prm_(prm) {
   if (!(prm_.dt > 0)) throw Error("engine: time step must be > 0");
@@ -44,7 +40,7 @@ void Engine::reset_stats() {
 std::string Engine::variant() const {
   // the law actually run (a tangential part without any friction is switched off)
   ContactLaw L = prm_.law;
-  if (!friction_) L.tangential = part_index<NoTangential>();
+  L.tangential = tangential_part();
   std::string v = L.name();
   v += gravity_ ? "+gravity" : "";
   v += walls_on_ ? "+walls" : "";
@@ -70,7 +66,6 @@ void Engine::configure() {
   friction_ = !prm_.law.uses<NoTangential>() && prm_.law.mu > 0;
   if (!prm_.law.uses<NoTangential>())
     for (const auto& w : walls_) friction_ = friction_ || w.friction > 0;
-  rolling_ = !prm_.law.uses<NoRolling>();
   H_ = with_model(prm_.law, tangential_part(), prm_.law.rolling,
                   [](auto model) { return decltype(model)::type::kHist; });
   gravity_ = prm_.gravity != 0;

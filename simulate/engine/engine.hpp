@@ -419,7 +419,7 @@ class Engine {
 
   // what the scene switches on (chosen in setup): the contact model is a compile-time
   // variant (ContactModel of its parts), gravity and walls are loops that run or not
-  bool friction_ = false, rolling_ = false, gravity_ = false, walls_on_ = false;
+  bool friction_ = false, gravity_ = false, walls_on_ = false;
   int H_ = 0;  // history doubles per contact: [tangential | rolling]
 
   // threading: thread t owns rows [chunk_[t], chunk_[t+1]) and evaluates every pair whose

@@ -4,11 +4,8 @@
 #include <cmath>
 
 #include "error.hpp"
-#include "simulate/engine/tuning.hpp"
 
 namespace vc::sim {
-
-using namespace tuning;
 
 // --- checkpoint and resume --------------------------------------------------------------
 

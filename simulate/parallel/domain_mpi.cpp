@@ -325,7 +325,6 @@ void EngineMirror::refresh(Engine& W, const Engine& L, MPI_Comm comm, bool recor
   W.walls_ = L.walls_;
   W.poses_ = L.poses_;
   W.friction_ = L.friction_;
-  W.rolling_ = L.rolling_;
   W.gravity_ = L.gravity_;
   W.walls_on_ = L.walls_on_;
   W.H_ = L.H_;
