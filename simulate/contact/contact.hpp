@@ -1,10 +1,11 @@
 // Contact laws composed of parts (cf. LAMMPS' granular sub-models, MercuryDPM's
 // Species<Normal, Friction, ...>): a normal part, a tangential part and a rolling part, chosen
 // by scene keys (material.normal, material.tangential, material.rolling) and combined at
-// compile time in ContactModel<N, T, R>, so that a scene pays only for the parts it switches
-// on. Each part declares its history size (doubles per contact, stored beside the neighbour
-// list), its force or torque, and its parameters' checks; the model's history is the
-// concatenation [tangential | rolling].
+// compile time in ContactModel<N, T, R, C>, so that a scene pays only for the parts it
+// switches on. Each part declares its history size (doubles per contact, stored beside the
+// neighbour list), its force or torque, and its parameters' checks; the model's history is
+// the concatenation [normal | tangential | rolling | cohesion] (today's parts: tangential
+// and rolling). The normal part also says where a contact begins and its contact radius.
 //
 // Every part sees one contact through ContactIn: unit normal n from the partner towards i,
 // overlap delta > 0, effective radius R* and mass m*, contact radius a = sqrt(R* delta), the
@@ -160,7 +161,18 @@ struct PartDefaults {
   static void derive(const LawParams&, ContactLaw&) {}
 };
 
-struct HertzNormal : PartDefaults {
+// A normal part also says where a contact begins and how large it is: kReaches (whether the
+// surfaces interact before they touch) and reach(), the gap r_ij - (r_i + r_j) below which
+// they do (the candidates' inner skin must exceed it: Engine::configure); contact_radius(),
+// the radius a of the contact, which the tangential and damping terms read.
+struct NormalDefaults : PartDefaults {
+  static constexpr bool kReaches = false;  // a contact at first overlap only
+  static constexpr double reach() { return 0.0; }
+  /// Hertz's a = sqrt(R* delta).
+  static double contact_radius(const ContactIn& c) { return std::sqrt(c.Rs * c.delta); }
+};
+
+struct HertzNormal : NormalDefaults {
   static constexpr Slot kSlot = Slot::Normal;
   static constexpr const char* kName = "hertz";
   static constexpr const char* kLabel = "hertz";
@@ -173,8 +185,9 @@ struct HertzNormal : PartDefaults {
   }
   double kn43, sqrt_2E, c_damp;
   explicit HertzNormal(const ContactLaw& L) : kn43(L.kn43), sqrt_2E(L.sqrt_2E), c_damp(L.c_damp) {}
-  /// Fn (clamped >= 0) at normal velocity vn; k_el = elastic Fn / delta.
-  inline double force(const ContactIn& c, double vn, double& k_el) const {
+  /// Fn (clamped >= 0) at normal velocity vn; k_el = elastic Fn / delta; h: the part's
+  /// history (none).
+  inline double force(const ContactIn& c, double vn, double& k_el, double*) const {
     const double sq_sn_m = sqrt_2E * c.q;  // sqrt(Sn m*) = sqrt(2 E*) sqrt(a m*), Sn = 2 E* a
     k_el = kn43 * c.a;
     const double fn = k_el * c.delta - c_damp * sq_sn_m * vn;
@@ -182,7 +195,7 @@ struct HertzNormal : PartDefaults {
   }
 };
 
-struct HookeNormal : PartDefaults {
+struct HookeNormal : NormalDefaults {
   static constexpr Slot kSlot = Slot::Normal;
   static constexpr const char* kName = "hooke";
   static constexpr const char* kLabel = "hooke";
@@ -197,7 +210,7 @@ struct HookeNormal : PartDefaults {
   }
   double kn, gn;
   explicit HookeNormal(const ContactLaw& L) : kn(L.kn), gn(L.gn) {}
-  inline double force(const ContactIn& c, double vn, double& k_el) const {
+  inline double force(const ContactIn& c, double vn, double& k_el, double*) const {
     k_el = kn;
     const double fn = kn * c.delta - gn * std::sqrt(c.ms) * vn;
     return fn > 0 ? fn : 0.0;
@@ -309,7 +322,7 @@ struct NoCohesion : PartDefaults {
   static constexpr const char* kLabel = "";
   static constexpr bool kAttracts = false;
   explicit NoCohesion(const ContactLaw&) {}
-  inline double force(const ContactIn&) const { return 0.0; }
+  inline double force(const ContactIn&, double*) const { return 0.0; }
 };
 
 struct SjkrCohesion : PartDefaults {
@@ -323,7 +336,7 @@ struct SjkrCohesion : PartDefaults {
   double pi_kc;
   explicit SjkrCohesion(const ContactLaw& L) : pi_kc(3.14159265358979323846 * L.k_c) {}
   /// The attractive normal force -k_c A (< 0), A = pi lens2.
-  inline double force(const ContactIn& c) const { return -pi_kc * c.lens2; }
+  inline double force(const ContactIn& c, double*) const { return -pi_kc * c.lens2; }
 };
 
 // --- the lists of parts, and the dispatch generated from them --------------------------
@@ -409,11 +422,20 @@ bool ContactLaw::uses() const {
 /// A law assembled from its parts. History per contact: [tangential | rolling].
 template <class N, class T, class R, class C>
 struct ContactModel {
+  // the history of a contact, each part's at its offset: [normal | tangential | rolling |
+  // cohesion]
   static constexpr int kHist = N::kHist + T::kHist + R::kHist + C::kHist;
-  static_assert(N::kHist == 0 && C::kHist == 0, "history: tangential and rolling parts only");
+  static constexpr int kAtT = N::kHist, kAtR = kAtT + T::kHist, kAtC = kAtR + R::kHist;
   static constexpr bool kTangential = T::kHist > 0;
   static constexpr bool kRolling = R::kHist > 0;
   static constexpr bool kLens = N::kLens || T::kLens || R::kLens || C::kLens;
+  static constexpr bool kReaches = N::kReaches;
+  /// The geometry of one contact that its parts share: the contact radius a (the normal
+  /// part's) and sqrt(a m*).
+  static void geometry(ContactIn& c) {
+    c.a = N::contact_radius(c);
+    c.q = std::sqrt(c.a * c.ms);
+  }
   N normal;
   T tangential;
   R rolling;
@@ -424,11 +446,11 @@ struct ContactModel {
     ContactOut o;
     o.vn = c.vx * c.nx + c.vy * c.ny + c.vz * c.nz;
     double k_el;
-    double fn = normal.force(c, o.vn, k_el);
+    double fn = normal.force(c, o.vn, k_el, h);
     // the caps of friction and rolling see the magnitude of the whole normal force
     double fcap = fn;
     if constexpr (C::kAttracts) {
-      fn += cohesion.force(c);
+      fn += cohesion.force(c, h + kAtC);
       fcap = std::fabs(fn);
     }
     o.fn = fn;
@@ -437,8 +459,8 @@ struct ContactModel {
     o.fz = fn * c.nz;
     o.ftx = o.fty = o.ftz = 0;
     o.mx = o.my = o.mz = 0;
-    tangential.force(c, o.vn, fcap, mu, h, dt, o);
-    rolling.torque(c, fcap, k_el, h + T::kHist, dt, o);
+    tangential.force(c, o.vn, fcap, mu, h + kAtT, dt, o);
+    rolling.torque(c, fcap, k_el, h + kAtR, dt, o);
     return o;
   }
 };

@@ -155,11 +155,12 @@ constexpr const uint8_t (&kCompact)[16][16] = kCompactTable.s;
 #endif
 
 // Pass 1: the touching candidates [e0, e1) of C, compacted into B as (i, j, candidate);
-// returns their number. A candidate that was apart at the last evaluation starts with a
-// zero history: its spring and rolling torque are born at first contact.
-template <int H>
+// returns their number. Touching: the centres closer than r_i + r_j, plus the normal part's
+// reach where it has one (Reaches). A candidate that was apart at the last evaluation starts
+// with a zero history: its spring and rolling torque are born at first contact.
+template <int H, bool Reaches = false>
 size_t touching(Candidates& C, size_t e0, size_t e1, const double* __restrict hot,
-                ContactBatch& B) {
+                ContactBatch& B, double reach = 0) {
   const size_t cap = e1 - e0;
   if (B.i.size() < cap) B.reserve(cap + cap / 4 + 64);
   uint32_t* __restrict BI = B.i.data();
@@ -195,7 +196,8 @@ size_t touching(Candidates& C, size_t e0, size_t e1, const double* __restrict ho
     __m256d D[4], S[4];  // (the unused lanes' shuffles are dead code)
     transpose4(d[0], d[1], d[2], d[3], D);
     transpose4(s[0], s[1], s[2], s[3], S);
-    const __m256d dx = D[0], dy = D[1], dz = D[2], rs = S[3];
+    const __m256d dx = D[0], dy = D[1], dz = D[2];
+    const __m256d rs = Reaches ? _mm256_add_pd(S[3], _mm256_set1_pd(reach)) : S[3];
     const __m256d d2 = _mm256_fmadd_pd(dz, dz, _mm256_fmadd_pd(dx, dx, _mm256_mul_pd(dy, dy)));
     const unsigned c =
         unsigned(_mm256_movemask_pd(_mm256_cmp_pd(d2, _mm256_mul_pd(rs, rs), _CMP_LT_OQ)));
@@ -225,7 +227,8 @@ size_t touching(Candidates& C, size_t e0, size_t e1, const double* __restrict ho
     const uint32_t i = CI[e], j = CJ[e];
     const double* pi = hot + kHot * size_t(i);
     const double* pj = hot + kHot * size_t(j);  // one 32-byte block: x, y, z, r
-    const double dx = pi[0] - pj[0], dy = pi[1] - pj[1], dz = pi[2] - pj[2], rs = pi[3] + pj[3];
+    const double dx = pi[0] - pj[0], dy = pi[1] - pj[1], dz = pi[2] - pj[2];
+    const double rs = Reaches ? pi[3] + pj[3] + reach : pi[3] + pj[3];
     const unsigned c = dx * dx + dy * dy + dz * dz < rs * rs;
     // (bitwise, not &&: whether a candidate touches is a coin toss for the branch
     // predictor; a fresh contact is rare)
@@ -299,30 +302,23 @@ static_assert(MU + 1 == WallBatch::kIn && VN + 1 == WallBatch::kOut, "WallBatch:
 template <int H>
 inline void hist_in(double* h, const double* h0, const double* h1, const double* h2,
                     const double* h3, const double* h4, const double* h5, size_t m) {
-  if (H > 0) {
-    h[0] = h0[m];
-    h[1] = h1[m];
-    h[2] = h2[m];
-  }
-  if (H > 3) {
-    h[3] = h3[m];
-    h[4] = h4[m];
-    h[5] = h5[m];
-  }
+  static_assert(H <= 6, "kMaxHist");
+  if (H > 0) h[0] = h0[m];
+  if (H > 1) h[1] = h1[m];
+  if (H > 2) h[2] = h2[m];
+  if (H > 3) h[3] = h3[m];
+  if (H > 4) h[4] = h4[m];
+  if (H > 5) h[5] = h5[m];
 }
 template <int H>
 inline void hist_out(const double* h, double* h0, double* h1, double* h2, double* h3, double* h4,
                      double* h5, size_t m) {
-  if (H > 0) {
-    h0[m] = h[0];
-    h1[m] = h[1];
-    h2[m] = h[2];
-  }
-  if (H > 3) {
-    h3[m] = h[3];
-    h4[m] = h[4];
-    h5[m] = h[5];
-  }
+  if (H > 0) h0[m] = h[0];
+  if (H > 1) h1[m] = h[1];
+  if (H > 2) h2[m] = h[2];
+  if (H > 3) h3[m] = h[3];
+  if (H > 4) h4[m] = h[4];
+  if (H > 5) h5[m] = h[5];
 }
 
 // Pass 1b: copy what the law reads of each touching pair (x_i - x_j, radii, masses,
@@ -553,7 +549,7 @@ template <class Model>
 void eval_pairs(const Model& M, ContactBatch& B, size_t nb, double mu, double dt, double& max_ov,
                 double& max_app) {
   constexpr int H = Model::kHist;
-  static_assert(H % 3 == 0 && H <= kMaxHist, "history in blocks of 3-vectors");
+  static_assert(H <= kMaxHist, "kMaxHist: the largest history of any law");
   // one named pointer per array (an array of pointers would be reloaded every iteration
   // once the loop stores to the history, and the loop would not vectorise)
   const double* __restrict pdx = B.in[DX].data();
@@ -606,8 +602,7 @@ void eval_pairs(const Model& M, ContactBatch& B, size_t nb, double mu, double dt
     const double mi = pmi[m], mj = pmj[m], msum = mi + mj, inv = 1.0 / (rs * msum);
     c.Rs = ri * rj * msum * inv;
     c.ms = mi * mj * rs * inv;
-    c.a = std::sqrt(c.Rs * c.delta);
-    c.q = std::sqrt(c.a * c.ms);
+    Model::geometry(c);
     // the circle where the undeformed spheres intersect: a^2 = delta (2(ri+rj) - delta)
     // (2ri - delta)(2rj - delta) / (4 r^2)
     if constexpr (Model::kLens)
@@ -697,8 +692,7 @@ void eval_walls(const Model& M, WallBatch& B, size_t nb, double dt) {
     c.delta = pde[m];
     c.Rs = prs[m];
     c.ms = pms[m];
-    c.a = std::sqrt(c.Rs * c.delta);
-    c.q = std::sqrt(c.a * c.ms);
+    Model::geometry(c);
     // the circle where the undeformed sphere meets the wall's surface: delta (2 R_i - delta)
     if constexpr (Model::kLens) c.lens2 = c.delta * (2 * c.Rs - c.delta);
     c.vx = pvx[m];

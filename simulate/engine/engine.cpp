@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <string>
 
 #include "error.hpp"
 
@@ -77,6 +78,14 @@ void Engine::configure() {
   double rmin = p_.radius[0];
   for (size_t i = 0; i < n; ++i) rmin = std::min(rmin, p_.radius[i]);
   inner_skin_ = std::min(prm_.skin, 0.2 * rmin);
+  // a normal part that acts across a gap must find its partners among the candidates
+  const double reach = with_model(prm_.law, tangential_part(), prm_.law.rolling, [&](auto m) {
+    return typename decltype(m)::type(prm_.law).normal.reach();
+  });
+  if (reach > 0 && reach >= inner_skin_)
+    throw Error("engine: the contact law's reach " + std::to_string(reach) +
+                " m is not below the candidates' skin " + std::to_string(inner_skin_) +
+                " m (run.skin, the smallest radius)");
   cand_dirty_ = true;
   loads_.assign(walls_.size(), WallLoad{});
   poses_.assign(walls_.size(), WallPose{});

@@ -199,7 +199,7 @@ struct PairList {
   std::vector<uint32_t> start;  // CSR offsets per particle i (size n_real + 1)
   std::vector<uint32_t> j;      // partner rows
   std::vector<double>
-      hist;  // Model::kHist per entry: [xi of i relative to j | rolling torque on i]
+      hist;  // Model::kHist per entry: [the parts' in slot order: ContactModel]
   std::vector<uint8_t> touch;  // 1 if the pair was in contact at the last evaluation
 };
 
@@ -365,6 +365,9 @@ class Engine {
   // (time_ is then the last evaluated step's).
   template <class Model>
   long forces(Tail last, long steps);
+  // its threads' shared state and steps (forces.cpp), a class of the engine's own
+  template <class Model>
+  struct ForcePass;
   long compute_forces(Tail last = Tail::None, long steps = 1);
   void drift_kick();
   // (rec: the rows' state in the per-row records, hot_, else in the particles' arrays)
@@ -420,7 +423,7 @@ class Engine {
   // what the scene switches on (chosen in setup): the contact model is a compile-time
   // variant (ContactModel of its parts), gravity and walls are loops that run or not
   bool friction_ = false, gravity_ = false, walls_on_ = false;
-  int H_ = 0;  // history doubles per contact: [tangential | rolling]
+  int H_ = 0;  // history doubles per contact (ContactModel::kHist)
 
   // threading: thread t owns rows [chunk_[t], chunk_[t+1]) and evaluates every pair whose
   // partner j is one of them: its inbound pairs come from rows [lo_in_[t], chunk_[t]) of
