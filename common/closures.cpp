@@ -110,35 +110,32 @@ double g0_MA(double phi, const ClosureParams& p) {
   return p.set == ClosureSet::paper ? g0_MA_printed(phi, p) : g0_MA_literature(phi, p);
 }
 
-// Eq. 26 as printed: g0 = (1 - phi/2)/(1 - phi^3) + alpha1 phi^2/(phi_c - phi)^(3/2)
-double g0_CS_printed(double phi, const ClosureParams& p) {
-  check_phi("g0_CS (Eq. 26, printed)", phi, p, false);
-  double g = (1.0 - 0.5 * phi) / (1.0 - phi * phi * phi) +
-             p.alpha1 * phi * phi / std::pow(p.phi_c - phi, 1.5);
-  check_result("g0_CS (Eq. 26, printed)", phi, g);
+// The forms of Eqs. 26 and 34: g0 = (1 - phi/2)/den + alpha1 phi^2/(phi_c - phi)^k, the
+// dilute Carnahan-Starling-like part over den and the divergence at phi_c with exponent k.
+double g0_cs_form(const char* what, double phi, const ClosureParams& p, double den, double k) {
+  check_phi(what, phi, p, false);
+  double g = (1.0 - 0.5 * phi) / den + p.alpha1 * phi * phi / std::pow(p.phi_c - phi, k);
+  check_result(what, phi, g);
   return g;
 }
 
-// Eq. 26 as Chialvo-Sundaresan: g0 = (1 - phi/2)/(1 - phi)^3 + alpha1 phi^2/(phi_c - phi)^(3/2)
+// Eq. 26 as printed: den = 1 - phi^3, k = 3/2
+double g0_CS_printed(double phi, const ClosureParams& p) {
+  return g0_cs_form("g0_CS (Eq. 26, printed)", phi, p, 1.0 - phi * phi * phi, 1.5);
+}
+
+// Eq. 26 as Chialvo-Sundaresan: den = (1 - phi)^3, k = 3/2
 double g0_CS_corrected(double phi, const ClosureParams& p) {
-  check_phi("g0_CS (Eq. 26)", phi, p, false);
-  double g = (1.0 - 0.5 * phi) / std::pow(1.0 - phi, 3) +
-             p.alpha1 * phi * phi / std::pow(p.phi_c - phi, 1.5);
-  check_result("g0_CS (Eq. 26)", phi, g);
-  return g;
+  return g0_cs_form("g0_CS (Eq. 26)", phi, p, std::pow(1.0 - phi, 3), 1.5);
 }
 
 double g0_CS(double phi, const ClosureParams& p) {
   return p.set == ClosureSet::paper ? g0_CS_printed(phi, p) : g0_CS_corrected(phi, p);
 }
 
-// Eq. 34: g0_CSM = (1 - phi/2)/(1 - phi)^3 + alpha1 phi^2/(phi_c - phi)^3
+// Eq. 34: g0_CSM, den = (1 - phi)^3, k = 3
 double g0_CSM(double phi, const ClosureParams& p) {
-  check_phi("g0_CSM (Eq. 34)", phi, p, false);
-  double g = (1.0 - 0.5 * phi) / std::pow(1.0 - phi, 3) +
-             p.alpha1 * phi * phi / std::pow(p.phi_c - phi, 3);
-  check_result("g0_CSM (Eq. 34)", phi, g);
-  return g;
+  return g0_cs_form("g0_CSM (Eq. 34)", phi, p, std::pow(1.0 - phi, 3), 3.0);
 }
 
 // ---- kinetic-theory functions --------------------------------------------------------------

@@ -74,26 +74,6 @@ CV make_cv(const std::vector<double>& r) {
   return c;
 }
 
-/// Tridiagonal M-matrix system for the unknowns i = 1..N:
-///   -w_i T_{i-1} + b_i T_i - e_i T_{i+1} = f_i, with w, e >= 0, b > w + e, f >= 0.
-/// Thomas elimination: every quantity stays non-negative, so T >= 0 exactly in floating point.
-std::vector<double> thomas_m(const std::vector<double>& w, const std::vector<double>& b,
-                             const std::vector<double>& e, std::vector<double> f) {
-  const size_t n = b.size();
-  std::vector<double> c(n), T(n);
-  double den = b[0];
-  c[0] = e[0] / den;
-  f[0] /= den;
-  for (size_t i = 1; i < n; ++i) {
-    den = b[i] - w[i] * c[i - 1];
-    c[i] = e[i] / den;
-    f[i] = (f[i] + w[i] * f[i - 1]) / den;
-  }
-  T[n - 1] = f[n - 1];
-  for (size_t i = n - 1; i-- > 0;) T[i] = f[i] + c[i] * T[i + 1];
-  return T;
-}
-
 /// General tridiagonal solve (Newton's Jacobian): lo_i x_{i-1} + di_i x_i + up_i x_{i+1} = f_i.
 std::vector<double> thomas(const std::vector<double>& lo, const std::vector<double>& di,
                            const std::vector<double>& up, std::vector<double> f) {
@@ -113,6 +93,19 @@ std::vector<double> thomas(const std::vector<double>& lo, const std::vector<doub
   x[n - 1] = f[n - 1];
   for (size_t i = n - 1; i-- > 0;) x[i] = f[i] - c[i] * x[i + 1];
   return x;
+}
+
+/// Tridiagonal M-matrix system for the unknowns i = 1..N:
+///   -w_i T_{i-1} + b_i T_i - e_i T_{i+1} = f_i, with w, e >= 0, b > w + e, f >= 0.
+/// thomas() with the off-diagonals -w and -e: the negations are exact, so every quantity of
+/// the elimination is the non-negative one of the M-matrix form and T >= 0 exactly in
+/// floating point.
+std::vector<double> thomas_m(const std::vector<double>& w, const std::vector<double>& b,
+                             const std::vector<double>& e, std::vector<double> f) {
+  std::vector<double> lo(w), up(e);
+  for (double& v : lo) v = -v;
+  for (double& v : up) v = -v;
+  return thomas(lo, b, up, std::move(f));
 }
 
 /// The linear problem  (1/r) d/dr (r D dT/dr) + S - c T = 0  with nodal D, S, c (D > 0,

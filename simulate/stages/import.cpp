@@ -412,31 +412,18 @@ ContactColumns contact_columns(LineReader& in, const std::vector<std::string>& c
       if (comp[from + k] != comp[from] || idx[from + k] != static_cast<int>(k + 1)) return false;
     return true;
   };
-  const int o = static_cast<int>(first);
-  if (n == 12 && one_compute(0, 12)) {
-    c.id1 = o + 6;
-    c.id2 = o + 7;
-    c.f[0] = o + 9;
-    c.f[1] = o + 10;
-    c.f[2] = o + 11;
+  // the columns of id1, id2 and fx (fy, fz follow) in the dumps LIGGGHTS and LAMMPS write
+  auto at = [&](int id1, int id2, int fx) {
+    const int o = static_cast<int>(first);
+    c.id1 = o + id1;
+    c.id2 = o + id2;
+    for (int k = 0; k < 3; ++k) c.f[k] = o + fx + k;
     return c;
-  }
-  if (n == 6 && one_compute(0, 6)) {
-    c.id1 = o + 0;
-    c.id2 = o + 1;
-    c.f[0] = o + 3;
-    c.f[1] = o + 4;
-    c.f[2] = o + 5;
-    return c;
-  }
-  if (n == 5 && one_compute(0, 2) && one_compute(2, 3) && comp[0] != comp[2]) {
-    c.id1 = o + 0;
-    c.id2 = o + 1;
-    c.f[0] = o + 2;
-    c.f[1] = o + 3;
-    c.f[2] = o + 4;
-    return c;
-  }
+  };
+  if (n == 12 && one_compute(0, 12)) return at(6, 7, 9);  // pair/gran/local 'pos id force'
+  if (n == 6 && one_compute(0, 6)) return at(0, 1, 3);    // pair/gran/local 'id force'
+  // property/local patom1 patom2 + pair/local fx fy fz
+  if (n == 5 && one_compute(0, 2) && one_compute(2, 3) && comp[0] != comp[2]) return at(0, 1, 2);
   in.fail(
       "cannot tell the meaning of the contact dump's columns; dump the whole compute "
       "pair/gran/local "
