@@ -54,6 +54,13 @@ double g0_of(const char* closure, G0 g0, double phi, const ClosureParams& p) {
   return g;
 }
 
+// phi checked for `closure` (allow_zero: whether phi = 0 is in its domain), then g0(phi)
+double g0_checked(const char* closure, G0 g0, double phi, const ClosureParams& p,
+                  bool allow_zero) {
+  check_phi(closure, phi, p, allow_zero);
+  return g0_of(closure, g0, phi, p);
+}
+
 }  // namespace
 
 ClosureSet parse_closure_set(const char* name) {
@@ -145,8 +152,7 @@ double g0_CSM(double phi, const ClosureParams& p) {
 //               + (4/5) g0 (1+e)
 double f_gidaspow(double phi, const ClosureParams& p, G0 g0) {
   const char* name = "f (Eq. 14)";
-  check_phi(name, phi, p, true);
-  double g = g0_of(name, g0, phi, p);
+  const double g = g0_checked(name, g0, phi, p, true);
   double first = 1.016 * (5.0 * kPi / 96.0) * (1.0 + 0.8 * (1.0 + p.e) * phi * g) *
                  (1.0 + 1.6 * phi * g) / (phi * phi * g);
   double f = first + 0.8 * g * (1.0 + p.e);
@@ -157,8 +163,7 @@ double f_gidaspow(double phi, const ClosureParams& p, G0 g0) {
 // Eq. 25: H(phi, e) = phi [1 + 2 (1+e) phi g0]
 double H(double phi, const ClosureParams& p, G0 g0) {
   const char* name = "H (Eq. 25)";
-  check_phi(name, phi, p, false);
-  double g = g0_of(name, g0, phi, p);
+  const double g = g0_checked(name, g0, phi, p, false);
   return phi * (1.0 + 2.0 * (1.0 + p.e) * phi * g);
 }
 
@@ -182,8 +187,7 @@ double J(double phi, const ClosureParams& p, G0 g0_f, G0 g0_H) {
 // Eq. 38: K(phi, e) = (12/sqrt(pi)) phi^2 g0 (1 - e^2)
 double K(double phi, const ClosureParams& p, G0 g0) {
   const char* name = "K (Eq. 38)";
-  check_phi(name, phi, p, false);
-  double g = g0_of(name, g0, phi, p);
+  const double g = g0_checked(name, g0, phi, p, false);
   return 12.0 / std::sqrt(kPi) * phi * phi * g * (1.0 - p.e * p.e);
 }
 
@@ -274,8 +278,7 @@ double muKT_eq33(double phi, double I, const ClosureParams& p, G0 g0_f, G0 g0_H)
 // G = phi g0. Limits: 4 as G -> 0, 2 (1 + 9 pi/16)/(1 + pi/8) = 3.9738 as G -> infinity.
 double k_over_eta(double phi, const ClosureParams& p, G0 g0) {
   const char* name = "k/eta (Eq. 22)";
-  check_phi(name, phi, p, true);
-  double G = phi * g0_of(name, g0, phi, p);
+  double G = phi * g0_checked(name, g0, phi, p, true);
   double gi = 1.0 / G;
   double num_ = 2.0 * (1.0 + 0.25 * kPi * (gi * gi + 3.0 * gi + 2.25));
   double den = 1.0 + 0.125 * kPi * (gi * gi + 2.0 * gi + 1.0);
