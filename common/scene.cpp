@@ -102,8 +102,8 @@ void add_scene_options(CLI::App& app, Scene& scene, bool scene_required) {
 void validate(const Scene& s) {
   auto bad = [](const std::string& m) { throw Error("invalid scene: " + m); };
   const auto& g = s.geometry;
-  if (g.kind != "vane" && g.kind != "box" && g.kind != "none")
-    bad("geometry.kind must be vane, box or none (got '" + g.kind + "')");
+  if (g.kind != "vane" && g.kind != "box" && g.kind != "shear" && g.kind != "none")
+    bad("geometry.kind must be vane, box, shear or none (got '" + g.kind + "')");
   if (g.kind == "vane") {
     if (!(g.Ri > 0)) bad("geometry.Ri must be > 0");
     if (!(g.Ro > g.Ri)) bad("geometry.Ro must be larger than geometry.Ri");
@@ -118,9 +118,18 @@ void validate(const Scene& s) {
     if (!std::isfinite(g.blade_phase)) bad("geometry.blade_phase must be a finite angle in degrees");
   }
   if (g.box.size() != 3) bad("geometry.box needs three lengths");
-  if (g.kind == "box")
+  if (g.kind == "box" || g.kind == "shear")
     for (double b : g.box)
       if (!(b > 0)) bad("geometry.box lengths must be > 0");
+  if (g.kind == "shear") {
+    // random close packing of spheres: a denser volume-controlled box would be jammed
+    if (!(s.shear.phi > 0 && s.shear.phi <= 0.64))
+      bad("shear.phi must be in (0, 0.64], at most random close packing (got " +
+          std::to_string(s.shear.phi) + ")");
+    if (!(s.shear.gamma_dot > 0 && std::isfinite(s.shear.gamma_dot)))
+      bad("shear.gamma_dot must be > 0 s-1");
+    if (s.run.gravity != 0) bad("run.gravity must be 0 in a shear box (kind = shear)");
+  }
   const auto& p = s.particles;
   if (!(p.d_mean > 0)) bad("particles.d_mean must be > 0");
   if (!(p.polydispersity >= 0 && p.polydispersity < 1))

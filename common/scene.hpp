@@ -15,7 +15,7 @@ class App;
 namespace vc {
 
 struct GeometryParams {
-  std::string kind = "vane";     // vane | box | none
+  std::string kind = "vane";     // vane | box | shear | none
   double Ri = 27.5;              // blade tip radius / d
   double Ro = 57.5;              // outer wall radius / d
   double height = 38.0;          // bed height after cutting / d
@@ -27,7 +27,8 @@ struct GeometryParams {
   // puts the 6 blades midway between the seams of any periodic wedge (30 + 60 k).
   double blade_phase = 30.0;
   int wedge_blades = 6;                       // blades in the simulated wedge (= blades: full cell)
-  std::vector<double> box{20.0, 20.0, 40.0};  // kind = box: walls at 0 and at these / d
+  // kind = box: walls at 0 and at these / d; kind = shear: the periodic box's lengths / d
+  std::vector<double> box{20.0, 20.0, 40.0};
 };
 
 struct ParticleParams {
@@ -97,6 +98,13 @@ struct PackParams {
   double quench = 0.0;
 };
 
+/// Simple shear of a periodic box (geometry.kind = shear, Lees-Edwards boundaries): flow along
+/// x, gradient along y, volume-controlled.
+struct ShearParams {
+  double phi = 0.55;        // solid fraction `simulate pack` makes
+  double gamma_dot = 10.0;  // shear rate / s-1
+};
+
 struct Scene {
   GeometryParams geometry;
   ParticleParams particles;
@@ -105,13 +113,14 @@ struct Scene {
   PipelineParams pipeline;
   AnalysisParams analysis;
   PackParams pack;
+  ShearParams shear;
 };
 
 /// One visitor over every scene key: section, key, reference to the value, help text with
 /// unit. Binding to CLI11 and writing TOML both go through it, so the key list exists once.
 template <class S, class F>
 void visit_scene(S& s, F&& f) {
-  f("geometry", "kind", s.geometry.kind, "vane | box | none");
+  f("geometry", "kind", s.geometry.kind, "vane | box | shear | none");
   f("geometry", "Ri", s.geometry.Ri, "blade tip radius / d");
   f("geometry", "Ro", s.geometry.Ro, "outer wall radius / d");
   f("geometry", "height", s.geometry.height, "bed height after cutting / d");
@@ -122,7 +131,7 @@ void visit_scene(S& s, F&& f) {
   f("geometry", "blade_phase", s.geometry.blade_phase,
     "angle of blade 0 at t = 0 / degrees (blade k at blade_phase + 360 k / blades)");
   f("geometry", "wedge_blades", s.geometry.wedge_blades, "blades in the periodic wedge");
-  f("geometry", "box", s.geometry.box, "box lengths x y z / d (kind = box)");
+  f("geometry", "box", s.geometry.box, "box lengths x y z / d (kind = box, shear)");
   f("particles", "d_mean", s.particles.d_mean, "mean diameter / m");
   f("particles", "polydispersity", s.particles.polydispersity,
     "half-width of uniform diameters / d_mean");
@@ -167,6 +176,8 @@ void visit_scene(S& s, F&& f) {
     "background drag during the pour / s-1 (bed relaxed without drag at the end; 0: none)");
   f("pack", "quench", s.pack.quench,
     "background drag after stiffening and after the cut / s-1 (then relaxed without; 0: none)");
+  f("shear", "phi", s.shear.phi, "solid fraction of the shear box (kind = shear; pack makes it)");
+  f("shear", "gamma_dot", s.shear.gamma_dot, "shear rate / s-1 (kind = shear)");
 }
 
 /// Refuses an empty or whitespace-only scene file and one without a [geometry] section

@@ -5,6 +5,7 @@
 #include "error.hpp"
 #include "format.hpp"
 #include "simulate/cell/rng.hpp"
+#include "simulate/cell/shear.hpp"
 #include "simulate/cell/vane.hpp"
 
 namespace vc::sim {
@@ -12,7 +13,7 @@ namespace vc::sim {
 void CellGeometry::same_cell(const Scene&, const Scene&, const std::string&) const {}
 
 void CellGeometry::pack(const Scene&, const std::string&, const PackOptions&) const {
-  throw Error(std::string("simulate pack supports geometry.kind = box or vane (got ") + kind() +
+  throw Error(std::string("simulate pack supports geometry.kind = box, shear or vane (got ") + kind() +
               ")");
 }
 
@@ -23,9 +24,14 @@ namespace {
   throw Error(source + " was made for another scene: " + key + " = " + there + " there, " + here +
               " here (run simulate pack for this scene)");
 }
+
+}  // namespace
+
 void differ(const std::string& source, const std::string& key, double here, double there) {
   if (here != there) made_for_another(source, key, fmt("%.10g", here), fmt("%.10g", there));
 }
+
+namespace {
 
 // d split into columns x layers in [zlo, zhi], every part 2 cutoffs wide and high: with the
 // least halo (a cell filled to zhi), else with the fewest layers (a bed whose height is not
@@ -213,8 +219,9 @@ std::unique_ptr<CellGeometry> make_cell(const Scene& s) {
   const std::string& k = s.geometry.kind;
   if (k == "vane") return std::make_unique<VaneCell>();
   if (k == "box") return std::make_unique<BoxCell>();
+  if (k == "shear") return std::make_unique<ShearCell>();
   if (k == "none") return std::make_unique<FreeCell>();
-  throw Error("geometry.kind = '" + k + "' is not a cell (vane | box | none)");
+  throw Error("geometry.kind = '" + k + "' is not a cell (vane | box | shear | none)");
 }
 
 void check_init_scene(const Scene& s, const std::string& stored, const std::string& source) {

@@ -49,6 +49,9 @@ class CellGeometry {
                             std::vector<double>& y, std::vector<double>& z) const;
 };
 
+/// A stored scene's key against this one's: throws "made for another scene" naming it.
+void differ(const std::string& source, const std::string& key, double here, double there);
+
 /// The cell of the scene's geometry.kind.
 std::unique_ptr<CellGeometry> make_cell(const Scene& s);
 

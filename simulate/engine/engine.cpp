@@ -100,7 +100,7 @@ void Engine::step(long nsteps) {
     if (need_rebuild())
       rebuild();
     else if (ghosts_ && !ghosts_->splits())
-      ghosts_->update(p_);  // (else the force pass moves them, each thread its own rows')
+      ghosts_->update(p_, time_);  // (else the force pass moves them, each thread its own rows')
     // the force pass ends with this step's final kick, each thread on its own rows once their
     // sums are complete, and between two steps of one call (nothing looks at the state) with
     // the next step's drift: the rows are read and written once, in the same parallel region.

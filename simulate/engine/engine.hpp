@@ -35,6 +35,7 @@
 //   (image << 32 | owner id) so they survive rebuilds as well.
 #pragma once
 #include <atomic>
+#include <cmath>
 #include <cstdint>
 #include <functional>
 #include <initializer_list>
@@ -145,8 +146,9 @@ class GhostLayer {
   virtual void wrap(Particles& p, double time, std::vector<int>& shift) = 0;
   /// Appends ghosts after p.n_real (p.resize keeps n_real); keys[g] identifies ghost g.
   virtual void build(Particles& p, std::vector<uint64_t>& keys, double time) = 0;
-  /// Moves existing ghosts to their owners' current images (every step, after the drift).
-  virtual void update(Particles& p) = 0;
+  /// Moves existing ghosts to their owners' current images (every step, after the drift; time:
+  /// the positions', for images that move with it).
+  virtual void update(Particles& p, double time) = 0;
   /// Whether update() is a copy from this domain's rows, ghost g from an owner row that does
   /// not decrease with g: threads then move the ghosts of their own rows (update_ghosts),
   /// inside the force pass and with no serial step. Not so for ghosts that arrive from other
@@ -155,7 +157,9 @@ class GhostLayer {
   /// Where splits(): the number of ghosts whose owner row is below `row`, and update() of
   /// ghosts [g0, g1) only.
   virtual size_t ghosts_below(size_t /*row*/) const { return 0; }
-  virtual void update_ghosts(Particles& p, size_t /*g0*/, size_t /*g1*/) { update(p); }
+  virtual void update_ghosts(Particles& p, size_t /*g0*/, size_t /*g1*/, double time) {
+    update(p, time);
+  }
   /// Where splits(): the real row whose image ghost g is.
   virtual size_t owner(size_t /*g*/) const { return 0; }
   /// Where splits(), and where it can: update_ghosts() of ghosts [g0, g1) done on the
@@ -164,14 +168,28 @@ class GhostLayer {
   /// arithmetic; returns false where it cannot (the engine then goes through the arrays).
   /// The images' arrays are then not moved.
   virtual bool update_ghost_records(double* /*rec*/, size_t /*stride*/, size_t /*n_real*/,
-                                    size_t /*g0*/, size_t /*g1*/) const {
+                                    size_t /*g0*/, size_t /*g1*/, double /*time*/) const {
     return false;
   }
   /// Number of distinct images (shifts are taken modulo this).
   virtual int period() const = 0;
+  /// Shift s + wa - wb (the partner's image after both wrapped): modulo period() for the
+  /// rotations of the wedge.
+  virtual int compose(int s, int wa, int wb) const {
+    const long P = period();
+    return static_cast<int>(((long(s) + wa - wb) % P + P) % P);
+  }
+  /// Whether shift s is an image a ghost can be (the neighbours of the primary cell).
+  virtual bool adjacent(int s) const { return s == 1 || s == period() - 1; }
   /// Angular speed of the seams (rad/s): a seam sweeping past particles at rest must trigger
   /// a rebuild like a moving particle, or seam-crossing contacts are missed between rebuilds.
   virtual double seam_omega() const { return 0.0; }
+  /// How far an image can have moved relative to its owner's own motion in `elapsed` seconds
+  /// since the rebuild (rho_max: the largest distance from the z axis then): the seams'
+  /// sweep, |omega| elapsed rho_max.
+  virtual double image_drift(double elapsed, double rho_max) const {
+    return std::fabs(seam_omega()) * elapsed * rho_max;
+  }
   /// Applies the linear part of image transform s to a vector in place (springs).
   virtual void transform_vector(int s, double* v) const = 0;
 

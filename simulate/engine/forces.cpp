@@ -299,14 +299,14 @@ void Engine::ForcePass<Model>::begin_step(Thread& th) {
   // owners' records into the arrays, the images' arrays and their records; not for an
   // evaluation that records its contacts, whose images' arrays are read)
   if (!(split_ghosts && th.fresh && !record &&
-        E.ghosts_->update_ghost_records(hot, kHot, n, g0 - n, g1 - n))) {
+        E.ghosts_->update_ghost_records(hot, kHot, n, g0 - n, g1 - n, th.time))) {
     if (split_ghosts) {
       if (th.fresh)  // (the images' owners are this thread's rows)
         for (size_t g = g0 - n; g < g1 - n; ++g) {
           const size_t o = E.ghosts_->owner(g);
           E.records_to_arrays(o, o + 1);
         }
-      E.ghosts_->update_ghosts(P, g0 - n, g1 - n);
+      E.ghosts_->update_ghosts(P, g0 - n, g1 - n, th.time);
     }
     fill_records(P, hot, g0, g1);
   }

@@ -285,7 +285,7 @@ bool Engine::need_rebuild(double disp2, double time) const {
   // which eats into the same skin (found by the wedge-vs-full-cell statistics test: without
   // it the slow outer region of a wedge packed 2% denser than the full cell).
   if (ghosts_)
-    sweep = std::max(sweep, std::fabs(ghosts_->seam_omega()) * (time - t_build_) * rho_max_build_);
+    sweep = std::max(sweep, ghosts_->image_drift(time - t_build_, rho_max_build_));
   const bool local = d + sweep > prm_.skin;
   return ghosts_ ? ghosts_->any(local) : local;
 }

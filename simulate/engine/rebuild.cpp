@@ -124,8 +124,6 @@ void remap_springs(std::vector<Active>& act, const std::vector<std::pair<uint64_
   std::vector<int> wtab(nid, 0);
   for (const auto& x : wraps) wtab[x.first] = x.second;
   auto w = [&](uint64_t id) { return id < nid ? wtab[id] : 0; };
-  const int P = g.period();
-  auto mod = [P](long s) { return static_cast<int>(((s % P) + P) % P); };
   size_t out = 0;
   for (size_t k = 0; k < act.size(); ++k) {
     Active a = act[k];
@@ -138,10 +136,10 @@ void remap_springs(std::vector<Active>& act, const std::vector<std::pair<uint64_
       const int s = static_cast<int>(a.partner >> 32);
       const int wb = w(b);
       if (wa != 0 || wb != 0) {
-        const int s2 = mod(long(s) + wa - wb);
+        const int s2 = g.compose(s, wa, wb);
         if (s2 == 0)
           a.partner = b;
-        else if (s2 == 1 || s2 == P - 1)
+        else if (g.adjacent(s2))
           a.partner = (uint64_t(s2) << 32) | b;
         else
           keep = false;  // cannot happen for a contact shorter than the ghost cutoff
@@ -152,7 +150,7 @@ void remap_springs(std::vector<Active>& act, const std::vector<std::pair<uint64_
       continue;
     }
     if (wa != 0)  // every history block is a lab-frame vector (spring, rolling torque)
-      for (int c = 0; c + 3 <= H; c += 3) g.transform_vector(mod(wa), a.xi + c);
+      for (int c = 0; c + 3 <= H; c += 3) g.transform_vector(g.compose(wa, 0, 0), a.xi + c);
     act[out++] = a;
   }
   act.resize(out);

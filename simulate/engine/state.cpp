@@ -155,7 +155,7 @@ void Engine::restore_state(const EngineState& s) {
     std::copy(x.begin(), x.end(), p_.x.begin());
     std::copy(y.begin(), y.end(), p_.y.begin());
     std::copy(z.begin(), z.end(), p_.z.begin());
-    ghosts_->update(p_);
+    ghosts_->update(p_, time_);
   }
   if (ghost_keys_ != s.ghost_keys) bad("ghost images differ: another wedge or scene?");
   for (uint32_t j : ghost_pairs_.j)

@@ -107,17 +107,17 @@ void WedgeGhosts::build(Particles& p, std::vector<uint64_t>& keys, double time) 
     const uint64_t s = which_[g] == 0 ? 1 : static_cast<uint64_t>(period_ - 1);
     keys.push_back((s << 32) | p.id[o]);
   }
-  update(p);
+  update(p, time);
 }
 
-void WedgeGhosts::update(Particles& p) { update_ghosts(p, 0, owner_.size()); }
+void WedgeGhosts::update(Particles& p, double time) { update_ghosts(p, 0, owner_.size(), time); }
 
 // (build() appends the ghosts in the order of their owners)
 size_t WedgeGhosts::ghosts_below(size_t row) const {
   return static_cast<size_t>(std::lower_bound(owner_.begin(), owner_.end(), row) - owner_.begin());
 }
 
-void WedgeGhosts::update_ghosts(Particles& p, size_t g0, size_t g1) {
+void WedgeGhosts::update_ghosts(Particles& p, size_t g0, size_t g1, double) {
   const size_t n = p.n_real;
   for (size_t g = g0; g < g1; ++g) {
     const size_t o = owner_[g], r = n + g;
@@ -133,7 +133,7 @@ void WedgeGhosts::update_ghosts(Particles& p, size_t g0, size_t g1) {
 
 // (update_ghosts on the records: x y z r | vx vy vz m | wx wy wz 0, row r at rec + stride r)
 bool WedgeGhosts::update_ghost_records(double* rec, size_t stride, size_t n, size_t g0,
-                                       size_t g1) const {
+                                       size_t g1, double) const {
   for (size_t g = g0; g < g1; ++g) {
     const double* q = rec + stride * owner_[g];
     double* d = rec + stride * (n + g);

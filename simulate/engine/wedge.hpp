@@ -38,12 +38,12 @@ class WedgeGhosts : public GhostLayer {
   WedgeGhosts(int period, double omega, double beta0, double cutoff);
   void wrap(Particles& p, double time, std::vector<int>& shift) override;
   void build(Particles& p, std::vector<uint64_t>& keys, double time) override;
-  void update(Particles& p) override;
+  void update(Particles& p, double time) override;
   bool splits() const override { return true; }
   size_t ghosts_below(size_t row) const override;
-  void update_ghosts(Particles& p, size_t g0, size_t g1) override;
-  bool update_ghost_records(double* rec, size_t stride, size_t n_real, size_t g0,
-                            size_t g1) const override;
+  void update_ghosts(Particles& p, size_t g0, size_t g1, double time) override;
+  bool update_ghost_records(double* rec, size_t stride, size_t n_real, size_t g0, size_t g1,
+                            double time) const override;
   size_t owner(size_t g) const override { return owner_[g]; }
   int period() const override { return period_; }
   double seam_omega() const override { return omega_; }

@@ -281,7 +281,7 @@ void DomainGhosts::build(Particles& p, std::vector<uint64_t>& keys, double time)
   }
 }
 
-void DomainGhosts::update(Particles& p) {
+void DomainGhosts::update(Particles& p, double) {
   const size_t n = p.n_real;
   sbuf_.resize(kMove * send_row_.size());
   for (size_t k = 0; k < send_row_.size(); ++k) {

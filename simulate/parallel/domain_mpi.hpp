@@ -40,7 +40,7 @@ class DomainGhosts : public GhostLayer {
                bool replicated);
   void wrap(Particles& p, double time, std::vector<int>& shift) override;
   void build(Particles& p, std::vector<uint64_t>& keys, double time) override;
-  void update(Particles& p) override;
+  void update(Particles& p, double time) override;
   int period() const override { return d_.kind == Decomposition::Kind::Sectors ? d_.period : 1; }
   double seam_omega() const override {
     return d_.kind == Decomposition::Kind::Sectors ? d_.omega : 0;
