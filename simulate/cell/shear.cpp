@@ -137,6 +137,14 @@ void ShearCell::check_scene(const Scene& s) const {
 void ShearCell::place_initial(InitState& in, const Scene& s) const {
   double L[3];
   box_of(s, L);
+  // A sheared state's images stand slid by D along x; a fresh start's stand at D = 0, so it
+  // would set particles across the sheared boundary onto each other. (A pack is made at rest:
+  // D = 0.)
+  const double slid = in.shear_offset - L[0] * std::round(in.shear_offset / L[0]);
+  if (std::fabs(slid) > 1e-9 * L[0])
+    throw Error("the initial state is a sheared box whose images stand slid by " +
+                fmt("%.4g", slid / s.particles.d_mean) +
+                " d: continue it with --checkpoint and --resume, or start from a pack");
   for (size_t i = 0; i < in.size(); ++i) {
     const double p[3] = {in.x[i], in.y[i], in.z[i]};
     for (int c = 0; c < 3; ++c)
@@ -165,6 +173,10 @@ void ShearCell::place_initial(InitState& in, const Scene& s) const {
   for (size_t i = 0; i < n; ++i)
     in.vx[i] += (s.shear.gamma_dot - slope) * (in.y[i] - my) - mv +
                 s.shear.gamma_dot * (my - 0.5 * L[1]);
+}
+
+void ShearCell::attrs(SampleAttrs& a, const Scene& s, double) const {
+  a.shear_velocity = s.shear.gamma_dot * s.geometry.box.at(1) * s.particles.d_mean;
 }
 
 void ShearCell::add_walls(Engine& e, const Scene& s, double, double r_max) const {
@@ -217,8 +229,9 @@ void ShearCell::pack(const Scene& s, const std::string& scene_toml, const PackOp
         L, 0.0, 2 * r_max + s.run.skin * s.particles.d_mean));
   }
   AtomicOutput out(o.out);
-  auto writer =
-      std::make_unique<SampleWriter>(out.tmp_path(), scene_toml, *e, sample_attrs(s, *e, 0));
+  SampleAttrs attrs = sample_attrs(s, *e, 0);
+  attrs.shear_velocity = 0;  // (grown at rest: the images stand unslid)
+  auto writer = std::make_unique<SampleWriter>(out.tmp_path(), scene_toml, *e, attrs);
   e->setup();
   bool warned = false;
   long steps = 0;

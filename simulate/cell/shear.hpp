@@ -13,6 +13,8 @@ class ShearCell final : public CellGeometry {
   /// Refuses particles outside the box; gives the flow the shear's mean profile.
   void place_initial(InitState& in, const Scene& s) const override;
   void add_walls(Engine& e, const Scene& s, double speed, double r_max) const override;
+  /// shear_velocity = gamma_dot Ly: a particle file's images stand slid by it times the time.
+  void attrs(SampleAttrs& a, const Scene& s, double speed) const override;
   void same_cell(const Scene& here, const Scene& there, const std::string& source) const override;
   void pack(const Scene& s, const std::string& scene_toml, const PackOptions& o) const override;
   Decomposition domains(const Scene& s, double speed, double r_max, int parts) const override;

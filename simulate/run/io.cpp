@@ -100,6 +100,11 @@ InitState read_samples(const std::string& path) {
     s.vane_angle = f.attr_double("/", L::attr_omega) * t.at(0);
     if (!std::isfinite(s.vane_angle)) f.fail(L::time, "non-finite time or omega");
   }
+  if (f.has_attr("/", L::attr_shear_velocity)) {
+    const auto t = f.read_rows<double>(L::time, last, 1);
+    s.shear_offset = f.attr_double("/", L::attr_shear_velocity) * t.at(0);
+    if (!std::isfinite(s.shear_offset)) f.fail(L::time, "non-finite time or shear_velocity");
+  }
   return s;
 }
 
@@ -163,6 +168,7 @@ void write_sample_attrs(h5::File& f, const SampleAttrs& a) {
   f.set_attr("/", L::attr_blades, a.blades);
   f.set_attr("/", L::attr_dt, a.dt);
   f.set_attr("/", "kind", a.kind);
+  if (a.kind == "shear") f.set_attr("/", L::attr_shear_velocity, a.shear_velocity);
 }
 
 SampleWriter::SampleWriter(const std::string& path, const std::string& scene_toml, const Engine& e,

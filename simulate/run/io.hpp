@@ -23,6 +23,8 @@ struct InitState {
   // (root attribute omega times its time), so a vane run can start from it (vane.hpp)
   std::string scene_toml;
   double vane_angle = 0;
+  // and of a shear box, the images' offset D = shear_velocity times the snapshot's time (m)
+  double shear_offset = 0;
 };
 
 /// Reads `x y z vx vy vz wx wy wz radius` lines ('#' starts a comment). Errors name the line.
@@ -52,6 +54,7 @@ double bed_height(const Particles& p);
 struct SampleAttrs {
   double speed = 0, omega = 0, d_mean = 0, rho_p = 0, gravity = 0, Ri = 0, Ro = 0;
   double wedge_angle = 2 * kPi, dt = 0;
+  double shear_velocity = 0;  // kind shear: gamma_dot Ly of its images (m/s)
   int64_t blades = 0;
   std::string kind;
 };
