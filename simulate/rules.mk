@@ -13,6 +13,12 @@ BENCHES += bench-simulate
 bench-vane: bin/simulate
 	simulate/bench/vane_bench.sh
 BENCHES += bench-vane
+# the shear box (Lees-Edwards) against the sheared small vane wedge, per thread
+.PHONY: bench-shear
+## bench-shear: the shear box's rate per thread beside the sheared small vane wedge's
+bench-shear: bin/simulate
+	simulate/bench/shear_bench.sh
+BENCHES += bench-shear
 # simulate import reads gzipped dumps through zlib (HDF5 links it already)
 LDLIBS += -lz
 # MPI: OpenMP threads against MPI ranks, run alternately by one script, and the halo at 2

@@ -229,9 +229,6 @@ void ShearCell::pack(const Scene& s, const std::string& scene_toml, const PackOp
         L, 0.0, 2 * r_max + s.run.skin * s.particles.d_mean));
   }
   AtomicOutput out(o.out);
-  SampleAttrs attrs = sample_attrs(s, *e, 0);
-  attrs.shear_velocity = 0;  // (grown at rest: the images stand unslid)
-  auto writer = std::make_unique<SampleWriter>(out.tmp_path(), scene_toml, *e, attrs);
   e->setup();
   bool warned = false;
   long steps = 0;
@@ -245,7 +242,6 @@ void ShearCell::pack(const Scene& s, const std::string& scene_toml, const PackOp
     e->step(kStageSteps);
     steps += kStageSteps;
     check_stability(*e, g, &warned);
-    writer->monitor(monitor_row(*e));
   }
   // the last stage's grains at rest, then a relaxation at full size
   rest(e->particles());
@@ -254,6 +250,10 @@ void ShearCell::pack(const Scene& s, const std::string& scene_toml, const PackOp
   steps += kStageSteps;
   rest(e->particles());
   e->setup();
+  // (the writer stores the particles' radii: made once they have their full size)
+  SampleAttrs attrs = sample_attrs(s, *e, 0);
+  attrs.shear_velocity = 0;  // (grown at rest: the images stand unslid)
+  auto writer = std::make_unique<SampleWriter>(out.tmp_path(), scene_toml, *e, attrs);
   e->record_next();
   e->step(1);
   check_stability(*e, g, &warned);

@@ -191,9 +191,14 @@ TEST_CASE("the shear box packs at its phi and keeps the imposed mean shear",
   const std::string pack = vc::testing::tmp_path("shear", "pack.h5");
   const auto pk = run_tool("simulate", "pack --scene " + scene + " --out " + pack + " --quiet");
   REQUIRE(pk.code == 0);
-  const double phi = vc::h5::File::open(pack).attr_double("/", "packing_fraction");
-  // the growth keeps the drawn spheres: phi within one particle's volume of the target
+  // the solid fraction of the radii a run reads (the file's, not the engine's attribute):
+  // the growth keeps the drawn spheres, so phi is the target within half a particle's volume
+  auto pf = vc::h5::File::open(pack);
+  double vol = 0;
+  for (double r : pf.read<double>("/particles/radius")) vol += 4.0 / 3.0 * M_PI * r * r * r;
+  const double phi = vol / (8e-3 * 8e-3 * 8e-3);
   CHECK(phi == Approx(0.50).margin(0.5 * 0.0013));
+  CHECK(pf.attr_double("/", "packing_fraction") == Approx(phi).epsilon(1e-12));
   const std::string out = vc::testing::tmp_path("shear", "run.h5");
   // 60,000 steps of 3.6e-6 s: a strain of 4.3, 10 snapshots over its second half
   const auto rn = run_tool("simulate", "run --scene " + scene + " --init " + pack +
