@@ -99,6 +99,18 @@ void add_scene_options(CLI::App& app, Scene& scene, bool scene_required) {
   });
 }
 
+void check_keys_of_kind(const CLI::App& app, const Scene& scene) {
+  if (scene.geometry.kind != "shear") return;
+  // a vane key in a shear box is a scene written for another cell, or a typo of one
+  for (const char* k : {"Ri", "Ro", "height", "Hm", "blades", "blade_thickness", "shaft_radius",
+                        "blade_phase", "wedge_blades"}) {
+    const CLI::Option* o = app.get_option_no_throw(std::string("--geometry.") + k);
+    if (o && o->count() > 0)
+      throw Error(std::string("invalid scene: geometry.") + k +
+                  " is a key of the vane cell; a shear box (geometry.kind = shear) reads none");
+  }
+}
+
 void validate(const Scene& s) {
   auto bad = [](const std::string& m) { throw Error("invalid scene: " + m); };
   const auto& g = s.geometry;

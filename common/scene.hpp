@@ -186,6 +186,9 @@ void check_scene_file(const std::string& path);
 /// Adds `--scene FILE` (TOML) and one option per scene key ("--geometry.Ri") to a CLI11 app.
 /// Unknown keys in the file are an error. Call validate() after parsing.
 void add_scene_options(CLI::App& app, Scene& scene, bool scene_required = true);
+/// After parsing: refuses a key the scene's cell does not read that the scene file or the
+/// command line set (the vane's geometry keys in a shear box; one-line vc::Error).
+void check_keys_of_kind(const CLI::App& app, const Scene& scene);
 
 /// Throws vc::Error with a one-line message for an invalid scene (docs/DESIGN.md §10).
 void validate(const Scene& scene);

@@ -210,6 +210,7 @@ int run(int argc, char** argv) {
     imp->add_flag("--quiet", io.quiet, "no summary on stderr (warnings stay)");
 
     if (!vc::parse_cli(app, argc, argv)) return 0;
+    vc::check_keys_of_kind(app, scene);
     const std::string toml = vc::to_toml(scene);
     if (*run) vc::sim::run_stage(scene, toml, ro);
     if (*pack) vc::sim::pack_stage(scene, toml, po);

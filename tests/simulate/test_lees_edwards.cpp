@@ -272,6 +272,9 @@ TEST_CASE("shear scenes that cannot run are refused in one line", "[blackbox][sh
       {"a negative rate", base + "[shear]\ngamma_dot = -5.0\n", "shear.gamma_dot"},
       {"gravity", "[geometry]\nkind = \"shear\"\nbox = [8.0, 8.0, 8.0]\n[run]\ngravity = 9.81\n",
        "run.gravity"},
+      {"a vane-only key",
+       "[geometry]\nkind = \"shear\"\nbox = [8.0, 8.0, 8.0]\nRi = 27.5\n[run]\ngravity = 0.0\n",
+       "geometry.Ri"},
       {"a box narrower than two cut-offs across the gradient",
        "[geometry]\nkind = \"shear\"\nbox = [8.0, 3.0, 8.0]\n[run]\ngravity = 0.0\n", "two cut-offs"},
   };
