@@ -81,6 +81,35 @@ inline VField azimuthal(std::function<double(double)> vt) {
   };
 }
 
+/// A samples file of a vane-driven Couette flow (V = 0.01, omega = 3 rad/s): one jittered
+/// lattice filling the cell (spheres of 0.45 d, 1.05 d apart, drawn from rng) in every snapshot,
+/// moving with v_theta = B (1/r - r/Ro^2), B = 0.05 m/s x Ri, which vanishes at the outer wall.
+struct CouetteFile {
+  Cell c;
+  std::vector<double> pos;
+  vc::average::SamplesWriter w;
+  CouetteFile(const std::string& path, std::mt19937& rng)
+      : pos(lattice(c, 1.05 * c.d, c.Ri, c.Ro - 0.5 * c.d, 0.4, 0.3e-3, 0.2e-3, 0.1 * c.d, rng)),
+        w(path, moving_header(c), std::vector<double>(pos.size() / 3, 0.45 * c.d)) {}
+  /// The lattice at time t with the flow's velocities; contacts are the caller's.
+  vc::average::SnapshotData snapshot(double t) const {
+    vc::average::SnapshotData sd;
+    sd.time = t;
+    sd.position = pos;
+    sd.velocity = velocities(
+        pos, azimuthal([](double r) { return 0.05 * 10e-3 / r - 0.05 * r * 10e-3 / 9e-4; }));
+    return sd;
+  }
+
+ private:
+  static vc::average::SamplesHeader moving_header(const Cell& c) {
+    vc::average::SamplesHeader h = header(c);
+    h.speed = 0.01;
+    h.omega = 3.0;
+    return h;
+  }
+};
+
 inline vc::average::Params params(const std::string& in, double bin = 2.0) {
   vc::average::Params p;
   p.in = in;
@@ -91,6 +120,12 @@ inline vc::average::Params params(const std::string& in, double bin = 2.0) {
   p.min_samples = 1;
   p.quiet = true;
   return p;
+}
+
+/// Volume of bin (ir, iz) of the wedge: alpha/2 (r1^2 - r0^2) (z1 - z0).
+inline double bin_volume(const Cell& c, const vc::average::Fields& f, size_t ir, size_t iz) {
+  return c.alpha * 0.5 * (f.r_edges[ir + 1] * f.r_edges[ir + 1] - f.r_edges[ir] * f.r_edges[ir]) *
+         (f.z_edges[iz + 1] - f.z_edges[iz]);
 }
 
 inline double at(const vc::average::Fields& f, const std::string& n, size_t ir, size_t iz) {

@@ -25,29 +25,27 @@ Run run_average(const std::string& args) { return vc::testing::run_tool("average
 
 // A small Couette flow file: S snapshots, v_theta = A r + B/r.
 void couette_file(const std::string& path, int S) {
-  Cell c;
   std::mt19937 rng(11);
-  std::uniform_real_distribution<double> u(0, 1);
-  auto pos = lattice(c, 1.05 * c.d, c.Ri, c.Ro - 0.5 * c.d, 0.4, 0.3e-3, 0.2e-3, 0.1 * c.d, rng);
-  const size_t N = pos.size() / 3;
-  vc::average::SamplesHeader h = header(c);
-  h.speed = 0.01;
-  h.omega = 3.0;
-  vc::average::SamplesWriter w(path, h, std::vector<double>(N, 0.45 * c.d));
+  CouetteFile cf(path, rng);
   for (int s = 0; s < S; ++s) {
-    vc::average::SnapshotData sd;
-    sd.time = 0.5 * s;
-    sd.position = pos;
-    sd.velocity = velocities(
-        pos, azimuthal([](double r) { return 0.05 * 10e-3 / r - 0.05 * r * 10e-3 / 9e-4; }));
+    vc::average::SnapshotData sd = cf.snapshot(0.5 * s);
     // One wall contact per snapshot so contacts are present.
     sd.ci = {0};
     sd.cj = {-2};
     sd.force = {-0.01, 0, 0};
     sd.branch = {0.45e-3, 0, 0};
-    w.add(sd);
+    cf.w.add(sd);
   }
-  w.close();
+  cf.w.close();
+}
+
+// The fields file average writes from `in` to `out` with the options opts (quietly); the run
+// must succeed.
+vc::h5::File averaged(const std::string& in, const std::string& out, const std::string& opts) {
+  Run r = run_average("--in " + in + " --out " + out + " --quiet " + opts);
+  INFO(r.err);
+  REQUIRE(r.code == 0);
+  return vc::h5::File::open(out);
 }
 
 void expect_clean_failure(const std::string& args, const std::string& out,
@@ -106,11 +104,7 @@ TEST_CASE("average writes an XDMF sidecar of the fields: a structured (r, z) gri
 TEST_CASE("average writes a complete fields file with provenance", "[blackbox][average]") {
   const std::string in = tmp("bb_in.h5"), out = tmp("bb_out.h5");
   couette_file(in, 12);
-  Run r =
-      run_average("--in " + in + " --out " + out + " --quiet --strain-min 1 --zmin 2 --blocks 4");
-  INFO(r.err);
-  REQUIRE(r.code == 0);
-  auto f = vc::h5::File::open(out);
+  auto f = averaged(in, out, "--strain-min 1 --zmin 2 --blocks 4");
   CHECK_NOTHROW(vc::require_schema(f, LF::schema));
   CHECK(f.attr_string("/", "writer").rfind("average ", 0) == 0);
   CHECK(f.attr_double("/", "speed") == 0.01);
@@ -161,11 +155,7 @@ TEST_CASE("average writes a complete fields file with provenance", "[blackbox][a
     // Bins of 1 d hold no strain-rate pair (Eq. 8 needs d..2d apart in each direction):
     // no bin is valid as a whole, but the density and temperature groups are.
     const std::string out1 = tmp("bb_out_bin1.h5");
-    Run r1 = run_average("--in " + in + " --out " + out1 +
-                         " --quiet --bin 1 --strain-min 1 --zmin 2 --blocks 4 --min-samples 5");
-    INFO(r1.err);
-    REQUIRE(r1.code == 0);
-    auto f1 = vc::h5::File::open(out1);
+    auto f1 = averaged(in, out1, "--bin 1 --strain-min 1 --zmin 2 --blocks 4 --min-samples 5");
     const auto n1 = f1.shape(LF::grid_r)[0] * f1.shape(LF::grid_z)[0];
     auto count = [&](const std::string& ds) {
       const auto m = f1.read<uint8_t>(ds);
@@ -181,18 +171,14 @@ TEST_CASE("average writes a complete fields file with provenance", "[blackbox][a
 
   SECTION("a snapshot range selects snapshots") {
     const std::string out2 = tmp("bb_out2.h5");
-    Run r2 = run_average("--in " + in + " --out " + out2 + " --quiet --first 2 --last 5");
-    REQUIRE(r2.code == 0);
-    auto f2 = vc::h5::File::open(out2);
+    auto f2 = averaged(in, out2, "--first 2 --last 5");
     CHECK(f2.attr_int("/", LF::attr_n_snapshots) == 4);
     CHECK(f2.attr_double("/", LF::attr_window) == Approx(1.5));
     std::remove(out2.c_str());
   }
   SECTION("a stride thins the snapshots over the same window") {
     const std::string out4 = tmp("bb_out4.h5");
-    Run r4 = run_average("--in " + in + " --out " + out4 + " --quiet --stride 3");
-    REQUIRE(r4.code == 0);
-    auto f4 = vc::h5::File::open(out4);
+    auto f4 = averaged(in, out4, "--stride 3");
     CHECK(f4.attr_int("/", LF::attr_n_snapshots) == 4);  // snapshots 0, 3, 6, 9 of 12
     std::remove(out4.c_str());
     Run bad = run_average("--in " + in + " --out " + out4 + " --quiet --stride 0");
@@ -223,9 +209,7 @@ TEST_CASE("average writes a complete fields file with provenance", "[blackbox][a
   }
   SECTION("the Gaussian kernel agrees with the box bins in the bulk") {
     const std::string out3 = tmp("bb_out3.h5");
-    Run r3 = run_average("--in " + in + " --out " + out3 + " --quiet --kernel gaussian");
-    REQUIRE(r3.code == 0);
-    auto g = vc::h5::File::open(out3);
+    auto g = averaged(in, out3, "--kernel gaussian");
     auto pb = f.read<double>(std::string(LF::fields_group) + "phi");
     auto pg = g.read<double>(std::string(LF::fields_group) + "phi");
     auto vb = f.read<double>(std::string(LF::fields_group) + "v_theta");

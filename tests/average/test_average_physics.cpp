@@ -28,6 +28,16 @@ SnapshotData snapshot(double t, std::vector<double> pos, std::vector<double> vel
   return s;
 }
 
+// The fields of the samples file at path (bins of `bin` d, `blocks` error blocks); the samples
+// file is removed.
+Fields fields_of(const std::string& path, int blocks, double bin = 2.0) {
+  auto p = params(path, bin);
+  p.blocks = blocks;
+  Fields f = compute_fields(p);
+  std::remove(path.c_str());
+  return f;
+}
+
 }  // namespace
 
 TEST_CASE("regular lattice: phi = pi/6 up to a bounded bin-edge error", "[physics][average]") {
@@ -56,24 +66,18 @@ TEST_CASE("regular lattice: phi = pi/6 up to a bounded bin-edge error", "[physic
     radius.assign(all[s].size() / 3, R);
     vc::average::write_samples(path, header(c), radius,
                                {snapshot(0, all[s], std::vector<double>(all[s].size(), 0.0))});
-    auto p = params(path);
-    p.blocks = 1;
-    Fields f = compute_fields(p);
+    Fields f = fields_of(path, 1);
     // Volume conservation: sum phi V over bins = N V_p exactly.
     double vol = 0;
     for (size_t ir = 0; ir < f.nr; ++ir)
       for (size_t iz = 0; iz < f.nz; ++iz) {
         double ph = at(f, "phi", ir, iz);
-        if (std::isfinite(ph))
-          vol += ph * c.alpha * 0.5 *
-                 (f.r_edges[ir + 1] * f.r_edges[ir + 1] - f.r_edges[ir] * f.r_edges[ir]) *
-                 (f.z_edges[iz + 1] - f.z_edges[iz]);
+        if (std::isfinite(ph)) vol += ph * bin_volume(c, f, ir, iz);
       }
     total_err =
         std::max(total_err, std::fabs(vol / (radius.size() * 4.0 / 3.0 * kPi * R * R * R) - 1));
     for (size_t q = 0; q < f.nr * f.nz; ++q) phi_sum[q] += f.scalar["phi"][q] / 8;
     f0 = f;
-    std::remove(path.c_str());
   }
   CHECK(total_err < 1e-12);
   double worst = 0;
@@ -115,9 +119,7 @@ TEST_CASE("rigid rotation: v_theta = Omega r, T = 0, D = 0, gamma_dot = 0", "[ph
   }
   const std::string path = tmp("rigid.h5");
   vc::average::write_samples(path, header(c), radius, snaps);
-  auto p = params(path);
-  p.blocks = 5;
-  Fields f = compute_fields(p);
+  Fields f = fields_of(path, 5);
   int n = 0;
   const double vref = Om * c.Ro;
   each_bin(f, c.Ri + 1e-9, c.Ro, c.H, [&](size_t ir, size_t iz) {
@@ -136,7 +138,6 @@ TEST_CASE("rigid rotation: v_theta = Omega r, T = 0, D = 0, gamma_dot = 0", "[ph
     CHECK(std::fabs(tens(f, "sigma_kinetic", ir, iz, 1, 1)) < 1e-12 * 2400 * vref * vref);
   });
   CHECK(n > 20);
-  std::remove(path.c_str());
 }
 
 namespace {
@@ -182,11 +183,7 @@ Fields couette_fields(const Cell& c, const Couette& cf, double bin, int S, unsig
     w.add(sd);
   }
   w.close();
-  auto p = params(path, bin);
-  p.blocks = blocks;
-  Fields f = compute_fields(p);
-  std::remove(path.c_str());
-  return f;
+  return fields_of(path, blocks, bin);
 }
 }  // namespace
 
@@ -270,6 +267,11 @@ struct ContactSet {
 // In every bin: `m` pair contacts along n1 = (e_r + e_theta)/sqrt2 with compressive force f,
 // `m` along n2 = (e_r - e_theta)/sqrt2 with force s2*f (s2 = +1 compressive, -1 tensile) and
 // (walls) one contact with the bottom wall below a particle, branch -lw e_z, force fw e_z.
+// The bins a pair set fills: outside the vane and at least 1.5 d wide.
+bool holds_pairs(const Fields& g, const Cell& c, size_t ir) {
+  return g.r[ir] >= c.Ri && g.r_edges[ir + 1] - g.r_edges[ir] >= 1.5 * c.d;
+}
+
 ContactSet pair_contacts(const Fields& grid, const Cell& c, int m, double f, double s2, double L,
                          double fw, double lw) {
   ContactSet cs;
@@ -280,8 +282,8 @@ ContactSet pair_contacts(const Fields& grid, const Cell& c, int m, double f, dou
   };
   for (size_t ir = 0; ir < grid.nr; ++ir)
     for (size_t iz = 0; iz < grid.nz; ++iz) {
+      if (!holds_pairs(grid, c, ir)) continue;
       const double r = grid.r[ir], z = grid.z[iz];
-      if (grid.r_edges[ir + 1] - grid.r_edges[ir] < 1.5 * c.d || r < c.Ri) continue;
       for (int k = 0; k < m; ++k) {
         const double th = c.alpha * (k + 0.5) / m;
         const double er[2] = {std::cos(th), std::sin(th)}, et[2] = {-er[1], er[0]};
@@ -320,16 +322,20 @@ Fields contact_fields(const Cell& c, int m, double f, double s2, double L, doubl
   const std::string path = tmp(stem);
   std::vector<double> one{0.5 * (c.Ri + c.Ro), 0, 0.5 * c.H};
   vc::average::write_samples(path, header(c), {0.3 * c.d}, {snapshot(0, one, {0, 0, 0})});
-  auto p = params(path);
-  p.blocks = 1;
-  Fields g = compute_fields(p);
+  Fields g = fields_of(path, 1);
   ContactSet cs = pair_contacts(g, c, m, f, s2, L, fw, lw);
   SnapshotData s2snap = cs.snap;
   s2snap.time = 1.0;
   vc::average::write_samples(path, header(c), cs.radius, {cs.snap, s2snap});
-  Fields out = compute_fields(p);
-  std::remove(path.c_str());
-  return out;
+  return fields_of(path, 1);
+}
+
+// Calls fn(ir, iz, V) for every bin (of volume V) that pair_contacts fills.
+template <class F>
+void each_pair_bin(const Fields& f, const Cell& c, F&& fn) {
+  for (size_t ir = 0; ir < f.nr; ++ir)
+    for (size_t iz = 0; iz < f.nz; ++iz)
+      if (holds_pairs(f, c, ir)) fn(ir, iz, bin_volume(c, f, ir, iz));
 }
 }  // namespace
 
@@ -342,44 +348,34 @@ TEST_CASE("static contacts: contact stress and P exact; pure shear: tau exact, P
   SECTION("compressive set with wall contacts") {
     Fields F = contact_fields(c, m, f, +1, L, fw, lw, "static.h5");
     int n = 0;
-    for (size_t ir = 0; ir < F.nr; ++ir)
-      for (size_t iz = 0; iz < F.nz; ++iz) {
-        if (F.r[ir] < c.Ri || F.r_edges[ir + 1] - F.r_edges[ir] < 1.5 * c.d) continue;
-        const double V = c.alpha * 0.5 *
-                         (F.r_edges[ir + 1] * F.r_edges[ir + 1] - F.r_edges[ir] * F.r_edges[ir]) *
-                         (F.z_edges[iz + 1] - F.z_edges[iz]);
-        // n1 n1 + n2 n2 = e_r e_r + e_theta e_theta: sigma_rr = sigma_tt = m f L / V.
-        const double s_rt = m * f * L / V, s_zz = fw * lw / V;
-        CHECK(tens(F, "sigma_contact", ir, iz, 0, 0) == Approx(s_rt).epsilon(1e-10));
-        CHECK(tens(F, "sigma_contact", ir, iz, 1, 1) == Approx(s_rt).epsilon(1e-10));
-        CHECK(tens(F, "sigma_contact", ir, iz, 2, 2) == Approx(s_zz).epsilon(1e-10));
-        CHECK(std::fabs(tens(F, "sigma_contact", ir, iz, 0, 1)) < 1e-10 * s_rt);
-        CHECK(at(F, "P", ir, iz) == Approx((2 * s_rt + s_zz) / 3).epsilon(1e-10));
-        CHECK(at(F, "P", ir, iz) > 0);  // compression positive
-        CHECK(at(F, "sigma_zz", ir, iz) == Approx(s_zz).epsilon(1e-10));
-        CHECK(tens(F, "sigma_kinetic", ir, iz, 0, 0) == 0.0);
-        ++n;
-      }
+    each_pair_bin(F, c, [&](size_t ir, size_t iz, double V) {
+      // n1 n1 + n2 n2 = e_r e_r + e_theta e_theta: sigma_rr = sigma_tt = m f L / V.
+      const double s_rt = m * f * L / V, s_zz = fw * lw / V;
+      CHECK(tens(F, "sigma_contact", ir, iz, 0, 0) == Approx(s_rt).epsilon(1e-10));
+      CHECK(tens(F, "sigma_contact", ir, iz, 1, 1) == Approx(s_rt).epsilon(1e-10));
+      CHECK(tens(F, "sigma_contact", ir, iz, 2, 2) == Approx(s_zz).epsilon(1e-10));
+      CHECK(std::fabs(tens(F, "sigma_contact", ir, iz, 0, 1)) < 1e-10 * s_rt);
+      CHECK(at(F, "P", ir, iz) == Approx((2 * s_rt + s_zz) / 3).epsilon(1e-10));
+      CHECK(at(F, "P", ir, iz) > 0);  // compression positive
+      CHECK(at(F, "sigma_zz", ir, iz) == Approx(s_zz).epsilon(1e-10));
+      CHECK(tens(F, "sigma_kinetic", ir, iz, 0, 0) == 0.0);
+      ++n;
+    });
     CHECK(n > 30);
   }
   SECTION("pure shear set") {
     Fields F = contact_fields(c, m, f, -1, L, 0, 0, "shear.h5");
     int n = 0;
-    for (size_t ir = 0; ir < F.nr; ++ir)
-      for (size_t iz = 0; iz < F.nz; ++iz) {
-        if (F.r[ir] < c.Ri || F.r_edges[ir + 1] - F.r_edges[ir] < 1.5 * c.d) continue;
-        const double V = c.alpha * 0.5 *
-                         (F.r_edges[ir + 1] * F.r_edges[ir + 1] - F.r_edges[ir] * F.r_edges[ir]) *
-                         (F.z_edges[iz + 1] - F.z_edges[iz]);
-        // n1 n1 - n2 n2 = e_r e_theta + e_theta e_r: sigma_rtheta = m f L / V, P = 0.
-        const double s = m * f * L / V;
-        CHECK(tens(F, "sigma", ir, iz, 0, 1) == Approx(s).epsilon(1e-10));
-        CHECK(tens(F, "sigma", ir, iz, 1, 0) == Approx(s).epsilon(1e-10));
-        CHECK(std::fabs(at(F, "P", ir, iz)) < 1e-10 * s);
-        CHECK(at(F, "tau", ir, iz) == Approx(s).epsilon(1e-10));
-        CHECK(std::isnan(at(F, "mu", ir, iz)));  // P = 0: mu undefined, not inf
-        ++n;
-      }
+    each_pair_bin(F, c, [&](size_t ir, size_t iz, double V) {
+      // n1 n1 - n2 n2 = e_r e_theta + e_theta e_r: sigma_rtheta = m f L / V, P = 0.
+      const double s = m * f * L / V;
+      CHECK(tens(F, "sigma", ir, iz, 0, 1) == Approx(s).epsilon(1e-10));
+      CHECK(tens(F, "sigma", ir, iz, 1, 0) == Approx(s).epsilon(1e-10));
+      CHECK(std::fabs(at(F, "P", ir, iz)) < 1e-10 * s);
+      CHECK(at(F, "tau", ir, iz) == Approx(s).epsilon(1e-10));
+      CHECK(std::isnan(at(F, "mu", ir, iz)));  // P = 0: mu undefined, not inf
+      ++n;
+    });
     CHECK(n > 30);
   }
 }
@@ -427,18 +423,12 @@ TEST_CASE("compressed lattice: isotropic contact stress f/a^2 in the bulk, trace
   }
   const std::string path = tmp("clattice.h5");
   vc::average::write_samples(path, header(c), std::vector<double>(N, 0.5 * a), {s});
-  auto p = params(path);
-  p.blocks = 1;
-  Fields F = compute_fields(p);
-  std::remove(path.c_str());
+  Fields F = fields_of(path, 1);
   double tr = 0, worst = 0;
   for (size_t ir = 0; ir < F.nr; ++ir)
     for (size_t iz = 0; iz < F.nz; ++iz) {
-      const double V = c.alpha * 0.5 *
-                       (F.r_edges[ir + 1] * F.r_edges[ir + 1] - F.r_edges[ir] * F.r_edges[ir]) *
-                       (F.z_edges[iz + 1] - F.z_edges[iz]);
       const double P = at(F, "P", ir, iz);
-      if (std::isfinite(P)) tr += 3 * P * V;
+      if (std::isfinite(P)) tr += 3 * P * bin_volume(c, F, ir, iz);
     }
   CHECK(tr == Approx(trace_sum).epsilon(1e-10));  // sum over bins of tr(sigma) V = sum F.l
   int n = 0;

@@ -18,30 +18,20 @@ const std::string kRewrite =
     "/usr/bin/python3 " + std::string(VANECELL_ROOT) + "/tests/support/h5py_rewrite.py ";
 
 void couette(const std::string& path) {
-  Cell c;
   std::mt19937 rng(5);
-  auto pos = lattice(c, 1.05 * c.d, c.Ri, c.Ro - 0.5 * c.d, 0.4, 0.3e-3, 0.2e-3, 0.1 * c.d, rng);
-  const size_t N = pos.size() / 3;
-  vc::average::SamplesHeader h = header(c);
-  h.speed = 0.01;
-  h.omega = 3.0;
-  vc::average::SamplesWriter w(path, h, std::vector<double>(N, 0.45 * c.d));
+  CouetteFile cf(path, rng);
   std::normal_distribution<double> noise(0, 1e-4);
   for (int s = 0; s < 8; ++s) {
-    vc::average::SnapshotData sd;
-    sd.time = 0.5 * s;
-    sd.position = pos;
-    sd.velocity = velocities(
-        pos, azimuthal([](double r) { return 0.05 * 10e-3 / r - 0.05 * r * 10e-3 / 9e-4; }));
+    vc::average::SnapshotData sd = cf.snapshot(0.5 * s);
     for (auto& v : sd.velocity) v += noise(rng);
     sd.ci = {0, 1};
     sd.cj = {-2, 2};
     sd.force = {-0.01, 0, 0, 0.002, 0.001, 0};
     sd.branch = {0.45e-3, 0, 0, 1e-3, 0, 0};
     sd.point = {0, 0, 0, 0, 0, 0};
-    w.add(sd);
+    cf.w.add(sd);
   }
-  w.close();
+  cf.w.close();
 }
 
 }  // namespace

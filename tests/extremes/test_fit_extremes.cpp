@@ -71,22 +71,44 @@ std::string describe(const Outcome& o) {
   return s + b;
 }
 
+// One fit attempted, its outcome printed for docs/LIMITS.md as `what`, and held to the contract.
+Outcome checked(const char* what, const std::string& fit, const std::function<FitResult()>& f) {
+  const Outcome o = attempt(f);
+  VERBOSE("%s: %s\n", what, describe(o).c_str());
+  check_contract(o, fit);
+  return o;
+}
+
+// mu(I) data: n points at I = x(k), mu = law(I) plus Gaussian noise of standard deviation
+// sigma (drawn from g in the order of k), each with the error bar sigma.
+struct MuIData {
+  std::vector<double> I, mu, s;
+};
+MuIData noisy_mu_I(int n, const std::function<double(int)>& x, double sigma,
+                   std::normal_distribution<double>& g, std::mt19937& rng,
+                   const std::function<double(double)>& law = mu_of) {
+  MuIData d;
+  for (int k = 0; k < n; ++k) {
+    const double I = x(k);
+    d.I.push_back(I);
+    d.mu.push_back(law(I) + sigma * g(rng));
+    d.s.push_back(sigma);
+  }
+  return d;
+}
+Outcome checked_mu_I(const char* what, const MuIData& d) {
+  return checked(what, "mu_I", [&] { return fit_mu_I(d.I, d.mu, d.s); });
+}
+
 }  // namespace
 
 TEST_CASE("mu(I) on nearly degenerate data: clear error or honest error bars", "[extremes][fit]") {
   std::mt19937 rng(5);
   std::normal_distribution<double> g(0, 1);
   SECTION("two distinct I values (3 parameters)") {
-    std::vector<double> I, mu, s;
-    for (int k = 0; k < 20; ++k) {
-      const double x = k % 2 ? 0.01 : 0.3;
-      I.push_back(x);
-      mu.push_back(mu_of(x) + 0.005 * g(rng));
-      s.push_back(0.005);
-    }
-    const Outcome o = attempt([&] { return fit_mu_I(I, mu, s); });
-    VERBOSE("mu_I two x: %s\n", describe(o).c_str());
-    check_contract(o, "mu_I");
+    const MuIData d = noisy_mu_I(
+        20, [](int k) { return k % 2 ? 0.01 : 0.3; }, 0.005, g, rng);
+    const Outcome o = checked_mu_I("mu_I two x", d);
     // two x values fix two numbers; three parameters cannot all be determined
     if (!o.threw) CHECK((o.r.se[2] > o.r.value[2] || o.r.se[1] > std::fabs(o.r.value[1])));
   }
@@ -97,9 +119,7 @@ TEST_CASE("mu(I) on nearly degenerate data: clear error or honest error bars", "
       mu.push_back(0.4);
       s.push_back(0.01);
     }
-    const Outcome o = attempt([&] { return fit_mu_I(I, mu, s); });
-    VERBOSE("mu_I flat: %s\n", describe(o).c_str());
-    check_contract(o, "mu_I");
+    const Outcome o = checked_mu_I("mu_I flat", {I, mu, s});
     if (!o.threw) CHECK(std::fabs(o.r.value[0] - 0.4) < 3 * o.r.se[0] + 1e-6);
   }
   SECTION("all points identical (x and y)") {
@@ -110,59 +130,34 @@ TEST_CASE("mu(I) on nearly degenerate data: clear error or honest error bars", "
     CHECK(o.message.find("no spread") != std::string::npos);
   }
   SECTION("one outlier with a tiny error bar") {
-    std::vector<double> I, mu, s;
-    for (int k = 0; k < 30; ++k) {
-      const double x = 0.001 * std::pow(1.3, k);
-      I.push_back(x);
-      mu.push_back(mu_of(x) + 0.005 * g(rng));
-      s.push_back(0.005);
-    }
-    mu[15] += 0.1;
-    s[15] = 1e-6;
-    const Outcome o = attempt([&] { return fit_mu_I(I, mu, s); });
-    VERBOSE("mu_I outlier: %s\n", describe(o).c_str());
-    check_contract(o, "mu_I");
+    MuIData d = noisy_mu_I(
+        30, [](int k) { return 0.001 * std::pow(1.3, k); }, 0.005, g, rng);
+    d.mu[15] += 0.1;
+    d.s[15] = 1e-6;
+    const Outcome o = checked_mu_I("mu_I outlier", d);
     // the misfit is reported, not hidden: chi2 per degree of freedom far above 1
     if (!o.threw) CHECK(o.r.chi2_red > 10);
   }
   SECTION("only I << I0 (1e-5..1e-4): dmu and I0 enter only as dmu/I0") {
-    std::vector<double> I, mu, s;
-    for (int k = 0; k < 20; ++k) {
-      const double x = 1e-5 * std::pow(10.0, k / 19.0);
-      I.push_back(x);
-      mu.push_back(mu_of(x) + 1e-4 * g(rng));
-      s.push_back(1e-4);
-    }
-    const Outcome o = attempt([&] { return fit_mu_I(I, mu, s); });
-    VERBOSE("mu_I I<<I0: %s\n", describe(o).c_str());
-    check_contract(o, "mu_I");
+    const MuIData d = noisy_mu_I(
+        20, [](int k) { return 1e-5 * std::pow(10.0, k / 19.0); }, 1e-4, g, rng);
+    const Outcome o = checked_mu_I("mu_I I<<I0", d);
     if (!o.threw) {
       CHECK(std::fabs(o.r.value[0] - kMuS) < 4 * o.r.se[0]);  // mu_s still found
       CHECK(o.r.se[2] > 0.5 * o.r.value[2]);                  // I0 not determined
     }
   }
   SECTION("noise 100 times the signal") {
-    std::vector<double> I, mu, s;
-    for (int k = 0; k < 40; ++k) {
-      const double x = 0.001 * std::pow(1.2, k);
-      I.push_back(x);
-      mu.push_back(mu_of(x) + 40 * g(rng));
-      s.push_back(40);
-    }
-    const Outcome o = attempt([&] { return fit_mu_I(I, mu, s); });
-    VERBOSE("mu_I noise x100: %s\n", describe(o).c_str());
-    check_contract(o, "mu_I");
+    const MuIData d = noisy_mu_I(
+        40, [](int k) { return 0.001 * std::pow(1.2, k); }, 40, g, rng);
+    const Outcome o = checked_mu_I("mu_I noise x100", d);
     if (!o.threw) CHECK((o.r.se[0] > 1 || o.r.se[1] > 1 || o.r.se[2] > 1));  // honest blow-up
   }
   SECTION("a falling mu(I): the optimum lies outside Eq. 1's domain (dmu < 0), refused") {
-    std::vector<double> I, mu, s;
-    for (int k = 0; k < 20; ++k) {
-      const double x = 0.01 * std::pow(1.2, k);
-      I.push_back(x);
-      mu.push_back(0.6 - 0.2 * x / (0.1 + x) + 0.002 * g(rng));
-      s.push_back(0.002);
-    }
-    const Outcome o = attempt([&] { return fit_mu_I(I, mu, s); });
+    const MuIData d = noisy_mu_I(
+        20, [](int k) { return 0.01 * std::pow(1.2, k); }, 0.002, g, rng,
+        [](double x) { return 0.6 - 0.2 * x / (0.1 + x); });
+    const Outcome o = attempt([&] { return fit_mu_I(d.I, d.mu, d.s); });
     VERBOSE("mu_I falling: %s\n", describe(o).c_str());
     REQUIRE(o.threw);
     CHECK(o.message.find("outside the physical domain of Eq. 1") != std::string::npos);
@@ -193,13 +188,11 @@ TEST_CASE("T scaling, viscosity, correlation length with phi crowding phi_c", "[
       yv.push_back(v);
       sv.push_back(0.02 * v);
     }
-    const Outcome o = attempt([&] { return fit_T_scaling(phi, y, s, pc); });
-    VERBOSE("T_scaling near phi_c: %s\n", describe(o).c_str());
-    check_contract(o, "T_scaling");
+    const Outcome o =
+        checked("T_scaling near phi_c", "T_scaling", [&] { return fit_T_scaling(phi, y, s, pc); });
     if (!o.threw) CHECK(std::fabs(o.r.value[1] + 3.2) < 4 * o.r.se[1]);
-    const Outcome ov = attempt([&] { return fit_viscosity(phi, yv, sv, pc); });
-    VERBOSE("viscosity near phi_c: %s\n", describe(ov).c_str());
-    check_contract(ov, "viscosity");
+    const Outcome ov = checked("viscosity near phi_c", "viscosity",
+                               [&] { return fit_viscosity(phi, yv, sv, pc); });
     if (!ov.threw) CHECK(std::fabs(ov.r.value[1] - 1.367) < 4 * ov.r.se[1]);
   }
   SECTION("phi all at phi_c - 1e-6 exactly: no spread") {
@@ -217,9 +210,8 @@ TEST_CASE("T scaling, viscosity, correlation length with phi crowding phi_c", "[
       y.push_back(t);
       s.push_back(0.02 * t);
     }
-    const Outcome o = attempt([&] { return fit_T_scaling(phi, y, s, pc); });
-    VERBOSE("T_scaling two x: %s\n", describe(o).c_str());
-    check_contract(o, "T_scaling");
+    const Outcome o =
+        checked("T_scaling two x", "T_scaling", [&] { return fit_T_scaling(phi, y, s, pc); });
     if (!o.threw) CHECK(std::fabs(o.r.value[1] + 3.2) < 4 * o.r.se[1]);
   }
   SECTION("correlation length and mu_KT with phi at phi_c - 1e-12") {
@@ -234,14 +226,11 @@ TEST_CASE("T scaling, viscosity, correlation length with phi crowding phi_c", "[
       I.push_back(0.01);
       mu.push_back(vc::closures::muKT_eq33(pc - w, 0.01, cp));
     }
-    const Outcome o = attempt([&] { return fit_correlation_length(phi, L, s, cp); });
-    VERBOSE("correlation_length near phi_c: %s\n", describe(o).c_str());
-    check_contract(o, "correlation_length");
+    const Outcome o = checked("correlation_length near phi_c", "correlation_length",
+                              [&] { return fit_correlation_length(phi, L, s, cp); });
     if (!o.threw) CHECK(std::fabs(o.r.value[1] - 0.5) < 1e-3);
-    const Outcome om =
-        attempt([&] { return fit_muKT(phi, I, mu, std::vector<double>(10, 0.001), cp, false); });
-    VERBOSE("mu_KT near phi_c: %s\n", describe(om).c_str());
-    check_contract(om, "mu_KT");
+    checked("mu_KT near phi_c", "mu_KT",
+            [&] { return fit_muKT(phi, I, mu, std::vector<double>(10, 0.001), cp, false); });
   }
 }
 
@@ -265,13 +254,10 @@ TEST_CASE("stress and velocity fits on degenerate profiles", "[extremes][fit]") 
       u2.push_back(v);
       s2.push_back(1e-3 * v);
     }
-    const Outcome o = attempt([&] { return fit_velocity(x, u, s); });
-    VERBOSE("velocity flat: %s\n", describe(o).c_str());
-    check_contract(o, "velocity");
+    const Outcome o = checked("velocity flat", "velocity", [&] { return fit_velocity(x, u, s); });
     if (!o.threw) CHECK(std::fabs(o.r.value[1]) < 4 * o.r.se[1] + 1e-9);
-    const Outcome o2 = attempt([&] { return fit_velocity(x, u2, s2); });
-    VERBOSE("velocity 30 decades: %s\n", describe(o2).c_str());
-    check_contract(o2, "velocity");
+    const Outcome o2 =
+        checked("velocity 30 decades", "velocity", [&] { return fit_velocity(x, u2, s2); });
     if (!o2.threw) CHECK(o2.r.value[1] == Approx(-70.0).epsilon(1e-3));
   }
 }

@@ -144,15 +144,16 @@ TEST_CASE("solve_profile (black box) at the corners: a file, no NaN, warnings on
           "[extremes][profile][blackbox]") {
   using vc::extremes::run_tool;
   const std::string out = vc::extremes::tmp("prof.h5"), tsv = vc::extremes::tmp("prof.tsv");
+  // the paper's velocity profile in the paper's cell, T_inner = 0 unless args set it
+  auto profile_args = [](const std::string& args) {
+    return std::string(
+               "--velocity-coeffs=-0.5,-9.054,-38.6 --vref 0.1 --Ri 27.5 --Ro 57.5 --d 1e-3 ") +
+           (args.find("T-inner") == std::string::npos ? "--T-inner 0 " : "") + args;
+  };
   for (const char* args :
        {"--L 1e-3 --DT 1e-2 --n 8", "--L 1e3 --DT 1e4 --n 8", "--L 1e-3 --DT 1e4",
         "--L 1e3 --DT 1e-2 --n 100000", "--L 0.522 --DT 4 --T-inner 1e6 --n 50"}) {
-    auto r = run_tool(
-        "solve_profile",
-        std::string(
-            "--velocity-coeffs=-0.5,-9.054,-38.6 --vref 0.1 --Ri 27.5 --Ro 57.5 --d 1e-3 ") +
-            (std::string(args).find("T-inner") == std::string::npos ? "--T-inner 0 " : "") + args +
-            " --out " + out + " --tsv " + tsv);
+    auto r = run_tool("solve_profile", profile_args(args) + " --out " + out + " --tsv " + tsv);
     INFO(args << ": " << r.err);
     REQUIRE(r.code == 0);
     auto f = vc::h5::File::open(out);
@@ -171,12 +172,7 @@ TEST_CASE("solve_profile (black box) at the corners: a file, no NaN, warnings on
   }
   for (const char* args : {"--L 0 --DT 4", "--L 1 --DT 0", "--L 1 --DT 4 --T-inner -1",
                            "--L 1 --DT 4 --n 1", "--L nan --DT 4"}) {
-    auto r = run_tool(
-        "solve_profile",
-        std::string(
-            "--velocity-coeffs=-0.5,-9.054,-38.6 --vref 0.1 --Ri 27.5 --Ro 57.5 --d 1e-3 ") +
-            (std::string(args).find("T-inner") == std::string::npos ? "--T-inner 0 " : "") + args +
-            " --out " + out);
+    auto r = run_tool("solve_profile", profile_args(args) + " --out " + out);
     INFO(args << ": " << r.err);
     CHECK(r.code != 0);
     CHECK(vc::extremes::count_lines(r.err) == 1);

@@ -160,4 +160,20 @@ inline void write_fields(const std::string& path, size_t s, size_t ns, const Law
   }
 }
 
+/// Fields files of the 7 speeds of the paper's sweep, speed s at stem + "<s>.h5" with noise
+/// seed seed0 + s.
+struct Sweep {
+  std::vector<std::string> files;
+  std::string list;  // " file0 file1 ...", as fit's --fields takes them
+};
+inline Sweep write_sweep(const std::string& stem, const Laws& L, unsigned seed0) {
+  Sweep w;
+  for (size_t s = 0; s < 7; ++s) {
+    w.files.push_back(stem + std::to_string(s) + ".h5");
+    write_fields(w.files.back(), s, 7, L, seed0 + s);
+    w.list += " " + w.files.back();
+  }
+  return w;
+}
+
 }  // namespace synth

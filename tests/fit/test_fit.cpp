@@ -612,17 +612,11 @@ TEST_CASE("fit curves: columns and values (black box)", "[blackbox][fit]") {
 TEST_CASE("whole tool on 7 synthetic speeds recovers the paper's numbers",
           "[blackbox][fit][paper]") {
   synth::Laws L;
-  std::vector<std::string> files;
-  std::string list;
-  for (size_t s = 0; s < 7; ++s) {
-    files.push_back(tmpname("fields_" + std::to_string(s) + ".h5"));
-    synth::write_fields(files.back(), s, 7, L, 100 + s);
-    list += " " + files.back();
-  }
+  const synth::Sweep sweep = synth::write_sweep(tmpname("fields_"), L, 100);
   const std::string out = tmpname("closures.h5"), tsv = tmpname("closures.tsv");
   auto t0 = std::chrono::steady_clock::now();
   // Depth 25 d (= Hm) carries the Eq. 45 temperature profile, so T scaling uses 20 and 30.
-  Run r = run_fit("--fields" + list + " --out " + out + " --tsv " + tsv + " --depths 20,30");
+  Run r = run_fit("--fields" + sweep.list + " --out " + out + " --tsv " + tsv + " --depths 20,30");
   double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   WARN("fit of 7 speeds, 29 x 19 bins each: " << secs << " s");
   INFO(r.err);
@@ -676,7 +670,7 @@ TEST_CASE("whole tool on 7 synthetic speeds recovers the paper's numbers",
   CHECK(f.attr_double("/viscosity", "residual") > 0);
   CHECK(f.attr_string("/velocity/V0.005_depth20", "better_model") == "gaussian");
   CHECK(f.exists("/temperature/V0.005_depth25/T_model"));
-  for (auto& p : files) std::remove(p.c_str());
+  for (auto& p : sweep.files) std::remove(p.c_str());
   std::remove(out.c_str());
   std::remove(tsv.c_str());
 }
@@ -809,20 +803,14 @@ TEST_CASE("bad input files give one-line errors and no output", "[blackbox][fit]
 
 // Benchmark (make bench): 7 speeds of the paper's grid in < 10 s.
 TEST_CASE("bench: fit 7 speeds of the paper grid", "[.bench][fit]") {
-  std::string list;
-  std::vector<std::string> files;
-  for (size_t s = 0; s < 7; ++s) {
-    files.push_back(tmpname("bench_" + std::to_string(s) + ".h5"));
-    synth::write_fields(files.back(), s, 7, synth::Laws{}, 100 + s);
-    list += " " + files.back();
-  }
+  const synth::Sweep sweep = synth::write_sweep(tmpname("bench_"), synth::Laws{}, 100);
   const std::string out = tmpname("bench.h5");
   auto t0 = std::chrono::steady_clock::now();
-  Run r = run_fit("--fields" + list + " --out " + out + " --depths 20,25,30");
+  Run r = run_fit("--fields" + sweep.list + " --out " + out + " --depths 20,25,30");
   double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   REQUIRE(r.code == 0);
   std::printf("bench fit: 7 speeds x 29 x 19 bins, all fits: %.3f s (target < 10 s)\n", secs);
   CHECK(secs < 10.0);
-  for (auto& p : files) std::remove(p.c_str());
+  for (auto& p : sweep.files) std::remove(p.c_str());
   std::remove(out.c_str());
 }

@@ -72,18 +72,12 @@ void compare(const std::map<std::string, double>& a, const std::map<std::string,
 
 TEST_CASE("fit and solve_profile read fields and closures rewritten by h5py in every form",
           "[blackbox][fit][solve_profile][h5py]") {
-  synth::Laws L;
-  std::vector<std::string> files;
-  std::string list;
-  for (size_t s = 0; s < 7; ++s) {
-    files.push_back(tmpname("fields_" + std::to_string(s) + ".h5"));
-    synth::write_fields(files.back(), s, 7, L, 200 + s);
-    list += " " + files.back();
-  }
+  const synth::Sweep sweep = synth::write_sweep(tmpname("fields_"), synth::Laws{}, 200);
+  const std::vector<std::string>& files = sweep.files;
   const std::string ref = tmpname("ref.h5"), ref_tsv = tmpname("ref.tsv");
   const std::string fit_opts = " --depths 20,30 --skip-failed";
   auto r0 = vc::testing::run_tool(
-      "fit", "--fields" + list + " --out " + ref + " --tsv " + ref_tsv + fit_opts);
+      "fit", "--fields" + sweep.list + " --out " + ref + " --tsv " + ref_tsv + fit_opts);
   INFO(r0.err);
   REQUIRE(r0.code == 0);
   const auto want = tsv_values(ref_tsv);

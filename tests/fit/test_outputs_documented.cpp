@@ -36,17 +36,11 @@ TEST_CASE("every dataset of every output has units and a description; the doc ex
   INFO(ra.err);
   REQUIRE(ra.code == 0);
   // fit and solve_profile on synthetic fields of 7 speeds (fits that succeed, with points)
-  synth::Laws L;
-  std::vector<std::string> fields;
-  std::string list;
-  for (size_t s = 0; s < 7; ++s) {
-    fields.push_back(tmpname("fields_" + std::to_string(s) + ".h5"));
-    synth::write_fields(fields.back(), s, 7, L, 300 + s);
-    list += " " + fields.back();
-  }
+  const synth::Sweep sweep = synth::write_sweep(tmpname("fields_"), synth::Laws{}, 300);
+  const std::vector<std::string>& fields = sweep.files;
   const std::string closures = tmpname("closures.h5"), profile = tmpname("profile.h5");
   auto rf = vc::testing::run_tool(
-      "fit", "--fields" + list + " --out " + closures + " --depths 20,30 --skip-failed");
+      "fit", "--fields" + sweep.list + " --out " + closures + " --depths 20,30 --skip-failed");
   INFO(rf.err);
   REQUIRE(rf.code == 0);
   auto rp = vc::testing::run_tool(

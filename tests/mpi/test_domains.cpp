@@ -13,6 +13,7 @@
 #include <cmath>
 #include <map>
 #include <memory>
+#include <numeric>
 
 #include "simulate/cell/rng.hpp"
 #include "simulate/engine/engine.hpp"
@@ -59,16 +60,12 @@ State local_state(const Engine& e) {
 State global_state(const Engine& e) {
   std::vector<double> mine;
   rows(e, mine);
-  const int n = ranks();
   int cnt = static_cast<int>(mine.size());
-  std::vector<int> counts(n), displ(n);
+  std::vector<int> counts(ranks()), displ(counts.size());
   MPI_Allgather(&cnt, 1, MPI_INT, counts.data(), 1, MPI_INT, MPI_COMM_WORLD);
-  int tot = 0;
-  for (int q = 0; q < n; ++q) {
-    displ[q] = tot;
-    tot += counts[q];
-  }
-  std::vector<double> all(static_cast<size_t>(tot));
+  // where rank q's values start
+  std::exclusive_scan(counts.begin(), counts.end(), displ.begin(), 0);
+  std::vector<double> all(static_cast<size_t>(displ.back() + counts.back()));
   MPI_Allgatherv(mine.data(), cnt, MPI_DOUBLE, all.data(), counts.data(), displ.data(), MPI_DOUBLE,
                  MPI_COMM_WORLD);
   return to_state(all);

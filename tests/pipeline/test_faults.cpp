@@ -2,7 +2,6 @@
 // cannot be written and scenes that are empty are refused at once, before any computation;
 // an output that another process is writing is refused naming that process; a failing write
 // (full disk, I/O error) stops the tool with one line and leaves nothing that looks complete.
-#include <sys/mount.h>
 #include <sys/stat.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -15,6 +14,7 @@
 #include <vector>
 
 #include "output_guard.hpp"
+#include "tests/support/tmpfs.hpp"
 #include "tests/support/tool_run.hpp"
 
 using vc::testing::exists;
@@ -186,14 +186,9 @@ TEST_CASE("two simulate runs given the same --checkpoint: the second is refused 
   const std::string sim = std::string(VANECELL_BIN_DIR) + "/simulate";
   const std::string args = " run --scene " + scene + " --init " + init +
                            " --steps 4000000 --sample-every 1000000 --quiet";
-  const pid_t pid = fork();
+  const pid_t pid = vc::testing::spawn("exec " + sim + args + " --out " + out1 + " --checkpoint " +
+                                       ck + " --checkpoint-every 100000");
   REQUIRE(pid >= 0);
-  if (pid == 0) {
-    const std::string cmd = "exec " + sim + args + " --out " + out1 + " --checkpoint " + ck +
-                            " --checkpoint-every 100000";
-    execl("/bin/sh", "sh", "-c", cmd.c_str(), static_cast<char*>(nullptr));
-    _exit(127);
-  }
   for (int w = 0; w < 2000 && !exists(vc::lock_path(ck)); ++w) usleep(5000);
   REQUIRE(exists(vc::lock_path(ck)));
   require_refused("simulate",
@@ -202,9 +197,7 @@ TEST_CASE("two simulate runs given the same --checkpoint: the second is refused 
   // the first run is untouched by the refusal: it still holds its lock
   CHECK(waitpid(pid, nullptr, WNOHANG) == 0);
   CHECK(exists(vc::lock_path(ck)));
-  kill(pid, SIGTERM);
-  int status = 0;
-  waitpid(pid, &status, 0);
+  const int status = vc::testing::end_child(pid, SIGTERM);
   CHECK(WIFEXITED(status));
   CHECK(WEXITSTATUS(status) == 75);  // interrupted with its checkpoint written
   CHECK_FALSE(exists(vc::lock_path(ck)));
@@ -285,20 +278,13 @@ TEST_CASE("a full disk (a small tmpfs) stops the tool with one line naming the f
           "[faults][disk]") {
   const std::string dir = tmp("tmpfs");
   REQUIRE(mkdir(dir.c_str(), 0755) == 0);
-  if (mount("tmpfs", dir.c_str(), "tmpfs", 0, "size=96k") != 0) {
-    rmdir(dir.c_str());
+  const vc::testing::SmallTmpfs disk(dir, "96k");
+  if (!disk.mounted()) {
     WARN(
         "cannot mount a tmpfs here (not root, or no CAP_SYS_ADMIN): the injected-failure test "
         "covers the full disk");
     return;
   }
-  struct Unmount {  // also when a REQUIRE below fails: no mount is left behind
-    std::string d;
-    ~Unmount() {
-      umount(d.c_str());
-      rmdir(d.c_str());
-    }
-  } unmount{dir};
   const std::string scene = vc::testing::write_file(tmp("fbox.toml"), kBox), init = bed("fbed.tsv");
   const std::string out = dir + "/samples.h5";
   // 27 particles, 400 snapshots of position, velocity, spin and contacts: ~ 0.8 MB

@@ -66,6 +66,41 @@ inline double reference_restitution(const ContactLaw& L, double Rs, double ms, d
   return rk4_impact(acc, hertz_time(ms, Rs, L.E_star, v0) / 200000, v0, duration);
 }
 
+/// Two spheres of radius R on the x axis, a gap of 2 gap apart, closing head-on at speed v
+/// (v/2 each), set up.
+inline Engine head_on_pair(const EngineParams& prm, double R, double gap, double v) {
+  Engine e(prm);
+  auto& p = e.particles();
+  p.add(-R - gap, 0, 0, R, kRho);
+  p.add(R + gap, 0, 0, R, kRho);
+  p.vx[0] = 0.5 * v;
+  p.vx[1] = -0.5 * v;
+  e.setup();
+  return e;
+}
+
+/// State of the reference integrations of an oblique impact on a floor: overlap d, its rate u
+/// (> 0 approaching), tangential velocity vx, spin wy and tangential spring xi.
+struct ObliqueState {
+  double d, u, vx, wy, xi;
+};
+
+/// One classical RK4 step of length h of s' = deriv(s).
+template <class Deriv>
+ObliqueState rk4_step(Deriv deriv, const ObliqueState& s, double h) {
+  using S = ObliqueState;
+  auto add = [](const S& a, const S& b, double c) {
+    return S{a.d + c * b.d, a.u + c * b.u, a.vx + c * b.vx, a.wy + c * b.wy, a.xi + c * b.xi};
+  };
+  const S k1 = deriv(s), k2 = deriv(add(s, k1, 0.5 * h)), k3 = deriv(add(s, k2, 0.5 * h)),
+          k4 = deriv(add(s, k3, h));
+  return {s.d + h / 6 * (k1.d + 2 * k2.d + 2 * k3.d + k4.d),
+          s.u + h / 6 * (k1.u + 2 * k2.u + 2 * k3.u + k4.u),
+          s.vx + h / 6 * (k1.vx + 2 * k2.vx + 2 * k3.vx + k4.vx),
+          s.wy + h / 6 * (k1.wy + 2 * k2.wy + 2 * k3.wy + k4.wy),
+          s.xi + h / 6 * (k1.xi + 2 * k2.xi + 2 * k3.xi + k4.xi)};
+}
+
 /// A sphere of radius R just above a floor with sliding friction mu, moving at (vt0, -vn0),
 /// set up (the oblique-impact tests of every law).
 inline Engine sphere_over_floor(const EngineParams& prm, double R, double vt0, double vn0,

@@ -26,6 +26,7 @@
 #include "simulate/run/io.hpp"
 #include "simulate/run/schedule.hpp"
 #include "tests/support/beds.hpp"
+#include "tests/support/tool_run.hpp"
 
 namespace L = vc::layout::samples;
 using namespace vc::sim;
@@ -210,14 +211,9 @@ TEST_CASE("SIGKILL at arbitrary moments, then --resume: datasets identical to an
     const std::string out = tmp("killed.h5"), ck = tmp("run.ck");
     std::remove(out.c_str());
     std::remove(ck.c_str());
-    const std::string cmd = env + "exec " + sim + args + " --out " + out + " --checkpoint " + ck +
-                            " --checkpoint-every 1500";
-    const pid_t pid = fork();
+    const pid_t pid = vc::testing::spawn(env + "exec " + sim + args + " --out " + out +
+                                         " --checkpoint " + ck + " --checkpoint-every 1500");
     REQUIRE(pid >= 0);
-    if (pid == 0) {
-      execl("/bin/sh", "sh", "-c", cmd.c_str(), static_cast<char*>(nullptr));
-      _exit(127);
-    }
     const auto t0 = std::chrono::steady_clock::now();
     while (!exists(ck) && std::chrono::steady_clock::now() - t0 < std::chrono::seconds(120))
       std::this_thread::sleep_for(std::chrono::milliseconds(5));
@@ -226,9 +222,7 @@ TEST_CASE("SIGKILL at arbitrary moments, then --resume: datasets identical to an
            std::chrono::steady_clock::now() - t0 < std::chrono::seconds(120))
       std::this_thread::sleep_for(std::chrono::milliseconds(2));
     if (later > 0) std::this_thread::sleep_for(std::chrono::milliseconds(20));
-    kill(pid, SIGKILL);
-    int status = 0;
-    waitpid(pid, &status, 0);
+    const int status = vc::testing::end_child(pid, SIGKILL);
     INFO("kill after the checkpoint of step >= " << later);
     REQUIRE(WIFSIGNALED(status));  // it really died mid-run
     CHECK(!exists(out));           // no output that looks finished
@@ -251,17 +245,11 @@ TEST_CASE("SIGKILL at arbitrary moments, then --resume: datasets identical to an
   // resuming with other options is refused with one line, nothing written
   {
     const std::string out3 = tmp("other.h5"), ck3 = tmp("other.ck");
-    const std::string c3 = env + "exec " + sim + args + " --out " + out3 + " --checkpoint " + ck3 +
-                           " --checkpoint-every 1000";
-    const pid_t pid = fork();
-    if (pid == 0) {
-      execl("/bin/sh", "sh", "-c", c3.c_str(), static_cast<char*>(nullptr));
-      _exit(127);
-    }
+    const pid_t pid = vc::testing::spawn(env + "exec " + sim + args + " --out " + out3 +
+                                         " --checkpoint " + ck3 + " --checkpoint-every 1000");
     for (int w = 0; w < 24000 && !exists(ck3); ++w)
       std::this_thread::sleep_for(std::chrono::milliseconds(5));
-    kill(pid, SIGKILL);
-    waitpid(pid, nullptr, 0);
+    vc::testing::end_child(pid, SIGKILL);
     const std::string errf = tmp("err.txt");
     const std::string bad = env + sim + " run --scene " + scene + " --init " + bed +
                             " --steps 12000 --sample-every 400 --quiet --out " + out3 +
@@ -362,30 +350,19 @@ TEST_CASE(
         std::remove(ck.c_str());
         const std::string opts = " --out " + out + " --checkpoint " + ck + " --checkpoint-every " +
                                  (at < 0 ? "40000" : "3000");
-        const pid_t pid = fork();
+        const pid_t pid = vc::testing::spawn(env + "exec " + sim + args + opts + " 2>/dev/null");
         REQUIRE(pid >= 0);
-        if (pid == 0) {
-          const std::string cmd = env + "exec " + sim + args + opts + " 2>/dev/null";
-          execl("/bin/sh", "sh", "-c", cmd.c_str(), static_cast<char*>(nullptr));
-          _exit(127);
-        }
         if (at < 0) {
           // as soon as the run has claimed its output (the lock: it steps from there on): a
           // fixed 600 ms had become the whole run of this tiny cell, up to its last
           // checkpoint, once the engine got faster
-          const auto t0 = std::chrono::steady_clock::now();
-          while (!exists(out + ".lock") &&
-                 std::chrono::steady_clock::now() - t0 < std::chrono::seconds(60))
-            std::this_thread::sleep_for(std::chrono::milliseconds(2));
+          vc::testing::wait_until([&] { return exists(out + ".lock"); }, std::chrono::seconds(60),
+                                  std::chrono::milliseconds(2));
         } else {
-          const auto t0 = std::chrono::steady_clock::now();
-          while (checkpoint_steps(ck) < at &&
-                 std::chrono::steady_clock::now() - t0 < std::chrono::seconds(300))
-            std::this_thread::sleep_for(std::chrono::milliseconds(40));
+          vc::testing::wait_until([&] { return checkpoint_steps(ck) >= at; },
+                                  std::chrono::seconds(300), std::chrono::milliseconds(40));
         }
-        kill(pid, SIGKILL);
-        int status = 0;
-        waitpid(pid, &status, 0);
+        const int status = vc::testing::end_child(pid, SIGKILL);
         REQUIRE(WIFSIGNALED(status));  // it really died mid-run
         CHECK(!exists(out));
         const long step = checkpoint_steps(ck);

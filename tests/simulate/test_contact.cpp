@@ -47,14 +47,7 @@ Impact run_impact(Engine& e, const std::function<double()>& overlap,
 }
 
 Engine two_spheres(double e_rest, double v, double dt_fraction) {
-  Engine e(params(e_rest, 0.0, dt_fraction, R));
-  auto& p = e.particles();
-  p.add(-R - 1e-6, 0, 0, R, kRho);
-  p.add(R + 1e-6, 0, 0, R, kRho);
-  p.vx[0] = 0.5 * v;
-  p.vx[1] = -0.5 * v;
-  e.setup();
-  return e;
+  return head_on_pair(params(e_rest, 0.0, dt_fraction, R), R, 1e-6, v);
 }
 
 }  // namespace
@@ -167,9 +160,7 @@ Oblique oblique_dem(double vt0, double vn0, double mu, double e_rest) {
 Oblique oblique_reference(double vt0, double vn0, double mu, double e_rest) {
   const ContactLaw L = ContactLaw::from_material(kYoung, kNu, e_rest, mu);
   const double m = sphere_mass(R), I = 0.4 * m * R * R, sm = std::sqrt(m);
-  struct S {
-    double d, u, vx, wy, xi;
-  };
+  using S = ObliqueState;
   auto forces = [&](const S& s, double& fn, double& ft, double& uc) {
     const double d = std::max(s.d, 0.0), sr = std::sqrt(R * d);
     const double a = R - d;
@@ -190,17 +181,7 @@ Oblique oblique_reference(double vt0, double vn0, double mu, double e_rest) {
   const double h = hertz_time(m, R, L.E_star, vn0) / 100000;
   S s{0, vn0, vt0, 0, 0};
   for (long k = 0; k < 10000000; ++k) {
-    const S k1 = deriv(s);
-    auto add = [](const S& a, const S& b, double c) {
-      return S{a.d + c * b.d, a.u + c * b.u, a.vx + c * b.vx, a.wy + c * b.wy, a.xi + c * b.xi};
-    };
-    const S k2 = deriv(add(s, k1, 0.5 * h)), k3 = deriv(add(s, k2, 0.5 * h)),
-            k4 = deriv(add(s, k3, h));
-    S n{s.d + h / 6 * (k1.d + 2 * k2.d + 2 * k3.d + k4.d),
-        s.u + h / 6 * (k1.u + 2 * k2.u + 2 * k3.u + k4.u),
-        s.vx + h / 6 * (k1.vx + 2 * k2.vx + 2 * k3.vx + k4.vx),
-        s.wy + h / 6 * (k1.wy + 2 * k2.wy + 2 * k3.wy + k4.wy),
-        s.xi + h / 6 * (k1.xi + 2 * k2.xi + 2 * k3.xi + k4.xi)};
+    S n = rk4_step(deriv, s, h);
     // Coulomb cap of the law: a spring beyond mu Fn / kt is rescaled onto it
     {
       const double d = std::max(n.d, 0.0), sr = std::sqrt(R * d),

@@ -40,6 +40,20 @@ Engine gas(double dt_fraction, double e_rest, double mu, double gravity, int thr
   return e;
 }
 
+// Sets the engine up and steps it until time t_end: the mean z-torque of the particles on wall k
+// over the steps.
+double mean_wall_torque(Engine& e, size_t k, double t_end) {
+  e.setup();
+  double torque = 0;
+  long n = 0;
+  while (e.time() < t_end) {
+    e.step(1);
+    torque += e.wall_loads()[k].torque_z;
+    ++n;
+  }
+  return torque / n;
+}
+
 // Kinetic plus elastic Hertz energy ((8/15) E* sqrt(R*) delta^2.5 per contact, walls too).
 double total_energy(const Engine& e) {
   const auto& p = e.particles();
@@ -126,14 +140,7 @@ TEST_CASE("a rotating cylinder drags a particle along until it rolls without sli
   auto& p = e.particles();
   p.add(Rc - R - 1e-4, 0, 0, R, kRho);
   p.vx[0] = 0.02;  // gently towards the wall, no tangential motion, no spin
-  e.setup();
-  double torque = 0;
-  long n = 0;
-  while (e.time() < 3.0) {
-    e.step(1);
-    torque += e.wall_loads()[0].torque_z;
-    ++n;
-  }
+  const double torque = mean_wall_torque(e, 0, 3.0);
   const double rho = std::hypot(p.x[0], p.y[0]);
   const double vt = (p.x[0] * p.vy[0] - p.y[0] * p.vx[0]) / rho;
   const double slip = vt + p.wz[0] * (Rc - rho) - omega * Rc;
@@ -144,7 +151,7 @@ TEST_CASE("a rotating cylinder drags a particle along until it rolls without sli
   CHECK(std::fabs(slip) < 1e-3 * omega * Rc);
   CHECK(Rc - rho < R);  // in contact with the wall
   CHECK(Rc - rho > 0.99 * R);
-  CHECK(torque / n < 0);  // the particle resists the wall's rotation on average
+  CHECK(torque < 0);  // the particle resists the wall's rotation on average
 }
 
 TEST_CASE("a rotating plate (blade) sweeps particles around", "[physics][walls]") {
@@ -161,22 +168,15 @@ TEST_CASE("a rotating plate (blade) sweeps particles around", "[physics][walls]"
     const double th = 0.6 + 0.65 * k;
     p.add(3e-3 * std::cos(th), 3e-3 * std::sin(th), 0, R, kRho);
   }
-  e.setup();
-  double torque = 0;
-  long n = 0;
-  while (e.time() < 1.0) {
-    e.step(1);
-    torque += e.wall_loads()[1].torque_z;
-    ++n;
-  }
+  const double torque = mean_wall_torque(e, 1, 1.0);
   double orbit = 0;
   for (size_t i = 0; i < p.n_real; ++i)
     orbit += (p.x[i] * p.vy[i] - p.y[i] * p.vx[i]) / (p.x[i] * p.x[i] + p.y[i] * p.y[i]) / p.n_real;
   INFO("mean orbital angular speed " << orbit << " (blade " << omega << "), mean blade torque "
-                                     << torque / n);
+                                     << torque);
   CHECK(orbit > 0.3 * omega);
   CHECK(orbit < 1.5 * omega);
-  CHECK(torque / n < 0);  // the blade works against the particles it pushes
+  CHECK(torque < 0);  // the blade works against the particles it pushes
   for (size_t i = 0; i < p.n_real; ++i) CHECK(std::hypot(p.x[i], p.y[i]) < Rc);
 }
 

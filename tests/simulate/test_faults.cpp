@@ -4,7 +4,6 @@
 // with one line saying which; a failing write (injected, or a real full tmpfs) leaves the
 // earlier checkpoint valid.
 #include <signal.h>
-#include <sys/mount.h>
 #include <sys/stat.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -17,12 +16,12 @@
 #include <fstream>
 #include <sstream>
 #include <string>
-#include <thread>
 
 #include "h5.hpp"
 #include "layout.hpp"
 #include "simulate/run/checkpoint.hpp"
 #include "tests/support/beds.hpp"
+#include "tests/support/tmpfs.hpp"
 #include "tests/support/tool_run.hpp"
 
 namespace L = vc::layout::samples;
@@ -32,10 +31,6 @@ using vc::testing::Result;
 
 namespace {
 std::string tmp(const std::string& name) { return vc::testing::tmp_path("sfault", name); }
-
-const char* kScene =
-    "[geometry]\nkind = \"box\"\nbox = [9.0, 9.0, 24.0]\n[run]\nthreads = 2\nskin = "
-    "0.3\ndt_fraction = 0.15\n";
 
 std::string write_bed(const std::string& name, int n, uint64_t seed) {
   return vc::testing::write_file(tmp(name), vc::testing::lattice_bed(n, 7, seed));
@@ -62,7 +57,11 @@ void require_same_datasets(const std::string& a, const std::string& b) {
 struct Fixture {
   std::string sim = std::string(VANECELL_BIN_DIR) + "/simulate";
   std::string env = "OMP_WAIT_POLICY=passive ";
-  std::string scene = vc::testing::write_file(tmp("box.toml"), kScene);
+  // 392 spheres falling into a box of 9 x 9 x 24 d, stepped on two threads
+  std::string scene = vc::testing::write_file(
+      tmp("box.toml"),
+      "[geometry]\nkind = \"box\"\nbox = [9.0, 9.0, 24.0]\n[run]\nthreads = 2\nskin = "
+      "0.3\ndt_fraction = 0.15\n");
   std::string bed = write_bed("bed.tsv", 392, 5);
   std::string args =
       " run --scene " + scene + " --init " + bed + " --steps 6000 --sample-every 500 --quiet";
@@ -91,21 +90,13 @@ struct Fixture {
   Result interrupted(const std::string& out, const std::string& ck, long step, int sig,
                      const std::string& extra = "") {
     const std::string err = tmp("int.err");
-    const pid_t pid = fork();
+    const pid_t pid =
+        vc::testing::spawn(env + "exec " + sim + args + " --out " + out + " --checkpoint " + ck +
+                           " --checkpoint-every 1000" + extra + " 2>" + err);
     REQUIRE(pid >= 0);
-    if (pid == 0) {
-      const std::string cmd = env + "exec " + sim + args + " --out " + out + " --checkpoint " + ck +
-                              " --checkpoint-every 1000" + extra + " 2>" + err;
-      execl("/bin/sh", "sh", "-c", cmd.c_str(), static_cast<char*>(nullptr));
-      _exit(127);
-    }
-    const auto t0 = std::chrono::steady_clock::now();
-    while (checkpoint_steps(ck) < step &&
-           std::chrono::steady_clock::now() - t0 < std::chrono::seconds(120))
-      std::this_thread::sleep_for(std::chrono::milliseconds(5));
-    kill(pid, sig);
-    int status = 0;
-    waitpid(pid, &status, 0);
+    vc::testing::wait_until([&] { return checkpoint_steps(ck) >= step; }, std::chrono::seconds(120),
+                            std::chrono::milliseconds(5));
+    const int status = vc::testing::end_child(pid, sig);
     Result r;
     r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
     r.err = slurp(err);
@@ -180,20 +171,14 @@ TEST_CASE(
   // without --checkpoint: nothing to resume, exit 128 + signal, nothing left
   {
     const std::string err = tmp("noc.err");
-    const pid_t pid = fork();
-    if (pid == 0) {
-      // (a run far longer than the wait: it must still be running when the signal comes)
-      std::string args = fx.args;
-      args.replace(args.find("--steps 6000"), 12, "--steps 600000");
-      const std::string cmd = fx.env + "exec " + fx.sim + args + " --out " + out + " 2>" + err;
-      execl("/bin/sh", "sh", "-c", cmd.c_str(), static_cast<char*>(nullptr));
-      _exit(127);
-    }
+    // (a run far longer than the wait: it must still be running when the signal comes)
+    std::string args = fx.args;
+    args.replace(args.find("--steps 6000"), 12, "--steps 600000");
+    const pid_t pid =
+        vc::testing::spawn(fx.env + "exec " + fx.sim + args + " --out " + out + " 2>" + err);
     for (int w = 0; w < 400 && !exists(out + ".tmp"); ++w) usleep(5000);
     usleep(200000);
-    kill(pid, SIGTERM);
-    int status = 0;
-    waitpid(pid, &status, 0);
+    const int status = vc::testing::end_child(pid, SIGTERM);
     const std::string e = slurp(err);
     INFO(e);
     CHECK(WIFEXITED(status));
@@ -213,19 +198,13 @@ TEST_CASE("simulate pack ended by SIGTERM leaves no .tmp and no lock", "[faults]
                               "[geometry]\nkind = \"box\"\nbox = [16.0, 16.0, "
                               "40.0]\n[particles]\ncount = 3000\n[run]\nthreads = 1\n");
   const std::string out = tmp("pack.h5"), err = tmp("pack.err");
-  const pid_t pid = fork();
-  if (pid == 0) {
-    const std::string cmd = "exec " + std::string(VANECELL_BIN_DIR) + "/simulate pack --scene " +
-                            scene + " --out " + out + " --quiet 2>" + err;
-    execl("/bin/sh", "sh", "-c", cmd.c_str(), static_cast<char*>(nullptr));
-    _exit(127);
-  }
+  const pid_t pid =
+      vc::testing::spawn("exec " + std::string(VANECELL_BIN_DIR) + "/simulate pack --scene " +
+                         scene + " --out " + out + " --quiet 2>" + err);
   for (int w = 0; w < 400 && !exists(out + ".tmp"); ++w) usleep(5000);
   REQUIRE(exists(out + ".tmp"));
   usleep(300000);
-  kill(pid, SIGTERM);
-  int status = 0;
-  waitpid(pid, &status, 0);
+  const int status = vc::testing::end_child(pid, SIGTERM);
   INFO(slurp(err));
   CHECK(WIFSIGNALED(status));
   CHECK(WTERMSIG(status) == SIGTERM);
@@ -356,18 +335,11 @@ TEST_CASE(
   Fixture fx;
   const std::string dir = tmp("ckfs");
   REQUIRE(mkdir(dir.c_str(), 0755) == 0);
-  if (mount("tmpfs", dir.c_str(), "tmpfs", 0, "size=4m") != 0) {
-    rmdir(dir.c_str());
+  const vc::testing::SmallTmpfs disk(dir, "4m");
+  if (!disk.mounted()) {
     WARN("cannot mount a tmpfs here: the injected write failures cover this case");
     return;
   }
-  struct Unmount {  // also when a REQUIRE below fails: no mount is left behind
-    std::string d;
-    ~Unmount() {
-      umount(d.c_str());
-      rmdir(d.c_str());
-    }
-  } unmount{dir};
   const std::string out = tmp("full.h5"), ck = dir + "/run.ck";
   const Result r =
       fx.run(fx.args + " --out " + out + " --checkpoint " + ck + " --checkpoint-every 1000");

@@ -279,17 +279,32 @@ TEST_CASE("import: bad input is one line naming the file, no output",
     REQUIRE(sh(cmd + " > " + p) == 0);
     return p;
   };
-  SECTION("triclinic box") {
-    auto p = edit("tri.txt",
-                  "sed 's/^ITEM: BOX BOUNDS ff ff ff/ITEM: BOX BOUNDS xy xz yz ff ff ff/' " + d0);
-    expect_clean_failure("--dump " + p, out, p, "triclinic");
-  }
-  SECTION("a dump atom without velocities") {
-    auto p =
-        edit("atom.txt",
-             "printf 'ITEM: TIMESTEP\\n0\\nITEM: NUMBER OF ATOMS\\n1\\nITEM: BOX BOUNDS ff ff "
-             "ff\\n0 0.01\\n0 0.01\\n0 0.02\\nITEM: ATOMS id type xs ys zs\\n1 1 0.5 0.5 0.5\\n'");
-    expect_clean_failure("--dump " + p, out, p, "without velocities");
+  // a particle dump made by a shell command (most of them edit d0), given alone: refused
+  // naming it
+  const struct {
+    const char *section, *name;
+    std::string cmd;
+    const char* what;
+  } made[] = {
+      {"triclinic box", "tri.txt",
+       "sed 's/^ITEM: BOX BOUNDS ff ff ff/ITEM: BOX BOUNDS xy xz yz ff ff ff/' " + d0, "triclinic"},
+      {"a dump atom without velocities", "atom.txt",
+       "printf 'ITEM: TIMESTEP\\n0\\nITEM: NUMBER OF ATOMS\\n1\\nITEM: BOX BOUNDS ff ff "
+       "ff\\n0 0.01\\n0 0.01\\n0 0.02\\nITEM: ATOMS id type xs ys zs\\n1 1 0.5 0.5 0.5\\n'",
+       "without velocities"},
+      {"truncated particle dump", "trunc.txt", "head -c 20000 " + d0, "truncated"},
+      {"unknown column", "unknown.txt", "sed 's/ omegay $/ c_foo /' " + d0,
+       "unknown column 'c_foo'"},
+      {"missing column", "missing.txt", "sed 's/ omegay $/ fx /' " + d0,
+       "missing column(s) omegay"},
+      {"timestep going backwards in one file", "back.txt", "cat " + d1 + " " + d0,
+       "timesteps must increase"},
+  };
+  for (const auto& m : made) {
+    DYNAMIC_SECTION(m.section) {
+      auto p = edit(m.name, m.cmd);
+      expect_clean_failure("--dump " + p, out, p, m.what);
+    }
   }
   SECTION("a local dump given as the particle dump") {
     expect_clean_failure("--dump " + p0, out, p0, "local dump");
@@ -297,21 +312,9 @@ TEST_CASE("import: bad input is one line naming the file, no output",
   SECTION("a particle dump given as the contact dump") {
     expect_clean_failure("--dump " + d0 + " --contacts " + d0, out, d0, "particle dump");
   }
-  SECTION("truncated particle dump") {
-    auto p = edit("trunc.txt", "head -c 20000 " + d0);
-    expect_clean_failure("--dump " + p, out, p, "truncated");
-  }
   SECTION("truncated contact dump") {
     auto p = edit("pairs.30500.txt", "head -n 100 " + p0);
     expect_clean_failure("--dump " + d0 + " --contacts " + p, out, p, "truncated");
-  }
-  SECTION("unknown column") {
-    auto p = edit("unknown.txt", "sed 's/ omegay $/ c_foo /' " + d0);
-    expect_clean_failure("--dump " + p, out, p, "unknown column 'c_foo'");
-  }
-  SECTION("missing column") {
-    auto p = edit("missing.txt", "sed 's/ omegay $/ fx /' " + d0);
-    expect_clean_failure("--dump " + p, out, p, "missing column(s) omegay");
   }
   SECTION("inconsistent particle counts") {
     // the second snapshot loses its last particle
@@ -319,10 +322,6 @@ TEST_CASE("import: bad input is one line naming the file, no output",
     edit("n.31000.txt", "sed -e '4s/300/299/' -e '$d' " + d1);
     const std::string pat = dir + "/n.*.txt";
     expect_clean_failure("--dump '" + pat + "'", out, pat, "299 particles");
-  }
-  SECTION("timestep going backwards in one file") {
-    auto p = edit("back.txt", "cat " + d1 + " " + d0);
-    expect_clean_failure("--dump " + p, out, p, "timesteps must increase");
   }
   SECTION("a scene that does not match the box") {
     auto s = edit("scene.toml", "sed 's/^box = .*/box = [12.0, 10.0, 20.0]/' " + kScene);

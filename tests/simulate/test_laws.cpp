@@ -102,13 +102,8 @@ struct Impact {
 
 // Head-on pair at closing speed v: crossing times interpolated between steps.
 Impact head_on(const ContactLaw& L, double v, double dt) {
-  Engine e(params_of(L, dt));
+  Engine e = head_on_pair(params_of(L, dt), R, 1e-7, v);
   auto& p = e.particles();
-  p.add(-R - 1e-7, 0, 0, R, kRho);
-  p.add(R + 1e-7, 0, 0, R, kRho);
-  p.vx[0] = 0.5 * v;
-  p.vx[1] = -0.5 * v;
-  e.setup();
   Impact im;
   auto overlap = [&] { return 2 * R - (p.x[1] - p.x[0]); };
   double prev = overlap(), t_on = -1;
@@ -147,9 +142,7 @@ Oblique oblique(const ContactLaw& L, double vt0, double vn0, double mu, double d
 // the Coulomb cap as the law states (no rolling part), RK4 at 100,000 steps per contact.
 Oblique oblique_reference(const ContactLaw& L, double vt0, double vn0, double mu) {
   const double m = sphere_mass(R), I = 0.4 * m * R * R;
-  struct S {
-    double d, u, vx, wy, xi;
-  };
+  using S = ObliqueState;
   auto ft_of = [&](const S& s, double fn, double uc) {
     const double d = std::max(s.d, 0.0), a = std::sqrt(R * d);
     const double kt = 8 * L.G_star * a,
@@ -166,16 +159,7 @@ Oblique oblique_reference(const ContactLaw& L, double vt0, double vn0, double mu
   const double h = L.collision_time(m, R, vn0) / 100000;
   S s{0, vn0, vt0, 0, 0};
   for (long k = 0; k < 20000000; ++k) {
-    auto add = [](const S& a, const S& b, double c) {
-      return S{a.d + c * b.d, a.u + c * b.u, a.vx + c * b.vx, a.wy + c * b.wy, a.xi + c * b.xi};
-    };
-    const S k1 = deriv(s), k2 = deriv(add(s, k1, 0.5 * h)), k3 = deriv(add(s, k2, 0.5 * h)),
-            k4 = deriv(add(s, k3, h));
-    S n{s.d + h / 6 * (k1.d + 2 * k2.d + 2 * k3.d + k4.d),
-        s.u + h / 6 * (k1.u + 2 * k2.u + 2 * k3.u + k4.u),
-        s.vx + h / 6 * (k1.vx + 2 * k2.vx + 2 * k3.vx + k4.vx),
-        s.wy + h / 6 * (k1.wy + 2 * k2.wy + 2 * k3.wy + k4.wy),
-        s.xi + h / 6 * (k1.xi + 2 * k2.xi + 2 * k3.xi + k4.xi)};
+    S n = rk4_step(deriv, s, h);
     {
       const double fn = normal_force(L, n.d, n.u, m, R),
                    kt = 8 * L.G_star * std::sqrt(R * std::max(n.d, 0.0));

@@ -36,6 +36,13 @@ struct Noise {
   }
 };
 
+// A detector of three monitor series in blocks of `block` s, from t = 0.
+SteadyDetector detector(double block, std::vector<std::string> names = {"a", "b", "c"}) {
+  SteadyParams p;
+  p.block = block;
+  return SteadyDetector(p, std::move(names), 0.0);
+}
+
 // Feeds x(t) sampled every dt until steady or t_max; returns the steady time (or -1).
 template <class F>
 double feed(SteadyDetector& d, F x, double dt, double t_max) {
@@ -57,9 +64,7 @@ TEST_CASE("steady detector: a relaxing series becomes steady once its change is 
   // means is about exp(-t/tau) (1 - exp(-1/2)) ~ 0.4 exp(-t/tau); it falls below the larger of
   // 2 % and 2 SE (SE ~ 0.005) at t ~ tau ln(0.4/0.02) = 6 s; K = 3 more pairs plus the b vs
   // b-3 drift test (3 steps ~ 1.2 exp(-t/tau) < 0.02 at t ~ 8.2 s) put steady near 9-11 s.
-  SteadyParams p;
-  p.block = 1.0;
-  SteadyDetector d(p, {"torque", "ke", "bed"}, 0.0);
+  SteadyDetector d = detector(1.0, {"torque", "ke", "bed"});
   Noise nz(1);
   const double ts = feed(
       d, [&](double t) { return 1 - std::exp(-t / 2.0) + 0.01 * nz(); }, 0.01, 60);
@@ -72,10 +77,8 @@ TEST_CASE("steady detector: a relaxing series becomes steady once its change is 
 
 TEST_CASE("steady detector: stationary noise is steady after K + 1 blocks; a slow drift never is",
           "[unit][schedule]") {
-  SteadyParams p;
-  p.block = 0.5;
   {
-    SteadyDetector d(p, {"a", "b", "c"}, 0.0);
+    SteadyDetector d = detector(0.5);
     Noise nz(2);
     const double ts = feed(
         d, [&](double) { return 5.0 + nz(); }, 0.005, 20);  // 20 % noise
@@ -83,7 +86,7 @@ TEST_CASE("steady detector: stationary noise is steady after K + 1 blocks; a slo
   }
   {
     // a drift of 1.2 % per block passes every neighbour test (< 2 %) but not block b vs b-3
-    SteadyDetector d(p, {"a", "b", "c"}, 0.0);
+    SteadyDetector d = detector(0.5);
     const double ts = feed(
         d, [&](double t) { return 1.0 + 0.024 * t; }, 0.005, 30);
     CHECK(ts < 0);
@@ -93,15 +96,13 @@ TEST_CASE("steady detector: stationary noise is steady after K + 1 blocks; a slo
 }
 
 TEST_CASE("steady detector state survives a checkpoint mid-block", "[unit][schedule]") {
-  SteadyParams p;
-  p.block = 1.0;
-  SteadyDetector a(p, {"a", "b", "c"}, 0.0);
+  SteadyDetector a = detector(1.0);
   Noise na(3);
   auto x = [](double t, double n) { return 1 - std::exp(-t / 2.0) + 0.01 * n; };
   std::vector<double> noise;
   for (int k = 0; k < 6000; ++k) noise.push_back(na());
   for (int k = 0; k < 337; ++k) a.add(0.01 * k, {x(0.01 * k, noise[k]), 1, 2});
-  SteadyDetector b(p, {"a", "b", "c"}, 0.0);
+  SteadyDetector b = detector(1.0);
   b.restore(a.save());
   for (int k = 337; k < 6000; ++k) {
     a.add(0.01 * k, {x(0.01 * k, noise[k]), 1, 2});

@@ -21,7 +21,6 @@ namespace {
 using vc::testing::Result;
 std::string tmp(const std::string& name) { return vc::testing::tmp_path("vane", name); }
 Result sim(const std::string& args) { return vc::testing::run_tool("simulate", args); }
-long lines(const std::string& s) { return vc::testing::count_lines(s); }
 std::string write(const std::string& name, const std::string& text) {
   return vc::testing::write_file(tmp(name), text);
 }
@@ -200,7 +199,7 @@ TEST_CASE("bad vane scenes and a pack of another cell fail cleanly", "[blackbox]
     const Result r = sim("pack --scene " + scene + " " + bad + " --out " + out);
     INFO(bad << ": " << r.err);
     CHECK(r.code == 1);
-    CHECK(lines(r.err) == 1);
+    CHECK(vc::testing::count_lines(r.err) == 1);
     CHECK(r.err.find("error") != std::string::npos);
     CHECK(!std::ifstream(out).good());
   }
@@ -218,7 +217,7 @@ TEST_CASE("bad vane scenes and a pack of another cell fail cleanly", "[blackbox]
           " --speed 0.01 --steps 10 --sample-every 10 --out " + out);
   INFO(r.err);
   CHECK(r.code == 1);
-  CHECK(lines(r.err) == 1);
+  CHECK(vc::testing::count_lines(r.err) == 1);
   CHECK(r.err.find("another scene") != std::string::npos);
   CHECK(!std::ifstream(out).good());
   std::remove(pack.c_str());

@@ -1,15 +1,19 @@
-// Black-box helpers shared by every test area: run a tool of VANECELL_BIN_DIR as a user would,
-// capture what it says, and make unique temporary paths (one prefix per test file, the pid
-// keeps concurrent test binaries apart).
+// Black-box helpers shared by every test area: run a tool of VANECELL_BIN_DIR as a user would
+// (or start it in the background, to signal or kill it mid-run), capture what it says, and make
+// unique temporary paths (one prefix per test file, the pid keeps concurrent test binaries
+// apart).
 #pragma once
+#include <signal.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <chrono>
 #include <cstdio>
 #include <cstdlib>
 #include <fstream>
 #include <sstream>
 #include <string>
+#include <thread>
 
 namespace vc::testing {
 
@@ -54,6 +58,33 @@ inline Result run_command(const std::string& command) {
 /// Runs bin/<tool> with args; stdout and stderr captured separately.
 inline Result run_tool(const std::string& tool, const std::string& args) {
   return run_command(std::string(VANECELL_BIN_DIR) + "/" + tool + " " + args);
+}
+
+/// Starts a shell command in the background (prefix it with exec for its pid to be the tool's):
+/// the child's pid, or -1 where fork fails.
+inline pid_t spawn(const std::string& command) {
+  const pid_t pid = fork();
+  if (pid == 0) {
+    execl("/bin/sh", "sh", "-c", command.c_str(), static_cast<char*>(nullptr));
+    _exit(127);
+  }
+  return pid;
+}
+
+/// Polls ready() every `poll` until it holds or `limit` has passed since the call.
+template <class Ready>
+void wait_until(Ready ready, std::chrono::seconds limit, std::chrono::milliseconds poll) {
+  const auto t0 = std::chrono::steady_clock::now();
+  while (!ready() && std::chrono::steady_clock::now() - t0 < limit)
+    std::this_thread::sleep_for(poll);
+}
+
+/// Sends sig to the child pid and reaps it: its wait status.
+inline int end_child(pid_t pid, int sig) {
+  kill(pid, sig);
+  int status = 0;
+  waitpid(pid, &status, 0);
+  return status;
 }
 
 inline long count_lines(const std::string& s) {
