@@ -41,6 +41,7 @@
 #include "average.hpp"
 
 #include "field_sets.hpp"
+#include "grid.hpp"
 
 #include <omp.h>
 
@@ -103,32 +104,6 @@ namespace {
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
-// Running sums of one bin (one block of snapshots): those of every field set.
-using Std = sets::Standard;
-using Acc = Std::Sums;
-
-struct Grid {
-  std::vector<double> re, ze;  // edges
-  size_t nr = 0, nz = 0;
-  double alpha = 0, delta = 0;
-  size_t nbins() const { return nr * nz; }
-  // Bin index of a coordinate, -1 outside.
-  int rbin(double r) const {
-    if (!(r >= re.front()) || r > re.back()) return -1;
-    auto it = std::upper_bound(re.begin(), re.end(), r);
-    return std::min<int>(static_cast<int>(it - re.begin()) - 1, static_cast<int>(nr) - 1);
-  }
-  int zbin(double z) const {
-    if (!(z >= ze.front()) || z > ze.back()) return -1;
-    int k = static_cast<int>(z / delta);
-    return std::min(k, static_cast<int>(nz) - 1);
-  }
-  double rc(size_t i) const { return 0.5 * (re[i] + re[i + 1]); }
-  double zc(size_t i) const { return 0.5 * (ze[i] + ze[i + 1]); }
-  double volume(size_t ir, size_t iz) const {
-    return alpha * 0.5 * (re[ir + 1] * re[ir + 1] - re[ir] * re[ir]) * (ze[iz + 1] - ze[iz]);
-  }
-};
 
 Grid bin_grid(double Ri, double rmax, double zmax, double delta, double alpha) {
   Grid g;
@@ -146,25 +121,8 @@ Grid bin_grid(double Ri, double rmax, double zmax, double delta, double alpha) {
   return g;
 }
 
-// Fraction of a sphere's volume below the plane at offset s from its centre (cap volume).
-inline double cap_fraction(double s, double R) {
-  if (s <= -R) return 0.0;
-  if (s >= R) return 1.0;
-  const double a = R + s;
-  return a * a * (2.0 * R - s) / (4.0 * R * R * R);
-}
 
-struct Weight {
-  int bin;
-  double w;
-};
 
-struct Ctx {
-  Grid g;
-  Kernel kernel = Kernel::box;
-  double sigma_k = 0;  // Gaussian standard deviation (m)
-  double d = 0;        // d_mean
-};
 
 // Volume fractions of a sphere (centre r, z, radius R) in the bins, appended to out.
 void particle_weights(const Ctx& cx, double r, double z, double R, std::vector<Weight>& out) {
@@ -288,24 +246,12 @@ void segment_pieces(const Ctx& cx, const double* x0, const double* l, std::vecto
   }
 }
 
-struct Particle {
-  double r, th, z, vr, vt, vz, R;
-  int bin;  // bin of the centre (box), -1 outside
-};
 
-// One snapshot into `acc` (already sized). Threads accumulate privately, then add.
-struct SnapshotInput {
-  const std::vector<double>* pos;
-  const std::vector<double>* vel;
-  const std::vector<int64_t>* ci;
-  const std::vector<int64_t>* cj;
-  const std::vector<double>* force;
-  const std::vector<double>* branch;
-};
 
 void accumulate_snapshot(const Ctx& cx, const std::vector<double>& radius, const SnapshotInput& in,
                          std::vector<Particle>& parts, std::vector<std::vector<Acc>>& tacc,
                          std::vector<Acc>& acc, long& outside) {
+  if (cx.g.planar) return accumulate_planar(cx, radius, in, tacc, acc, outside);
   const Grid& g = cx.g;
   const size_t N = radius.size(), nb = g.nbins();
   const double D = g.delta, d = cx.d;
@@ -444,7 +390,7 @@ Values finalize(const Ctx& cx, const std::vector<Acc>& acc, long nsnap, double w
   const Grid& g = cx.g;
   std::vector<double> V(g.nbins());
   for (size_t b = 0; b < V.size(); ++b) V[b] = g.volume(b / g.nz, b % g.nz) * nsnap;
-  return Std::finalize({g.nr, g.nz}, acc, V, cx.d, rho, window);
+  return Std::finalize({g.nr, g.nz, g.planar, g.delta}, acc, V, cx.d, rho, window);
 }
 
 struct Input {
@@ -565,6 +511,30 @@ std::vector<size_t> select_snapshots(const Params& p, const Input& in) {
 // The grid and kernel of the average: r to the outer wall (or the farthest particle without
 // one), z to the top of the highest particle of the first selected snapshot (or the bed
 // height if higher); pos: that snapshot's positions.
+// The shear box's grid (grid.hpp): layers of about `bin` across the gradient y, as many as
+// fit Ly (one: the whole box), the whole height as one z bin.
+Ctx planar_context(const Params& p, const Input& in, const Scene& s, const Fields& out) {
+  if (p.kernel != Kernel::box)
+    throw Error("average: the shear box is averaged over exact layers (--kernel box)");
+  Ctx cx;
+  cx.d = in.d;
+  for (int c = 0; c < 3; ++c) cx.L[c] = s.geometry.box.at(c) * s.particles.d_mean;
+  if (!in.f.has_attr("/", layout::samples::attr_shear_velocity))
+    throw Error(in.f.path() + ": /: a shear box's particle file needs attribute 'shear_velocity'");
+  cx.shear_velocity = in.f.attr_double("/", layout::samples::attr_shear_velocity);
+  Grid& g = cx.g;
+  g.planar = true;
+  g.alpha = cx.L[0];
+  const size_t n = std::max<size_t>(1, std::lround(cx.L[1] / (out.bin_d * in.d)));
+  g.delta = cx.L[1] / n;
+  for (size_t i = 0; i <= n; ++i) g.re.push_back(cx.L[1] * i / n);
+  g.re.back() = cx.L[1];
+  g.nr = n;
+  g.ze = {0.0, cx.L[2]};
+  g.nz = 1;
+  return cx;
+}
+
 Ctx make_context(const Params& p, const Input& in, const Fields& out, std::vector<double>& pos,
                  size_t first, double& rmax) {
   const double d = in.d, delta = out.bin_d * d;
@@ -677,7 +647,9 @@ Fields compute_fields(const Params& p) {
 
   std::vector<double> pos;
   double rmax = 0;
-  const Ctx cx = make_context(p, in, out, pos, sel.front(), rmax);
+  const bool planar = scene.geometry.kind == "shear";
+  const Ctx cx = planar ? planar_context(p, in, scene, out)
+                        : make_context(p, in, out, pos, sel.front(), rmax);
   const Grid& g = cx.g;
   const size_t nb = g.nbins();
   const double d = in.d, delta = out.bin_d * d;
@@ -690,10 +662,10 @@ Fields compute_fields(const Params& p) {
   const auto t0 = std::chrono::steady_clock::now();
   for (size_t k = 0; k < sel.size(); ++k) {
     const size_t s = sel[k];
-    SnapshotData sd = read_snapshot(in, s, k == 0, pos);
+    SnapshotData sd = read_snapshot(in, s, k == 0 && !planar, pos);
     // Block b holds snapshots [b*n/B, (b+1)*n/B) of the selection.
     const int b = static_cast<int>((k * B) / sel.size());
-    SnapshotInput si{&pos, &sd.vel, &sd.ci, &sd.cj, &sd.force, &sd.branch};
+    SnapshotInput si{&pos, &sd.vel, &sd.ci, &sd.cj, &sd.force, &sd.branch, in.time[s]};
     accumulate_snapshot(cx, in.radius, si, parts, tacc, block[b], outside);
     if (!p.quiet && (k + 1) % std::max<size_t>(1, sel.size() / 10) == 0) {
       const double el =
@@ -734,7 +706,8 @@ Fields compute_fields(const Params& p) {
   // Validity per field set (each judges its own fields, field_sets.hpp); /fields/valid is
   // their conjunction. With one block every /stderr is NaN, so nothing is valid.
   Values se{out.stderr_, {}};
-  const double zlow = out.zmin * d * (1 - 1e-12) - 1e-15;
+  // (the shear box has no bottom: --zmin does not apply)
+  const double zlow = planar ? -INFINITY : out.zmin * d * (1 - 1e-12) - 1e-15;
   out.valid_set = Std::valid(nb, total, all, se, [&](size_t q) {
     return sets::ValidCtx{g.ze[q % g.nz] >= zlow, p.min_samples, out.strain_min};
   });

@@ -91,6 +91,8 @@ struct BinCtx {
 
 struct GridShape {
   size_t nr, nz;
+  bool planar = false;  // the shear box's layers (r: the gradient y, theta: the flow x)
+  double delta = 0;     // m: the bin size (dr, dz are offsets in units of it)
 };
 
 // What validity is judged against (the average options, resolved).
@@ -230,9 +232,27 @@ struct MeanShear : NoSums {
   }
   template <class A>
   static void finalize_bin(const BinCtx&, const A&, Values&) {}
+  // The shear box: gamma_dot_v = d v_x / dy, the slope of v_theta along r of the plane
+  // fitted to the velocities in each layer (Kinetic's fit; a layer needs no neighbours, so the
+  // whole box as one layer has it too).
+  template <class A>
+  static void planar_shear(const GridShape& g, const std::vector<A>& acc, Values& F) {
+    auto& gv = F.s.at(LS::gamma_dot_v);
+    for (size_t b = 0; b < g.nr * g.nz; ++b) {
+      const Density::Sums& a = std::get<Density::Sums>(acc[b]);
+      if (!(a.w > 0)) continue;
+      Eigen::Matrix3d M;
+      M << a.w, a.x[0], a.x[1], a.x[0], a.xx[0], a.xx[1], a.x[1], a.xx[1], a.xx[2];
+      const Eigen::Vector3d Y(a.v[1], a.xv[1], a.xv[4]);
+      Eigen::FullPivLU<Eigen::Matrix3d> lu(M);
+      if (lu.rank() != 3) continue;
+      gv[b] = lu.solve(Y)(1) / g.delta;
+    }
+  }
   template <class A>
   static void finalize_grid(const GridShape& g, const std::vector<A>& acc, Values& F) {
     const size_t nb = g.nr * g.nz;
+    if (g.planar) return planar_shear(g, acc, F);
     std::vector<double> rbar(nb, kNaN);
     for (size_t b = 0; b < nb; ++b) {
       const Density::Sums& a = std::get<Density::Sums>(acc[b]);

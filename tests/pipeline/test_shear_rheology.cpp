@@ -1,0 +1,112 @@
+// The shear box through simulate and average (docs/shear.md): the planar fields of a sheared
+// box (layers across the gradient and the whole box), and the inertial (Bagnold) scaling of
+// its stresses between two shear rates at one solid fraction.
+#include <catch2/catch.hpp>
+
+#include <cmath>
+#include <fstream>
+#include <string>
+
+#include "h5.hpp"
+#include "tests/support/tool_run.hpp"
+
+namespace {
+using vc::testing::run_tool;
+std::string tmp(const std::string& name) { return vc::testing::tmp_path("shear_rheology", name); }
+
+// A 9 x 9 x 9 d box of the paper's material at phi 0.55 (~640 particles), packed once.
+const std::string& packed_box() {
+  static const std::string pack = [] {
+    std::ofstream(tmp("box.toml")) << "[geometry]\nkind = \"shear\"\nbox = [9.0, 9.0, 9.0]\n"
+                                      "[run]\ngravity = 0.0\nthreads = 2\n[shear]\nphi = 0.55\n";
+    const std::string p = tmp("pack.h5");
+    const auto r = run_tool("simulate", "pack --scene " + tmp("box.toml") + " --out " + p + " --quiet");
+    REQUIRE(r.code == 0);
+    return p;
+  }();
+  return pack;
+}
+
+// Sheared at gamma_dot over a strain of 16 with 400 snapshots (a collisional flow's contact
+// stress is impulsive: with tens of snapshots its mean scattered by ~10 %, more than its
+// block error said), averaged from a strain of 4 on; `bin` in d.
+std::string sheared_fields(double gamma_dot, double bin) {
+  const long steps = std::lround(340000 * 10 / gamma_dot);
+  const std::string tag = std::to_string(int(gamma_dot)) + "_" + std::to_string(int(bin));
+  const std::string run = tmp("run" + std::to_string(int(gamma_dot)) + ".h5");
+  if (!std::ifstream(run).good()) {
+    const auto r = run_tool("simulate", "run --scene " + tmp("box.toml") + " --shear.gamma_dot " +
+                                            std::to_string(gamma_dot) + " --init " + packed_box() +
+                                            " --steps " + std::to_string(steps) + " --sample-every " +
+                                            std::to_string(steps / 400) + " --out " + run + " --quiet");
+    REQUIRE(r.code == 0);
+  }
+  const std::string f = tmp("fields" + tag + ".h5");
+  const auto a = run_tool("average", "--in " + run + " --first 100 --bin " + std::to_string(bin) +
+                                         " --strain-min 0 --out " + f + " --quiet");
+  INFO(a.err);
+  REQUIRE(a.code == 0);
+  return f;
+}
+
+double field(const std::string& f, const std::string& name, size_t b = 0) {
+  return vc::h5::File::open(f).read<double>("/fields/" + name).at(b);
+}
+double error(const std::string& f, const std::string& name, size_t b = 0) {
+  return vc::h5::File::open(f).read<double>("/stderr/" + name).at(b);
+}
+}  // namespace
+
+TEST_CASE("the shear box's planar fields: the whole box and its layers", "[pipeline][shear]") {
+  const std::string whole = sheared_fields(10, 100), layers = sheared_fields(10, 3);
+  auto w = vc::h5::File::open(whole), l = vc::h5::File::open(layers);
+  // a bin larger than the box is the whole box; 3 d gives three layers across the gradient
+  CHECK(w.read<double>("/grid/r_edges").size() == 2);
+  REQUIRE(l.read<double>("/grid/r_edges").size() == 4);
+  CHECK(l.read<double>("/grid/r_edges").back() == Approx(9e-3).epsilon(1e-12));
+  // the sphere volume is split exactly between layers (periodic: a sphere across y = 0
+  // counts in both layers at the boundary), so the whole box's phi is the pack's
+  double vol = 0;
+  for (double r : vc::h5::File::open(packed_box()).read<double>("/particles/radius"))
+    vol += 4.0 / 3.0 * M_PI * r * r * r;
+  CHECK(field(whole, "phi") == Approx(vol / (9e-3 * 9e-3 * 9e-3)).epsilon(1e-9));
+  double mean_phi = 0;
+  for (size_t b = 0; b < 3; ++b) mean_phi += field(layers, "phi", b) / 3;
+  CHECK(mean_phi == Approx(field(whole, "phi")).epsilon(1e-9));
+  // the strain rate of Eq. 8 and of the mean profile is the imposed one (the pair estimator
+  // within 3 of its errors, at least 1 %)
+  for (const char* g : {"gamma_dot", "gamma_dot_v"}) {
+    INFO(g << " = " << field(whole, g) << " +- " << error(whole, g));
+    CHECK(std::fabs(field(whole, g) - 10.0) < std::max(3 * error(whole, g), 0.1));
+  }
+  // homogeneous: every layer's P and tau within 3 combined errors of the whole box's, its phi
+  // within 1 % (a layer of 3 d holds ~210 spheres: 1 % is two of them; a layer's density
+  // relaxes over strains longer than the blocks, so their error understates its scatter)
+  for (size_t b = 0; b < 3; ++b) {
+    for (const char* q : {"P", "tau"}) {
+      const double se = std::hypot(error(layers, q, b), error(whole, q));
+      INFO(q << " in layer " << b << ": " << field(layers, q, b) << " against "
+             << field(whole, q) << " +- " << se);
+      CHECK(std::fabs(field(layers, q, b) - field(whole, q)) < 3 * se);
+    }
+    CHECK(field(layers, "phi", b) == Approx(field(whole, "phi")).epsilon(0.01));
+  }
+  CHECK(vc::h5::File::open(whole).read<uint8_t>("/fields/valid").at(0) == 1);
+}
+
+TEST_CASE("the shear box's stresses scale as gamma_dot squared at phi 0.55 (Bagnold)",
+          "[pipeline][physics][shear]") {
+  // Well below jamming the flow is collisional: every stress is an impulse m gamma_dot d per
+  // collision times a rate ~ gamma_dot, so P and tau go as gamma_dot^2 and mu, which the
+  // inertial number fixes, stays (the particles' stiffness enters as gamma_dot t_c ~ 1e-3)
+  const std::string a = sheared_fields(10, 100), b = sheared_fields(20, 100);
+  for (const char* q : {"P", "tau"}) {
+    const double ratio = field(b, q) / field(a, q);
+    INFO(q << ": " << field(a, q) << " +- " << error(a, q) << " Pa at 10 s-1, " << field(b, q)
+           << " +- " << error(b, q) << " Pa at 20 s-1, ratio " << ratio);
+    CHECK(std::fabs(ratio / 4 - 1) < 0.05);
+  }
+  const double se = std::hypot(error(a, "mu"), error(b, "mu"));
+  CHECK(std::fabs(field(a, "mu") - field(b, "mu")) < 3 * se);
+  CHECK(field(a, "I") == Approx(field(b, "I")).epsilon(0.05));
+}
