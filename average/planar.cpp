@@ -83,16 +83,12 @@ void accumulate_planar(const Ctx& cx, const std::vector<double>& radius, const S
     }
     // Contacts: -F (x) l spread along the branch from the centre of i, its pieces across the
     // sheared boundary in the layers at the other side (the stress does not depend on x)
-    const auto& ci = *in.ci;
-    const auto& F = *in.force;
-    const auto& Lb = *in.branch;
-    const size_t C = ci.size();
+    const size_t C = in.ci->size();
 #pragma omp for schedule(static)
     for (size_t c = 0; c < C; ++c) {
-      const size_t i = static_cast<size_t>(ci[c]);
-      const double* f = &F[3 * c];
-      const double* l = &Lb[3 * c];
-      const double y0 = Y[i], ly = l[1];
+      const double* f = in.force->data() + 3 * c;
+      const double* l = in.branch->data() + 3 * c;
+      const double y0 = Y[static_cast<size_t>((*in.ci)[c])], ly = l[1];
       double ts[64];
       int nt = 0;
       ts[nt++] = 0.0;

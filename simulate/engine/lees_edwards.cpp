@@ -142,15 +142,7 @@ void LeesEdwardsGhosts::build(Particles& p, std::vector<uint64_t>& keys, double 
   }
   const size_t ng = owner_.size();
   p.resize(n + ng);
-  for (size_t g = 0; g < ng; ++g) {
-    const size_t o = owner_[g], r = n + g;
-    p.radius[r] = p.radius[o];
-    p.mass[r] = p.mass[o];
-    p.inv_mass[r] = p.inv_mass[o];
-    p.inertia[r] = p.inertia[o];
-    p.inv_inertia[r] = p.inv_inertia[o];
-    p.id[r] = p.id[o];
-  }
+  for (size_t g = 0; g < ng; ++g) p.copy_sphere(owner_[g], n + g);
   update(p, time);
 }
 
@@ -172,11 +164,7 @@ void LeesEdwardsGhosts::update_ghosts(Particles& p, size_t g0, size_t g1, double
     p.y[r] = p.y[o] + ky_[g] * L_[1];
     p.z[r] = p.z[o] + kz_[g] * L_[2];
     p.vx[r] = p.vx[o] + ky_[g] * dv;
-    p.vy[r] = p.vy[o];
-    p.vz[r] = p.vz[o];
-    p.wx[r] = p.wx[o];
-    p.wy[r] = p.wy[o];
-    p.wz[r] = p.wz[o];
+    for (auto* v : {&p.vy, &p.vz, &p.wx, &p.wy, &p.wz}) (*v)[r] = (*v)[o];
   }
 }
 

@@ -35,6 +35,15 @@ size_t Particles::add(double px, double py, double pz, double r, double rho) {
   return k;
 }
 
+void Particles::copy_sphere(size_t from, size_t to) {
+  radius[to] = radius[from];
+  mass[to] = mass[from];
+  inv_mass[to] = inv_mass[from];
+  inertia[to] = inertia[from];
+  inv_inertia[to] = inv_inertia[from];
+  id[to] = id[from];
+}
+
 void Particles::permute(const std::vector<uint32_t>& order) {
   const size_t n = order.size();
   for (auto* v : {&x,  &y,  &z,  &vx, &vy, &vz,     &wx,   &wy,       &wz,      &fx,

@@ -28,6 +28,8 @@ struct Particles {
   void resize(size_t n);
   /// Adds one solid sphere of density rho; returns its row.
   size_t add(double px, double py, double pz, double r, double rho);
+  /// Row `to` takes row `from`'s sphere: radius, mass, inertia and id (a ghost its owner's).
+  void copy_sphere(size_t from, size_t to);
   /// Reorders rows [0, n) so that new row k holds old row order[k] (spatial sort).
   void permute(const std::vector<uint32_t>& order);
 };

@@ -95,12 +95,7 @@ void WedgeGhosts::build(Particles& p, std::vector<uint64_t>& keys, double time) 
   p.resize(n + ng);
   for (size_t g = 0; g < ng; ++g) {
     const size_t o = owner_[g], r = n + g;
-    p.radius[r] = p.radius[o];
-    p.mass[r] = p.mass[o];
-    p.inv_mass[r] = p.inv_mass[o];
-    p.inertia[r] = p.inertia[o];
-    p.inv_inertia[r] = p.inv_inertia[o];
-    p.id[r] = p.id[o];
+    p.copy_sphere(o, r);
     p.z[r] = p.z[o];
     p.vz[r] = p.vz[o];
     p.wz[r] = p.wz[o];

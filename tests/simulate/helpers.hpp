@@ -3,11 +3,22 @@
 #pragma once
 #include <algorithm>
 #include <cmath>
+#include <stdexcept>
+#include <string>
 
 #include "simulate/contact/contact.hpp"
 #include "simulate/engine/engine.hpp"
 
 namespace vc::sim::test {
+
+/// The row of the particle with a given id (rows move at every rebuild's sort); throws if
+/// there is none.
+inline size_t row_of(const Engine& e, uint64_t id) {
+  const auto& p = e.particles();
+  for (size_t i = 0; i < p.n_real; ++i)
+    if (p.id[i] == id) return i;
+  throw std::runtime_error("no particle of id " + std::to_string(id));
+}
 
 constexpr double kRho = 2400, kYoung = 2e7, kNu = 0.22;
 

@@ -24,14 +24,6 @@ using namespace vc::sim::test;
 
 namespace {
 constexpr double R = 0.5e-3;
-
-size_t row_of(const Engine& e, uint64_t id) {
-  const auto& p = e.particles();
-  for (size_t i = 0; i < p.n_real; ++i)
-    if (p.id[i] == id) return i;
-  FAIL("id not found");
-  return 0;
-}
 }  // namespace
 
 TEST_CASE("Lees-Edwards images slide with the shear and remap the velocity", "[unit][shear]") {

@@ -25,14 +25,6 @@ double Lz(const Engine& e) {
   return L;
 }
 
-// row of the particle with a given id
-size_t row_of(const Engine& e, uint64_t id) {
-  const auto& p = e.particles();
-  for (size_t i = 0; i < p.n_real; ++i)
-    if (p.id[i] == id) return i;
-  FAIL("id not found");
-  return 0;
-}
 
 // Distance between wedge particle (row i of w) and the nearest periodic copy of reference row
 // j of r (rotations by k alpha), and the k found.
