@@ -123,7 +123,8 @@ void rest(Particles& P) {
 
 void ShearCell::check_scene(const Scene& s) const {
   const double d = s.particles.d_mean;
-  const double cutoff = (1 + s.particles.polydispersity) * d * 2 + s.run.skin * d;
+  // (the ghost band: the largest diameter plus the skin, as add_walls makes it)
+  const double cutoff = (1 + s.particles.polydispersity) * d + s.run.skin * d;
   double L[3];
   box_of(s, L);
   const char* axis[3] = {"x (flow)", "y (gradient: the sheared boundary)", "z (vorticity)"};
@@ -131,7 +132,8 @@ void ShearCell::check_scene(const Scene& s) const {
     if (L[c] < 2 * cutoff)
       throw Error("invalid scene: geometry.box along " + std::string(axis[c]) + " is " +
                   fmt("%g", s.geometry.box[c]) + " d, less than two cut-offs (" +
-                  fmt("%g", 2 * cutoff / d) + " d: twice the largest diameter plus the skin)");
+                  fmt("%g", 2 * cutoff / d) +
+                  " d; a cut-off is the largest diameter plus the skin)");
 }
 
 void ShearCell::place_initial(InitState& in, const Scene& s) const {

@@ -39,7 +39,7 @@ LeesEdwardsGhosts::LeesEdwardsGhosts(const double L[3], double gamma_dot, double
     if (!(L[a] >= 2 * cutoff))
       throw Error(std::string("shear: the box is ") + std::to_string(L[a]) + " m along " +
                   axis[a] + ", less than two ghost cutoffs (" + std::to_string(2 * cutoff) +
-                  " m: twice the largest diameter plus the skin); make it wider");
+                  " m; a cutoff is the largest diameter plus the skin); make it wider");
   if (!std::isfinite(gamma_dot)) throw Error("shear: the shear rate must be finite");
 }
 

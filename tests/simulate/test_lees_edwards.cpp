@@ -268,7 +268,7 @@ TEST_CASE("shear scenes that cannot run are refused in one line", "[blackbox][sh
        "[geometry]\nkind = \"shear\"\nbox = [8.0, 8.0, 8.0]\nRi = 27.5\n[run]\ngravity = 0.0\n",
        "geometry.Ri"},
       {"a box narrower than two cut-offs across the gradient",
-       "[geometry]\nkind = \"shear\"\nbox = [8.0, 3.0, 8.0]\n[run]\ngravity = 0.0\n", "two cut-offs"},
+       "[geometry]\nkind = \"shear\"\nbox = [8.0, 2.7, 8.0]\n[run]\ngravity = 0.0\n", "two cut-offs"},
   };
   for (const auto& b : bad) {
     INFO(b.what);
