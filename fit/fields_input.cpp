@@ -75,16 +75,18 @@ FieldsData read_fields(const std::string& path) {
   F.Ro = f.attr(L::samples::attr_Ro);
   F.bed_height = f.attr(L::samples::attr_bed_height);
   F.bin = f.attr(L::fields::attr_bin);
-  if (!(F.d > 0) || !(F.rho_p > 0) || !(F.Ro > F.Ri) || !(F.Ri > 0) || !(F.bed_height > 0))
-    throw Error(path +
-                ": /: inconsistent root attributes (need d_mean, rho_p, Ri > 0, Ro > Ri, "
-                "bed_height > 0)");
   F.scene_toml = f.scene_toml();
   try {
     F.scene = parse_scene(F.scene_toml);
   } catch (const std::exception& e) {
     throw Error(path + ": /: attribute '" + L::attr_scene + "': " + e.what());
   }
+  F.planar = F.scene.geometry.kind == "shear";
+  if (!(F.d > 0) || !(F.rho_p > 0) ||
+      (!F.planar && (!(F.Ro > F.Ri) || !(F.Ri > 0) || !(F.bed_height > 0))))
+    throw Error(path +
+                ": /: inconsistent root attributes (need d_mean, rho_p, Ri > 0, Ro > Ri, "
+                "bed_height > 0)");
   F.r = f.r();
   F.z = f.z();
   F.nr = F.r.size();

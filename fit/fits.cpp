@@ -478,7 +478,10 @@ struct DepthRows {
   DepthRows(const std::vector<FieldsData>& f, const std::vector<double>& depths) : fields(f) {
     rows.resize(f.size());
     for (size_t k = 0; k < f.size(); ++k)
-      for (double D : depths) rows[k].push_back(f[k].row_at_depth(D));
+      if (f[k].planar)  // the shear box: every row, every column
+        for (size_t j = 0; j < f[k].nz; ++j) rows[k].push_back(j);
+      else
+        for (double D : depths) rows[k].push_back(f[k].row_at_depth(D));
   }
   /// cb(file, bin) for every bin of the depth rows where the groups `needs` are valid
   /// (skip_tip: from the column after the tip layer).
@@ -486,7 +489,7 @@ struct DepthRows {
             const std::function<void(const FieldsData&, size_t)>& cb) const {
     for (size_t k = 0; k < fields.size(); ++k) {
       const FieldsData& F = fields[k];
-      size_t i0 = F.tip_column() + (skip_tip ? 1 : 0);
+      size_t i0 = F.planar ? 0 : F.tip_column() + (skip_tip ? 1 : 0);
       const auto ok = F.valid_in(needs);
       for (size_t j : rows[k])
         for (size_t i = i0; i < F.nr; ++i) {
@@ -545,19 +548,21 @@ void profile_fits(const DepthRows& D, const std::vector<double>& depths, Runner&
 }
 
 void mu_I_fit(const std::vector<FieldsData>& fields, double zmin, Runner& run) {
-  // (2) mu(I) on the first layer next to the vane tip, all speeds, all heights above zmin.
+  // (2) mu(I) on the first layer next to the vane tip, all speeds, all heights above zmin;
+  // of the shear box, every bin (its strain is uniform: no layer is special).
   run("mu_I", "/mu_I", "", "", [&] {
     std::vector<double> x, y, s;
     for (const FieldsData& F : fields) {
-      size_t i = F.tip_column();
+      const size_t i0 = F.planar ? 0 : F.tip_column(), i1 = F.planar ? F.nr : i0 + 1;
       const auto ok = F.valid_in({G::rheology});
-      for (size_t j = 0; j < F.nz; ++j) {
-        size_t id = F.idx(i, j);
-        if (!ok[id] || F.z[j] < zmin * F.d) continue;
-        x.push_back(F.I[id]);
-        y.push_back(F.mu[id]);
-        s.push_back(F.se_mu[id]);
-      }
+      for (size_t i = i0; i < i1; ++i)
+        for (size_t j = 0; j < F.nz; ++j) {
+          size_t id = F.idx(i, j);
+          if (!ok[id] || (!F.planar && F.z[j] < zmin * F.d)) continue;
+          x.push_back(F.I[id]);
+          y.push_back(F.mu[id]);
+          s.push_back(F.se_mu[id]);
+        }
     }
     return fit_mu_I(x, y, s);
   });
@@ -716,7 +721,28 @@ std::vector<FitResult> fits_from_fields(const std::vector<FieldsData>& fields,
 
   std::vector<FitResult> out;
   Runner run{opt, out};
+  // The shear box's fields give the local laws of the same definitions from every bin; the
+  // vane's stress and velocity profiles and L~ of Eq. 45 have no meaning there.
+  size_t planar = 0;
+  for (const FieldsData& F : fields) planar += F.planar;
+  if (planar != 0 && planar != fields.size()) {
+    auto first = [&](bool p) {
+      return std::find_if(fields.begin(), fields.end(),
+                          [&](const FieldsData& F) { return F.planar == p; })->path;
+    };
+    throw Error("fit: the shear box's fields and the vane's are fitted apart (" + first(true) +
+                " is a shear box, " + first(false) + " a vane cell)");
+  }
   const DepthRows rows(fields, depths);
+  if (planar) {
+    mu_I_fit(fields, zmin, run);      // (2)
+    T_scaling_fit(rows, opt, run);    // (3)
+    viscosity_fit(rows, opt, run);    // (4)
+    mu_KT_fit(rows, opt, run);        // (5)
+    correlation_fit(rows, opt, run);  // (6)
+    diffusion_fit(rows, opt, run);    // (7a)
+    return out;
+  }
   profile_fits(rows, depths, run);  // (1)
   mu_I_fit(fields, zmin, run);      // (2)
   T_scaling_fit(rows, opt, run);    // (3)

@@ -14,29 +14,36 @@ namespace {
 using vc::testing::run_tool;
 std::string tmp(const std::string& name) { return vc::testing::tmp_path("shear_rheology", name); }
 
-// A 9 x 9 x 9 d box of the paper's material at phi 0.55 (~640 particles), packed once.
-const std::string& packed_box() {
-  static const std::string pack = [] {
-    std::ofstream(tmp("box.toml")) << "[geometry]\nkind = \"shear\"\nbox = [9.0, 9.0, 9.0]\n"
-                                      "[run]\ngravity = 0.0\nthreads = 2\n[shear]\nphi = 0.55\n";
-    const std::string p = tmp("pack.h5");
-    const auto r = run_tool("simulate", "pack --scene " + tmp("box.toml") + " --out " + p + " --quiet");
+// A 9 x 9 x 9 d box of the paper's material at solid fraction phi (~640 particles at 0.55),
+// its scene and its pack written once per phi.
+std::string scene_at(double phi) {
+  const std::string sc = tmp("box" + std::to_string(phi) + ".toml");
+  if (!std::ifstream(sc).good())
+    std::ofstream(sc) << "[geometry]\nkind = \"shear\"\nbox = [9.0, 9.0, 9.0]\n"
+                         "[run]\ngravity = 0.0\nthreads = 2\n[shear]\nphi = "
+                      << phi << "\n";
+  return sc;
+}
+std::string packed_box(double phi = 0.55) {
+  const std::string p = tmp("pack" + std::to_string(phi) + ".h5");
+  if (!std::ifstream(p).good()) {
+    const auto r = run_tool("simulate", "pack --scene " + scene_at(phi) + " --out " + p + " --quiet");
     REQUIRE(r.code == 0);
-    return p;
-  }();
-  return pack;
+  }
+  return p;
 }
 
 // Sheared at gamma_dot over a strain of 16 with 400 snapshots (a collisional flow's contact
 // stress is impulsive: with tens of snapshots its mean scattered by ~10 %, more than its
 // block error said), averaged from a strain of 4 on; `bin` in d.
-std::string sheared_fields(double gamma_dot, double bin) {
+std::string sheared_fields(double gamma_dot, double bin, double phi = 0.55) {
   const long steps = std::lround(340000 * 10 / gamma_dot);
-  const std::string tag = std::to_string(int(gamma_dot)) + "_" + std::to_string(int(bin));
-  const std::string run = tmp("run" + std::to_string(int(gamma_dot)) + ".h5");
+  const std::string at = std::to_string(int(gamma_dot)) + "_" + std::to_string(phi);
+  const std::string tag = at + "_" + std::to_string(int(bin));
+  const std::string run = tmp("run" + at + ".h5");
   if (!std::ifstream(run).good()) {
-    const auto r = run_tool("simulate", "run --scene " + tmp("box.toml") + " --shear.gamma_dot " +
-                                            std::to_string(gamma_dot) + " --init " + packed_box() +
+    const auto r = run_tool("simulate", "run --scene " + scene_at(phi) + " --shear.gamma_dot " +
+                                            std::to_string(gamma_dot) + " --init " + packed_box(phi) +
                                             " --steps " + std::to_string(steps) + " --sample-every " +
                                             std::to_string(steps / 400) + " --out " + run + " --quiet");
     REQUIRE(r.code == 0);
@@ -109,4 +116,40 @@ TEST_CASE("the shear box's stresses scale as gamma_dot squared at phi 0.55 (Bagn
   const double se = std::hypot(error(a, "mu"), error(b, "mu"));
   CHECK(std::fabs(field(a, "mu") - field(b, "mu")) < 3 * se);
   CHECK(field(a, "I") == Approx(field(b, "I")).epsilon(0.05));
+}
+
+TEST_CASE("fit takes the shear box's bins as points of the local rheology", "[pipeline][shear]") {
+  // Five solid fractions at 10 s-1, one whole-box point each: I from ~0.7 down to ~0.007, the
+  // dense end near jamming (at phi 0.62 P is ~5 kPa, mu near its plateau)
+  const double phis[5] = {0.50, 0.55, 0.58, 0.60, 0.62};
+  std::string f[5], list;
+  for (int k = 0; k < 5; ++k) list += " " + (f[k] = sheared_fields(10, 100, phis[k]));
+  const std::string out = tmp("closures.h5");
+  const auto r = run_tool("fit", "--fields" + list + " --out " + out + " --skip-failed");
+  INFO(r.err);
+  REQUIRE(r.code == 0);
+  auto c = vc::h5::File::open(out);
+  // mu(I) of every bin of every file (no tip layer, no depth): five points; Eq. 1 through
+  // each within 5 % (chi2 is no measure here: the whole-box errors are 0.2-2 %, and Eq. 1 is
+  // a three-parameter law), mu_s below every point and mu falling with I
+  REQUIRE(c.attr_string("/mu_I", "state") == "ok");
+  CHECK(c.attr_double("/mu_I", "n_points") == 5);
+  const auto v = c.attr_doubles("/mu_I", "values");  // mu_s, dmu, I0
+  for (int k = 0; k < 5; ++k) {
+    const double I = field(f[k], "I"), mu = field(f[k], "mu");
+    INFO("phi " << phis[k] << ": I = " << I << ", mu = " << mu);
+    CHECK(v.at(0) + v.at(1) / (1 + v.at(2) / I) == Approx(mu).epsilon(0.05));
+    CHECK(v.at(0) < mu);
+    if (k > 0) CHECK(mu < field(f[k - 1], "mu"));
+  }
+  // the vane's depth-row fits do not apply: no stress, velocity or L~ groups
+  CHECK(!c.exists("/stress"));
+  CHECK(!c.exists("/temperature"));
+  // fitted apart from a vane cell's fields, in one line naming both
+  const std::string vane = std::string(VANECELL_ROOT) + "/data/results/paper-wedge/V0.04/fields.h5";
+  const auto m = run_tool("fit", "--fields " + f[0] + " " + vane + " --out " + tmp("mixed.h5"));
+  CHECK(m.code != 0);
+  CHECK(vc::testing::count_lines(m.err) == 1);
+  CHECK(m.err.find("fitted apart") != std::string::npos);
+  CHECK(!std::ifstream(tmp("mixed.h5")).good());
 }
