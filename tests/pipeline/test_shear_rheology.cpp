@@ -153,3 +153,35 @@ TEST_CASE("fit takes the shear box's bins as points of the local rheology", "[pi
   CHECK(m.err.find("fitted apart") != std::string::npos);
   CHECK(!std::ifstream(tmp("mixed.h5")).good());
 }
+
+TEST_CASE("the committed local rheology is what fit gives today, and draws without simulation",
+          "[results][shear]") {
+  const std::string dir = std::string(VANECELL_ROOT) + "/data/results/local";
+  std::string list;
+  for (const char* c : {"phi0.50_g10", "phi0.54_g10", "phi0.55_g10", "phi0.55_g20", "phi0.57_g10",
+                        "phi0.59_g10", "phi0.60_g10", "phi0.61_g10", "phi0.62_g10", "phi0.625_g10"}) {
+    const std::string f = dir + "/" + c + "/whole.h5";
+    REQUIRE(std::ifstream(f).good());
+    // written by clean builds (a writer's version without "-dirty")
+    CHECK(vc::h5::File::open(f).attr_string("/", "writer").find("dirty") == std::string::npos);
+    list += " " + f;
+  }
+  const std::string out = tmp("local_closures.h5");
+  const auto r = run_tool("fit", "--fields" + list + " --out " + out + " --skip-failed");
+  REQUIRE(r.code == 0);
+  auto now = vc::h5::File::open(out), kept = vc::h5::File::open(dir + "/closures.h5");
+  for (const char* g : {"/mu_I", "/T_scaling", "/viscosity", "/mu_KT", "/diffusion"}) {
+    INFO(g);
+    const auto a = now.attr_doubles(g, "values"), b = kept.attr_doubles(g, "values");
+    REQUIRE(a.size() == b.size());
+    for (size_t k = 0; k < a.size(); ++k) CHECK(a[k] == Approx(b[k]).epsilon(1e-9));
+  }
+  const std::string figs = tmp("local_figures");
+  const auto fr = vc::testing::run_command(
+      "/usr/bin/python3 " + std::string(VANECELL_ROOT) + "/scripts/local_figures.py --local " +
+      dir + " --vane " + std::string(VANECELL_ROOT) + "/data/results/paper-wedge --out " + figs);
+  INFO(fr.err);
+  REQUIRE(fr.code == 0);
+  for (const char* p : {"local_mu_I.png", "local_figD1.png", "local_T.png"})
+    CHECK(std::ifstream(figs + "/" + p).good());
+}
