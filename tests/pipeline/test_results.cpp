@@ -108,6 +108,9 @@ void require_refused(const std::string& results, const std::string& what) {
 TEST_CASE("every committed result was made from this repository's scene file", "[results]") {
   const std::string base = kRoot + "/data/results";
   for (const auto& scene : entries(base)) {
+    // (the shear boxes' local rheology is a study of many scenes, checked by its own test:
+    // tests/pipeline/test_shear_rheology.cpp)
+    if (scene == "local") continue;
     INFO("data/results/" << scene);
     const std::string scene_file = "data/scenes/" + scene + ".toml";
     REQUIRE(vc::testing::exists(kRoot + "/" + scene_file));
