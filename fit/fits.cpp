@@ -734,22 +734,14 @@ std::vector<FitResult> fits_from_fields(const std::vector<FieldsData>& fields,
                 " is a shear box, " + first(false) + " a vane cell)");
   }
   const DepthRows rows(fields, depths);
-  if (planar) {
-    mu_I_fit(fields, zmin, run);      // (2)
-    T_scaling_fit(rows, opt, run);    // (3)
-    viscosity_fit(rows, opt, run);    // (4)
-    mu_KT_fit(rows, opt, run);        // (5)
-    correlation_fit(rows, opt, run);  // (6)
-    diffusion_fit(rows, opt, run);    // (7a)
-    return out;
-  }
-  profile_fits(rows, depths, run);  // (1)
+  if (!planar) profile_fits(rows, depths, run);  // (1)
   mu_I_fit(fields, zmin, run);      // (2)
   T_scaling_fit(rows, opt, run);    // (3)
   viscosity_fit(rows, opt, run);    // (4)
   mu_KT_fit(rows, opt, run);        // (5)
   correlation_fit(rows, opt, run);  // (6)
   diffusion_fit(rows, opt, run);    // (7a)
+  if (planar) return out;
   // (7b) best L~ of Eq. 45 for the given D_T, per speed at depth Hm, and their weighted mean.
   fit_temperature(
       fields, opt,
