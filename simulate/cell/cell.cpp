@@ -24,14 +24,9 @@ namespace {
   throw Error(source + " was made for another scene: " + key + " = " + there + " there, " + here +
               " here (run simulate pack for this scene)");
 }
-
-}  // namespace
-
 void differ(const std::string& source, const std::string& key, double here, double there) {
   if (here != there) made_for_another(source, key, fmt("%.10g", here), fmt("%.10g", there));
 }
-
-namespace {
 
 // d split into columns x layers in [zlo, zhi], every part 2 cutoffs wide and high: with the
 // least halo (a cell filled to zhi), else with the fewest layers (a bed whose height is not
@@ -99,8 +94,7 @@ class BoxCell final : public CellGeometry {
     }
   }
   void same_cell(const Scene& here, const Scene& there, const std::string& source) const override {
-    for (int c = 0; c < 3; ++c)
-      differ(source, "geometry.box", here.geometry.box.at(c), there.geometry.box.at(c));
+    same_box(here, there, source);
   }
   void pack(const Scene& s, const std::string& scene_toml, const PackOptions& o) const override {
     pack_box(s, scene_toml, o);
@@ -118,15 +112,7 @@ class BoxCell final : public CellGeometry {
   }
   void fill_uniform(const Scene& s, double phi, uint64_t seed, std::vector<double>& x,
                     std::vector<double>& y, std::vector<double>& z) const override {
-    const double d = s.particles.d_mean;
-    const double L[3] = {s.geometry.box[0] * d, s.geometry.box[1] * d, s.geometry.box[2] * d};
-    const long n = particles_for(phi, L[0] * L[1] * L[2], d);
-    Rng rng(seed);
-    for (long k = 0; k < n; ++k) {
-      x.push_back(L[0] * rng.uniform());
-      y.push_back(L[1] * rng.uniform());
-      z.push_back(L[2] * rng.uniform());
-    }
+    fill_box(s, phi, seed, x, y, z);
   }
 };
 
@@ -213,6 +199,24 @@ Decomposition CellGeometry::domains(const Scene&, double, double, int) const {
 void CellGeometry::fill_uniform(const Scene&, double, uint64_t, std::vector<double>&,
                                 std::vector<double>&, std::vector<double>&) const {
   throw Error(std::string("geometry.kind = ") + kind() + " has no volume to fill (box or vane)");
+}
+
+void same_box(const Scene& here, const Scene& there, const std::string& source) {
+  for (int c = 0; c < 3; ++c)
+    differ(source, "geometry.box", here.geometry.box.at(c), there.geometry.box.at(c));
+}
+
+void fill_box(const Scene& s, double phi, uint64_t seed, std::vector<double>& x,
+              std::vector<double>& y, std::vector<double>& z) {
+  const double d = s.particles.d_mean;
+  const double L[3] = {s.geometry.box[0] * d, s.geometry.box[1] * d, s.geometry.box[2] * d};
+  const long n = particles_for(phi, L[0] * L[1] * L[2], d);
+  Rng rng(seed);
+  for (long k = 0; k < n; ++k) {
+    x.push_back(L[0] * rng.uniform());
+    y.push_back(L[1] * rng.uniform());
+    z.push_back(L[2] * rng.uniform());
+  }
 }
 
 std::unique_ptr<CellGeometry> make_cell(const Scene& s) {

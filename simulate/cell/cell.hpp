@@ -49,8 +49,11 @@ class CellGeometry {
                             std::vector<double>& y, std::vector<double>& z) const;
 };
 
-/// A stored scene's key against this one's: throws "made for another scene" naming it.
-void differ(const std::string& source, const std::string& key, double here, double there);
+/// The cells of a box of geometry.box (box, shear): the same box lengths as a stored scene's
+/// (same_cell), random positions in it at solid fraction phi (fill_uniform).
+void same_box(const Scene& here, const Scene& there, const std::string& source);
+void fill_box(const Scene& s, double phi, uint64_t seed, std::vector<double>& x,
+              std::vector<double>& y, std::vector<double>& z);
 
 /// The cell of the scene's geometry.kind.
 std::unique_ptr<CellGeometry> make_cell(const Scene& s);

@@ -189,8 +189,7 @@ void ShearCell::add_walls(Engine& e, const Scene& s, double, double r_max) const
 }
 
 void ShearCell::same_cell(const Scene& here, const Scene& there, const std::string& source) const {
-  for (int c = 0; c < 3; ++c)
-    differ(source, "geometry.box", here.geometry.box.at(c), there.geometry.box.at(c));
+  same_box(here, there, source);
 }
 
 Decomposition ShearCell::domains(const Scene&, double, double, int) const {
@@ -199,16 +198,7 @@ Decomposition ShearCell::domains(const Scene&, double, double, int) const {
 
 void ShearCell::fill_uniform(const Scene& s, double phi, uint64_t seed, std::vector<double>& x,
                              std::vector<double>& y, std::vector<double>& z) const {
-  double L[3];
-  box_of(s, L);
-  const double d = s.particles.d_mean;
-  const long n = std::lround(phi * L[0] * L[1] * L[2] / (kPi / 6 * d * d * d));
-  Rng rng(seed);
-  for (long k = 0; k < n; ++k) {
-    x.push_back(L[0] * rng.uniform());
-    y.push_back(L[1] * rng.uniform());
-    z.push_back(L[2] * rng.uniform());
-  }
+  fill_box(s, phi, seed, x, y, z);
 }
 
 // `simulate pack` for a shear box: spheres placed at random at a solid fraction of 0.25 (their
