@@ -17,11 +17,11 @@
 #include <cmath>
 
 #include "grid.hpp"
+#include "scene.hpp"
 
 namespace vc::average {
 
 namespace {
-constexpr double kPi = 3.14159265358979323846;
 
 // The periodic remainder of a in [0, L).
 inline double wrap(double a, double L) {
@@ -33,7 +33,7 @@ inline double wrap(double a, double L) {
 void accumulate_planar(const Ctx& cx, const std::vector<double>& radius, const SnapshotInput& in,
                        std::vector<std::vector<Acc>>& tacc, std::vector<Acc>& acc, long& outside) {
   const Grid& g = cx.g;
-  const size_t N = radius.size(), nb = g.nbins();
+  const size_t N = radius.size();
   const double Lx = cx.L[0], Ly = cx.L[1], Lz = cx.L[2], Dl = g.delta, d = cx.d;
   const double dv = cx.shear_velocity, D = wrap(dv * in.time, Lx);
   const auto& pos = *in.pos;
@@ -132,7 +132,6 @@ void accumulate_planar(const Ctx& cx, const std::vector<double>& radius, const S
     }
   }
   outside += out_count;
-  (void)nb;
   for (auto& t : tacc) Std::add(acc, t);
 }
 
