@@ -69,6 +69,19 @@ def mu_I(I, ms, dm, I0):
     return ms + dm / (1 + I0 / I)
 
 
+def save(fig, ax, xlabel, ylabel, path, logy=True):
+    """Log axes (y too unless logy is False), labels and legend; the figure to path."""
+    ax.set_xscale("log")
+    if logy:
+        ax.set_yscale("log")
+    ax.set_xlabel(xlabel)
+    ax.set_ylabel(ylabel)
+    ax.legend(fontsize=7)
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+
+
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--local", required=True)
@@ -103,13 +116,7 @@ def main():
         p = [vc[("mu_I", k)][0] for k in ("mu_s", "dmu", "I0")]
         ax.plot(I, mu_I(I, *p), "C0-", lw=1, label="Eq. 1, vane tip layer: mu_s %.3f" % p[0])
     ax.plot(I, mu_I(I, *PAPER_MU), "k--", lw=1, label="paper (Eq. 1)")
-    ax.set_xscale("log")
-    ax.set_xlabel("I")
-    ax.set_ylabel("mu = tau / P")
-    ax.legend(fontsize=7)
-    fig.tight_layout()
-    fig.savefig(os.path.join(a.out, "local_mu_I.png"), dpi=120)
-    plt.close(fig)
+    save(fig, ax, "I", "mu = tau / P", os.path.join(a.out, "local_mu_I.png"), logy=False)
 
     # Fig. D.1
     def scaled_viscosity(s):
@@ -123,14 +130,117 @@ def main():
             label="shear box")
     x = np.logspace(-2.5, np.log10(0.5), 100)
     ax.plot(x, PAPER_VISC[0] * x ** (-PAPER_VISC[1]), "k--", lw=1, label="paper, a (1 - phi/phi_c)^-b")
+    save(fig, ax, "1 - phi / phi_c", "eta sqrt(T) / (P d)", os.path.join(a.out, "local_figD1.png"))
+
+    # T scaling
+    def scaled_T(s):
+        return s["T"] / (s["gamma_dot"] * s["d"]) ** 2
+
+    fig, ax = plt.subplots(figsize=(5.5, 4))
+    m = (van["phi"] > 0.5) & (van["phi"] < PHI_C)
+    ax.plot(PHI_C - van["phi"][m], scaled_T(van)[m], ".", color="0.6", ms=2, label="vane, all speeds (bins)")
+    ax.plot(PHI_C - box["phi"], scaled_T(box), "o", color="C3", ms=5, label="shear box")
+    x = np.logspace(-2.3, np.log10(0.15), 100)
+    ax.plot(x, PAPER_T[0] * x ** PAPER_T[1], "k--", lw=1, label="paper, c (phi_c - phi)^n")
+    save(fig, ax, "phi_c - phi", "T / (gamma_dot d)^2", os.path.join(a.out, "local_T.png"))
+    print("local_figures: error: " + msg, file=sys.stderr)
+    sys.exit(1)
+
+
+def closures(path):
+    """{(fit, parameter): (value, stderr)} of a closures.tsv."""
+    out = {}
+    for line in open(path):
+        if line.startswith("#"):
+            continue
+        p = line.rstrip("\n").split("\t")
+        if len(p) >= 3:
+            out[(p[0], p[1])] = (float(p[2]), float(p[3]) if len(p) > 3 and p[3] else np.nan)
+    return out
+
+
+def points(paths, valid_groups=("rheology", "kinetic")):
+    """Every bin valid in the groups, as arrays of phi, I, mu, T, gamma_dot, eta, P, d, se_mu."""
+    cols = {k: [] for k in ("phi", "I", "mu", "T", "gamma_dot", "eta", "P", "se_mu", "d")}
+    for p in paths:
+        with h5py.File(p, "r") as f:
+            ok = np.ones(f["fields/phi"].shape, bool)
+            for g in valid_groups:
+                ok &= f["valid/" + g][...].astype(bool)
+            d = float(f.attrs["d_mean"])
+            for k in ("phi", "I", "mu", "T", "gamma_dot", "eta", "P"):
+                cols[k].append(f["fields/" + k][...][ok])
+            cols["se_mu"].append(f["stderr/mu"][...][ok])
+            cols["d"].append(np.full(int(ok.sum()), d))
+    return {k: np.concatenate(v) if v else np.array([]) for k, v in cols.items()}
+
+
+def mu_I(I, ms, dm, I0):
+    return ms + dm / (1 + I0 / I)
+
+
+def save(fig, ax, xlabel, ylabel, path, logy=True):
+    """Log axes (y too unless logy is False), labels and legend; the figure to path."""
     ax.set_xscale("log")
-    ax.set_yscale("log")
-    ax.set_xlabel("1 - phi / phi_c")
-    ax.set_ylabel("eta sqrt(T) / (P d)")
+    if logy:
+        ax.set_yscale("log")
+    ax.set_xlabel(xlabel)
+    ax.set_ylabel(ylabel)
     ax.legend(fontsize=7)
     fig.tight_layout()
-    fig.savefig(os.path.join(a.out, "local_figD1.png"), dpi=120)
+    fig.savefig(path, dpi=120)
     plt.close(fig)
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--local", required=True)
+    ap.add_argument("--vane", required=True)
+    ap.add_argument("--out", required=True)
+    a = ap.parse_args()
+    boxes = sorted(glob.glob(os.path.join(a.local, "*", "whole.h5")))
+    if not boxes:
+        fail(a.local + ": no <condition>/whole.h5")
+    vane = sorted(glob.glob(os.path.join(a.vane, "V*", "fields.h5")) +
+                  glob.glob(os.path.join(a.vane, "dt0.4", "V*", "fields.h5")))
+    if not vane:
+        fail(a.vane + ": no V*/fields.h5")
+    for p in (os.path.join(a.local, "closures.tsv"), os.path.join(a.vane, "closures.tsv")):
+        if not os.path.exists(p):
+            fail(p + ": missing")
+    lc = closures(os.path.join(a.local, "closures.tsv"))
+    vc = closures(os.path.join(a.vane, "closures.tsv"))
+    os.makedirs(a.out, exist_ok=True)
+    box = points(boxes)
+    van = points(vane)
+
+    # mu(I)
+    fig, ax = plt.subplots(figsize=(5.5, 4))
+    ax.errorbar(box["I"], box["mu"], yerr=box["se_mu"], fmt="o", color="C3", ms=5,
+                label="shear box (whole box)")
+    I = np.logspace(-3.5, 0.2, 200)
+    if ("mu_I", "mu_s") in lc:
+        p = [lc[("mu_I", k)][0] for k in ("mu_s", "dmu", "I0")]
+        ax.plot(I, mu_I(I, *p), "C3-", lw=1, label="Eq. 1, boxes: mu_s %.3f" % p[0])
+    if ("mu_I", "mu_s") in vc:
+        p = [vc[("mu_I", k)][0] for k in ("mu_s", "dmu", "I0")]
+        ax.plot(I, mu_I(I, *p), "C0-", lw=1, label="Eq. 1, vane tip layer: mu_s %.3f" % p[0])
+    ax.plot(I, mu_I(I, *PAPER_MU), "k--", lw=1, label="paper (Eq. 1)")
+    save(fig, ax, "I", "mu = tau / P", os.path.join(a.out, "local_mu_I.png"), logy=False)
+
+    # Fig. D.1
+    def scaled_viscosity(s):
+        return s["eta"] * np.sqrt(s["T"]) / (s["P"] * s["d"])
+
+    fig, ax = plt.subplots(figsize=(5.5, 4))
+    m = (van["phi"] > 0.5) & (van["phi"] < PHI_C) & (van["T"] > 0)  # (the dense region, as Fig. D.1)
+    ax.plot(1 - van["phi"][m] / PHI_C, scaled_viscosity(van)[m], ".", color="0.6", ms=2,
+            label="vane, all speeds (bins)")
+    ax.plot(1 - box["phi"] / PHI_C, scaled_viscosity(box), "o", color="C3", ms=5,
+            label="shear box")
+    x = np.logspace(-2.5, np.log10(0.5), 100)
+    ax.plot(x, PAPER_VISC[0] * x ** (-PAPER_VISC[1]), "k--", lw=1, label="paper, a (1 - phi/phi_c)^-b")
+    save(fig, ax, "1 - phi / phi_c", "eta sqrt(T) / (P d)", os.path.join(a.out, "local_figD1.png"))
 
     # T scaling
     def scaled_T(s):
