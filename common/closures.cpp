@@ -55,8 +55,7 @@ double g0_of(const char* closure, G0 g0, double phi, const ClosureParams& p) {
 }
 
 // phi checked for `closure` (allow_zero: whether phi = 0 is in its domain), then g0(phi)
-double g0_checked(const char* closure, G0 g0, double phi, const ClosureParams& p,
-                  bool allow_zero) {
+double g0_checked(const char* closure, G0 g0, double phi, const ClosureParams& p, bool allow_zero) {
   check_phi(closure, phi, p, allow_zero);
   return g0_of(closure, g0, phi, p);
 }

@@ -299,8 +299,8 @@ void File::write_view(const std::string& view, const std::string& source, hsize_
   Handle plist(H5Pcreate(H5P_DATASET_CREATE));
   // "." : the source lies in the file that holds the view, whatever the file is called
   const bool inj = fault::write_fails();
-  if (inj || H5Pset_virtual(plist.get(), view_space.get(), ".", source.c_str(),
-                            src_space.get()) < 0)
+  if (inj ||
+      H5Pset_virtual(plist.get(), view_space.get(), ".", source.c_str(), src_space.get()) < 0)
     fail(view, std::string("cannot create view: ") +
                    (inj ? "No space left on device (injected)" : "HDF5 error"));
   ensure_parents(view);

@@ -44,8 +44,8 @@ std::string hdf_item(const std::string& file, const std::string& dset,
   std::ostringstream o;
   o << std::string(static_cast<size_t>(indent), ' ') << "<DataItem Dimensions=\"";
   for (size_t k = 0; k < dims.size(); ++k) o << (k ? " " : "") << dims[k];
-  o << "\" NumberType=\"" << number_type << "\" Precision=\"" << precision
-    << "\" Format=\"HDF\">" << escape(file) << ":" << escape(dset) << "</DataItem>\n";
+  o << "\" NumberType=\"" << number_type << "\" Precision=\"" << precision << "\" Format=\"HDF\">"
+    << escape(file) << ":" << escape(dset) << "</DataItem>\n";
   return o.str();
 }
 

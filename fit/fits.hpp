@@ -69,11 +69,11 @@ FitResult diffusion_DT(const std::vector<double>& phi, const closures::ClosurePa
 
 // ---- the whole stage --------------------------------------------------------------------------
 struct FitOptions {
-  std::vector<double> depths;      // depths below the free surface / d; empty: scene's
-  closures::ClosureParams cp;      // closure set and constants
-  double DT = 4.0;                 // D_T of Eq. 45 for the L~ fit, -
-  bool skip_failed = false;        // record a failed fit and go on
-  bool fit_alpha1 = false;         // fit alpha1 of Eq. 34 together with alpha3, b2
+  std::vector<double> depths;  // depths below the free surface / d; empty: scene's
+  closures::ClosureParams cp;  // closure set and constants
+  double DT = 4.0;             // D_T of Eq. 45 for the L~ fit, -
+  bool skip_failed = false;    // record a failed fit and go on
+  bool fit_alpha1 = false;     // fit alpha1 of Eq. 34 together with alpha3, b2
   // the g0 of H in the I coefficient of Eq. 33: the paper's text says Eq. 34 (g0_CSM); its
   // quoted alpha3, b2 and Fig. 9 follow from g0_MA (docs/dense-regime.md)
   closures::G0 muKT_g0_H = closures::g0_CSM;

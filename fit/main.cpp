@@ -26,8 +26,8 @@ struct FitCli {
   bool skip_failed = false;
   bool fit_alpha1 = false;
   std::string muKT_H_g0 = "csm";  // g0 of H in Eq. 33's I coefficient: csm (Eq. 34) | ma
-  double DT = 4.0;     // D_T of Eq. 45 for the L~ fit, -
-  double zmin = -1.0;  // lowest height / d (< 0: scene's analysis.zmin)
+  double DT = 4.0;                // D_T of Eq. 45 for the L~ fit, -
+  double zmin = -1.0;             // lowest height / d (< 0: scene's analysis.zmin)
   // closure constants (the paper's values, docs/DESIGN.md §7); e, mu_p: NaN = from the scene's
   // material
   double e = NAN, mu_p = NAN, phi_c = 0.64, a = 0.0085, b = 1.367, alpha1 = 0.58, alpha3 = 0.68,

@@ -173,8 +173,8 @@ void ShearCell::place_initial(InitState& in, const Scene& s) const {
   }
   const double slope = syy > 0 ? syv / syy : 0.0;
   for (size_t i = 0; i < n; ++i)
-    in.vx[i] += (s.shear.gamma_dot - slope) * (in.y[i] - my) - mv +
-                s.shear.gamma_dot * (my - 0.5 * L[1]);
+    in.vx[i] +=
+        (s.shear.gamma_dot - slope) * (in.y[i] - my) - mv + s.shear.gamma_dot * (my - 0.5 * L[1]);
 }
 
 void ShearCell::attrs(SampleAttrs& a, const Scene& s, double) const {
@@ -217,8 +217,8 @@ void ShearCell::pack(const Scene& s, const std::string& scene_toml, const PackOp
     double L[3];
     box_of(s, L);
     const double r_max = 0.5 * s.particles.d_mean * (1 + s.particles.polydispersity);
-    e->set_ghost_layer(std::make_unique<LeesEdwardsGhosts>(
-        L, 0.0, 2 * r_max + s.run.skin * s.particles.d_mean));
+    e->set_ghost_layer(
+        std::make_unique<LeesEdwardsGhosts>(L, 0.0, 2 * r_max + s.run.skin * s.particles.d_mean));
   }
   AtomicOutput out(o.out);
   e->setup();

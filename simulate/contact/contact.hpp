@@ -426,8 +426,7 @@ struct ContactModel {
   // cohesion]. Each part's is lab-frame 3-vectors, odd in the pair (a spring seen from the
   // partner is -xi): the rebuild flips, rotates (seam images) and carries them that way.
   static constexpr int kHist = N::kHist + T::kHist + R::kHist + C::kHist;
-  static_assert(N::kHist % 3 == 0 && T::kHist % 3 == 0 && R::kHist % 3 == 0 &&
-                    C::kHist % 3 == 0,
+  static_assert(N::kHist % 3 == 0 && T::kHist % 3 == 0 && R::kHist % 3 == 0 && C::kHist % 3 == 0,
                 "a part's history: 3-vectors (Engine::rebuild carries them as such)");
   static constexpr int kAtT = N::kHist, kAtR = kAtT + T::kHist, kAtC = kAtR + R::kHist;
   static constexpr bool kTangential = T::kHist > 0;

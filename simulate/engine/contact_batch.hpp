@@ -159,8 +159,8 @@ constexpr const uint8_t (&kCompact)[16][16] = kCompactTable.s;
 // reach where it has one (Reaches). A candidate that was apart at the last evaluation starts
 // with a zero history: its spring and rolling torque are born at first contact.
 template <int H, bool Reaches = false>
-size_t touching(Candidates& C, size_t e0, size_t e1, const double* __restrict hot,
-                ContactBatch& B, double reach = 0) {
+size_t touching(Candidates& C, size_t e0, size_t e1, const double* __restrict hot, ContactBatch& B,
+                double reach = 0) {
   const size_t cap = e1 - e0;
   if (B.i.size() < cap) B.reserve(cap + cap / 4 + 64);
   uint32_t* __restrict BI = B.i.data();

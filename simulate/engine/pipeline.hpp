@@ -106,13 +106,13 @@ struct WallPartner {
   const Model& model;
   double dt;
   WallBatch& B;
-  const double* hot;           // the per-row records: x y z r | vx vy vz m | wx wy wz -
-  PairList& L;                 // the wall list: j = wall, touch flags, history
-  const uint32_t* rows;        // the row of each entry
+  const double* hot;     // the per-row records: x y z r | vx vy vz m | wx wy wz -
+  PairList& L;           // the wall list: j = wall, touch flags, history
+  const uint32_t* rows;  // the row of each entry
   const Wall* walls;
-  const WallPose* poses;       // the walls' poses at this step
-  WallLoad* loads;             // this thread's, per wall
-  const uint64_t* id;          // the rows' ids (records)
+  const WallPose* poses;  // the walls' poses at this step
+  WallLoad* loads;        // this thread's, per wall
+  const uint64_t* id;     // the rows' ids (records)
 
   // Everything the loops use in locals of their own: a store of a touch flag (a byte) may
   // alias any object whose address is known outside, so GCC reloaded the batch's array

@@ -374,7 +374,7 @@ void Engine::rebuild_with() {
   //    a candidate can touch: a pair in contact at the last evaluation is one now)
   build_all_candidates();
   if (!act.empty()) restore_springs(act, nid);  // 5.
-  mark_rebuild();  // 6.
+  mark_rebuild();                               // 6.
   if (trim) malloc_trim(0);
 }
 

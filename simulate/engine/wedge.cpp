@@ -127,8 +127,8 @@ void WedgeGhosts::update_ghosts(Particles& p, size_t g0, size_t g1, double) {
 }
 
 // (update_ghosts on the records: x y z r | vx vy vz m | wx wy wz 0, row r at rec + stride r)
-bool WedgeGhosts::update_ghost_records(double* rec, size_t stride, size_t n, size_t g0,
-                                       size_t g1, double) const {
+bool WedgeGhosts::update_ghost_records(double* rec, size_t stride, size_t n, size_t g0, size_t g1,
+                                       double) const {
   for (size_t g = g0; g < g1; ++g) {
     const double* q = rec + stride * owner_[g];
     double* d = rec + stride * (n + g);

@@ -88,13 +88,14 @@ TEST_CASE("average writes an XDMF sidecar of the fields: a structured (r, z) gri
   for (const auto& b : bad) INFO(b);
   CHECK(bad.empty());
   size_t datasets = 0;
-  for (const char* g : {"/fields", "/stderr", "/valid", "/samples"}) datasets += f.children(g).size();
+  for (const char* g : {"/fields", "/stderr", "/valid", "/samples"})
+    datasets += f.children(g).size();
   CHECK(items == datasets);
   CHECK(vc::testing::lines_with(x, "Center=\"Cell\"") == static_cast<long>(datasets));
   // names carry the units; tensors are 9 components of a bin
-  for (const char* a : {"Name=\"v_theta [m/s]\"", "Name=\"stderr v_theta [m/s]\"",
-                        "Name=\"phi [1]\"", "Name=\"valid density\"",
-                        "Name=\"sigma [Pa]\" AttributeType=\"Tensor\""})
+  for (const char* a :
+       {"Name=\"v_theta [m/s]\"", "Name=\"stderr v_theta [m/s]\"", "Name=\"phi [1]\"",
+        "Name=\"valid density\"", "Name=\"sigma [Pa]\" AttributeType=\"Tensor\""})
     CHECK_THAT(x, Catch::Contains(a));
   CHECK(x.find("Dimensions=\"" + std::to_string(nr) + " " + std::to_string(nz) + " 9\"") !=
         std::string::npos);

@@ -11,7 +11,9 @@ namespace {
 const std::string kRoot = VANECELL_ROOT;
 const std::string kCheck = "/usr/bin/python3 " + kRoot + "/tests/support/check_links.py ";
 std::string tmp(const std::string& name) { return vc::testing::tmp_path("links", name); }
-bool has(const std::string& s, const std::string& what) { return s.find(what) != std::string::npos; }
+bool has(const std::string& s, const std::string& what) {
+  return s.find(what) != std::string::npos;
+}
 }  // namespace
 
 TEST_CASE("every relative link of README.md and docs/*.md resolves", "[docs]") {
@@ -27,11 +29,12 @@ TEST_CASE("the link check fails on a broken link, naming the file and the link",
   const std::string root = tmp("repo");
   REQUIRE(std::system(("rm -rf " + root + " && mkdir -p " + root + "/docs/figures").c_str()) == 0);
   vc::testing::write_file(root + "/docs/figures/fig2.png", "png");
-  vc::testing::write_file(root + "/docs/results.md",
-                          "# Results\n\n## Results of `make demo` (small cell, our data)\n\n"
-                          "## μ(I) — the tip layer\n\n![Fig. 2](figures/fig2.png) and "
-                          "[the methods](methods.md#how-it-works)\n\n```\n[not a link](nowhere.md)\n```\n"
-                          "See [a section](#μi--the-tip-layer) and `[code](gone.md)`.\n");
+  vc::testing::write_file(
+      root + "/docs/results.md",
+      "# Results\n\n## Results of `make demo` (small cell, our data)\n\n"
+      "## μ(I) — the tip layer\n\n![Fig. 2](figures/fig2.png) and "
+      "[the methods](methods.md#how-it-works)\n\n```\n[not a link](nowhere.md)\n```\n"
+      "See [a section](#μi--the-tip-layer) and `[code](gone.md)`.\n");
   vc::testing::write_file(root + "/docs/methods.md", "# Methods\n\n## How it works\n");
   vc::testing::write_file(
       root + "/README.md",
@@ -50,8 +53,9 @@ TEST_CASE("the link check fails on a broken link, naming the file and the link",
 
   // repaired, the same documents pass
   vc::testing::write_file(root + "/docs/design.md", "# Design\n");
-  vc::testing::write_file(root + "/README.md",
-                          "# front page\n\n[design](docs/design.md), [methods](docs/methods.md#how-it-works)\n");
+  vc::testing::write_file(
+      root + "/README.md",
+      "# front page\n\n[design](docs/design.md), [methods](docs/methods.md#how-it-works)\n");
   const auto ok = vc::testing::run_command(kCheck + root);
   INFO(ok.out << ok.err);
   CHECK(ok.code == 0);

@@ -8,8 +8,8 @@
 #include <algorithm>
 #include <cmath>
 #include <fstream>
-#include <map>
 #include <iterator>
+#include <map>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -296,8 +296,9 @@ std::map<std::string, std::vector<std::string>> tsv_rows(const std::string& text
   for (std::string line; std::getline(in, line);) {
     const std::vector<std::string> c = columns(line);
     if (c.size() < 2 || (line[0] == '#' && c[0] != "# failed")) continue;
-    rows[c[0] + "\t" + c[1]] = c[0] == "# failed" ? std::vector<std::string>{}
-                                                  : std::vector<std::string>(c.begin() + 2, c.end());
+    rows[c[0] + "\t" + c[1]] = c[0] == "# failed"
+                                   ? std::vector<std::string>{}
+                                   : std::vector<std::string>(c.begin() + 2, c.end());
   }
   return rows;
 }
@@ -321,7 +322,8 @@ TEST_CASE("the committed closures and profiles are what fit and solve_profile gi
   };
   const std::string base = kRoot + "/data/results/paper-wedge";
   int sets = 0;
-  for (const Set& s : {Set{"", kLargeDt, kLargeDtSet, ""}, Set{kDense, "", kLargeDtSet, kDenseStrain}}) {
+  for (const Set& s :
+       {Set{"", kLargeDt, kLargeDtSet, ""}, Set{kDense, "", kLargeDtSet, kDenseStrain}}) {
     const std::string dir = base + (*s.folder ? std::string("/") + s.folder : "");
     if (!vc::testing::exists(dir + "/closures.tsv")) continue;
     ++sets;
@@ -350,11 +352,13 @@ TEST_CASE("the committed closures and profiles are what fit and solve_profile gi
       for (size_t i = 0; i < w.size(); ++i) CHECK(same_number(g->second[i], w[i]));
     }
     // the profiles of Eq. 45, grid and solution, beside every speed's fields of the set
-    const std::string globs = std::string(" V*/") + (*s.variant ? std::string(" ") + s.variant + "/V*/" : "");
+    const std::string globs =
+        std::string(" V*/") + (*s.variant ? std::string(" ") + s.variant + "/V*/" : "");
     const Result p = vc::testing::run_command(
-        "cd " + dir + " && for v in" + globs + "; do f=$v/profile.h5; [ -f $f ] || echo \"missing: $f\"; "
-        "for d in r T T_dem T_at_dem; do h5diff -p 1e-6 $f " + copy +
-        "/$f /$d >/dev/null 2>&1 || echo \"differs: $f /$d\"; done; done");
+        "cd " + dir + " && for v in" + globs +
+        "; do f=$v/profile.h5; [ -f $f ] || echo \"missing: $f\"; "
+        "for d in r T T_dem T_at_dem; do h5diff -p 1e-6 $f " +
+        copy + "/$f /$d >/dev/null 2>&1 || echo \"differs: $f /$d\"; done; done");
     INFO(p.out << p.err);
     CHECK(p.code == 0);
     CHECK(p.out.empty());

@@ -27,7 +27,8 @@ std::string scene_at(double phi) {
 std::string packed_box(double phi = 0.55) {
   const std::string p = tmp("pack" + std::to_string(phi) + ".h5");
   if (!std::ifstream(p).good()) {
-    const auto r = run_tool("simulate", "pack --scene " + scene_at(phi) + " --out " + p + " --quiet");
+    const auto r =
+        run_tool("simulate", "pack --scene " + scene_at(phi) + " --out " + p + " --quiet");
     REQUIRE(r.code == 0);
   }
   return p;
@@ -42,10 +43,11 @@ std::string sheared_fields(double gamma_dot, double bin, double phi = 0.55) {
   const std::string tag = at + "_" + std::to_string(int(bin));
   const std::string run = tmp("run" + at + ".h5");
   if (!std::ifstream(run).good()) {
-    const auto r = run_tool("simulate", "run --scene " + scene_at(phi) + " --shear.gamma_dot " +
-                                            std::to_string(gamma_dot) + " --init " + packed_box(phi) +
-                                            " --steps " + std::to_string(steps) + " --sample-every " +
-                                            std::to_string(steps / 400) + " --out " + run + " --quiet");
+    const auto r =
+        run_tool("simulate", "run --scene " + scene_at(phi) + " --shear.gamma_dot " +
+                                 std::to_string(gamma_dot) + " --init " + packed_box(phi) +
+                                 " --steps " + std::to_string(steps) + " --sample-every " +
+                                 std::to_string(steps / 400) + " --out " + run + " --quiet");
     REQUIRE(r.code == 0);
   }
   const std::string f = tmp("fields" + tag + ".h5");
@@ -92,8 +94,8 @@ TEST_CASE("the shear box's planar fields: the whole box and its layers", "[pipel
   for (size_t b = 0; b < 3; ++b) {
     for (const char* q : {"P", "tau"}) {
       const double se = std::hypot(error(layers, q, b), error(whole, q));
-      INFO(q << " in layer " << b << ": " << field(layers, q, b) << " against "
-             << field(whole, q) << " +- " << se);
+      INFO(q << " in layer " << b << ": " << field(layers, q, b) << " against " << field(whole, q)
+             << " +- " << se);
       CHECK(std::fabs(field(layers, q, b) - field(whole, q)) < 3 * se);
     }
     CHECK(field(layers, "phi", b) == Approx(field(whole, "phi")).epsilon(0.01));
@@ -158,8 +160,9 @@ TEST_CASE("the committed local rheology is what fit gives today, and draws witho
           "[results][shear]") {
   const std::string dir = std::string(VANECELL_ROOT) + "/data/results/local";
   std::string list;
-  for (const char* c : {"phi0.50_g10", "phi0.54_g10", "phi0.55_g10", "phi0.55_g20", "phi0.57_g10",
-                        "phi0.59_g10", "phi0.60_g10", "phi0.61_g10", "phi0.62_g10", "phi0.625_g10"}) {
+  for (const char* c :
+       {"phi0.50_g10", "phi0.54_g10", "phi0.55_g10", "phi0.55_g20", "phi0.57_g10", "phi0.59_g10",
+        "phi0.60_g10", "phi0.61_g10", "phi0.62_g10", "phi0.625_g10"}) {
     const std::string f = dir + "/" + c + "/whole.h5";
     REQUIRE(std::ifstream(f).good());
     // written by clean builds (a writer's version without "-dirty")

@@ -394,8 +394,9 @@ TEST_CASE("import: contact forces keep their sign: a settled bed is compressed",
   }
 }
 
-TEST_CASE("import: a LIGGGHTS vane with its blades at 0 degrees and no shaft, by geometry.blade_phase",
-          "[blackbox][import][vane]") {
+TEST_CASE(
+    "import: a LIGGGHTS vane with its blades at 0 degrees and no shaft, by geometry.blade_phase",
+    "[blackbox][import][vane]") {
   // LIGGGHTS' usual vane: six thin blades at 0, 60, ..., 300 degrees from the axis (no shaft).
   // One particle midway between each pair of blades (30 + 60 k degrees), at r = 3 d; ids as a
   // LIGGGHTS dump numbers them (from 101). With the default blade_phase (30 degrees: blades

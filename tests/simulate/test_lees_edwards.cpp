@@ -153,10 +153,10 @@ TEST_CASE("a contact across the sheared boundary is the same contact in free spa
       const auto& a = le.particles();
       const auto& b = ref.particles();
       const size_t i = row_of(le, id), j = row_of(ref, id);
-      worst_f = std::max(worst_f, std::hypot(std::hypot(a.fx[i] - b.fx[j], a.fy[i] - b.fy[j]),
-                                             a.fz[i] - b.fz[j]));
-      worst_t = std::max(worst_t, std::hypot(std::hypot(a.tx[i] - b.tx[j], a.ty[i] - b.ty[j]),
-                                             a.tz[i] - b.tz[j]));
+      worst_f = std::max(
+          worst_f, std::hypot(std::hypot(a.fx[i] - b.fx[j], a.fy[i] - b.fy[j]), a.fz[i] - b.fz[j]));
+      worst_t = std::max(
+          worst_t, std::hypot(std::hypot(a.tx[i] - b.tx[j], a.ty[i] - b.ty[j]), a.tz[i] - b.tz[j]));
       max_f = std::max(max_f, std::hypot(std::hypot(b.fx[j], b.fy[j]), b.fz[j]));
     }
   }
@@ -165,9 +165,9 @@ TEST_CASE("a contact across the sheared boundary is the same contact in free spa
                         << "; force error " << worst_f << " N of " << max_f << " N, torque error "
                         << worst_t << " N m");
   REQUIRE(contact_steps > 10);
-  CHECK(ghost_steps > 3);        // part of the contact was across the sheared boundary
+  CHECK(ghost_steps > 3);              // part of the contact was across the sheared boundary
   CHECK(ghost_steps < contact_steps);  // and part of it a real pair, after A's wrap
-  CHECK(le.stats().wraps >= 2);  // A through y = 0 and through x = 0
+  CHECK(le.stats().wraps >= 2);        // A through y = 0 and through x = 0
   CHECK(le.stats().lost_springs == 0);
   CHECK(worst_f < 1e-9 * max_f);
   CHECK(worst_t < 1e-9 * max_f * R);
@@ -193,9 +193,9 @@ TEST_CASE("the shear box packs at its phi and keeps the imposed mean shear",
   CHECK(pf.attr_double("/", "packing_fraction") == Approx(phi).epsilon(1e-12));
   const std::string out = vc::testing::tmp_path("shear", "run.h5");
   // 60,000 steps of 3.6e-6 s: a strain of 4.3, 10 snapshots over its second half
-  const auto rn = run_tool("simulate", "run --scene " + scene + " --init " + pack +
-                                           " --steps 60000 --sample-every 3000 --out " + out +
-                                           " --quiet");
+  const auto rn =
+      run_tool("simulate", "run --scene " + scene + " --init " + pack +
+                               " --steps 60000 --sample-every 3000 --out " + out + " --quiet");
   REQUIRE(rn.code == 0);
   auto f = vc::h5::File::open(out);
   const auto shape = f.shape("/snapshots/position");
@@ -252,7 +252,8 @@ TEST_CASE("the shear box packs at its phi and keeps the imposed mean shear",
 
 TEST_CASE("shear scenes that cannot run are refused in one line", "[blackbox][shear]") {
   using vc::testing::run_tool;
-  const std::string base = "[geometry]\nkind = \"shear\"\nbox = [8.0, 8.0, 8.0]\n[run]\ngravity = 0.0\n";
+  const std::string base =
+      "[geometry]\nkind = \"shear\"\nbox = [8.0, 8.0, 8.0]\n[run]\ngravity = 0.0\n";
   struct Bad {
     const char* what;
     std::string toml;
@@ -268,7 +269,8 @@ TEST_CASE("shear scenes that cannot run are refused in one line", "[blackbox][sh
        "[geometry]\nkind = \"shear\"\nbox = [8.0, 8.0, 8.0]\nRi = 27.5\n[run]\ngravity = 0.0\n",
        "geometry.Ri"},
       {"a box narrower than two cut-offs across the gradient",
-       "[geometry]\nkind = \"shear\"\nbox = [8.0, 2.7, 8.0]\n[run]\ngravity = 0.0\n", "two cut-offs"},
+       "[geometry]\nkind = \"shear\"\nbox = [8.0, 2.7, 8.0]\n[run]\ngravity = 0.0\n",
+       "two cut-offs"},
   };
   for (const auto& b : bad) {
     INFO(b.what);
@@ -296,10 +298,10 @@ TEST_CASE("a shear box killed mid-run resumes bit for bit", "[blackbox][checkpoi
                           "[run]\ngravity = 0.0\nthreads = 2\n[shear]\nphi = 0.56\n"
                           "gamma_dot = 40.0\n";
   const std::string pack = tmp_path("shear", "ck_pack.h5");
-  REQUIRE(std::system((env + sim + " pack --scene " + scene + " --out " + pack + " --quiet").c_str()) ==
-          0);
-  const std::string args = " run --scene " + scene + " --init " + pack +
-                           " --steps 24000 --sample-every 4000 --quiet";
+  REQUIRE(std::system(
+              (env + sim + " pack --scene " + scene + " --out " + pack + " --quiet").c_str()) == 0);
+  const std::string args =
+      " run --scene " + scene + " --init " + pack + " --steps 24000 --sample-every 4000 --quiet";
   const std::string ref = tmp_path("shear", "ck_ref.h5"), out = tmp_path("shear", "ck_out.h5");
   const std::string ck = tmp_path("shear", "ck_run.ck");
   REQUIRE(std::system((env + sim + args + " --out " + ref).c_str()) == 0);

@@ -25,7 +25,6 @@ double Lz(const Engine& e) {
   return L;
 }
 
-
 // Distance between wedge particle (row i of w) and the nearest periodic copy of reference row
 // j of r (rotations by k alpha), and the k found.
 double image_distance(const Engine& w, size_t i, const Engine& r, size_t j, int period,

@@ -64,14 +64,17 @@ inline bool well_formed(const std::string& s, std::string* why) {
 /// What is wrong with the HDF DataItems of a sidecar (empty: nothing): each must name
 /// h5_name:/dataset of the file at h5_path, with Dimensions whose product is the dataset's size.
 /// items (if given) gets the number of HDF DataItems.
-inline std::vector<std::string> hdf_item_problems(const std::string& xdmf, const std::string& h5_name,
-                                                  const std::string& h5_path, size_t* items = nullptr) {
+inline std::vector<std::string> hdf_item_problems(const std::string& xdmf,
+                                                  const std::string& h5_name,
+                                                  const std::string& h5_path,
+                                                  size_t* items = nullptr) {
   std::vector<std::string> bad;
   const std::regex item(
       R"re(<DataItem Dimensions="([0-9 ]+)"[^>]*Format="HDF">([^<:]+):([^<]+)</DataItem>)re");
   auto f = vc::h5::File::open(h5_path);
   size_t n = 0;
-  for (auto it = std::sregex_iterator(xdmf.begin(), xdmf.end(), item); it != std::sregex_iterator(); ++it, ++n) {
+  for (auto it = std::sregex_iterator(xdmf.begin(), xdmf.end(), item); it != std::sregex_iterator();
+       ++it, ++n) {
     const std::string dims = (*it)[1], file = (*it)[2], dset = (*it)[3];
     if (file != h5_name) bad.push_back(dset + ": names file " + file);
     if (!f.exists(dset)) {
