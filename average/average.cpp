@@ -104,7 +104,6 @@ namespace {
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
-
 Grid bin_grid(double Ri, double rmax, double zmax, double delta, double alpha) {
   Grid g;
   g.alpha = alpha;
@@ -120,9 +119,6 @@ Grid bin_grid(double Ri, double rmax, double zmax, double delta, double alpha) {
   for (size_t k = 0; k <= g.nz; ++k) g.ze.push_back(k * delta);
   return g;
 }
-
-
-
 
 // Volume fractions of a sphere (centre r, z, radius R) in the bins, appended to out.
 void particle_weights(const Ctx& cx, double r, double z, double R, std::vector<Weight>& out) {
@@ -245,8 +241,6 @@ void segment_pieces(const Ctx& cx, const double* x0, const double* l, std::vecto
     if (dt > 0) push_at(0.5 * (ts[k] + ts[k + 1]), dt);
   }
 }
-
-
 
 void accumulate_snapshot(const Ctx& cx, const std::vector<double>& radius, const SnapshotInput& in,
                          std::vector<Particle>& parts, std::vector<std::vector<Acc>>& tacc,
@@ -508,23 +502,43 @@ std::vector<size_t> select_snapshots(const Params& p, const Input& in) {
   return sel;
 }
 
+// The chute's bulk, where its layers are valid: from this far above its base (d; the base's
+// roughness orders the first grains) to this far below its bed height (the dilute surface
+// layer, where grains leave the flow on ballistic flights).
+constexpr double kChuteBase = 2.0, kChuteSurface = 3.0;
+
 // The grid and kernel of the average: r to the outer wall (or the farthest particle without
 // one), z to the top of the highest particle of the first selected snapshot (or the bed
 // height if higher); pos: that snapshot's positions.
 // The shear box's grid (grid.hpp): layers of about `bin` across the gradient y, as many as
-// fit Ly (one: the whole box), the whole height as one z bin.
+// fit Ly (one: the whole box), the whole height as one z bin. The chute's: layers of `bin`
+// from its floor z = 0 up to 4 d above the bed height (grains above, in flight, are outside),
+// the whole box across the slope as one bin.
 Ctx planar_context(const Params& p, const Input& in, const Scene& s, const Fields& out) {
+  const bool chute = s.geometry.kind == "chute";
   if (p.kernel != Kernel::box)
-    throw Error("average: the shear box is averaged over exact layers (--kernel box)");
+    throw Error(std::string("average: the ") + (chute ? "chute" : "shear box") +
+                " is averaged over exact layers (--kernel box)");
   Ctx cx;
   cx.d = in.d;
   for (int c = 0; c < 3; ++c) cx.L[c] = s.geometry.box.at(c) * s.particles.d_mean;
-  if (!in.f.has_attr("/", layout::samples::attr_shear_velocity))
-    throw Error(in.f.path() + ": /: a shear box's particle file needs attribute 'shear_velocity'");
-  cx.shear_velocity = in.f.attr_double("/", layout::samples::attr_shear_velocity);
   Grid& g = cx.g;
   g.planar = true;
   g.alpha = cx.L[0];
+  if (chute) {
+    cx.grad = 2;
+    cx.periodic_grad = false;
+    g.delta = out.bin_d * in.d;
+    const size_t n = std::max<size_t>(1, std::ceil((in.H + 4 * in.d) / g.delta));
+    for (size_t i = 0; i <= n; ++i) g.re.push_back(g.delta * i);
+    g.nr = n;
+    g.ze = {0.0, cx.L[1]};
+    g.nz = 1;
+    return cx;
+  }
+  if (!in.f.has_attr("/", layout::samples::attr_shear_velocity))
+    throw Error(in.f.path() + ": /: a shear box's particle file needs attribute 'shear_velocity'");
+  cx.shear_velocity = in.f.attr_double("/", layout::samples::attr_shear_velocity);
   const size_t n = std::max<size_t>(1, std::lround(cx.L[1] / (out.bin_d * in.d)));
   g.delta = cx.L[1] / n;
   for (size_t i = 0; i <= n; ++i) g.re.push_back(cx.L[1] * i / n);
@@ -647,9 +661,9 @@ Fields compute_fields(const Params& p) {
 
   std::vector<double> pos;
   double rmax = 0;
-  const bool planar = scene.geometry.kind == "shear";
-  const Ctx cx = planar ? planar_context(p, in, scene, out)
-                        : make_context(p, in, out, pos, sel.front(), rmax);
+  const bool planar = scene.geometry.kind == "shear" || scene.geometry.kind == "chute";
+  const Ctx cx =
+      planar ? planar_context(p, in, scene, out) : make_context(p, in, out, pos, sel.front(), rmax);
   const Grid& g = cx.g;
   const size_t nb = g.nbins();
   const double d = in.d, delta = out.bin_d * d;
@@ -706,10 +720,16 @@ Fields compute_fields(const Params& p) {
   // Validity per field set (each judges its own fields, field_sets.hpp); /fields/valid is
   // their conjunction. With one block every /stderr is NaN, so nothing is valid.
   Values se{out.stderr_, {}};
-  // (the shear box has no bottom: --zmin does not apply)
+  // (the shear box has no bottom: --zmin does not apply; the chute's layers are analysed in
+  // its bulk, from kChuteBase above the base to kChuteSurface below the bed height)
   const double zlow = planar ? -INFINITY : out.zmin * d * (1 - 1e-12) - 1e-15;
+  const bool chute = scene.geometry.kind == "chute";
+  const double blo = (scene.chute.base + kChuteBase) * d, bhi = in.H - kChuteSurface * d;
   out.valid_set = Std::valid(nb, total, all, se, [&](size_t q) {
-    return sets::ValidCtx{g.ze[q % g.nz] >= zlow, p.min_samples, out.strain_min};
+    const size_t ir = q / g.nz;
+    const bool inside = chute ? g.re[ir] >= blo * (1 - 1e-12) && g.re[ir + 1] <= bhi * (1 + 1e-12)
+                              : g.ze[q % g.nz] >= zlow;
+    return sets::ValidCtx{inside, p.min_samples, out.strain_min};
   });
   out.valid.assign(nb, 1);
   out.n_particles.resize(nb);

@@ -16,9 +16,10 @@ using Std = sets::Standard;
 using Acc = Std::Sums;
 
 // Axisymmetric: r bins (edges re) by z bins (ze) of a wedge of angle alpha. Planar (the shear
-// box): the field's r is the gradient direction y, theta the flow direction x, z the
-// vorticity direction z; layers in y (re) over the whole height (one z bin), each alpha = Lx
-// long.
+// box, the chute): the field's r is the gradient direction (y in the shear box, z, the
+// height, in the chute), theta the flow direction x, z the vorticity direction (z, y); layers
+// across the gradient (re), each the whole box along x (alpha = Lx) and the vorticity
+// direction (one z bin).
 struct Grid {
   std::vector<double> re, ze;  // edges
   size_t nr = 0, nz = 0;
@@ -62,9 +63,13 @@ struct Ctx {
   Kernel kernel = Kernel::box;
   double sigma_k = 0;  // Gaussian standard deviation (m)
   double d = 0;        // d_mean
-  // planar: the box's lengths (m) and the speed of its copy above, gamma_dot Ly (m/s)
+  // planar: the box's lengths (m) and the speed of its copy above, gamma_dot Ly (m/s); the
+  // gradient axis (1: y, the shear box's; 2: z, the chute's depth), periodic or not (the
+  // chute's base below and free surface above); the vorticity axis is the third
   double L[3] = {0, 0, 0};
   double shear_velocity = 0;
+  int grad = 1;
+  bool periodic_grad = true;
 };
 
 struct Particle {
@@ -83,7 +88,7 @@ struct SnapshotInput {
   double time = 0;  // s (planar: the images' offset D = shear_velocity time)
 };
 
-/// One snapshot of the shear box into `acc` (planar grid; planar.cpp).
+/// One snapshot of the shear box or the chute into `acc` (planar grid; planar.cpp).
 void accumulate_planar(const Ctx& cx, const std::vector<double>& radius, const SnapshotInput& in,
                        std::vector<std::vector<Acc>>& tacc, std::vector<Acc>& acc, long& outside);
 

@@ -43,6 +43,8 @@ inline constexpr const char* attr_speed = "speed";
 inline constexpr const char* attr_omega = "omega";
 // kind shear: the speed of the box above relative to the box below, gamma_dot Ly (m/s)
 inline constexpr const char* attr_shear_velocity = "shear_velocity";
+// kind chute: particles 0 .. fixed_particles - 1 are the base's fixed grains
+inline constexpr const char* attr_fixed_particles = "fixed_particles";
 inline constexpr const char* attr_d_mean = "d_mean";
 inline constexpr const char* attr_rho_p = "rho_p";
 inline constexpr const char* attr_gravity = "gravity";

@@ -100,22 +100,32 @@ void add_scene_options(CLI::App& app, Scene& scene, bool scene_required) {
 }
 
 void check_keys_of_kind(const CLI::App& app, const Scene& scene) {
-  if (scene.geometry.kind != "shear") return;
-  // a vane key in a shear box is a scene written for another cell, or a typo of one
-  for (const char* k : {"Ri", "Ro", "height", "Hm", "blades", "blade_thickness", "shaft_radius",
-                        "blade_phase", "wedge_blades"}) {
-    const CLI::Option* o = app.get_option_no_throw(std::string("--geometry.") + k);
+  const std::string& kind = scene.geometry.kind;
+  if (kind != "shear" && kind != "chute") return;
+  const char* cell =
+      kind == "shear" ? "a shear box (geometry.kind = shear)" : "a chute (geometry.kind = chute)";
+  auto refuse_set = [&](const std::string& key, const std::string& owner) {
+    const CLI::Option* o = app.get_option_no_throw("--" + key);
     if (o && o->count() > 0)
-      throw Error(std::string("invalid scene: geometry.") + k +
-                  " is a key of the vane cell; a shear box (geometry.kind = shear) reads none");
-  }
+      throw Error("invalid scene: " + key + " is a key of " + owner + "; " + cell + " reads none");
+  };
+  // a key of another cell is a scene written for that cell, or a typo of one
+  for (const char* k : {"Ri", "Ro", "height", "Hm", "blades", "blade_thickness", "shaft_radius",
+                        "blade_phase", "wedge_blades"})
+    refuse_set(std::string("geometry.") + k, "the vane cell");
+  if (kind == "shear")
+    for (const char* k : {"angle", "base"}) refuse_set(std::string("chute.") + k, "the chute");
+  else
+    for (const char* k : {"phi", "gamma_dot"})
+      refuse_set(std::string("shear.") + k, "the shear box");
 }
 
 void validate(const Scene& s) {
   auto bad = [](const std::string& m) { throw Error("invalid scene: " + m); };
   const auto& g = s.geometry;
-  if (g.kind != "vane" && g.kind != "box" && g.kind != "shear" && g.kind != "none")
-    bad("geometry.kind must be vane, box, shear or none (got '" + g.kind + "')");
+  if (g.kind != "vane" && g.kind != "box" && g.kind != "shear" && g.kind != "chute" &&
+      g.kind != "none")
+    bad("geometry.kind must be vane, box, shear, chute or none (got '" + g.kind + "')");
   if (g.kind == "vane") {
     if (!(g.Ri > 0)) bad("geometry.Ri must be > 0");
     if (!(g.Ro > g.Ri)) bad("geometry.Ro must be larger than geometry.Ri");
@@ -127,10 +137,11 @@ void validate(const Scene& s) {
     if (!(g.blade_thickness > 0)) bad("geometry.blade_thickness must be > 0");
     if (!(g.shaft_radius >= 0) || !(g.shaft_radius < g.Ri))
       bad("geometry.shaft_radius must be in [0, Ri)");
-    if (!std::isfinite(g.blade_phase)) bad("geometry.blade_phase must be a finite angle in degrees");
+    if (!std::isfinite(g.blade_phase))
+      bad("geometry.blade_phase must be a finite angle in degrees");
   }
   if (g.box.size() != 3) bad("geometry.box needs three lengths");
-  if (g.kind == "box" || g.kind == "shear")
+  if (g.kind == "box" || g.kind == "shear" || g.kind == "chute")
     for (double b : g.box)
       if (!(b > 0)) bad("geometry.box lengths must be > 0");
   if (g.kind == "shear") {
@@ -141,6 +152,17 @@ void validate(const Scene& s) {
     if (!(s.shear.gamma_dot > 0 && std::isfinite(s.shear.gamma_dot)))
       bad("shear.gamma_dot must be > 0 s-1");
     if (s.run.gravity != 0) bad("run.gravity must be 0 in a shear box (kind = shear)");
+  }
+  if (g.kind == "chute") {
+    // a flat or vertical chute has no steady flow: the grains rest, or fall freely
+    if (!(s.chute.angle > 0 && s.chute.angle < 90))
+      bad("chute.angle must be in (0, 90) degrees (got " + std::to_string(s.chute.angle) + ")");
+    if (!(s.chute.base > 0 && std::isfinite(s.chute.base)))
+      bad("chute.base must be > 0 d: a chute needs a rough base of fixed grains (got " +
+          std::to_string(s.chute.base) + ")");
+    if (!(s.chute.base < g.box.at(2)))
+      bad("chute.base must be below the pour's height geometry.box[2]");
+    if (!(s.run.gravity > 0)) bad("run.gravity must be > 0 in a chute (kind = chute)");
   }
   const auto& p = s.particles;
   if (!(p.d_mean > 0)) bad("particles.d_mean must be > 0");

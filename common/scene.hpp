@@ -15,7 +15,7 @@ class App;
 namespace vc {
 
 struct GeometryParams {
-  std::string kind = "vane";     // vane | box | shear | none
+  std::string kind = "vane";     // vane | box | shear | chute | none
   double Ri = 27.5;              // blade tip radius / d
   double Ro = 57.5;              // outer wall radius / d
   double height = 38.0;          // bed height after cutting / d
@@ -26,8 +26,9 @@ struct GeometryParams {
   // angle of blade 0 at t = 0 / degrees; blade k at blade_phase + 360 k / blades. The default
   // puts the 6 blades midway between the seams of any periodic wedge (30 + 60 k).
   double blade_phase = 30.0;
-  int wedge_blades = 6;                       // blades in the simulated wedge (= blades: full cell)
-  // kind = box: walls at 0 and at these / d; kind = shear: the periodic box's lengths / d
+  int wedge_blades = 6;  // blades in the simulated wedge (= blades: full cell)
+  // kind = box: walls at 0 and at these / d; kind = shear: the periodic box's lengths / d;
+  // kind = chute: its periodic lengths x, y and the height of its pour / d
   std::vector<double> box{20.0, 20.0, 40.0};
 };
 
@@ -105,6 +106,13 @@ struct ShearParams {
   double gamma_dot = 10.0;  // shear rate / s-1
 };
 
+/// An inclined chute (geometry.kind = chute): periodic in x and y, a rough base of fixed grains,
+/// gravity tilted by `angle` towards +x, a free surface.
+struct ChuteParams {
+  double angle = 24.0;  // inclination / degrees, in (0, 90)
+  double base = 1.5;    // thickness of the base: grains of the pour whose centres lie below / d
+};
+
 struct Scene {
   GeometryParams geometry;
   ParticleParams particles;
@@ -114,13 +122,14 @@ struct Scene {
   AnalysisParams analysis;
   PackParams pack;
   ShearParams shear;
+  ChuteParams chute;
 };
 
 /// One visitor over every scene key: section, key, reference to the value, help text with
 /// unit. Binding to CLI11 and writing TOML both go through it, so the key list exists once.
 template <class S, class F>
 void visit_scene(S& s, F&& f) {
-  f("geometry", "kind", s.geometry.kind, "vane | box | shear | none");
+  f("geometry", "kind", s.geometry.kind, "vane | box | shear | chute | none");
   f("geometry", "Ri", s.geometry.Ri, "blade tip radius / d");
   f("geometry", "Ro", s.geometry.Ro, "outer wall radius / d");
   f("geometry", "height", s.geometry.height, "bed height after cutting / d");
@@ -131,12 +140,12 @@ void visit_scene(S& s, F&& f) {
   f("geometry", "blade_phase", s.geometry.blade_phase,
     "angle of blade 0 at t = 0 / degrees (blade k at blade_phase + 360 k / blades)");
   f("geometry", "wedge_blades", s.geometry.wedge_blades, "blades in the periodic wedge");
-  f("geometry", "box", s.geometry.box, "box lengths x y z / d (kind = box, shear)");
+  f("geometry", "box", s.geometry.box, "box lengths x y z / d (kind = box, shear, chute)");
   f("particles", "d_mean", s.particles.d_mean, "mean diameter / m");
   f("particles", "polydispersity", s.particles.polydispersity,
     "half-width of uniform diameters / d_mean");
   f("particles", "density", s.particles.density, "particle density / kg m-3");
-  f("particles", "count", s.particles.count, "particles to pour (kind = box; 0: fill)");
+  f("particles", "count", s.particles.count, "particles to pour (kind = box, chute; 0: fill)");
   f("material", "young", s.material.young, "Young's modulus / Pa");
   f("material", "poisson", s.material.poisson, "Poisson ratio");
   f("material", "restitution", s.material.restitution, "normal restitution coefficient");
@@ -178,6 +187,9 @@ void visit_scene(S& s, F&& f) {
     "background drag after stiffening and after the cut / s-1 (then relaxed without; 0: none)");
   f("shear", "phi", s.shear.phi, "solid fraction of the shear box (kind = shear; pack makes it)");
   f("shear", "gamma_dot", s.shear.gamma_dot, "shear rate / s-1 (kind = shear)");
+  f("chute", "angle", s.chute.angle, "inclination of the chute / degrees (kind = chute)");
+  f("chute", "base", s.chute.base,
+    "thickness of the fixed base: poured grains with centres below it / d (kind = chute)");
 }
 
 /// Refuses an empty or whitespace-only scene file and one without a [geometry] section

@@ -81,7 +81,7 @@ FieldsData read_fields(const std::string& path) {
   } catch (const std::exception& e) {
     throw Error(path + ": /: attribute '" + L::attr_scene + "': " + e.what());
   }
-  F.planar = F.scene.geometry.kind == "shear";
+  F.planar = F.scene.geometry.kind == "shear" || F.scene.geometry.kind == "chute";
   if (!(F.d > 0) || !(F.rho_p > 0) ||
       (!F.planar && (!(F.Ro > F.Ri) || !(F.Ri > 0) || !(F.bed_height > 0))))
     throw Error(path +

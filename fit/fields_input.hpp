@@ -17,10 +17,11 @@ struct FieldsData {
   double speed = 0, omega = 0;                     // V (-), rad/s
   double d = 0, rho_p = 0, gravity = 0;            // m, kg/m3, m/s2
   double Ri = 0, Ro = 0, bed_height = 0, bin = 0;  // m
-  // the shear box's fields (geometry.kind = shear): r is the gradient direction y, every bin
-  // a point of the local rheology (no tip layer, no depths)
+  // the fields of a homogeneous flow (geometry.kind = shear, or chute): r is the gradient
+  // direction (the box's y, the chute's height z), every valid bin a point of the local
+  // rheology (no tip layer, no depths)
   bool planar = false;
-  std::vector<double> r, z;                        // bin centres, m
+  std::vector<double> r, z;  // bin centres, m
   size_t nr = 0, nz = 0;
   // [nr, nz] row-major, index i*nz + j; NaN where the field's group is not valid
   std::vector<double> phi, v_theta, T, P, tau, gamma_dot, eta, mu, I;

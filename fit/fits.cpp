@@ -721,26 +721,28 @@ std::vector<FitResult> fits_from_fields(const std::vector<FieldsData>& fields,
 
   std::vector<FitResult> out;
   Runner run{opt, out};
-  // The shear box's fields give the local laws of the same definitions from every bin; the
-  // vane's stress and velocity profiles and L~ of Eq. 45 have no meaning there.
+  // The homogeneous flows' fields (the shear box's, the chute's) give the local laws of the
+  // same definitions from every valid bin; the vane's stress and velocity profiles and L~ of
+  // Eq. 45 have no meaning there. Shear boxes and chutes may be fitted together.
   size_t planar = 0;
   for (const FieldsData& F : fields) planar += F.planar;
   if (planar != 0 && planar != fields.size()) {
     auto first = [&](bool p) {
-      return std::find_if(fields.begin(), fields.end(),
-                          [&](const FieldsData& F) { return F.planar == p; })->path;
+      return *std::find_if(fields.begin(), fields.end(),
+                           [&](const FieldsData& F) { return F.planar == p; });
     };
-    throw Error("fit: the shear box's fields and the vane's are fitted apart (" + first(true) +
-                " is a shear box, " + first(false) + " a vane cell)");
+    throw Error("fit: the homogeneous flows' fields and the vane's are fitted apart (" +
+                first(true).path + " is a " + first(true).scene.geometry.kind + " cell, " +
+                first(false).path + " a vane cell)");
   }
   const DepthRows rows(fields, depths);
   if (!planar) profile_fits(rows, depths, run);  // (1)
-  mu_I_fit(fields, zmin, run);      // (2)
-  T_scaling_fit(rows, opt, run);    // (3)
-  viscosity_fit(rows, opt, run);    // (4)
-  mu_KT_fit(rows, opt, run);        // (5)
-  correlation_fit(rows, opt, run);  // (6)
-  diffusion_fit(rows, opt, run);    // (7a)
+  mu_I_fit(fields, zmin, run);                   // (2)
+  T_scaling_fit(rows, opt, run);                 // (3)
+  viscosity_fit(rows, opt, run);                 // (4)
+  mu_KT_fit(rows, opt, run);                     // (5)
+  correlation_fit(rows, opt, run);               // (6)
+  diffusion_fit(rows, opt, run);                 // (7a)
   if (planar) return out;
   // (7b) best L~ of Eq. 45 for the given D_T, per speed at depth Hm, and their weighted mean.
   fit_temperature(

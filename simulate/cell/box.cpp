@@ -1,4 +1,4 @@
-// The box cell's pour (`simulate pack` for kind box).
+// The box cell's pour (`simulate pack` for kind box) and the lattice it pours from.
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -14,8 +14,7 @@
 
 namespace vc::sim {
 
-void pack_box(const Scene& s, const std::string& scene_toml, const PackOptions& o) {
-  if (!(s.run.gravity > 0)) throw Error("simulate pack needs run.gravity > 0 to pour a bed");
+InitState pour_lattice(const Scene& s) {
   const double d = s.particles.d_mean, p = s.particles.polydispersity;
   const double Lx = s.geometry.box[0] * d, Ly = s.geometry.box[1] * d, Lz = s.geometry.box[2] * d;
   const double dmax = d * (1 + p);
@@ -43,6 +42,14 @@ void pack_box(const Scene& s, const std::string& scene_toml, const PackOptions& 
     init.radius.push_back(0.5 * d * (1 - p + 2 * p * rng.uniform()));
     for (auto* v : {&init.vx, &init.vy, &init.vz, &init.wx, &init.wy, &init.wz}) v->push_back(0.0);
   }
+  return init;
+}
+
+void pack_box(const Scene& s, const std::string& scene_toml, const PackOptions& o) {
+  if (!(s.run.gravity > 0)) throw Error("simulate pack needs run.gravity > 0 to pour a bed");
+  const double d = s.particles.d_mean;
+  const double Lx = s.geometry.box[0] * d, Ly = s.geometry.box[1] * d;
+  const InitState init = pour_lattice(s);
   auto e = make_engine(s, init);
   AtomicOutput out(o.out);
   auto writer =

@@ -4,6 +4,7 @@
 
 #include "error.hpp"
 #include "format.hpp"
+#include "simulate/cell/chute.hpp"
 #include "simulate/cell/rng.hpp"
 #include "simulate/cell/shear.hpp"
 #include "simulate/cell/vane.hpp"
@@ -13,8 +14,9 @@ namespace vc::sim {
 void CellGeometry::same_cell(const Scene&, const Scene&, const std::string&) const {}
 
 void CellGeometry::pack(const Scene&, const std::string&, const PackOptions&) const {
-  throw Error(std::string("simulate pack supports geometry.kind = box, shear or vane (got ") + kind() +
-              ")");
+  throw Error(
+      std::string("simulate pack supports geometry.kind = box, shear, chute or vane (got ") +
+      kind() + ")");
 }
 
 namespace {
@@ -224,8 +226,9 @@ std::unique_ptr<CellGeometry> make_cell(const Scene& s) {
   if (k == "vane") return std::make_unique<VaneCell>();
   if (k == "box") return std::make_unique<BoxCell>();
   if (k == "shear") return std::make_unique<ShearCell>();
+  if (k == "chute") return std::make_unique<ChuteCell>();
   if (k == "none") return std::make_unique<FreeCell>();
-  throw Error("geometry.kind = '" + k + "' is not a cell (vane | box | shear | none)");
+  throw Error("geometry.kind = '" + k + "' is not a cell (vane | box | shear | chute | none)");
 }
 
 void check_init_scene(const Scene& s, const std::string& stored, const std::string& source) {

@@ -18,7 +18,7 @@ namespace vc::sim {
 class CellGeometry {
  public:
   virtual ~CellGeometry() = default;
-  /// geometry.kind of the scene ("box", "vane", "none").
+  /// geometry.kind of the scene ("box", "vane", "shear", "chute", "none").
   virtual const char* kind() const = 0;
   /// Checks beyond validate() for this kind (one-line vc::Error).
   virtual void check_scene(const Scene&) const {}
@@ -29,6 +29,12 @@ class CellGeometry {
   virtual void add_walls(Engine&, const Scene&, double speed, double r_max) const {
     (void)speed;
     (void)r_max;
+  }
+  /// The gravity of the cell's frame / m s-2: along -z (gz) and along +x (gx); run.gravity
+  /// straight down, but for the chute's, tilted by its angle.
+  virtual void gravity(const Scene& s, double& gz, double& gx) const {
+    gz = s.run.gravity;
+    gx = 0;
   }
   /// The cell's fields of a particle file's root attributes.
   virtual void attrs(SampleAttrs&, const Scene&, double speed) const { (void)speed; }
@@ -62,6 +68,11 @@ std::unique_ptr<CellGeometry> make_cell(const Scene& s);
 /// valid for the cell and particles it was made for); material and run keys may differ.
 /// Throws naming the first key that differs; an empty stored scene is accepted.
 void check_init_scene(const Scene& s, const std::string& stored_toml, const std::string& source);
+
+/// The loose lattice a pour starts from: particles.count spheres (0: as many as fit) of the
+/// scene's sizes at rest on a jittered cubic lattice of spacing 1.1 d_max filling geometry.box
+/// from its floor up (box.cpp; one-line vc::Error when they do not fit).
+InitState pour_lattice(const Scene& s);
 
 /// `simulate pack` for kind box: pours particles.count spheres from a loose lattice and
 /// settles them (the box cell's pack, cell.hpp).

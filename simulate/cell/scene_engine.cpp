@@ -46,6 +46,8 @@ SampleAttrs sample_attrs(const Scene& s, const Engine& e, double speed) {
   a.wedge_angle = 2 * kPi;
   make_cell(s)->attrs(a, s, speed);
   a.dt = e.dt();
+  const Particles& P = e.particles();
+  for (size_t i = 0; i < P.n_real; ++i) a.fixed_particles += P.fixed(i);
   return a;
 }
 
@@ -82,11 +84,10 @@ InitState rows_of(const Particles& P) {
   return in;
 }
 
-// The engine of the scene with these particles (rows in the given order), its walls and, for
-// a periodic wedge, its ghost layer; no check of where the particles lie (the callers do that:
-// a fresh start against the cell at t = 0, a resume against the cell at the checkpoint's time).
+}  // namespace
+
 std::unique_ptr<Engine> build_engine(const Scene& s, const InitState& init, double speed,
-                                     bool replicated = true) {
+                                     bool replicated) {
   const size_t n = init.size();
   if (n == 0) throw Error("no particles to simulate");
   double rmin = init.radius[0];
@@ -95,7 +96,7 @@ std::unique_ptr<Engine> build_engine(const Scene& s, const InitState& init, doub
   prm.law = contact_law(s);
   prm.dt = time_step(s, rmin);
   prm.skin = s.run.skin * s.particles.d_mean;
-  prm.gravity = s.run.gravity;
+  make_cell(s)->gravity(s, prm.gravity, prm.gravity_x);
   prm.threads = thread_count(s);
   auto e = std::make_unique<Engine>(prm);
   Particles& p = e->particles();
@@ -108,6 +109,7 @@ std::unique_ptr<Engine> build_engine(const Scene& s, const InitState& init, doub
     p.wy[i] = init.wy[i];
     p.wz[i] = init.wz[i];
   }
+  for (size_t i = 0; i < init.fixed_count; ++i) p.fix(i);  // (a chute's base)
   double rmax = 0.5 * s.particles.d_mean * (1 + s.particles.polydispersity);
   for (double r : init.radius) rmax = std::max(rmax, r);
   make_cell(s)->add_walls(*e, s, speed, rmax);
@@ -128,8 +130,6 @@ std::unique_ptr<Engine> build_engine(const Scene& s, const InitState& init, doub
                          " is large; results may be inaccurate (0.2 is the default)");
   return e;
 }
-
-}  // namespace
 
 std::unique_ptr<Engine> make_engine(const Scene& s, const InitState& init_in, double speed) {
   check_scene(s);

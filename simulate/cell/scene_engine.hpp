@@ -19,6 +19,13 @@ void check_scene(const Scene& s);
 /// for kind vane it is turned back by its vane angle to the blade pose of t = 0 and the
 /// periodic wedge is installed when wedge_blades < blades.
 std::unique_ptr<Engine> make_engine(const Scene& s, const InitState& init, double speed = 0);
+/// The engine of the scene with these particles (rows in the given order: rows 0 ..
+/// init.fixed_count - 1 fixed), its gravity, walls and ghost layer, without a check of where
+/// the particles lie: the callers do that (a fresh start against the cell at t = 0, a resume
+/// against the cell at the checkpoint's time, a cell's own pack where it pours them).
+/// replicated: every rank holds every particle (a decomposed run splits them at setup).
+std::unique_ptr<Engine> build_engine(const Scene& s, const InitState& init, double speed,
+                                     bool replicated = true);
 /// An engine of the scene continuing from a checkpointed state (restore_state done, no
 /// setup()). The state is checked against the cell as it stands at the state's time (blades
 /// turned by omega t), not against the pose of t = 0 that a fresh start is checked with.

@@ -69,7 +69,7 @@ void Engine::configure() {
     for (const auto& w : walls_) friction_ = friction_ || w.friction > 0;
   H_ = with_model(prm_.law, tangential_part(), prm_.law.rolling,
                   [](auto model) { return decltype(model)::type::kHist; });
-  gravity_ = prm_.gravity != 0;
+  gravity_ = prm_.gravity != 0 || prm_.gravity_x != 0;
   walls_on_ = !walls_.empty();
   // the gap below which a listed pair is a contact candidate (build_candidates): a tenth of
   // the smallest diameter, or the skin if that is smaller. Small enough that the candidates

@@ -52,11 +52,12 @@
 namespace vc::sim {
 
 struct EngineParams {
-  ContactLaw law;      // particle-particle law (friction mu inside)
-  double dt = 0;       // time step / s
-  double skin = 0;     // Verlet skin / m
-  double gravity = 0;  // m s-2 along -z (0: off)
-  int threads = 1;     // OpenMP threads (>= 1)
+  ContactLaw law;        // particle-particle law (friction mu inside)
+  double dt = 0;         // time step / s
+  double skin = 0;       // Verlet skin / m
+  double gravity = 0;    // m s-2 along -z (0: off)
+  double gravity_x = 0;  // m s-2 along +x: the along-slope part of a tilted chute's (0: off)
+  int threads = 1;       // OpenMP threads (>= 1)
 };
 
 /// One contact as written to /contacts: ids of i and j (j = -(k+1) for wall k), force on i,
@@ -216,9 +217,8 @@ class GhostLayer {
 struct PairList {
   std::vector<uint32_t> start;  // CSR offsets per particle i (size n_real + 1)
   std::vector<uint32_t> j;      // partner rows
-  std::vector<double>
-      hist;  // Model::kHist per entry: [the parts' in slot order: ContactModel]
-  std::vector<uint8_t> touch;  // 1 if the pair was in contact at the last evaluation
+  std::vector<double> hist;     // Model::kHist per entry: [the parts' in slot order: ContactModel]
+  std::vector<uint8_t> touch;   // 1 if the pair was in contact at the last evaluation
 };
 
 /// The touching pairs of one thread's rows, compacted from a neighbour list, their law
@@ -315,6 +315,12 @@ class Engine {
   size_t add_wall(const Wall& w);
   const std::vector<Wall>& walls() const { return walls_; }
   void set_ghost_layer(std::unique_ptr<GhostLayer> g);
+  /// The gravity from the next setup() on: m s-2 along -z and along +x (a chute poured
+  /// upright and then tilted).
+  void set_gravity(double gz, double gx) {
+    prm_.gravity = gz;
+    prm_.gravity_x = gx;
+  }
 
   /// Call once after particles and walls are set: chooses the variant, builds the lists,
   /// computes the forces of the initial state (velocity Verlet needs them).

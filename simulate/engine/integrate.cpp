@@ -159,12 +159,13 @@ namespace {
 template <int Kicks, bool Drift>
 void kick_records(double* __restrict rec, double* __restrict FA, size_t mask,
                   const double* __restrict inv_m, const double* __restrict inv_i,
-                  const double* __restrict mass, double mg, double* const PF[6],
+                  const double* __restrict mass, double mg, double gx, double* const PF[6],
                   const double* const X0[3], const double* const X1[3], size_t a, size_t b,
                   double dt, double& m2_out, double& m1_out) {
   double m2 = m2_out, m1 = m1_out;  // (in registers: the references may alias the arrays)
   const __m256d h4 = _mm256_set1_pd(0.5 * dt), dt4 = _mm256_set1_pd(dt);
-  const __m256d g4 = _mm256_setr_pd(0.0, 0.0, mg, 0.0), zero = _mm256_setzero_pd();
+  // (F -= m g4: -z gravity mg, and +x gravity gx of a tilted chute; a +0 lane without it)
+  const __m256d g4 = _mm256_setr_pd(gx != 0 ? -gx : 0.0, 0.0, mg, 0.0), zero = _mm256_setzero_pd();
   for (size_t i = a; i < b; ++i) {
     double* f = FA + kAcc * (i & mask);
     __m256d F = _mm256_load_pd(f);
@@ -225,7 +226,7 @@ void Engine::finish_rows(Tail tail, double* FA, size_t mask, size_t a, size_t b,
 #ifdef __AVX2__
   if (rec) {  // (the rows' state in their records: each row's blocks as vectors)
     const Particles& P = p_;
-    const double mg = gravity_ ? prm_.gravity : 0.0;
+    const double mg = gravity_ ? prm_.gravity : 0.0, gx = gravity_ ? prm_.gravity_x : 0.0;
     double* const PF[6] = {p_.fx.data(), p_.fy.data(), p_.fz.data(),
                            p_.tx.data(), p_.ty.data(), p_.tz.data()};
     const double* const X0[3] = {x0_.data(), y0_.data(), z0_.data()};
@@ -233,11 +234,11 @@ void Engine::finish_rows(Tail tail, double* FA, size_t mask, size_t a, size_t b,
     const double *im = P.inv_mass.data(), *ii = P.inv_inertia.data(), *ms = P.mass.data();
     const double dt = prm_.dt;
     if (tail == Tail::KickDrift)
-      kick_records<2, true>(rec, FA, mask, im, ii, ms, mg, nullptr, X0, X1, a, b, dt, m2, m1);
+      kick_records<2, true>(rec, FA, mask, im, ii, ms, mg, gx, nullptr, X0, X1, a, b, dt, m2, m1);
     else if (tail == Tail::Kick)
-      kick_records<1, false>(rec, FA, mask, im, ii, ms, mg, PF, X0, X1, a, b, dt, m2, m1);
+      kick_records<1, false>(rec, FA, mask, im, ii, ms, mg, gx, PF, X0, X1, a, b, dt, m2, m1);
     else  // (None: the sums only; Start is drift_kick's)
-      kick_records<0, false>(rec, FA, mask, im, ii, ms, mg, PF, X0, X1, a, b, dt, m2, m1);
+      kick_records<0, false>(rec, FA, mask, im, ii, ms, mg, gx, PF, X0, X1, a, b, dt, m2, m1);
     if (tail != Tail::KickDrift) records_to_arrays(a, b);
     return;
   }
@@ -245,7 +246,7 @@ void Engine::finish_rows(Tail tail, double* FA, size_t mask, size_t a, size_t b,
   alignas(64) double sf[6][kKickBlock];
   const double* const F[6] = {sf[0], sf[1], sf[2], sf[3], sf[4], sf[5]};
   const double* __restrict MASS = p_.mass.data();
-  const double mg = prm_.gravity;
+  const double mg = prm_.gravity, gx = prm_.gravity_x;
   const bool keep = tail != Tail::KickDrift;
   double* const PF[6] = {p_.fx.data(), p_.fy.data(), p_.fz.data(),
                          p_.tx.data(), p_.ty.data(), p_.tz.data()};
@@ -263,6 +264,8 @@ void Engine::finish_rows(Tail tail, double* FA, size_t mask, size_t a, size_t b,
     }
     if (gravity_)
       for (size_t k = 0; k < m; ++k) sf[2][k] -= MASS[r0 + k] * mg;
+    if (gx != 0)
+      for (size_t k = 0; k < m; ++k) sf[0][k] += MASS[r0 + k] * gx;
     if (keep)
       for (int c = 0; c < 6; ++c) std::copy(sf[c], sf[c] + m, PF[c] + r0);
     kick_rows(tail, F, r0, r0, r1, m2, m1, rec);
@@ -284,8 +287,7 @@ bool Engine::need_rebuild(double disp2, double time) const {
   // turns with the vane moves by |omega| (t - t_build) rho_max relative to particles at rest,
   // which eats into the same skin (found by the wedge-vs-full-cell statistics test: without
   // it the slow outer region of a wedge packed 2% denser than the full cell).
-  if (ghosts_)
-    sweep = std::max(sweep, ghosts_->image_drift(time - t_build_, rho_max_build_));
+  if (ghosts_) sweep = std::max(sweep, ghosts_->image_drift(time - t_build_, rho_max_build_));
   const bool local = d + sweep > prm_.skin;
   return ghosts_ ? ghosts_->any(local) : local;
 }

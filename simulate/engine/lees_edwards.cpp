@@ -31,14 +31,15 @@ void LeesEdwardsGhosts::components(int c, int& kx, int& ky, int& kz) {
   if (kz >= 8) kz -= 16;
 }
 
-LeesEdwardsGhosts::LeesEdwardsGhosts(const double L[3], double gamma_dot, double cutoff)
-    : L_{L[0], L[1], L[2]}, gamma_dot_(gamma_dot), cutoff_(cutoff) {
+LeesEdwardsGhosts::LeesEdwardsGhosts(const double L[3], double gamma_dot, double cutoff,
+                                     bool periodic_z)
+    : L_{L[0], L[1], L[2]}, gamma_dot_(gamma_dot), cutoff_(cutoff), periodic_z_(periodic_z) {
   if (!(cutoff > 0)) throw Error("shear: ghost cutoff must be > 0");
   const char* axis[3] = {"x", "y", "z"};
-  for (int a = 0; a < 3; ++a)
+  for (int a = 0; a < (periodic_z ? 3 : 2); ++a)
     if (!(L[a] >= 2 * cutoff))
-      throw Error(std::string("shear: the box is ") + std::to_string(L[a]) + " m along " +
-                  axis[a] + ", less than two ghost cutoffs (" + std::to_string(2 * cutoff) +
+      throw Error(std::string("shear: the box is ") + std::to_string(L[a]) + " m along " + axis[a] +
+                  ", less than two ghost cutoffs (" + std::to_string(2 * cutoff) +
                   " m; a cutoff is the largest diameter plus the skin); make it wider");
   if (!std::isfinite(gamma_dot)) throw Error("shear: the shear rate must be finite");
 }
@@ -91,9 +92,9 @@ void LeesEdwardsGhosts::wrap(Particles& p, double time, std::vector<int>& shift)
       x += L_[0];
       ++kx;
     }
-    int kz = -static_cast<int>(std::floor(p.z[i] / L_[2]));
+    int kz = periodic_z_ ? -static_cast<int>(std::floor(p.z[i] / L_[2])) : 0;
     double z = p.z[i] + kz * L_[2];
-    if (z >= L_[2]) {
+    if (periodic_z_ && z >= L_[2]) {
       z -= L_[2];
       --kz;
     }
@@ -120,8 +121,8 @@ void LeesEdwardsGhosts::build(Particles& p, std::vector<uint64_t>& keys, double 
     int ys[3] = {0}, zs[3] = {0}, ny = 1, nz = 1;
     if (p.y[i] < c) ys[ny++] = 1;
     if (p.y[i] >= L_[1] - c) ys[ny++] = -1;
-    if (p.z[i] < c) zs[nz++] = 1;
-    if (p.z[i] >= L_[2] - c) zs[nz++] = -1;
+    if (periodic_z_ && p.z[i] < c) zs[nz++] = 1;
+    if (periodic_z_ && p.z[i] >= L_[2] - c) zs[nz++] = -1;
     for (int a = 0; a < ny; ++a) {
       const int ky = ys[a];
       const int kx0 = -static_cast<int>(std::floor((p.x[i] + ky * D) / L_[0]));

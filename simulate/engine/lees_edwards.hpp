@@ -17,11 +17,13 @@ namespace vc::sim {
 /// compose by adding k, so a spring (a lab-frame vector) is carried unchanged. Its shift code
 /// holds kx in 15 bits and ky, kz in 4 bits each, two's complement (D is not reduced modulo Lx,
 /// so kx grows with the strain: the box refuses to go on beyond a strain of 16,000 Lx / Ly).
+/// With z open (the chute: gamma_dot = 0, a base below and a free surface above) the layer is
+/// periodic in x and y only: no image across z, no wrap, any height.
 class LeesEdwardsGhosts : public GhostLayer {
  public:
-  /// L: the box lengths (m); cutoff: the ghost band (2 r_max + skin, m), every length at least
-  /// twice it (a particle then sees one image of any other, never its own).
-  LeesEdwardsGhosts(const double L[3], double gamma_dot, double cutoff);
+  /// L: the box lengths (m); cutoff: the ghost band (2 r_max + skin, m), every periodic length
+  /// at least twice it (a particle then sees one image of any other, never its own).
+  LeesEdwardsGhosts(const double L[3], double gamma_dot, double cutoff, bool periodic_z = true);
   void wrap(Particles& p, double time, std::vector<int>& shift) override;
   void build(Particles& p, std::vector<uint64_t>& keys, double time) override;
   void update(Particles& p, double time) override;
@@ -45,6 +47,7 @@ class LeesEdwardsGhosts : public GhostLayer {
 
  private:
   double L_[3], gamma_dot_, cutoff_;
+  bool periodic_z_;
   std::vector<uint32_t> owner_;  // owner row of each ghost, non-decreasing
   std::vector<int> kx_, ky_, kz_;
 };

@@ -35,6 +35,14 @@ size_t Particles::add(double px, double py, double pz, double r, double rho) {
   return k;
 }
 
+void Particles::fix(size_t k) {
+  mass[k] = kFixedMass;
+  inertia[k] = kFixedMass;
+  inv_mass[k] = 0;
+  inv_inertia[k] = 0;
+  vx[k] = vy[k] = vz[k] = wx[k] = wy[k] = wz[k] = 0;
+}
+
 void Particles::copy_sphere(size_t from, size_t to) {
   radius[to] = radius[from];
   mass[to] = mass[from];

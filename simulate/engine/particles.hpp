@@ -7,6 +7,10 @@
 
 namespace vc::sim {
 
+// A fixed row's mass: m_i + kFixedMass == kFixedMass in double for every mobile grain below
+// 1e13 kg, so that m* = m_i m_j / (m_i + m_j) is the mobile partner's mass m_i.
+constexpr double kFixedMass = 1e30;
+
 struct Particles {
   // State (SI). Rows [0, n_real) are real particles; rows [n_real, size()) are reserved for
   // ghost images (rotational-periodic wedge, simulate/engine/wedge.hpp): they are read by the force
@@ -28,6 +32,12 @@ struct Particles {
   void resize(size_t n);
   /// Adds one solid sphere of density rho; returns its row.
   size_t add(double px, double py, double pz, double r, double rho);
+  /// Fixes row k in place (a chute's base grain): it keeps its position and zero velocity
+  /// whatever the forces (inverse mass and inertia 0), and counts as a body of infinite mass in
+  /// a contact's effective mass m* (kFixedMass: m* is then the other partner's, exactly, as
+  /// with LIGGGHTS' frozen particles).
+  void fix(size_t k);
+  bool fixed(size_t k) const { return inv_mass[k] == 0; }
   /// Row `to` takes row `from`'s sphere: radius, mass, inertia and id (a ghost its owner's).
   void copy_sphere(size_t from, size_t to);
   /// Reorders rows [0, n) so that new row k holds old row order[k] (spatial sort).

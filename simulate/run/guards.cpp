@@ -1,5 +1,7 @@
 #include "simulate/run/guards.hpp"
 
+#include <algorithm>
+
 #include "error.hpp"
 #include "format.hpp"
 
@@ -21,11 +23,14 @@ void check_stability(const Engine& e, const Scene& s, bool* warned) {
     // a typical pair: two spheres of the mean radius and mass of the run
     const Particles& p = e.particles();
     double rsum = 0, msum = 0;
-    for (size_t i = 0; i < p.n_real; ++i) {
-      rsum += p.radius[i];
-      msum += p.mass[i];
-    }
-    const double rm = rsum / p.n_real, mm = msum / p.n_real;
+    size_t mobile = 0;
+    for (size_t i = 0; i < p.n_real; ++i)
+      if (!p.fixed(i)) {  // (a chute's base grains have no mass of their own: kFixedMass)
+        rsum += p.radius[i];
+        msum += p.mass[i];
+        ++mobile;
+      }
+    const double rm = rsum / std::max<size_t>(1, mobile), mm = msum / std::max<size_t>(1, mobile);
     const double tc = e.params().law.collision_time(0.5 * mm, 0.5 * rm, v);
     if (tc < kMinStepsPerCollision * e.dt()) {
       warn("simulate", "collision time of the " + e.params().law.name() +

@@ -105,6 +105,12 @@ InitState read_samples(const std::string& path) {
     s.shear_offset = f.attr_double("/", L::attr_shear_velocity) * t.at(0);
     if (!std::isfinite(s.shear_offset)) f.fail(L::time, "non-finite time or shear_velocity");
   }
+  if (f.has_attr("/", L::attr_fixed_particles)) {
+    const double k = f.attr_double("/", L::attr_fixed_particles);
+    if (!(k >= 0 && k <= double(n) && k == std::floor(k)))
+      f.fail("/", "attribute 'fixed_particles' must be a count of the file's particles");
+    s.fixed_count = static_cast<size_t>(k);
+  }
   return s;
 }
 
@@ -169,6 +175,7 @@ void write_sample_attrs(h5::File& f, const SampleAttrs& a) {
   f.set_attr("/", L::attr_dt, a.dt);
   f.set_attr("/", "kind", a.kind);
   if (a.kind == "shear") f.set_attr("/", L::attr_shear_velocity, a.shear_velocity);
+  if (a.kind == "chute") f.set_attr("/", L::attr_fixed_particles, a.fixed_particles);
 }
 
 SampleWriter::SampleWriter(const std::string& path, const std::string& scene_toml, const Engine& e,

@@ -25,6 +25,8 @@ struct InitState {
   double vane_angle = 0;
   // and of a shear box, the images' offset D = shear_velocity times the snapshot's time (m)
   double shear_offset = 0;
+  // and of a chute, its fixed base: rows (ids) 0 .. fixed_count - 1
+  size_t fixed_count = 0;
 };
 
 /// Reads `x y z vx vy vz wx wy wz radius` lines ('#' starts a comment). Errors name the line.
@@ -54,7 +56,8 @@ double bed_height(const Particles& p);
 struct SampleAttrs {
   double speed = 0, omega = 0, d_mean = 0, rho_p = 0, gravity = 0, Ri = 0, Ro = 0;
   double wedge_angle = 2 * kPi, dt = 0;
-  double shear_velocity = 0;  // kind shear: gamma_dot Ly of its images (m/s)
+  double shear_velocity = 0;    // kind shear: gamma_dot Ly of its images (m/s)
+  int64_t fixed_particles = 0;  // kind chute: ids 0 .. fixed_particles - 1 are the fixed base
   int64_t blades = 0;
   std::string kind;
 };

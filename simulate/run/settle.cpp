@@ -15,7 +15,8 @@ void settle(Engine& e, const Scene& s, const PackOptions& o, const SettleSpec& s
   const Particles& P = e.particles();
   const double d = s.particles.d_mean;
   double msum = 0;
-  for (size_t i = 0; i < P.n_real; ++i) msum += P.mass[i];
+  for (size_t i = 0; i < P.n_real; ++i)
+    if (!P.fixed(i)) msum += P.mass[i];
   const double t_end = e.time() + o.max_time, t_start = e.time();
   const long check_every = 500;
   // the drag acts every kDragEvery steps (a factor exp(-damping kDragEvery dt) of at most
