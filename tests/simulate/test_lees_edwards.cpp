@@ -15,8 +15,11 @@
 #include "h5.hpp"
 #include "helpers.hpp"
 #include "simulate/engine/engine.hpp"
+#include "scene.hpp"
+#include "simulate/cell/scene_engine.hpp"
 #include "simulate/engine/lees_edwards.hpp"
 #include "simulate/run/checkpoint.hpp"
+#include "simulate/run/io.hpp"
 #include "tests/support/tool_run.hpp"
 
 using namespace vc::sim;
@@ -329,4 +332,96 @@ TEST_CASE("a shear box killed mid-run resumes bit for bit", "[blackbox][checkpoi
   CHECK(a.read<int64_t>("/contacts/j") == b.read<int64_t>("/contacts/j"));
   CHECK(a.read<uint64_t>("/contacts/offset").back() > 0);  // contacts were recorded
   for (const auto& p : {scene, pack, ref, out}) std::remove(p.c_str());
+}
+
+TEST_CASE("the shear work is the contacts' dissipation in the steady state",
+          "[physics][shear]") {
+  // The work the sheared boundaries do, -sigma_xy gamma_dot V (contact and kinetic stress,
+  // compression positive), leaves through the contacts: in the steady state the power of the
+  // contact forces on the grains' relative motion, -sum F . (v_i - v_j) at the contact
+  // point, averages to the rate at which normal damping and friction dissipate (the elastic
+  // energy of the springs is stationary, its rate averages out). Both from the engine's state
+  // every 200 steps, forces and velocities of one instant.
+  using vc::testing::run_tool;
+  const char* text =
+      "[geometry]\nkind = \"shear\"\nbox = [10.0, 10.0, 10.0]\n[run]\ngravity = 0.0\n"
+      "threads = 2\n[shear]\nphi = 0.57\ngamma_dot = 20.0\n";
+  const std::string scene = vc::testing::write_file(vc::testing::tmp_path("shear", "eb.toml"), text);
+  const std::string pack = vc::testing::tmp_path("shear", "eb_pack.h5");
+  REQUIRE(run_tool("simulate", "pack --scene " + scene + " --out " + pack + " --quiet").code == 0);
+  const vc::Scene s = vc::parse_scene(text);
+  auto e = make_engine(s, read_init(pack));
+  e->setup();
+  const double d = 1e-3, L[3] = {10 * d, 10 * d, 10 * d}, gd = 20.0;
+  e->step(static_cast<long>(2.0 / gd / e->dt()));  // a strain of 2: past the start
+  const int K = 1000, blocks = 10;
+  std::vector<double> D(K), W(K);
+  std::vector<size_t> row;
+  for (int k = 0; k < K; ++k) {
+    e->step(199);
+    e->record_next();
+    e->step(1);
+    const Particles& P = e->particles();
+    const size_t n = P.n_real;
+    row.assign(n, 0);
+    for (size_t i = 0; i < n; ++i) row[P.id[i]] = i;
+    double power = 0, sxy = 0;
+    e->contacts().each([&](const ContactRecord* c, size_t m) {
+      for (size_t q = 0; q < m; ++q) {
+        const ContactRecord& r = c[q];
+        const size_t a = row[r.i], b = row[r.j];
+        // the partner's image across y (branch to its centre) moves faster by ky gamma_dot Ly
+        const double ky = std::round((P.y[a] + r.branch[1] - P.y[b]) / L[1]);
+        const double ra[3] = {r.point[0] - P.x[a], r.point[1] - P.y[a], r.point[2] - P.z[a]};
+        const double rb[3] = {ra[0] - r.branch[0], ra[1] - r.branch[1], ra[2] - r.branch[2]};
+        const double wa[3] = {P.wx[a], P.wy[a], P.wz[a]}, wb[3] = {P.wx[b], P.wy[b], P.wz[b]};
+        const double va[3] = {P.vx[a], P.vy[a], P.vz[a]};
+        const double vb[3] = {P.vx[b] + ky * gd * L[1], P.vy[b], P.vz[b]};
+        for (int c0 = 0; c0 < 3; ++c0) {
+          const int c1 = (c0 + 1) % 3, c2 = (c0 + 2) % 3;
+          // F . (v_a - v_b) + (r_a x F) . w_a - (r_b x F) . w_b
+          power += r.f[c0] * (va[c0] - vb[c0]) +
+                   (ra[c1] * r.f[c2] - ra[c2] * r.f[c1]) * wa[c0] -
+                   (rb[c1] * r.f[c2] - rb[c2] * r.f[c1]) * wb[c0];
+        }
+        sxy -= r.f[0] * r.branch[1];
+      }
+    });
+    // the kinetic stress about the imposed profile through the box's mean
+    double my = 0, mv = 0;
+    for (size_t i = 0; i < n; ++i) {
+      my += P.y[i];
+      mv += P.vx[i];
+    }
+    my /= n;
+    mv /= n;
+    for (size_t i = 0; i < n; ++i) sxy += P.mass[i] * (P.vx[i] - mv - gd * (P.y[i] - my)) * P.vy[i];
+    D[k] = -power;
+    W[k] = -sxy * gd;  // (sxy: sigma_xy V)
+  }
+  // means and their errors from blocks of 100 samples (a strain of 0.7 each: the samples
+  // of one block are correlated, the blocks hardly)
+  auto mean_se = [&](const std::vector<double>& x, double& m, double& se) {
+    std::vector<double> b(blocks, 0.0);
+    for (int k = 0; k < K; ++k) b[k * blocks / K] += x[k] * blocks / K;
+    m = 0;
+    for (double v : b) m += v / blocks;
+    double v2 = 0;
+    for (double v : b) v2 += (v - m) * (v - m);
+    se = std::sqrt(v2 / (blocks - 1) / blocks);
+  };
+  // (both follow the same fluctuations of the flow: their difference is far less noisy than
+  // either, and its error is the one that decides)
+  std::vector<double> diff(K);
+  for (int k = 0; k < K; ++k) diff[k] = D[k] - W[k];
+  double dm, dse, wm, wse, xm, xse;
+  mean_se(D, dm, dse);
+  mean_se(W, wm, wse);
+  mean_se(diff, xm, xse);
+  INFO("dissipation " << dm << " +- " << dse << " W, shear work " << wm << " +- " << wse
+                      << " W, difference " << xm << " +- " << xse << " W");
+  REQUIRE(wm > 0);
+  CHECK(xse < 0.01 * wm);  // the test can tell 3 %
+  CHECK(std::fabs(xm) < 0.03 * wm);
+  for (const auto& p : {scene, pack}) std::remove(p.c_str());
 }
