@@ -3,7 +3,8 @@
 # together, and chute angles, each a layer flowing on its base averaged in height; its small
 # results are committed under LOCAL_RESULTS, and its figures drawn from them without
 # simulation (local-figures).
-LOCAL_CONDITIONS ?= 0.50:10 0.54:10 0.55:10 0.55:20 0.57:10 0.59:10 0.60:10 0.61:10 0.62:10 0.625:10
+LOCAL_CONDITIONS ?= 0.50:10 0.54:10 0.55:10 0.55:20 0.57:10 0.59:10 0.60:10 0.61:10 0.61:2.5 \
+                    0.62:10 0.62:2.5 0.625:10
 LOCAL_ANGLES     ?= 20 22 24 26
 LOCAL_RESULTS    ?= data/results/local
 ## LOCAL_CONDITIONS="0.50:10 ...": the shear conditions (phi:gamma_dot / s-1) of local-rheology

@@ -22,7 +22,7 @@ for c in $conditions; do
   tag=phi${phi}_g${gd}; d=$out/$tag; mkdir -p "$d"
   keys="--geometry.box $box,$box,$box --shear.phi $phi --shear.gamma_dot $gd"
   # the same strain at every rate (16 at the default), 400 snapshots, averaged from a strain of 4
-  steps=$(( steps10 * 10 / ${gd%.*} )); every=$(( steps / 400 ))
+  steps=$(awk -v s="$steps10" -v g="$gd" 'BEGIN {print int(s * 10 / g)}'); every=$(( steps / 400 ))
   [ -f "$d/pack.h5" ] || "$bin/simulate" pack --scene "$scene" $keys --out "$d/pack.h5" 2> "$d/pack.log"
   [ -f "$d/samples.h5" ] || "$bin/simulate" run --scene "$scene" $keys --init "$d/pack.h5" \
     --steps "$steps" --sample-every "$every" --out "$d/samples.h5" 2> "$d/run.log"

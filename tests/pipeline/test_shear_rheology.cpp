@@ -162,7 +162,8 @@ TEST_CASE("the committed local rheology is what fit gives today, and draws witho
   std::string list;
   for (const char* c :
        {"phi0.50_g10", "phi0.54_g10", "phi0.55_g10", "phi0.55_g20", "phi0.57_g10", "phi0.59_g10",
-        "phi0.60_g10", "phi0.61_g10", "phi0.62_g10", "phi0.625_g10"}) {
+        "phi0.60_g10", "phi0.61_g10", "phi0.61_g2.5", "phi0.62_g10", "phi0.62_g2.5",
+        "phi0.625_g10"}) {
     const std::string f = dir + "/" + c + "/whole.h5";
     REQUIRE(std::ifstream(f).good());
     // written by clean builds (a writer's version without "-dirty")
@@ -179,12 +180,32 @@ TEST_CASE("the committed local rheology is what fit gives today, and draws witho
     REQUIRE(a.size() == b.size());
     for (size_t k = 0; k < a.size(); ++k) CHECK(a[k] == Approx(b[k]).epsilon(1e-9));
   }
+  // the chutes' bulk layers likewise, written by clean builds, fitted together
+  std::string chutes;
+  for (const char* a : {"20", "22", "24", "26"}) {
+    const std::string f = dir + "/chute_a" + a + "/layers.h5";
+    REQUIRE(std::ifstream(f).good());
+    CHECK(vc::h5::File::open(f).attr_string("/", "writer").find("dirty") == std::string::npos);
+    // each steady over its window (scripts/chute_steady.py, kept beside it)
+    CHECK(vc::testing::slurp(dir + "/chute_a" + a + "/steady.txt").find("not steady") ==
+          std::string::npos);
+    chutes += " " + f;
+  }
+  const std::string cout_ = tmp("local_chute_closures.h5");
+  REQUIRE(run_tool("fit", "--fields" + chutes + " --out " + cout_ + " --skip-failed").code == 0);
+  auto cnow = vc::h5::File::open(cout_), ckept = vc::h5::File::open(dir + "/closures_chute.h5");
+  for (const char* g : {"/mu_I", "/viscosity", "/mu_KT", "/diffusion"}) {
+    INFO(g);
+    const auto a = cnow.attr_doubles(g, "values"), b = ckept.attr_doubles(g, "values");
+    REQUIRE(a.size() == b.size());
+    for (size_t k = 0; k < a.size(); ++k) CHECK(a[k] == Approx(b[k]).epsilon(1e-9));
+  }
   const std::string figs = tmp("local_figures");
   const auto fr = vc::testing::run_command(
       "/usr/bin/python3 " + std::string(VANECELL_ROOT) + "/scripts/local_figures.py --local " +
       dir + " --vane " + std::string(VANECELL_ROOT) + "/data/results/paper-wedge --out " + figs);
   INFO(fr.err);
   REQUIRE(fr.code == 0);
-  for (const char* p : {"local_mu_I.png", "local_figD1.png", "local_T.png"})
+  for (const char* p : {"local_mu_I.png", "local_figD1.png", "local_T.png", "local_phic.png"})
     CHECK(std::ifstream(figs + "/" + p).good());
 }
