@@ -1,5 +1,6 @@
 #include "scene.hpp"
 
+#include <algorithm>
 #include <CLI/CLI.hpp>
 #include <cmath>
 #include <fstream>
@@ -201,6 +202,24 @@ void validate(const Scene& s) {
       !(a.profile_zmin >= 0 && a.profile_zmax > a.profile_zmin))
     bad("analysis.profile_zmin, profile_zmax: need 0 <= profile_zmin < profile_zmax (or both < 0: "
         "depth Hm)");
+}
+
+std::string first_difference(const Scene& here, const Scene& there,
+                             const std::vector<std::string>& sections) {
+  using Row = std::pair<std::string, std::string>;  // section.key, its value as TOML
+  auto rows = [&](const Scene& s) {
+    std::vector<Row> r;
+    visit_scene(s, [&](const char* sec, const char* key, const auto& value, const char*) {
+      if (std::find(sections.begin(), sections.end(), sec) != sections.end())
+        r.emplace_back(std::string(sec) + "." + key, toml_value(value));
+    });
+    return r;
+  };
+  const std::vector<Row> a = rows(here), b = rows(there);
+  for (size_t k = 0; k < a.size() && k < b.size(); ++k)
+    if (a[k].second != b[k].second)
+      return a[k].first + " = " + a[k].second + " here, " + b[k].second + " there";
+  return "";
 }
 
 std::string to_toml(const Scene& scene) {

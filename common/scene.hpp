@@ -205,6 +205,11 @@ void check_keys_of_kind(const CLI::App& app, const Scene& scene);
 /// Throws vc::Error with a one-line message for an invalid scene (docs/DESIGN.md §10).
 void validate(const Scene& scene);
 
+/// The first key of the given sections whose value differs between two scenes, as
+/// "section.key = <here> here, <there> there"; empty if none does.
+std::string first_difference(const Scene& here, const Scene& there,
+                             const std::vector<std::string>& sections);
+
 /// The resolved scene as TOML text (every key, with its section); parse_scene() reads it back.
 std::string to_toml(const Scene& scene);
 /// Parses TOML text (e.g. the `scene` attribute of a file); unknown keys are an error.

@@ -1,19 +1,37 @@
-# The long study of a scene at the paper's scale (`make campaign SCENE=paper-wedge
-# SPEEDS="0.04 0.02"`): each finished speed's small results (fields at 2 d and 1.2 d bins,
-# the run's monitor and attributes, its log; no particle data) are kept under
-# $(RESULTS_OUT)/V<speed>/ for a commit, so that `make figures RESULTS=$(RESULTS_OUT)` fits and
-# draws without the simulations (Makefile, scripts/results.py). Speeds run in the order given.
+# The long study of a scene at the paper's scale, one command: `make campaign SCENE=paper-wedge`
+# runs every speed of SPEEDS from one pack, in order from fast to slow: the fastest from the
+# pack, each slower one warm-started from the steady state of the one before (its velocities
+# scaled by the speed ratio, `simulate run --warm-start`; the steady-state test still decides
+# when it samples), each checkpointed. Interrupted, the same command continues where it
+# stopped (a finished speed's samples are kept; a running one resumes from its checkpoint).
+# Each finished speed's small results (fields at 2 d and 1.2 d bins, the run's monitor and
+# attributes, its log; no particle data) are kept under $(RESULTS_OUT)/V<speed>/ for a commit,
+# so that `make figures RESULTS=$(RESULTS_OUT)` fits and draws without the simulations
+# (Makefile, scripts/results.py). docs/campaign.md.
 RESULTS_OUT ?= data/results/$(SCENE)
 ## RESULTS_OUT=DIR: where make campaign keeps results (data/results/$(SCENE))
+## CAMPAIGN_WARM=0: start every speed of make campaign from the pack (cold)
+CAMPAIGN_WARM ?= 1
+CAMPAIGN_SPEEDS := $(shell printf '%s\n' $(SPEEDS) | sort -gr)
+C := $(O)/campaign
 .PHONY: campaign campaign-stiff campaign-dense
 ifndef RESULTS
-## campaign: run SCENE at SPEEDS and keep each speed's small results under RESULTS_OUT
-campaign: $(foreach v,$(SPEEDS),$(RESULTS_OUT)/V$(v)/fields.h5)
-$(RESULTS_OUT)/V%/fields.h5: scripts/results.py $(O)/V%/fields.h5 $(O)/V%/fields_bin1.2.h5
-	$(PY) scripts/results.py keep --samples $(O)/V$*/samples.h5 --fields $(O)/V$*/fields.h5 --fields-bin $(O)/V$*/fields_bin1.2.h5 --log $(O)/V$*/run.log --out $(@D)
-.PRECIOUS: $(O)/V%/fields_bin1.2.h5
-$(O)/V%/fields_bin1.2.h5: bin/average $(O)/V%/samples.h5
-	bin/average --in $(O)/V$*/samples.h5 --bin 1.2 --out $@ $(AVG_FLAGS)
+## campaign: run SCENE at SPEEDS fast to slow, warm-started, and keep results under RESULTS_OUT
+campaign: $(foreach v,$(CAMPAIGN_SPEEDS),$(RESULTS_OUT)/V$(v)/fields.h5)
+# speed $(1), started from $(2): the faster speed's samples (warm) or empty (the pack)
+define campaign_rules
+$(C)/V$(1)/samples.h5: bin/simulate $(SCENE_FILE) $(if $(2),$(C)/V$(2)/samples.h5,$(O)/pack.h5)
+	@mkdir -p $$(@D)
+	$(RUN_LAUNCH) bin/simulate run --scene $(SCENE_FILE) --speed $(1) $(if $(2),--init $(C)/V$(2)/samples.h5 --warm-start,--init $(O)/pack.h5) --checkpoint $$(@D)/ck.h5 --resume --out $$@ $(RUN_FLAGS) 2> >(tee -a $$(@D)/run.log >&2)
+endef
+$(foreach k,$(shell seq 1 $(words $(CAMPAIGN_SPEEDS))),$(eval $(call campaign_rules,$(word $(k),$(CAMPAIGN_SPEEDS)),$(if $(filter 1,$(CAMPAIGN_WARM)),$(if $(filter 1,$(k)),,$(word $(shell expr $(k) - 1),$(CAMPAIGN_SPEEDS)))))))
+.PRECIOUS: $(C)/V%/samples.h5 $(C)/V%/fields.h5 $(C)/V%/fields_bin1.2.h5
+$(C)/V%/fields.h5: bin/average $(C)/V%/samples.h5
+	bin/average --in $(C)/V$*/samples.h5 --out $@ $(AVG_FLAGS)
+$(C)/V%/fields_bin1.2.h5: bin/average $(C)/V%/samples.h5
+	bin/average --in $(C)/V$*/samples.h5 --bin 1.2 --out $@ $(AVG_FLAGS)
+$(RESULTS_OUT)/V%/fields.h5: scripts/results.py $(C)/V%/fields.h5 $(C)/V%/fields_bin1.2.h5
+	$(PY) scripts/results.py keep --samples $(C)/V$*/samples.h5 --fields $(C)/V$*/fields.h5 --fields-bin $(C)/V$*/fields_bin1.2.h5 --log $(C)/V$*/run.log --out $(@D)
 # A variant of the fastest speed, kept the same way under $(RESULTS_OUT)/<folder>/ by
 # `make campaign-<name>` (its pack and run made elsewhere): $(1) the folder, $(2) the name.
 define keep_variant

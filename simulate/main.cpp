@@ -122,6 +122,9 @@ int run(int argc, char** argv) {
     run->add_option("--monitor-every", ro.monitor_every,
                     "time steps between monitor rows (0: min(sample-every, 100))");
     run->add_option("--speed", ro.speed, "dimensionless vane speed V (Eq. 2)");
+    run->add_flag("--warm-start", ro.warm_start,
+                  "--init is a run of this scene at another speed: start from its state with "
+                  "velocities and spins scaled by --speed over its speed");
     run->add_option("--steady-block", ro.steady_block, "steady-state block length / (d/(Omega Ri))")
         ->capture_default_str();
     run->add_option("--steady-agree", ro.steady_agree,

@@ -7,11 +7,12 @@ bench-simulate: bin/simulate
 	-simulate/bench/vec_check.sh
 	simulate/bench/bench.sh
 BENCHES += bench-simulate
-# vane cell and paper wedge: particle-steps/s at 1 and 2 threads, projected wall time
+# vane cell and paper wedge (the sheared bed of a real pack: the pipeline's when it exists,
+# else one cached under out/bench/): particle-steps/s at 1 and 2 threads, projected wall time
 .PHONY: bench-vane
 ## bench-vane: the engine's rate on the small vane wedge and the paper wedge, projected time
 bench-vane: bin/simulate
-	simulate/bench/vane_bench.sh
+	PAPER_PACK=$(firstword $(wildcard out/paper-wedge/pack.h5)) simulate/bench/vane_bench.sh
 BENCHES += bench-vane
 # the shear box (Lees-Edwards) against the sheared small vane wedge, per thread
 .PHONY: bench-shear

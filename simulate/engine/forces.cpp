@@ -132,7 +132,7 @@ struct Engine::ForcePass {
   const long steps;
   const size_t n, nall, nwalls;
   const int T;
-  const double dt, mu, mg, gx, s_in;
+  const double dt, mu, mg, s_in;
   const bool record, ghosts, split_ghosts;
   // The rows' state in the records between two steps of one call (hot_fresh_), where every
   // reader of it is in this pass: not with ghosts from other domains (their update reads the
@@ -184,7 +184,6 @@ Engine::ForcePass<Model>::ForcePass(Engine& e, Tail last_, long steps_)
       dt(e.prm_.dt),
       mu(e.prm_.law.mu),
       mg(e.prm_.gravity),
-      gx(e.prm_.gravity_x),
       s_in(e.inner_skin_),
       record(e.record_),
       ghosts(!e.ghost_pairs_.j.empty()),
@@ -481,7 +480,7 @@ void Engine::ForcePass<Model>::close_rows(Thread& th, const Sums& S) {
     Particles& P = E.p_;
     if (E.gravity_)
       for (size_t i = a; i < b; ++i) P.fz[i] -= P.mass[i] * mg;
-    if (gx != 0)
+    if (const double gx = E.prm_.gravity_x; gx != 0)
       for (size_t i = a; i < b; ++i) P.fx[i] += P.mass[i] * gx;
     E.kick_rows(th.tail, F, 0, a, b, th.m2, th.m1, rec);
     if (rec && th.tail == Tail::KickDrift) E.records_to_arrays(a, b);  // (released below)

@@ -95,6 +95,7 @@ InitState read_samples(const std::string& path) {
     if (s.id.size() != n) f.fail(L::id, "one id per particle expected");
   }
   if (f.has_attr("/", "scene")) s.scene_toml = f.attr_string("/", "scene");
+  if (f.has_attr("/", L::attr_speed)) s.speed = f.attr_double("/", L::attr_speed);
   if (f.has_attr("/", L::attr_omega)) {
     const auto t = f.read_rows<double>(L::time, last, 1);
     s.vane_angle = f.attr_double("/", L::attr_omega) * t.at(0);

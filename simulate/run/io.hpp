@@ -23,6 +23,7 @@ struct InitState {
   // (root attribute omega times its time), so a vane run can start from it (vane.hpp)
   std::string scene_toml;
   double vane_angle = 0;
+  double speed = 0;  // and the speed V it was run at (root attribute speed; 0 for a pack)
   // and of a shear box, the images' offset D = shear_velocity times the snapshot's time (m)
   double shear_offset = 0;
   // and of a chute, its fixed base: rows (ids) 0 .. fixed_count - 1

@@ -18,6 +18,9 @@ struct RunOptions {
   double strain = 10;      // strain gamma_dot * window of the automatic schedule
   long monitor_every = 0;  // steps between monitor rows (0: min(sample_every, 100))
   double speed = 0;        // dimensionless vane speed V (Eq. 2)
+  // --init is a run of this scene at another speed: its velocities and spins scaled by
+  // speed / its speed (a warm start; the steady-state test still decides when to sample)
+  bool warm_start = false;
   bool quiet = false;      // no progress on stderr
   // steady-state criterion (schedule.hpp)
   double steady_block = 10;     // block length / (d / (Omega Ri))

@@ -46,6 +46,7 @@ struct LoopState {
   int warned = 0;      // the collision-resolution warning was given
   long threads = 0;    // threads of the run that wrote the checkpoint
   long nseg = 0;       // sealed segments (checkpointed runs)
+  double warm_speed = 0;  // the speed of the state a warm start began from (0: a cold start)
 
   template <class F>
   void visit(F&& f) {
@@ -65,6 +66,7 @@ struct LoopState {
     f("warned", warned);
     f("threads", threads);
     f("segments", nseg);
+    f("warm_start_speed", warm_speed);
   }
   std::map<std::string, double> save() {
     std::map<std::string, double> m;
@@ -74,6 +76,7 @@ struct LoopState {
   void restore(const std::map<std::string, double>& m) {
     visit([&](const char* k, auto& v) {
       const auto it = m.find(k);
+      if (it == m.end() && std::string(k) == "warm_start_speed") return;  // (added later: 0)
       if (it == m.end())
         throw Error(std::string("checkpoint: no run-loop value '") + k +
                     "' (a checkpoint of another version?)");
@@ -90,6 +93,7 @@ std::string fingerprint(const RunOptions& o) {
     << " steady_block=" << o.steady_block << " steady_agree=" << o.steady_agree
     << " steady_tol=" << o.steady_tol << " max_spinup_blocks=" << o.max_spinup_blocks
     << " spinup_blocks=" << o.spinup_blocks << " window=" << o.window;
+  if (o.warm_start) f << " warm_start=1";  // (absent when off: earlier checkpoints still fit)
   return f.str();
 }
 
@@ -123,6 +127,7 @@ void check_options(const RunOptions& o, const Scene& s, bool automatic_ok) {
         "--spinup-blocks and --window belong to the automatic schedule; they cannot be combined "
         "with --steps");
   if (o.resume && o.checkpoint.empty()) throw Error("--resume needs --checkpoint FILE");
+  if (o.warm_start && !(o.speed > 0)) throw Error("--warm-start needs --speed > 0");
   if (!(o.checkpoint_wall > 0) || o.checkpoint_every < 0)
     throw Error("--checkpoint-every and --checkpoint-wall must be > 0");
 }
@@ -273,6 +278,10 @@ class RunLoop {
     if (o_.resume)
       warn("simulate", "no checkpoint " + o_.checkpoint + " yet: starting from the beginning");
     InitState init = read_init(o_.init);
+    if (o_.warm_start) {
+      warm_start(init);
+      ls_.warm_speed = init.speed;
+    }
     init_n_ = static_cast<long>(init.size());
     e_ = h_.make_engine(init);
     e_->setup();
@@ -285,6 +294,32 @@ class RunLoop {
       ls_.s_first = ls_.every;
       ls_.total = o_.steps;
     }
+  }
+
+  // A warm start: the steady state of this scene at another speed V0, its velocities and
+  // spins times V / V0. In the dense, rate-independent flow next to the vane the velocity
+  // field scales with Omega and T with Omega^2; where that is not exact the spin-up's
+  // steady-state test still runs its blocks before sampling (docs/campaign.md).
+  void warm_start(InitState& init) const {
+    const std::string src = "--warm-start: --init " + o_.init;
+    if (!(init.speed > 0))
+      throw Error(src + " is not a run at a vane speed (speed " + fmt("%g", init.speed) +
+                  "): start a pack cold, without --warm-start");
+    if (init.scene_toml.empty()) throw Error(src + " holds no scene to compare with this one");
+    Scene there;
+    try {
+      there = parse_scene(init.scene_toml);
+    } catch (const std::exception& e) {
+      throw Error(src + ": its stored scene is unreadable: " + e.what());
+    }
+    // another cell or grains are refused by make_engine; another material would start from a
+    // state that is not this material's flow
+    const std::string diff =
+        first_difference(s_, there, {"geometry", "particles", "material"});
+    if (!diff.empty()) throw Error(src + " was run for another scene: " + diff);
+    const double f = o_.speed / init.speed;
+    for (auto* v : {&init.vx, &init.vy, &init.vz, &init.wx, &init.wy, &init.wz})
+      for (double& x : *v) x *= f;
   }
 
   // The automatic schedule's ingredients: block length from Omega, the detector and the
@@ -623,6 +658,8 @@ class RunLoop {
     f.set_attr("/", "schedule", std::string(fixed_ ? "fixed" : "automatic"));
     f.set_attr("/", "sample_every", static_cast<int64_t>(ls_.every));
     f.set_attr("/", "monitor_every", static_cast<int64_t>(mon_every_));
+    // the speed whose steady state this run started from, velocities scaled (0: cold)
+    f.set_attr("/", "warm_start_speed", ls_.warm_speed);
     if (!fixed_) {
       f.set_attr("/", "steady_reached", static_cast<int64_t>(ls_.steady_reached));
       f.set_attr("/", "steady_time", ls_.steady_time);
