@@ -44,8 +44,9 @@ void ChuteCell::check_scene(const Scene& s) const {
 
 void ChuteCell::place_initial(InitState& in, const Scene& s) const {
   if (in.fixed_count == 0)
-    throw Error("the initial state has no fixed base (root attribute fixed_particles): a chute "
-                "starts from `simulate pack` of a chute scene");
+    throw Error(
+        "the initial state has no fixed base (root attribute fixed_particles): a chute "
+        "starts from `simulate pack` of a chute scene");
   if (in.fixed_count >= in.size())
     throw Error("the initial state is all base: no grain of it is free to flow");
   // (a periodic box: a centre beyond x or y is its image's, brought into [0, L))
@@ -74,9 +75,9 @@ void ChuteCell::gravity(const Scene& s, double& gz, double& gx) const {
 void ChuteCell::same_cell(const Scene& here, const Scene& there, const std::string& source) const {
   same_box(here, there, source);
   if (here.chute.base != there.chute.base)
-    throw Error(source + " was made for another scene: chute.base = " +
-                fmt("%.10g", there.chute.base) + " there, " + fmt("%.10g", here.chute.base) +
-                " here (run simulate pack for this scene)");
+    throw Error(
+        source + " was made for another scene: chute.base = " + fmt("%.10g", there.chute.base) +
+        " there, " + fmt("%.10g", here.chute.base) + " here (run simulate pack for this scene)");
 }
 
 Decomposition ChuteCell::domains(const Scene&, double, double, int) const {

@@ -21,7 +21,7 @@ struct RunOptions {
   // --init is a run of this scene at another speed: its velocities and spins scaled by
   // speed / its speed (a warm start; the steady-state test still decides when to sample)
   bool warm_start = false;
-  bool quiet = false;      // no progress on stderr
+  bool quiet = false;  // no progress on stderr
   // steady-state criterion (schedule.hpp)
   double steady_block = 10;     // block length / (d / (Omega Ri))
   int steady_agree = 3;         // K agreeing block pairs

@@ -42,10 +42,10 @@ struct LoopState {
   long total = 0;    // last step (valid in phase >= 1)
   int steady_reached = 0;
   double steady_time = 0, gamma = 0, gamma_samples = 0, window = 0, strain = 0;
-  double t_start = 0;  // simulated time at the start of the run
-  int warned = 0;      // the collision-resolution warning was given
-  long threads = 0;    // threads of the run that wrote the checkpoint
-  long nseg = 0;       // sealed segments (checkpointed runs)
+  double t_start = 0;     // simulated time at the start of the run
+  int warned = 0;         // the collision-resolution warning was given
+  long threads = 0;       // threads of the run that wrote the checkpoint
+  long nseg = 0;          // sealed segments (checkpointed runs)
   double warm_speed = 0;  // the speed of the state a warm start began from (0: a cold start)
 
   template <class F>
@@ -314,8 +314,7 @@ class RunLoop {
     }
     // another cell or grains are refused by make_engine; another material would start from a
     // state that is not this material's flow
-    const std::string diff =
-        first_difference(s_, there, {"geometry", "particles", "material"});
+    const std::string diff = first_difference(s_, there, {"geometry", "particles", "material"});
     if (!diff.empty()) throw Error(src + " was run for another scene: " + diff);
     const double f = o_.speed / init.speed;
     for (auto* v : {&init.vx, &init.vy, &init.vz, &init.wx, &init.wy, &init.wz})

@@ -19,8 +19,9 @@ const std::string kRoot = VANECELL_ROOT;
 // make in the repository: the small cell's short campaign into out/
 vc::testing::Result make(const std::string& out, const std::string& run_flags,
                          const std::string& rest) {
-  return vc::testing::run_command("make -C " + kRoot + " --no-print-directory SCENE=small OUT_DIR=" +
-                                  out + " RESULTS_OUT=" + out + "/results RUN_FLAGS='" + run_flags +
+  return vc::testing::run_command("make -C " + kRoot +
+                                  " --no-print-directory SCENE=small OUT_DIR=" + out +
+                                  " RESULTS_OUT=" + out + "/results RUN_FLAGS='" + run_flags +
                                   " --snapshots 10 --quiet' AVG_FLAGS=--quiet " + rest);
 }
 
@@ -45,9 +46,9 @@ TEST_CASE("make campaign runs fast to slow, warm, and continues where it stopped
   REQUIRE(!vc::testing::exists(a + "/small/campaign/V0.04/samples.h5"));
   // the same pack for the others (the same scene and binary make the same file)
   for (const auto& d : {b, c})
-    REQUIRE(std::system(("mkdir -p " + d + "/small && cp -p " + a + "/small/pack.h5 " + d +
-                         "/small/")
-                            .c_str()) == 0);
+    REQUIRE(
+        std::system(("mkdir -p " + d + "/small && cp -p " + a + "/small/pack.h5 " + d + "/small/")
+                        .c_str()) == 0);
   r = make(a, warm_flags, "SPEEDS='0.04 0.08' campaign");  // run again: it goes on
   INFO(r.err);
   REQUIRE(r.code == 0);

@@ -160,10 +160,9 @@ TEST_CASE("the committed local rheology is what fit gives today, and draws witho
           "[results][shear]") {
   const std::string dir = std::string(VANECELL_ROOT) + "/data/results/local";
   std::string list;
-  for (const char* c :
-       {"phi0.50_g10", "phi0.54_g10", "phi0.55_g10", "phi0.55_g20", "phi0.57_g10", "phi0.59_g10",
-        "phi0.60_g10", "phi0.61_g10", "phi0.61_g2.5", "phi0.62_g10", "phi0.62_g2.5",
-        "phi0.625_g10"}) {
+  for (const char* c : {"phi0.50_g10", "phi0.54_g10", "phi0.55_g10", "phi0.55_g20", "phi0.57_g10",
+                        "phi0.59_g10", "phi0.60_g10", "phi0.61_g10", "phi0.61_g2.5", "phi0.62_g10",
+                        "phi0.62_g2.5", "phi0.625_g10"}) {
     const std::string f = dir + "/" + c + "/whole.h5";
     REQUIRE(std::ifstream(f).good());
     // written by clean builds (a writer's version without "-dirty")

@@ -72,8 +72,8 @@ TEST_CASE("a chute's base stays put and its steady bulk obeys the force balance"
   const double t_quarter = 25 * 6400 * f.attr_double("/", "dt");
   CHECK(std::fabs(v2 - v1) / t_quarter < 0.01 * 9.81 * std::sin(22.0 * M_PI / 180));
 
-  REQUIRE(run_tool("average", "--in " + out + " --first 50 --bin 2 --strain-min 0 --quiet --out " +
-                                  fields)
+  REQUIRE(run_tool("average",
+                   "--in " + out + " --first 50 --bin 2 --strain-min 0 --quiet --out " + fields)
               .code == 0);
   auto F = vc::h5::File::open(fields);
   const auto sigma = F.read<double>("/fields/sigma");  // [nr,1,3,3], (height, x, y) basis
@@ -123,8 +123,8 @@ TEST_CASE("chute scenes that cannot run are refused in one line", "[blackbox][ch
       {"a vertical chute", g + rest + "[chute]\nangle = 90.0\n", "chute.angle"},
       {"a chute without a base", g + rest + "[chute]\nbase = 0.0\n", "rough base"},
       {"no gravity", g + "[particles]\ncount = 500\n[run]\ngravity = 0.0\n", "run.gravity"},
-      {"a vane-only key", "[geometry]\nkind = \"chute\"\nbox = [8.0, 8.0, 40.0]\nRo = 55.0\n" + rest,
-       "geometry.Ro"},
+      {"a vane-only key",
+       "[geometry]\nkind = \"chute\"\nbox = [8.0, 8.0, 40.0]\nRo = 55.0\n" + rest, "geometry.Ro"},
       {"a shear-box key", g + rest + "[shear]\ngamma_dot = 10.0\n", "shear.gamma_dot"},
       {"a chute narrower than two cut-offs across the slope",
        "[geometry]\nkind = \"chute\"\nbox = [8.0, 2.5, 40.0]\n" + rest, "two cut-offs"},
@@ -144,13 +144,14 @@ TEST_CASE("chute scenes that cannot run are refused in one line", "[blackbox][ch
   // an initial state without a fixed base (a table of particles) cannot start a chute
   const std::string scene = tmp_path("chute", "nobase.toml");
   std::ofstream(scene) << g + rest;
-  const std::string table = vc::testing::write_file(
-      tmp_path("chute", "nobase.txt"), "0.002 0.002 0.002 0 0 0 0 0 0 0.0005\n"
-                                       "0.004 0.004 0.002 0 0 0 0 0 0 0.0005\n");
+  const std::string table = vc::testing::write_file(tmp_path("chute", "nobase.txt"),
+                                                    "0.002 0.002 0.002 0 0 0 0 0 0 0.0005\n"
+                                                    "0.004 0.004 0.002 0 0 0 0 0 0 0.0005\n");
   const std::string out = tmp_path("chute", "nobase.h5");
   std::remove(out.c_str());
-  const auto r = run_tool("simulate", "run --scene " + scene + " --init " + table +
-                                          " --steps 10 --sample-every 10 --out " + out + " --quiet");
+  const auto r =
+      run_tool("simulate", "run --scene " + scene + " --init " + table +
+                               " --steps 10 --sample-every 10 --out " + out + " --quiet");
   CHECK(r.code != 0);
   CHECK(vc::testing::count_lines(r.err) == 1);
   CHECK(r.err.find("no fixed base") != std::string::npos);
@@ -164,10 +165,10 @@ TEST_CASE("a chute killed mid-run resumes bit for bit", "[blackbox][checkpoint][
   const std::string scene = tmp_path("chute", "ck.toml");
   std::ofstream(scene) << kScene;
   const std::string pack = tmp_path("chute", "ck_pack.h5");
-  REQUIRE(std::system((env + sim + " pack --scene " + scene + " --out " + pack + " --quiet").c_str()) ==
-          0);
-  const std::string args = " run --scene " + scene + " --init " + pack +
-                           " --steps 24000 --sample-every 4000 --quiet";
+  REQUIRE(std::system(
+              (env + sim + " pack --scene " + scene + " --out " + pack + " --quiet").c_str()) == 0);
+  const std::string args =
+      " run --scene " + scene + " --init " + pack + " --steps 24000 --sample-every 4000 --quiet";
   const std::string ref = tmp_path("chute", "ck_ref.h5"), out = tmp_path("chute", "ck_out.h5");
   const std::string ck = tmp_path("chute", "ck_run.ck");
   REQUIRE(std::system((env + sim + args + " --out " + ref).c_str()) == 0);

@@ -14,9 +14,9 @@
 
 #include "h5.hpp"
 #include "helpers.hpp"
-#include "simulate/engine/engine.hpp"
 #include "scene.hpp"
 #include "simulate/cell/scene_engine.hpp"
+#include "simulate/engine/engine.hpp"
 #include "simulate/engine/lees_edwards.hpp"
 #include "simulate/run/checkpoint.hpp"
 #include "simulate/run/io.hpp"
@@ -334,8 +334,7 @@ TEST_CASE("a shear box killed mid-run resumes bit for bit", "[blackbox][checkpoi
   for (const auto& p : {scene, pack, ref, out}) std::remove(p.c_str());
 }
 
-TEST_CASE("the shear work is the contacts' dissipation in the steady state",
-          "[physics][shear]") {
+TEST_CASE("the shear work is the contacts' dissipation in the steady state", "[physics][shear]") {
   // The work the sheared boundaries do, -sigma_xy gamma_dot V (contact and kinetic stress,
   // compression positive), leaves through the contacts: in the steady state the power of the
   // contact forces on the grains' relative motion, -sum F . (v_i - v_j) at the contact
@@ -346,7 +345,8 @@ TEST_CASE("the shear work is the contacts' dissipation in the steady state",
   const char* text =
       "[geometry]\nkind = \"shear\"\nbox = [10.0, 10.0, 10.0]\n[run]\ngravity = 0.0\n"
       "threads = 2\n[shear]\nphi = 0.57\ngamma_dot = 20.0\n";
-  const std::string scene = vc::testing::write_file(vc::testing::tmp_path("shear", "eb.toml"), text);
+  const std::string scene =
+      vc::testing::write_file(vc::testing::tmp_path("shear", "eb.toml"), text);
   const std::string pack = vc::testing::tmp_path("shear", "eb_pack.h5");
   REQUIRE(run_tool("simulate", "pack --scene " + scene + " --out " + pack + " --quiet").code == 0);
   const vc::Scene s = vc::parse_scene(text);
@@ -380,8 +380,7 @@ TEST_CASE("the shear work is the contacts' dissipation in the steady state",
         for (int c0 = 0; c0 < 3; ++c0) {
           const int c1 = (c0 + 1) % 3, c2 = (c0 + 2) % 3;
           // F . (v_a - v_b) + (r_a x F) . w_a - (r_b x F) . w_b
-          power += r.f[c0] * (va[c0] - vb[c0]) +
-                   (ra[c1] * r.f[c2] - ra[c2] * r.f[c1]) * wa[c0] -
+          power += r.f[c0] * (va[c0] - vb[c0]) + (ra[c1] * r.f[c2] - ra[c2] * r.f[c1]) * wa[c0] -
                    (rb[c1] * r.f[c2] - rb[c2] * r.f[c1]) * wb[c0];
         }
         sxy -= r.f[0] * r.branch[1];
