@@ -20,6 +20,14 @@ BENCHES += bench-vane
 bench-shear: bin/simulate
 	simulate/bench/shear_bench.sh
 BENCHES += bench-shear
+# the pair law in double against float (whether a mixed-precision kernel can pay)
+.PHONY: bench-precision
+## bench-precision: the Hertz-Mindlin law of a batch in double and in float, ns per contact
+bench-precision: simulate/bench/law_precision.cpp
+	@mkdir -p $(B)/bench
+	$(CXX) $(filter-out -MMD -MP,$(CXXFLAGS)) -o $(B)/bench/law_precision $<
+	$(B)/bench/law_precision
+BENCHES += bench-precision
 # simulate import reads gzipped dumps through zlib (HDF5 links it already)
 LDLIBS += -lz
 # MPI: OpenMP threads against MPI ranks, run alternately by one script, and the halo at 2
