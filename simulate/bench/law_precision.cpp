@@ -8,11 +8,11 @@
 #include <cstdio>
 #include <random>
 #include <vector>
-template <class T, class H>
-struct Batch {
-  std::vector<T> in[16];
+template <class S, class H>
+struct Batch {  // the batch's arrays in S, its springs in H
+  std::vector<S> in[16];
   std::vector<H> h[3];
-  std::vector<T> f[9], ov, ap;
+  std::vector<S> f[9], ov, ap;
   explicit Batch(size_t n) {
     for (auto& v : in) v.resize(n);
     for (auto& v : h) v.resize(n);
@@ -21,41 +21,41 @@ struct Batch {
     ap.resize(n);
   }
 };
-template <class T, class H>
-__attribute__((noinline)) void eval(Batch<T, H>& B, size_t nb, T kn43, T sqrt_2E, T c_damp, T kt8,
-                                    T gt8, T mu, T dt, T& max_ov, T& max_ap) {
-  const T* __restrict pdx = B.in[0].data();
-  const T* __restrict pdy = B.in[1].data();
-  const T* __restrict pdz = B.in[2].data();
-  const T* __restrict pri = B.in[3].data();
-  const T* __restrict prj = B.in[4].data();
-  const T* __restrict pmi = B.in[5].data();
-  const T* __restrict pmj = B.in[6].data();
-  const T* __restrict pvx = B.in[7].data();
-  const T* __restrict pvy = B.in[8].data();
-  const T* __restrict pvz = B.in[9].data();
-  const T* __restrict pwix = B.in[10].data();
-  const T* __restrict pwiy = B.in[11].data();
-  const T* __restrict pwiz = B.in[12].data();
-  const T* __restrict pwjx = B.in[13].data();
-  const T* __restrict pwjy = B.in[14].data();
-  const T* __restrict pwjz = B.in[15].data();
+template <class T, class S, class H>
+__attribute__((noinline)) void eval(Batch<S, H>& B, size_t nb, T kn43, T sqrt_2E, T c_damp, T kt8,
+                                    T gt8, T mu, T dt, S& max_ov, S& max_ap) {
+  const S* __restrict pdx = B.in[0].data();
+  const S* __restrict pdy = B.in[1].data();
+  const S* __restrict pdz = B.in[2].data();
+  const S* __restrict pri = B.in[3].data();
+  const S* __restrict prj = B.in[4].data();
+  const S* __restrict pmi = B.in[5].data();
+  const S* __restrict pmj = B.in[6].data();
+  const S* __restrict pvx = B.in[7].data();
+  const S* __restrict pvy = B.in[8].data();
+  const S* __restrict pvz = B.in[9].data();
+  const S* __restrict pwix = B.in[10].data();
+  const S* __restrict pwiy = B.in[11].data();
+  const S* __restrict pwiz = B.in[12].data();
+  const S* __restrict pwjx = B.in[13].data();
+  const S* __restrict pwjy = B.in[14].data();
+  const S* __restrict pwjz = B.in[15].data();
   H* __restrict h0 = B.h[0].data();
   H* __restrict h1 = B.h[1].data();
   H* __restrict h2 = B.h[2].data();
-  T* __restrict o[9];
+  S* __restrict o[9];
   for (int k = 0; k < 9; ++k) o[k] = B.f[k].data();
-  T* __restrict o0 = o[0];
-  T* __restrict o1 = o[1];
-  T* __restrict o2 = o[2];
-  T* __restrict o3 = o[3];
-  T* __restrict o4 = o[4];
-  T* __restrict o5 = o[5];
-  T* __restrict o6 = o[6];
-  T* __restrict o7 = o[7];
-  T* __restrict o8 = o[8];
-  T* __restrict pov = B.ov.data();
-  T* __restrict pap = B.ap.data();
+  S* __restrict o0 = o[0];
+  S* __restrict o1 = o[1];
+  S* __restrict o2 = o[2];
+  S* __restrict o3 = o[3];
+  S* __restrict o4 = o[4];
+  S* __restrict o5 = o[5];
+  S* __restrict o6 = o[6];
+  S* __restrict o7 = o[7];
+  S* __restrict o8 = o[8];
+  S* __restrict pov = B.ov.data();
+  S* __restrict pap = B.ap.data();
 #pragma GCC ivdep
   for (size_t m = 0; m < nb; ++m) {
     const T dx = pdx[m], dy = pdy[m], dz = pdz[m];
@@ -109,7 +109,7 @@ __attribute__((noinline)) void eval(Batch<T, H>& B, size_t nb, T kn43, T sqrt_2E
     pov[m] = delta / (ri < rj ? ri : rj);
     pap[m] = -vn;
   }
-  T mo = max_ov, ma = max_ap;
+  S mo = max_ov, ma = max_ap;
 #pragma omp simd reduction(max : mo, ma)
   for (size_t m = 0; m < nb; ++m) {
     mo = pov[m] > mo ? pov[m] : mo;
@@ -118,10 +118,10 @@ __attribute__((noinline)) void eval(Batch<T, H>& B, size_t nb, T kn43, T sqrt_2E
   max_ov = mo;
   max_ap = ma;
 }
-template <class T, class H>
+template <class T, class S, class H>
 double run(const char* name) {
   const size_t nb = 256, NB = 64;
-  std::vector<Batch<T, H>> bs(NB, Batch<T, H>(nb));
+  std::vector<Batch<S, H>> bs(NB, Batch<S, H>(nb));
   std::mt19937 g(1);
   std::uniform_real_distribution<double> u(0, 1);
   for (auto& B : bs)
@@ -129,23 +129,24 @@ double run(const char* name) {
       const double r0 = 5e-4 * (0.8 + 0.4 * u(g)), r1 = 5e-4 * (0.8 + 0.4 * u(g));
       const double dist = (r0 + r1) * (1 - 0.002 * u(g));
       double x = u(g) - 0.5, y = u(g) - 0.5, z = u(g) - 0.5, n = std::sqrt(x * x + y * y + z * z);
-      B.in[0][m] = T(dist * x / n);
-      B.in[1][m] = T(dist * y / n);
-      B.in[2][m] = T(dist * z / n);
-      B.in[3][m] = T(r0);
-      B.in[4][m] = T(r1);
-      B.in[5][m] = T(2400 * 4.18879 * r0 * r0 * r0);
-      B.in[6][m] = T(2400 * 4.18879 * r1 * r1 * r1);
-      for (int k = 7; k < 10; ++k) B.in[k][m] = T(0.05 * (u(g) - 0.5));
-      for (int k = 10; k < 16; ++k) B.in[k][m] = T(50 * (u(g) - 0.5));
+      B.in[0][m] = S(dist * x / n);
+      B.in[1][m] = S(dist * y / n);
+      B.in[2][m] = S(dist * z / n);
+      B.in[3][m] = S(r0);
+      B.in[4][m] = S(r1);
+      B.in[5][m] = S(2400 * 4.18879 * r0 * r0 * r0);
+      B.in[6][m] = S(2400 * 4.18879 * r1 * r1 * r1);
+      for (int k = 7; k < 10; ++k) B.in[k][m] = S(0.05 * (u(g) - 0.5));
+      for (int k = 10; k < 16; ++k) B.in[k][m] = S(50 * (u(g) - 0.5));
       for (int k = 0; k < 3; ++k) B.h[k][m] = H(1e-7 * (u(g) - 0.5));
     }
-  T mo = 0, ma = 0;
+  S mo = 0, ma = 0;
   const int reps = 3000;
   auto t0 = std::chrono::steady_clock::now();
   for (int r = 0; r < reps; ++r)
     for (auto& B : bs)
-      eval<T, H>(B, nb, T(4.5e6), T(6.3e3), T(0.14), T(1.4e7), T(0.5), T(0.2), T(4.7e-6), mo, ma);
+      eval<T, S, H>(B, nb, T(4.5e6), T(6.3e3), T(0.14), T(1.4e7), T(0.5), T(0.2), T(4.7e-6), mo,
+                    ma);
   const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   const double ns = s * 1e9 / (double(reps) * NB * nb);
   std::printf("%-28s %.3f ns/contact (checksum %g)\n", name, ns, double(mo + ma + bs[3].f[0][7]));
@@ -153,9 +154,13 @@ double run(const char* name) {
 }
 int main() {
   for (int k = 0; k < 2; ++k) {
-    const double d = run<double, double>("double");
-    const double f = run<float, float>("float, springs float");
-    const double m = run<float, double>("float, springs double");
-    std::printf("ratio double/float %.2f, double/mixed %.2f\n", d / f, d / m);
+    const double d = run<double, double, double>("double");
+    const double f = run<float, float, float>("float, springs float");
+    const double m = run<float, float, double>("float, springs double");
+    // the law alone in float, the batch's arrays and springs double (converted at load and
+    // store): what the law-only variant in the engine would be
+    const double l = run<float, double, double>("float law, arrays double");
+    std::printf("ratio double/float %.2f, double/mixed %.2f, double/law-only %.2f\n", d / f, d / m,
+                d / l);
   }
 }
