@@ -57,8 +57,8 @@ BIN ?= bin
 TOOLS := simulate average fit solve_profile
 AREAS := common $(TOOLS)
 
-# Library sources of an area: every .cpp of its folder but main.cpp.
-lib_srcs = $(filter-out $(1)/main.cpp,$(wildcard $(1)/*.cpp $(1)/*/*.cpp))
+# Library sources of an area: every .cpp of its folder but main.cpp and its bench/ programs.
+lib_srcs = $(filter-out $(1)/main.cpp $(1)/bench/%,$(wildcard $(1)/*.cpp $(1)/*/*.cpp))
 lib_objs = $(patsubst %.cpp,$(B)/%.o,$(call lib_srcs,$(1)))
 # Which libraries each tool links (common last).
 LIBS_simulate      := simulate common
