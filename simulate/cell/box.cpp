@@ -45,6 +45,21 @@ InitState pour_lattice(const Scene& s) {
   return init;
 }
 
+void settle_pour(Engine& e, const Scene& s, const PackOptions& o,
+                 const std::function<void(const MonitorRow&)>& row, long* steps, bool* warned) {
+  e.setup();
+  const Particles& P = e.particles();
+  double ztop = 0;
+  for (size_t i = 0; i < P.n_real; ++i) ztop = std::max(ztop, P.z[i]);
+  // settled after at least the time the top layer needs to fall to the floor
+  Progress prog(o.quiet);
+  SettleSpec spec;
+  spec.t_min = std::sqrt(2 * ztop / s.run.gravity);
+  spec.phase = "pour";
+  spec.row = row;
+  settle(e, s, o, spec, prog, steps, warned);
+}
+
 void pack_box(const Scene& s, const std::string& scene_toml, const PackOptions& o) {
   if (!(s.run.gravity > 0)) throw Error("simulate pack needs run.gravity > 0 to pour a bed");
   const double d = s.particles.d_mean;
@@ -54,19 +69,11 @@ void pack_box(const Scene& s, const std::string& scene_toml, const PackOptions& 
   AtomicOutput out(o.out);
   auto writer =
       std::make_unique<SampleWriter>(out.tmp_path(), scene_toml, *e, sample_attrs(s, *e, 0));
-  e->setup();
-  const Particles& P = e->particles();
-  double ztop = 0;
-  for (size_t i = 0; i < P.n_real; ++i) ztop = std::max(ztop, P.z[i]);
-  // settled after at least the time the top layer needs to fall to the floor
   bool warned = false;
-  Progress prog(o.quiet);
   long st = 0;
-  SettleSpec spec;
-  spec.t_min = std::sqrt(2 * ztop / s.run.gravity);
-  spec.phase = "pour";
-  spec.row = [&](const MonitorRow& m) { writer->monitor(m); };
-  settle(*e, s, o, spec, prog, &st, &warned);
+  settle_pour(
+      *e, s, o, [&](const MonitorRow& m) { writer->monitor(m); }, &st, &warned);
+  const Particles& P = e->particles();
   e->record_next();
   e->step(1);
   check_stability(*e, s, &warned);

@@ -4,6 +4,7 @@
 // a vane) applies. make_cell() is the one place that reads geometry.kind; everything else
 // asks the cell.
 #pragma once
+#include <functional>
 #include <memory>
 #include <string>
 #include <vector>
@@ -73,6 +74,12 @@ void check_init_scene(const Scene& s, const std::string& stored_toml, const std:
 /// scene's sizes at rest on a jittered cubic lattice of spacing 1.1 d_max filling geometry.box
 /// from its floor up (box.cpp; one-line vc::Error when they do not fit).
 InitState pour_lattice(const Scene& s);
+
+/// The pour of a pack: sets e up, then steps it until it has settled under gravity, after at
+/// least the time its highest particle needs to fall to the floor (settle.hpp); row (may be
+/// empty) receives every monitor row; the steps taken are added to *steps.
+void settle_pour(Engine& e, const Scene& s, const PackOptions& o,
+                 const std::function<void(const MonitorRow&)>& row, long* steps, bool* warned);
 
 /// `simulate pack` for kind box: pours particles.count spheres from a loose lattice and
 /// settles them (the box cell's pack, cell.hpp).

@@ -13,7 +13,6 @@
 #include "simulate/cell/scene_engine.hpp"
 #include "simulate/engine/lees_edwards.hpp"
 #include "simulate/run/guards.hpp"
-#include "simulate/run/settle.hpp"
 
 namespace vc::sim {
 
@@ -103,17 +102,10 @@ void ChuteCell::pack(const Scene& s, const std::string& scene_toml, const PackOp
   Wall floor = Wall::plane("floor", 0, 0, 0, 0, 0, 1);
   floor.friction = s.material.wall_friction;
   e->add_wall(floor);
-  e->setup();
-  const Particles& P = e->particles();
-  double ztop = 0;
-  for (size_t i = 0; i < P.n_real; ++i) ztop = std::max(ztop, P.z[i]);
   bool warned = false;
-  Progress prog(o.quiet);
   long steps = 0;
-  SettleSpec spec;
-  spec.t_min = std::sqrt(2 * ztop / s.run.gravity);
-  spec.phase = "pour";
-  settle(*e, s, o, spec, prog, &steps, &warned);
+  settle_pour(*e, s, o, nullptr, &steps, &warned);
+  const Particles& P = e->particles();
   // the settled grains by id, the base first
   const size_t n = P.n_real;
   std::vector<size_t> row(n);
