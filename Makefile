@@ -169,7 +169,9 @@ ifneq ($(PIPELINE_GOALS),)
 endif
 $(SCENE_MK): bin/simulate $(SCENE_FILE)
 	@mkdir -p $(@D)
-	v=$$(bin/simulate scene --scene $(SCENE_FILE) --get pipeline.speeds) && echo "SCENE_SPEEDS := $$v" > $@
+	v=$$(bin/simulate scene --scene $(SCENE_FILE) --get pipeline.speeds) && \
+	w=$$(bin/simulate scene --scene $(SCENE_FILE) --get pipeline.warm_from) && \
+	printf 'SCENE_SPEEDS := %s\nSCENE_WARM_FROM := %s\n' "$$v" "$$w" > $@
 # RESULTS=DIR (e.g. data/results/paper-wedge): fit and draw from committed results of a long
 # study instead of running it. The fields come from DIR/V<speed>/fields.h5, checked first
 # (schema, and made from this repository's scene file: scripts/results.py); SPEEDS defaults

@@ -184,6 +184,8 @@ void validate(const Scene& s) {
   if (r.threads < 0) bad("run.threads must be >= 0");
   for (double v : s.pipeline.speeds)
     if (!(v > 0)) bad("pipeline.speeds must be > 0");
+  if (!(s.pipeline.warm_from >= 0) || !std::isfinite(s.pipeline.warm_from))
+    bad("pipeline.warm_from must be >= 0 (0: any speed)");
   if (!(s.pack.soften >= 1 && s.pack.soften <= 1e4))
     bad("pack.soften must be in [1, 1e4] (1: pour with the real material)");
   if (!(s.pack.damping >= 0 && s.pack.damping <= 1e4))

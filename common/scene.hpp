@@ -68,6 +68,9 @@ struct RunParams {
 /// Settings of the pipeline that belong to a scene (which speeds the Makefile runs).
 struct PipelineParams {
   std::vector<double> speeds{0.005};  // dimensionless vane speeds V (Eq. 2)
+  // make campaign: the fastest speed whose steady state a slower one may start from (0: any).
+  // Above it the bed is dilated by the flow and compacts too slowly for a warm start to shed.
+  double warm_from = 0;
 };
 
 /// Analysis defaults of a scene, read by average and fit from the provenance of their input
@@ -170,6 +173,8 @@ void visit_scene(S& s, F&& f) {
   f("run", "seed", s.run.seed, "random seed");
   f("run", "threads", s.run.threads, "OpenMP threads (0: all cores)");
   f("pipeline", "speeds", s.pipeline.speeds, "vane speeds V run by the Makefile");
+  f("pipeline", "warm_from", s.pipeline.warm_from,
+    "fastest speed make campaign warm-starts a slower one from (0: any)");
   f("analysis", "zmin", s.analysis.zmin, "lowest height analysed (Hmin) / d");
   f("analysis", "bin", s.analysis.bin, "averaging bin size / d");
   f("analysis", "depths", s.analysis.depths, "depths below the free surface for fits / d");

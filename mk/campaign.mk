@@ -2,8 +2,10 @@
 # runs every speed of SPEEDS from one pack, in order from fast to slow: the fastest from the
 # pack, each slower one warm-started from the steady state of the one before (its velocities
 # scaled by the speed ratio, `simulate run --warm-start`; the steady-state test still decides
-# when it samples), each checkpointed. Interrupted, the same command continues where it
-# stopped (a finished speed's samples are kept; a running one resumes from its checkpoint).
+# when it samples) where that one is at most the scene's pipeline.warm_from (a faster, dilated
+# bed starts the slower speed from the pack instead), each checkpointed. Interrupted, the same
+# command continues where it stopped (a finished speed's samples are kept; a running one
+# resumes from its checkpoint).
 # Each finished speed's small results (fields at 2 d and 1.2 d bins, the run's monitor and
 # attributes, its log; no particle data) are kept under $(RESULTS_OUT)/V<speed>/ for a commit,
 # so that `make figures RESULTS=$(RESULTS_OUT)` fits and draws without the simulations
@@ -12,7 +14,13 @@ RESULTS_OUT ?= data/results/$(SCENE)
 ## RESULTS_OUT=DIR: where make campaign keeps results (data/results/$(SCENE))
 ## CAMPAIGN_WARM=0: start every speed of make campaign from the pack (cold)
 CAMPAIGN_WARM ?= 1
+## CAMPAIGN_WARM_FROM=V: the fastest speed a warm start starts from (scene's pipeline.warm_from)
+CAMPAIGN_WARM_FROM ?= $(SCENE_WARM_FROM)
 CAMPAIGN_SPEEDS := $(shell printf '%s\n' $(SPEEDS) | sort -gr)
+# the speed the k-th of CAMPAIGN_SPEEDS starts from: the one before it where warm starts are on
+# and that one is at most CAMPAIGN_WARM_FROM (0 or empty: any); empty: the pack
+campaign_from = $(if $(filter 1,$(CAMPAIGN_WARM)),$(if $(filter 1,$(1)),,$(call warm_source,$(word $(shell expr $(1) - 1),$(CAMPAIGN_SPEEDS)))))
+warm_source = $(if $(shell awk 'BEGIN { w = "$(CAMPAIGN_WARM_FROM)" + 0; if (w == 0 || $(1) <= w) print 1 }'),$(1))
 C := $(O)/campaign
 .PHONY: campaign campaign-stiff campaign-dense
 ifndef RESULTS
@@ -24,7 +32,7 @@ $(C)/V$(1)/samples.h5: bin/simulate $(SCENE_FILE) $(if $(2),$(C)/V$(2)/samples.h
 	@mkdir -p $$(@D)
 	$(RUN_LAUNCH) bin/simulate run --scene $(SCENE_FILE) --speed $(1) $(if $(2),--init $(C)/V$(2)/samples.h5 --warm-start,--init $(O)/pack.h5) --checkpoint $$(@D)/ck.h5 --resume --out $$@ $(RUN_FLAGS) 2> >(tee -a $$(@D)/run.log >&2)
 endef
-$(foreach k,$(shell seq 1 $(words $(CAMPAIGN_SPEEDS))),$(eval $(call campaign_rules,$(word $(k),$(CAMPAIGN_SPEEDS)),$(if $(filter 1,$(CAMPAIGN_WARM)),$(if $(filter 1,$(k)),,$(word $(shell expr $(k) - 1),$(CAMPAIGN_SPEEDS)))))))
+$(foreach k,$(shell seq 1 $(words $(CAMPAIGN_SPEEDS))),$(eval $(call campaign_rules,$(word $(k),$(CAMPAIGN_SPEEDS)),$(call campaign_from,$(k)))))
 .PRECIOUS: $(C)/V%/samples.h5 $(C)/V%/fields.h5 $(C)/V%/fields_bin1.2.h5
 $(C)/V%/fields.h5: bin/average $(C)/V%/samples.h5
 	bin/average --in $(C)/V$*/samples.h5 --out $@ $(AVG_FLAGS)

@@ -185,7 +185,8 @@ int run(int argc, char** argv) {
     auto* scene_cmd = app.add_subcommand("scene", "print the resolved scene, or one key of it");
     scene_cmd->add_option(
         "--get", get_key,
-        "SECTION.KEY to print (e.g. pipeline.speeds); default: the whole scene as TOML");
+        "SECTION.KEY to print (e.g. pipeline.speeds) of a valid scene; default: the whole scene "
+        "as TOML");
     vc::sim::ImportOptions io;
     auto* imp = app.add_subcommand(
         "import", "LIGGGHTS / LAMMPS text dumps (optionally gzipped) into a samples file");
@@ -221,8 +222,11 @@ int run(int argc, char** argv) {
     if (*scene_cmd) {
       if (get_key.empty())
         std::cout << toml;
-      else
+      else {
+        // the Makefile's reader: a scene that could not run is refused before make plans it
+        vc::validate(scene);
         print_scene_key(scene, get_key);
+      }
     }
     if (*imp) vc::sim::import_stage(scene, toml, io);
     return 0;

@@ -119,3 +119,33 @@ TEST_CASE("make campaign runs fast to slow, warm, and continues where it stopped
   }
   std::system(("rm -rf " + a + " " + b + " " + c).c_str());
 }
+
+TEST_CASE("make campaign starts a speed from the pack where the faster one is too fast",
+          "[pipeline][campaign]") {
+  using vc::testing::tmp_path;
+  const std::string out = tmp_path("campaign", "from");
+  // the commands make would run (-n): at pipeline.warm_from = 0.04 the speeds above it start
+  // from the pack, and the chain of warm starts begins at 0.04
+  const auto r = make(out, "", "-n SPEEDS='0.02 0.08 0.04' CAMPAIGN_WARM_FROM=0.04 campaign");
+  INFO(r.err);
+  REQUIRE(r.code == 0);
+  const auto started = [&](const char* v) {  // the --init of speed v's run, and its warm flag
+    const std::string key = std::string("--speed ") + v + " --init ";
+    const auto at = r.out.find(key);
+    if (at == std::string::npos) return std::string("(no run)");
+    const auto end = r.out.find('\n', at);
+    const std::string line = r.out.substr(at + key.size(), end - at - key.size());
+    const auto sp = line.find(' ');
+    return line.substr(0, sp) +
+           (line.find("--warm-start") != std::string::npos ? " warm" : " cold");
+  };
+  CHECK(started("0.08") == out + "/small/pack.h5 cold");
+  CHECK(started("0.04") == out + "/small/pack.h5 cold");
+  CHECK(started("0.02") == out + "/small/campaign/V0.04/samples.h5 warm");
+  // the scene's key is checked like any other, also where the Makefile reads it
+  const auto bad = vc::testing::run_command(
+      kRoot + "/bin/simulate scene --scene " + kRoot +
+      "/data/scenes/small.toml --get pipeline.warm_from --pipeline.warm_from -1");
+  CHECK(bad.code != 0);
+  CHECK(bad.err.find("pipeline.warm_from must be >= 0") != std::string::npos);
+}
