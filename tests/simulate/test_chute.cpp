@@ -1,20 +1,15 @@
 // The chute (simulate/cell/chute.*): a layer poured onto a base of fixed grains and let flow
 // down a slope; its base stays put, its steady bulk obeys the force balance of an inclined
 // layer, it resumes bit for bit, and scenes that cannot make one are refused in one line.
-#include <sys/wait.h>
 #include <catch2/catch.hpp>
 
-#include <chrono>
 #include <cmath>
-#include <csignal>
-#include <cstring>
 #include <fstream>
 
 #include "h5.hpp"
-#include "simulate/run/checkpoint.hpp"
+#include "tests/support/kill_resume.hpp"
 #include "tests/support/tool_run.hpp"
 
-using vc::sim::checkpoint_steps;
 using vc::testing::run_tool;
 using vc::testing::tmp_path;
 
@@ -160,38 +155,12 @@ TEST_CASE("chute scenes that cannot run are refused in one line", "[blackbox][ch
 
 TEST_CASE("a chute killed mid-run resumes bit for bit", "[blackbox][checkpoint][chute]") {
   // the base's fixed grains are fixed through the checkpoint (their zero inverse masses)
-  const std::string sim = std::string(VANECELL_BIN_DIR) + "/simulate";
-  const std::string env = "OMP_WAIT_POLICY=passive ";
-  const std::string scene = tmp_path("chute", "ck.toml");
-  std::ofstream(scene) << kScene;
-  const std::string pack = tmp_path("chute", "ck_pack.h5");
-  REQUIRE(std::system(
-              (env + sim + " pack --scene " + scene + " --out " + pack + " --quiet").c_str()) == 0);
-  const std::string args =
-      " run --scene " + scene + " --init " + pack + " --steps 24000 --sample-every 4000 --quiet";
-  const std::string ref = tmp_path("chute", "ck_ref.h5"), out = tmp_path("chute", "ck_out.h5");
-  const std::string ck = tmp_path("chute", "ck_run.ck");
-  REQUIRE(std::system((env + sim + args + " --out " + ref).c_str()) == 0);
-  std::remove(out.c_str());
-  std::remove((out + ".lock").c_str());
-  std::remove(ck.c_str());
-  const std::string opts = " --out " + out + " --checkpoint " + ck + " --checkpoint-every 3000";
-  const pid_t pid = vc::testing::spawn(env + "exec " + sim + args + opts + " 2>/dev/null");
-  REQUIRE(pid >= 0);
-  vc::testing::wait_until([&] { return checkpoint_steps(ck) >= 9000; }, std::chrono::seconds(300),
-                          std::chrono::milliseconds(5));
-  const int status = vc::testing::end_child(pid, SIGKILL);
-  REQUIRE(WIFSIGNALED(status));
-  REQUIRE(checkpoint_steps(ck) >= 9000);
-  REQUIRE(std::system((env + sim + args + opts + " --resume").c_str()) == 0);
-  auto a = vc::h5::File::open(ref), b = vc::h5::File::open(out);
-  for (const char* d : {"/snapshots/position", "/snapshots/velocity", "/snapshots/angular_velocity",
-                        "/contacts/force", "/monitor/kinetic_energy"}) {
-    INFO(d);
-    const auto x = a.read<double>(d), y = b.read<double>(d);
-    REQUIRE(x.size() == y.size());
-    CHECK(std::memcmp(x.data(), y.data(), x.size() * sizeof(double)) == 0);
-  }
-  CHECK(b.attr_double("/", "fixed_particles") == a.attr_double("/", "fixed_particles"));
-  for (const auto& p : {scene, pack, ref, out}) std::remove(p.c_str());
+  const auto k = vc::testing::kill_and_resume("chute", kScene);
+  vc::testing::check_same_bits(
+      k.ref, k.out,
+      {"/snapshots/position", "/snapshots/velocity", "/snapshots/angular_velocity",
+       "/contacts/force", "/monitor/kinetic_energy"});
+  CHECK(vc::h5::File::open(k.out).attr_double("/", "fixed_particles") ==
+        vc::h5::File::open(k.ref).attr_double("/", "fixed_particles"));
+  vc::testing::remove_kill_resume(k);
 }

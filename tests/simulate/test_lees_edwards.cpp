@@ -2,13 +2,9 @@
 // where the images of the box above and below stand and how fast they move, a contact across
 // the sheared boundary against the same pair in free space (its spring through the wraps),
 // and the shear cell end to end: pack, run, the mean profile, refused scenes.
-#include <sys/wait.h>
 #include <catch2/catch.hpp>
 
-#include <chrono>
 #include <cmath>
-#include <csignal>
-#include <cstring>
 #include <fstream>
 #include <memory>
 
@@ -18,8 +14,8 @@
 #include "simulate/cell/scene_engine.hpp"
 #include "simulate/engine/engine.hpp"
 #include "simulate/engine/lees_edwards.hpp"
-#include "simulate/run/checkpoint.hpp"
 #include "simulate/run/io.hpp"
+#include "tests/support/kill_resume.hpp"
 #include "tests/support/tool_run.hpp"
 
 using namespace vc::sim;
@@ -293,45 +289,18 @@ TEST_CASE("shear scenes that cannot run are refused in one line", "[blackbox][sh
 TEST_CASE("a shear box killed mid-run resumes bit for bit", "[blackbox][checkpoint][shear]") {
   // The images of the box above stand slid by D(t) at the checkpoint's time: the resumed run
   // must rebuild them there, springs across the sheared boundary included.
-  using vc::testing::tmp_path;
-  const std::string sim = std::string(VANECELL_BIN_DIR) + "/simulate";
-  const std::string env = "OMP_WAIT_POLICY=passive ";
-  const std::string scene = tmp_path("shear", "ck.toml");
-  std::ofstream(scene) << "[geometry]\nkind = \"shear\"\nbox = [8.0, 8.0, 8.0]\n"
-                          "[run]\ngravity = 0.0\nthreads = 2\n[shear]\nphi = 0.56\n"
-                          "gamma_dot = 40.0\n";
-  const std::string pack = tmp_path("shear", "ck_pack.h5");
-  REQUIRE(std::system(
-              (env + sim + " pack --scene " + scene + " --out " + pack + " --quiet").c_str()) == 0);
-  const std::string args =
-      " run --scene " + scene + " --init " + pack + " --steps 24000 --sample-every 4000 --quiet";
-  const std::string ref = tmp_path("shear", "ck_ref.h5"), out = tmp_path("shear", "ck_out.h5");
-  const std::string ck = tmp_path("shear", "ck_run.ck");
-  REQUIRE(std::system((env + sim + args + " --out " + ref).c_str()) == 0);
-  std::remove(out.c_str());
-  std::remove((out + ".lock").c_str());
-  std::remove(ck.c_str());
-  const std::string opts = " --out " + out + " --checkpoint " + ck + " --checkpoint-every 3000";
-  const pid_t pid = vc::testing::spawn(env + "exec " + sim + args + opts + " 2>/dev/null");
-  REQUIRE(pid >= 0);
-  vc::testing::wait_until([&] { return checkpoint_steps(ck) >= 9000; }, std::chrono::seconds(300),
-                          std::chrono::milliseconds(5));
-  const int status = vc::testing::end_child(pid, SIGKILL);
-  REQUIRE(WIFSIGNALED(status));
-  REQUIRE(checkpoint_steps(ck) >= 9000);
-  REQUIRE(std::system((env + sim + args + opts + " --resume").c_str()) == 0);
-  auto a = vc::h5::File::open(ref), b = vc::h5::File::open(out);
-  for (const char* d : {"/snapshots/position", "/snapshots/velocity", "/snapshots/angular_velocity",
-                        "/contacts/force", "/contacts/branch", "/monitor/kinetic_energy",
-                        "/monitor/coordination"}) {
-    INFO(d);
-    const auto x = a.read<double>(d), y = b.read<double>(d);
-    REQUIRE(x.size() == y.size());
-    CHECK(std::memcmp(x.data(), y.data(), x.size() * sizeof(double)) == 0);
-  }
+  const auto k = vc::testing::kill_and_resume(
+      "shear",
+      "[geometry]\nkind = \"shear\"\nbox = [8.0, 8.0, 8.0]\n"
+      "[run]\ngravity = 0.0\nthreads = 2\n[shear]\nphi = 0.56\ngamma_dot = 40.0\n");
+  vc::testing::check_same_bits(
+      k.ref, k.out,
+      {"/snapshots/position", "/snapshots/velocity", "/snapshots/angular_velocity",
+       "/contacts/force", "/contacts/branch", "/monitor/kinetic_energy", "/monitor/coordination"});
+  auto a = vc::h5::File::open(k.ref), b = vc::h5::File::open(k.out);
   CHECK(a.read<int64_t>("/contacts/j") == b.read<int64_t>("/contacts/j"));
   CHECK(a.read<uint64_t>("/contacts/offset").back() > 0);  // contacts were recorded
-  for (const auto& p : {scene, pack, ref, out}) std::remove(p.c_str());
+  vc::testing::remove_kill_resume(k);
 }
 
 TEST_CASE("the shear work is the contacts' dissipation in the steady state", "[physics][shear]") {
