@@ -431,3 +431,32 @@ TEST_CASE("replica_scatter on the two long-window runs at V = 0.04", "[results]"
   CHECK(bad.code == 1);
   CHECK(vc::testing::lines_with(bad.err, "replica_scatter: error: ") == 1);
 }
+
+TEST_CASE("compare_closures compares two fits row by row", "[results]") {
+  // the committed main set against itself: every fitted parameter with an error compared,
+  // z = 0 everywhere; against the dense set, the global laws they share are compared
+  const std::string dir = kRoot + "/data/results/paper-wedge";
+  const std::string py = "/usr/bin/python3 " + kRoot + "/scripts/compare_closures.py";
+  Result r =
+      vc::testing::run_command(py + " --a " + dir + "/closures.tsv --b " + dir + "/closures.tsv");
+  INFO(r.err);
+  REQUIRE(r.code == 0);
+  const auto mu_s = tsv_row(r.out, "mu_I\tmu_s\t");
+  REQUIRE(mu_s.size() == 7);
+  CHECK(std::stod(mu_s[6]) == 0.0);
+  const auto summary = tsv_row(r.out, "# mu_I\t");
+  REQUIRE(summary.size() == 4);
+  CHECK(std::stoi(summary[1]) >= 3);
+  CHECK(std::stod(summary[2]) == 0.0);
+  Result d = vc::testing::run_command(py + " --a " + dir + "/closures.tsv --b " + dir +
+                                      "/strain100/closures.tsv --rows viscosity");
+  INFO(d.err);
+  REQUIRE(d.code == 0);
+  CHECK(tsv_row(d.out, "viscosity\tb\t").size() == 7);
+  CHECK(tsv_row(d.out, "mu_I\t").empty());  // only the rows asked for
+  // refused with one line: a missing file
+  Result bad = vc::testing::run_command(py + " --a " + dir + "/closures.tsv --b /nowhere.tsv");
+  CHECK(bad.code == 1);
+  CHECK(vc::testing::lines_with(bad.err, "compare_closures: error: ") == 1);
+  CHECK(bad.err.find("/nowhere.tsv") != std::string::npos);
+}
