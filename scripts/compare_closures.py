@@ -15,7 +15,11 @@ A failure (a missing or unreadable file, no common row) is one line
 """
 import argparse
 import math
+import os
 import sys
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from paper_choices import read_closures  # noqa: E402
 
 
 def fail(msg):
@@ -25,24 +29,14 @@ def fail(msg):
 
 def read(path):
     """{(fit, parameter): (value, stderr)} of the rows with a finite value and error > 0."""
-    rows = {}
     try:
-        with open(path) as f:
-            for line in f:
-                if line.startswith("#"):
-                    continue
-                c = line.rstrip("\n").split("\t")
-                if len(c) < 4 or not c[3]:
-                    continue
-                try:
-                    v, e = float(c[2]), float(c[3])
-                except ValueError:
-                    fail(path + ": not a closures table (row '" + line.strip()[:60] + "')")
-                if math.isfinite(v) and math.isfinite(e) and e > 0:
-                    rows[(c[0], c[1])] = (v, e)
+        rows = read_closures(path)
     except OSError as e:
         fail(path + ": " + (e.strerror or "cannot be read"))
-    return rows
+    except ValueError:
+        fail(path + ": not a closures table")
+    return {k: (v, e) for k, (v, e) in rows.items()
+            if math.isfinite(v) and math.isfinite(e) and e > 0}
 
 
 def main():
