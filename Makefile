@@ -184,14 +184,9 @@ RESULTS_MK := $(B)/results/$(SCENE)$(subst /,_,$(abspath $(RESULTS))).mk
 ifneq ($(PIPELINE_GOALS),)
 include $(RESULTS_MK)
 endif
-# Speeds run at twice the time step (the slow ones: docs/results.md "Twice the time step for
-# the slow speeds") are kept in DIR/dt0.4/, checked against the scene with
-# run.dt_fraction = 0.4, and join the others.
-LARGE_DT     := dt0.4
-LARGE_DT_SET := run.dt_fraction=0.4
-$(RESULTS_MK): bin/simulate $(SCENE_FILE) scripts/results.py $(wildcard $(RESULTS) $(RESULTS)/V*/fields.h5 $(RESULTS)/$(LARGE_DT) $(RESULTS)/$(LARGE_DT)/V*/fields.h5)
+$(RESULTS_MK): bin/simulate $(SCENE_FILE) scripts/results.py $(wildcard $(RESULTS) $(RESULTS)/V*/fields.h5)
 	@mkdir -p $(@D)
-	$(PY) scripts/results.py speeds --results $(RESULTS) --scene $(SCENE_FILE) --simulate bin/simulate --variant $(LARGE_DT) --variant-set $(LARGE_DT_SET) --out $@
+	$(PY) scripts/results.py speeds --results $(RESULTS) --scene $(SCENE_FILE) --simulate bin/simulate --out $@
 SPEEDS     ?= $(RESULT_SPEEDS)
 O          := $(OUT_DIR)/$(SCENE)-results
 endif
@@ -234,7 +229,7 @@ $(O)/V$(1)/fields.h5: bin/average $(O)/V$(1)/samples.h5
 endef
 else
 define speed_rules
-$(O)/V$(1)/fields.h5: $(RESULTS)/$(if $(filter $(1),$(RESULT_SPEEDS_VARIANT)),$(LARGE_DT)/)V$(1)/fields.h5 $(RESULTS_MK)
+$(O)/V$(1)/fields.h5: $(RESULTS)/V$(1)/fields.h5 $(RESULTS_MK)
 	@mkdir -p $$(@D)
 	cp $$< $$@
 endef

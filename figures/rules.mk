@@ -21,12 +21,15 @@ $(FIGDIR)/figC1.png: figures/figures.py $(O)/V$(FAST_V)/fields.h5 $(O)/bin1.2/V$
 	@mkdir -p $(@D)
 	$(PY) figures/figures.py figC1 --data $(O) --variant $(O)/bin1.2 --out $(FIGDIR)
 
-# Fig. B.1: the fastest speed with a ten times stiffer material (kappa / 10^(1/3)).
+# Fig. B.1: the fastest speed with a ten times stiffer material (kappa / 10^(1/3)), at the
+# default time step (a scene's larger one, as the paper wedge's, was checked on its own
+# material only).
 STIFF := $(O)/young2e8
-STIFF_SET := material.young=2e8
+STIFF_SET := material.young=2e8 run.dt_fraction=0.2
+STIFF_FLAGS := $(foreach kv,$(STIFF_SET),--$(firstword $(subst =, ,$(kv))) $(lastword $(subst =, ,$(kv))))
 ifdef RESULTS
 # from committed results only where the study kept the stiff run (`make campaign-stiff`),
-# checked like the others: the repository's scene with only the stiffer material
+# checked like the others: the repository's scene with the stiffer material and its step
 $(STIFF)/V$(FAST_V)/fields.h5: $(RESULTS)/young2e8/V$(FAST_V)/fields.h5 bin/simulate scripts/results.py
 	$(PY) scripts/results.py check --results $(RESULTS)/young2e8 --scene $(SCENE_FILE) --simulate bin/simulate --speeds $(FAST_V) --set $(STIFF_SET) >/dev/null
 	@mkdir -p $(@D)
@@ -39,10 +42,10 @@ endif
 else
 $(STIFF)/pack.h5: bin/simulate $(SCENE_FILE)
 	@mkdir -p $(@D)
-	bin/simulate pack --scene $(SCENE_FILE) --material.young 2e8 --out $@ $(PACK_FLAGS)
+	bin/simulate pack --scene $(SCENE_FILE) $(STIFF_FLAGS) --out $@ $(PACK_FLAGS)
 $(STIFF)/V$(FAST_V)/samples.h5: bin/simulate $(STIFF)/pack.h5
 	@mkdir -p $(@D)
-	bin/simulate run --scene $(SCENE_FILE) --material.young 2e8 --init $(STIFF)/pack.h5 --speed $(FAST_V) --out $@ $(RUN_FLAGS) 2> >(tee $(@D)/run.log >&2)
+	bin/simulate run --scene $(SCENE_FILE) $(STIFF_FLAGS) --init $(STIFF)/pack.h5 --speed $(FAST_V) --out $@ $(RUN_FLAGS) 2> >(tee $(@D)/run.log >&2)
 $(STIFF)/V$(FAST_V)/fields.h5: bin/average $(STIFF)/V$(FAST_V)/samples.h5
 	bin/average --in $(STIFF)/V$(FAST_V)/samples.h5 --out $@ $(AVG_FLAGS)
 endif
@@ -55,13 +58,11 @@ $(FIGDIR)/figB1.png: figures/figures.py $(O)/closures.h5 $(O)/V$(FAST_V)/fields.
 
 # The dense closures (Figs. 6, 7, 9, 10): speeds sampled over a tip-layer strain of 100 instead of
 # 10, so that bins out to Ri + ~7 d pass the paper's strain criterion (the strain falls ~2x per
-# 2 d away from the tip), at twice the time step (docs/results.md "Twice the time step for the
-# slow speeds"). Run and kept by `make campaign-dense` in $(RESULTS)/strain100/V<speed>/
-# (mk/campaign.mk); where any was kept, their points (each speed its own marker) and their
+# 2 d away from the tip), at the scene's time step. Run and kept by `make campaign-dense` in
+# $(RESULTS)/strain100/V<speed>/ (mk/campaign.mk); where any was kept, their points (each speed its own marker) and their
 # joint fit are drawn beside the main set's.
 DENSE := $(O)/strain100
 DENSE_STRAIN := 100
-DENSE_SET := run.dt_fraction=0.4
 DENSE_FIG :=
 DENSE_ARG :=
 ifdef RESULTS
@@ -70,7 +71,7 @@ ifneq ($(DENSE_SPEEDS),)
 # (one check of the whole folder: scene, time step and strain of every speed kept there)
 $(DENSE)/checked: $(wildcard $(RESULTS)/strain100/V*/fields.h5 $(RESULTS)/strain100/V*/run.h5) bin/simulate scripts/results.py
 	@mkdir -p $(@D)
-	$(PY) scripts/results.py check --results $(RESULTS)/strain100 --scene $(SCENE_FILE) --simulate bin/simulate --set $(DENSE_SET) --strain $(DENSE_STRAIN) > $@
+	$(PY) scripts/results.py check --results $(RESULTS)/strain100 --scene $(SCENE_FILE) --simulate bin/simulate --strain $(DENSE_STRAIN) > $@
 $(DENSE)/V%/fields.h5: $(RESULTS)/strain100/V%/fields.h5 $(DENSE)/checked
 	@mkdir -p $(@D)
 	cp $< $@

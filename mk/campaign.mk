@@ -51,7 +51,7 @@ endef
 ## campaign-stiff: keep the fastest speed run on a ten times stiffer material (Fig. B.1)
 $(eval $(call keep_variant,young2e8,stiff))
 # The dense variant (Figs. 6, 7, 9; figures/rules.mk): every speed of SPEEDS sampled over a
-# tip-layer strain of 100 at twice the time step, from the same pack (its runs below,
+# tip-layer strain of 100 at the scene's time step, from the same pack (its runs below,
 # checkpointed: rerun after an interruption and it continues).
 ## campaign-dense: keep SPEEDS sampled over a tip strain of 100 (Figs. 6, 7, 9; dense fits)
 campaign-dense: $(foreach v,$(SPEEDS),$(RESULTS_OUT)/strain100/V$(v)/fields.h5)
@@ -60,7 +60,7 @@ $(RESULTS_OUT)/strain100/V%/fields.h5: scripts/results.py $(O)/strain100/V%/fiel
 .PRECIOUS: $(O)/strain100/V%/samples.h5 $(O)/strain100/V%/fields_bin1.2.h5
 $(O)/strain100/V%/samples.h5: bin/simulate $(O)/pack.h5 $(SCENE_FILE)
 	@mkdir -p $(@D)
-	$(RUN_LAUNCH) bin/simulate run --scene $(SCENE_FILE) --init $(O)/pack.h5 --speed $* --strain 100 --run.dt_fraction 0.4 --checkpoint $(@D)/ck.h5 --resume --out $@ $(RUN_FLAGS) 2> >(tee -a $(@D)/run.log >&2)
+	$(RUN_LAUNCH) bin/simulate run --scene $(SCENE_FILE) --init $(O)/pack.h5 --speed $* --strain 100 --checkpoint $(@D)/ck.h5 --resume --out $@ $(RUN_FLAGS) 2> >(tee -a $(@D)/run.log >&2)
 $(O)/strain100/V%/fields_bin1.2.h5: bin/average $(O)/strain100/V%/samples.h5
 	bin/average --in $(O)/strain100/V$*/samples.h5 --bin 1.2 --out $@ $(AVG_FLAGS)
 $(O)/strain100/V%/fields.h5: bin/average $(O)/strain100/V%/samples.h5
@@ -72,9 +72,9 @@ endif
 
 # The closures and profiles of the kept sets, written into them for a commit (what `make
 # figures RESULTS=...` fits, kept so that they can be read and checked without running
-# anything): the main set with its speeds at twice the time step, and the dense set.
+# anything): the main set and the dense set.
 .PHONY: campaign-closures
 ## campaign-closures: fit the kept sets of RESULTS_OUT and keep closures.h5/.tsv and profiles
 campaign-closures: bin/simulate bin/fit bin/solve_profile scripts/results.py
-	$(PY) scripts/results.py closures --results $(RESULTS_OUT) --scene $(SCENE_FILE) --simulate bin/simulate --fit bin/fit --solve-profile bin/solve_profile --variant dt0.4 --variant-set run.dt_fraction=0.4
-	if [ -d $(RESULTS_OUT)/strain100 ]; then $(PY) scripts/results.py closures --results $(RESULTS_OUT)/strain100 --scene $(SCENE_FILE) --simulate bin/simulate --fit bin/fit --solve-profile bin/solve_profile --set run.dt_fraction=0.4 --strain 100; fi
+	$(PY) scripts/results.py closures --results $(RESULTS_OUT) --scene $(SCENE_FILE) --simulate bin/simulate --fit bin/fit --solve-profile bin/solve_profile
+	if [ -d $(RESULTS_OUT)/strain100 ]; then $(PY) scripts/results.py closures --results $(RESULTS_OUT)/strain100 --scene $(SCENE_FILE) --simulate bin/simulate --fit bin/fit --solve-profile bin/solve_profile --strain 100; fi

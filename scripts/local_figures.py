@@ -7,7 +7,7 @@
 chute_a<angle>/layers.h5 (each chute's layers in height; its bulk layers are the valid ones),
 closures.tsv (`fit` over the boxes), closures_chute.tsv (over the chutes) and
 phi_c/closures_<phi_c>.tsv (the boxes refitted at other phi_c); --vane the paper wedge's
-V*/fields.h5 and dt0.4/V*/fields.h5 (the seven speeds) and closures.tsv. Four figures into DIR:
+V*/fields.h5 (the seven speeds) and closures.tsv. Four figures into DIR:
   local_mu_I.png  mu against I: boxes, chutes, their Eq. 1 fits, the vane's fit, the paper's;
   local_figD1.png the paper's Fig. D.1: eta sqrt(T)/(P d) against 1 - phi/phi_c, the vane's
                   bins of all speeds, the boxes, the chutes, the paper's dashed fit
@@ -97,8 +97,7 @@ def main():
     boxes = sorted(glob.glob(os.path.join(a.local, "*", "whole.h5")))
     if not boxes:
         fail(a.local + ": no <condition>/whole.h5")
-    vane = sorted(glob.glob(os.path.join(a.vane, "V*", "fields.h5")) +
-                  glob.glob(os.path.join(a.vane, "dt0.4", "V*", "fields.h5")))
+    vane = sorted(glob.glob(os.path.join(a.vane, "V*", "fields.h5")))
     if not vane:
         fail(a.vane + ": no V*/fields.h5")
     for p in (os.path.join(a.local, "closures.tsv"), os.path.join(a.vane, "closures.tsv")):

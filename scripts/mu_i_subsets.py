@@ -13,10 +13,10 @@ free surface, so that the effect of the range of I on mu_s, mu_g - mu_s and I0 i
 not guessed.
 
 usage: scripts/mu_i_subsets.py --results data/results/paper-wedge [--strain-min S] [--zmin Z]
-       [--join dt0.4 ...] [--tsv OUT]
+       [--join SUB ...] [--tsv OUT]
 
-The speeds are those of --results/V*/ and of each joined variant's --results/<join>/V*/ (the
-slow speeds run at twice the time step join the main set, as in `make figures RESULTS=`).
+The speeds are those of --results/V*/ and of each joined variant's --results/<join>/V*/ (a
+folder of further speeds of the same set).
 """
 import argparse
 import glob
@@ -106,8 +106,8 @@ def main():
     ap.add_argument("--zmin", type=float,
                     help="lowest height / d (default: each file's own analysis.zmin)")
     ap.add_argument("--tsv", help="also write the table here")
-    ap.add_argument("--join", nargs="*", default=["dt0.4"],
-                    help="variant folders of --results whose speeds join the main set")
+    ap.add_argument("--join", nargs="*", default=[],
+                    help="folders of --results whose speeds join the set")
     ap.add_argument("--strain-min", type=float,
                     help="also refit with this strain threshold instead of the stored validity")
     a = ap.parse_args()

@@ -3,10 +3,9 @@
 
   paper_choices.py --results DIR [--table NAME ...]
 
-DIR holds V<speed>/fields.h5 and dt0.4/V<speed>/fields.h5 (the slow speeds at twice the time
-step join the main set, as in `make figures RESULTS=DIR`); fields_bin1.2.h5 beside a speed's
-fields is used where present, DIR/strain100/V0.04/fields.h5 (an independent run of the fastest
-speed) where present, DIR/closures.tsv (made by `bin/fit`) for the check table.
+DIR holds V<speed>/fields.h5 (as in `make figures RESULTS=DIR`); fields_bin1.2.h5 beside a speed's
+fields is used where present, DIR/previous/V0.04/fields.h5 (the previous campaign's run of the
+fastest speed, from another pack) where present, DIR/closures.tsv (made by `bin/fit`) for the check table.
 
 Every number is refitted here from the fields, the way `bin/fit` fits it (fit/fits.cpp,
 fit/temperature.cpp, common/velocity_profile.cpp, common/profile_solver.cpp): the same bins,
@@ -371,17 +370,10 @@ def speed_of(path):
 def find_fields(results):
     if not os.path.isdir(results):
         fail(results + ": no such results folder")
-    main = glob.glob(os.path.join(results, "V*", "fields.h5"))
-    slow = glob.glob(os.path.join(results, "dt0.4", "V*", "fields.h5"))
-    seen = {}
-    for p in main + slow:
-        v = speed_of(p)
-        if v in seen:
-            fail(f"{results}: speed {v:g} kept both in {seen[v]} and {p}")
-        seen[v] = p
-    if not seen:
-        fail(results + ": no V<speed>/fields.h5 (nor dt0.4/V<speed>/fields.h5)")
-    return [seen[v] for v in sorted(seen)]
+    found = glob.glob(os.path.join(results, "V*", "fields.h5"))
+    if not found:
+        fail(results + ": no V<speed>/fields.h5")
+    return sorted(found, key=speed_of)
 
 
 def read_closures(path):
@@ -628,10 +620,10 @@ def slip_table(fields, fine, out, replica):
               f"the paper's Fig. 3 "
               f"prefactors over "
               f"Ri sqrt(g Hm)/d = {tip:.3f} m/s: 8.407 -> {8.407 / tip:.3f}, "
-              f"9.1614 -> {9.1614 / tip:.3f}; V=0.04_strain100: the independent run of "
-              f"V = 0.04 (no 1.2 d bins kept)",
+              f"9.1614 -> {9.1614 / tip:.3f}; V=0.04_previous: the previous campaign's "
+              f"run of V = 0.04, another pack (its 1.2 d bins not read)",
               ["alternative"] + [f"V={vkey(F.speed)}" for F in fields] +
-              ["min", "max", "in_paper"] + (["V=0.04_strain100"] if replica is not None else [])
+              ["min", "max", "in_paper"] + (["V=0.04_previous"] if replica is not None else [])
               + ["definition"], rows)
     frows = [["paper_dash", "-", "Fig. 3", 8.407 / tip, -7.406, -21.02,
               band_x(-7.406, -21.02) * 30, "v/V = 8.407 exp(-7.406 x - 21.02 x^2)"],
@@ -758,11 +750,11 @@ def L_tables(fields, out, replica):
         s_run = abs(diff) / math.sqrt(2)
         trows.append(["V0.04_main", a["L"], a["se"], float("nan"), a["chi2_red"],
                       f"{a['problem'].r_dem.size} points, window {fields[-1].window:.3f} s"])
-        trows.append(["V0.04_strain100", b["L"], b["se"], float("nan"), b["chi2_red"],
-                      f"independent run: another pack, window {replica.window:.3f} s"])
+        trows.append(["V0.04_previous", b["L"], b["se"], float("nan"), b["chi2_red"],
+                      f"the previous campaign's run: another pack, window {replica.window:.3f} s"])
         trows.append(["V0.04_difference", diff, math.hypot(a["se"], b["se"]),
                       diff / math.hypot(a["se"], b["se"]), float("nan"),
-                      "strain100 - main; z over the combined se"])
+                      "previous - main; z over the combined se"])
         sc = math.hypot(a["se"] * math.sqrt(a["chi2_red"]), b["se"] * math.sqrt(b["chi2_red"]))
         trows.append(["V0.04_difference_scaled", diff, sc, diff / sc, float("nan"),
                       "the same over the chi2_red-scaled errors"])
@@ -793,7 +785,7 @@ def main():
         p = os.path.join(os.path.dirname(F.path), "fields_bin1.2.h5")
         if os.path.exists(p):
             fine[F.path] = Fields(p)
-    rep = os.path.join(a.results, "strain100", "V0.04", "fields.h5")
+    rep = os.path.join(a.results, "previous", "V0.04", "fields.h5")
     replica = Fields(rep) if os.path.exists(rep) else None
     ct = os.path.join(a.results, "closures.tsv")
     closures = read_closures(ct) if os.path.exists(ct) else None
@@ -801,7 +793,7 @@ def main():
           f"{', '.join(vkey(F.speed) for F in fields)}; bed "
           f"{min(F.bed / F.d for F in fields):.2f}-{max(F.bed / F.d for F in fields):.2f} d; "
           f"closures.tsv {'read' if closures else 'absent'}; replica "
-          f"{'strain100/V0.04' if replica else 'absent'}")
+          f"{'previous/V0.04' if replica else 'absent'}")
     print()
     out = Out(set(a.table))
     try:

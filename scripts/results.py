@@ -14,15 +14,11 @@ check that `make figures RESULTS=...` runs before it fits and draws anything.
       overridden: a variant such as Fig. B.1's stiffer material). Prints the speeds found
       (with --speeds: checks those).
       A failure is one line naming the file, exit status 1.
-  results.py speeds --results DIR --scene SCENE.toml --simulate BIN --variant SUB
-                    [--variant-set section.key=value ...] --out MK
-      the check of DIR and, where it exists, of DIR/SUB (a variant that joins the main set, made
-      with the --variant-set keys: the slow speeds at twice the time step); a speed kept in both
-      is refused. Writes the make fragment MK: RESULT_SPEEDS (all, ascending) and
-      RESULT_SPEEDS_VARIANT (those of DIR/SUB).
+  results.py speeds --results DIR --scene SCENE.toml --simulate BIN --out MK
+      the check of DIR; writes the make fragment MK: RESULT_SPEEDS (ascending).
   results.py closures --results DIR --scene SCENE.toml --simulate BIN --fit BIN --solve-profile BIN
-                      [--set section.key=value ...] [--variant SUB --variant-set ...] [--strain S]
-      fits the checked set (DIR/V<speed>/ and DIR/SUB/V<speed>/, ascending speed) with `fit
+                      [--set section.key=value ...] [--strain S]
+      fits the checked set (DIR/V<speed>/, ascending speed) with `fit
       --skip-failed` into DIR/closures.h5, closures.tsv and fit.log (its /inputs dataset names
       the fields files, relative to the working folder), then solves Eq. 45 for every
       speed into V<speed>/profile.h5 beside its fields: what `make figures RESULTS=DIR` makes,
@@ -200,23 +196,6 @@ def check(a):
     print(" ".join(check_folder(a.results, a.scene, a.simulate, a.set, a.speeds, a.strain)))
 
 
-def checked_set(results, scene, simulate, sets=None, variant=None, variant_set=None,
-                strain=None):
-    """The speeds of a results folder and of its variant folder (a set that joins it, e.g.
-    the slow speeds at twice the time step), each checked: [(speed, folder, in_variant)],
-    ascending. A speed kept in both is refused."""
-    main = check_folder(results, scene, simulate, sets, strain=strain)
-    out = [(v, os.path.join(results, "V" + v), False) for v in main]
-    folder = os.path.join(results, variant) if variant else None
-    if folder and os.path.isdir(folder):
-        for v in check_folder(folder, scene, simulate, variant_set, strain=strain):
-            if v in main:
-                fail(results + ": speed " + v + " kept both in V" + v + "/ and in " + variant +
-                     "/V" + v + "/")
-            out.append((v, os.path.join(folder, "V" + v), True))
-    return sorted(out, key=lambda s: float(s[0]))
-
-
 def write_text_atomic(path, text):
     with open(path + ".tmp", "w") as f:
         f.write(text)
@@ -224,17 +203,15 @@ def write_text_atomic(path, text):
 
 
 def speeds(a):
-    found = checked_set(a.results, a.scene, a.simulate, variant=a.variant,
-                        variant_set=a.variant_set)
-    write_text_atomic(a.out, "RESULT_SPEEDS := " + " ".join(v for v, _, _ in found) + "\n" +
-                      "RESULT_SPEEDS_VARIANT := " + " ".join(v for v, _, x in found if x) + "\n")
+    found = check_folder(a.results, a.scene, a.simulate)
+    write_text_atomic(a.out, "RESULT_SPEEDS := " + " ".join(found) + "\n")
 
 
 def closures(a):
     """The set's closures and profiles, written into the results folder itself."""
-    sets = checked_set(a.results, a.scene, a.simulate, a.set, a.variant, a.variant_set,
-                       a.strain)
-    fields = [os.path.join(d, "fields.h5") for _, d, _ in sets]
+    dirs = [os.path.join(a.results, "V" + v)
+            for v in check_folder(a.results, a.scene, a.simulate, a.set, strain=a.strain)]
+    fields = [os.path.join(d, "fields.h5") for d in dirs]
     out = os.path.join(a.results, "closures.h5")
     tsv = os.path.join(a.results, "closures.tsv")
     log = os.path.join(a.results, "fit.log")
@@ -245,13 +222,13 @@ def closures(a):
     os.replace(log + ".tmp", log)
     if r.returncode != 0:
         fail(out + ": fit failed (" + log + ")")
-    for _, d, _ in sets:
+    for d in dirs:
         r = subprocess.run([a.solve_profile, "--fields", os.path.join(d, "fields.h5"),
                             "--closures", out, "--out", os.path.join(d, "profile.h5")],
                            capture_output=True, text=True)
         if r.returncode != 0:
             fail(os.path.join(d, "profile.h5") + ": " + (r.stderr.strip().splitlines() or ["solve_profile failed"])[-1])
-    print("results: closures of %d speeds in %s, profiles beside their fields" % (len(sets), out))
+    print("results: closures of %d speeds in %s, profiles beside their fields" % (len(dirs), out))
 
 
 def table(a):
@@ -293,16 +270,11 @@ def main():
     c.add_argument("--strain", type=float,
                    help="the tip strain the runs were sampled over (run.h5 strain_requested)")
     m = runs_of("speeds")
-    m.add_argument("--variant", required=True, help="the variant's folder in --results")
-    m.add_argument("--variant-set", nargs="*", default=[],
-                   help="section.key=value overrides the variant's runs were made with")
     m.add_argument("--out", required=True)
     cl = runs_of("closures")
     cl.add_argument("--fit", default="bin/fit")
     cl.add_argument("--solve-profile", default="bin/solve_profile")
     cl.add_argument("--set", nargs="*", help="section.key=value overrides of the set's runs")
-    cl.add_argument("--variant", help="a variant's folder in --results that joins the set")
-    cl.add_argument("--variant-set", nargs="*", default=[])
     cl.add_argument("--strain", type=float,
                     help="the tip strain the runs were sampled over (run.h5 strain_requested)")
     t = sub.add_parser("table")

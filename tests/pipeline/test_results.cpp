@@ -39,22 +39,25 @@ Result check(const std::string& results, const std::string& scene, const std::st
       " --scene " + scene + " --simulate " + VANECELL_BIN_DIR + "/simulate" +
       (set.empty() ? "" : " --set " + set) + (strain.empty() ? "" : " --strain " + strain));
 }
-// The slow speeds run at twice the time step (docs/results.md "Twice the time step for the
-// slow speeds": dt_fraction 0.4 changes no observable of the trade-off study beyond its
-// errors, and reproduces V = 0.04 at the paper's scale)
-const char* const kLargeDt = "dt0.4";
-const char* const kLargeDtSet = "run.dt_fraction=0.4";
-// The dense variant (Figs. 6, 7, 9): speeds sampled over a tip strain of 100 at twice the
-// time step; the first such run, at the default time step from another pack, is kept in
-// strain100/dt0.2/ as a comparison
+// The paper wedge runs at twice the default time step (docs/results.md "The time step");
+// runs kept from before it did, at the default step, are checked with it
+const char* const kDefaultDtSet = "run.dt_fraction=0.2";
+// The dense variant (Figs. 6, 7, 9): speeds sampled over a tip strain of 100; the first such
+// run, at the default time step from another pack, is kept in strain100/dt0.2/ as a comparison
 const char* const kDense = "strain100";
 const char* const kDenseStrain = "100";
 const char* const kDenseFirst = "strain100/dt0.2";
-// Replicas of main-set speeds from another pack (run-to-run scatter)
+// Replicas of the previous set's V = 0.04 and 0.01 from a second pack (pack B, the present
+// set's), at the default time step
 const char* const kReplica = "replica";
-// Fig. B.1's variant of a study: the scene with a ten times stiffer material (figures/rules.mk)
+// The set this campaign replaced (the other half of each replica pair): its speeds at the
+// default time step, and the two slowest at twice it
+const char* const kPrevious = "previous";
+const char* const kPreviousLargeDt = "previous/dt0.4";
+// Fig. B.1's variant of a study: the scene with a ten times stiffer material at the default
+// time step (figures/rules.mk)
 const char* const kStiff = "young2e8";
-const char* const kStiffSet = "material.young=2e8";
+const char* const kStiffSet = "material.young=2e8 run.dt_fraction=0.2";
 
 // The tab-separated columns of one line of a script's or tool's table.
 std::vector<std::string> columns(const std::string& line) {
@@ -122,9 +125,10 @@ TEST_CASE("every committed result was made from this repository's scene file", "
     struct Variant {
       const char *folder, *set, *strain;
     };
-    for (const Variant& w : {Variant{kStiff, kStiffSet, ""}, Variant{kLargeDt, kLargeDtSet, ""},
-                             Variant{kDense, kLargeDtSet, kDenseStrain},
-                             Variant{kDenseFirst, "", kDenseStrain}, Variant{kReplica, "", ""}}) {
+    for (const Variant& w :
+         {Variant{kStiff, kStiffSet, ""}, Variant{kDense, "", kDenseStrain},
+          Variant{kDenseFirst, kDefaultDtSet, kDenseStrain}, Variant{kReplica, kDefaultDtSet, ""},
+          Variant{kPrevious, kDefaultDtSet, ""}, Variant{kPreviousLargeDt, "", ""}}) {
       const std::string dir = base + "/" + scene + "/" + w.folder;
       if (!vc::testing::exists(dir)) continue;
       INFO(dir);
@@ -152,16 +156,13 @@ TEST_CASE("make figures from committed results runs no simulation", "[results]")
   CHECK(r.out.find("bin/simulate run") == std::string::npos);
   CHECK(r.out.find("bin/simulate pack") == std::string::npos);
   CHECK(r.out.find("bin/average") == std::string::npos);
+  // every speed of the set is copied from its folder, the slowest too
+  CHECK(r.out.find("cp " + results + "/V0.0005/fields.h5") != std::string::npos);
   // Fig. B.1 is drawn where the stiff variant was kept, after its own check
   if (vc::testing::exists(results + "/" + kStiff)) {
     CHECK(r.out.find("figures.py figB1") != std::string::npos);
     CHECK(r.out.find(std::string("--set ") + kStiffSet) != std::string::npos);
   }
-  // the speeds run at twice the time step join the others (their check is part of the
-  // generated speed list, remade only when a results file changes; the first test case runs
-  // it on the committed files)
-  if (vc::testing::exists(results + "/" + kLargeDt))
-    CHECK(r.out.find("cp " + results + "/" + kLargeDt + "/V") != std::string::npos);
   // Figs. 6, 7 and 9 draw the dense variant where it was kept, after its check of the strain
   if (vc::testing::exists(results + "/" + kDense)) {
     CHECK(r.out.find(std::string("--strain ") + kDenseStrain) != std::string::npos);
@@ -201,15 +202,16 @@ TEST_CASE("results that are missing, of another scene or of an older schema are 
   INFO(r.err);
   CHECK(r.code == 0);
   CHECK(r.out == "0.04\n");
-  // a stiff variant is checked against the scene with only the stiffer material: the real
-  // material is refused naming the key, the stiffer one passes
+  // a stiff variant is checked against the scene with the stiffer material at the default step:
+  // the real material is refused naming the key, the stiffer one passes
   const Result vs = check(good, "data/scenes/paper-wedge.toml", kStiffSet);
   CHECK(vs.code != 0);
   CHECK(vc::testing::lines_with(vs.err, "results: error: ") == 1);
   CHECK(vs.err.find("material.young") != std::string::npos);
   const std::string stiff = tmp("stiff");
   fake_fields(stiff + "/V0.04/fields.h5", "data/scenes/paper-wedge.toml", "vanecell.fields/2",
-              "s/^young = .*/young = 200000000/");
+              "s/^young = .*/young = 200000000/;"
+              "s/^dt_fraction = .*/dt_fraction = 0.20000000000000001/");
   const Result vg = check(stiff, "data/scenes/paper-wedge.toml", kStiffSet);
   INFO(vg.err);
   CHECK(vg.code == 0);
@@ -232,20 +234,19 @@ TEST_CASE("results that are missing, of another scene or of an older schema are 
   const Result dg = check(good, "data/scenes/paper-wedge.toml", "", kDenseStrain);
   INFO(dg.err);
   CHECK(dg.code == 0);
-  // speeds at twice the time step: one of the default time step in dt0.4/ is refused naming
-  // the key, and a speed kept in both folders is refused naming the speed
-  fake_fields(good + "/" + kLargeDt + "/V0.001/fields.h5", "data/scenes/paper-wedge.toml",
-              "vanecell.fields/2");
+  // a stiff run at the scene's time step is refused naming it (the stiff variant keeps the
+  // default step)
+  const std::string stiff04 = tmp("stiff04");
+  fake_fields(stiff04 + "/V0.04/fields.h5", "data/scenes/paper-wedge.toml", "vanecell.fields/2",
+              "s/^young = .*/young = 200000000/");
+  const Result vd = check(stiff04, "data/scenes/paper-wedge.toml", kStiffSet);
+  CHECK(vd.code != 0);
+  CHECK(vd.err.find("run.dt_fraction") != std::string::npos);
+  std::system(("rm -rf " + stiff04).c_str());
+  // a speed run at another time step than the scene's is refused naming the key
+  fake_fields(good + "/V0.001/fields.h5", "data/scenes/paper-wedge.toml", "vanecell.fields/2",
+              "s/^dt_fraction = .*/dt_fraction = 0.20000000000000001/");
   require_refused(good, "run.dt_fraction");
-  fake_fields(good + "/" + kLargeDt + "/V0.001/fields.h5", "data/scenes/paper-wedge.toml",
-              "vanecell.fields/2", "s/^dt_fraction = .*/dt_fraction = 0.40000000000000002/");
-  const Result lg = check(good + "/" + kLargeDt, "data/scenes/paper-wedge.toml", kLargeDtSet);
-  INFO(lg.err);
-  CHECK(lg.code == 0);
-  CHECK(lg.out == "0.001\n");
-  fake_fields(good + "/" + kLargeDt + "/V0.04/fields.h5", "data/scenes/paper-wedge.toml",
-              "vanecell.fields/2", "s/^dt_fraction = .*/dt_fraction = 0.40000000000000002/");
-  require_refused(good, "speed 0.04 kept both");
   std::system(("rm -rf " + empty + " " + other + " " + soft + " " + old + " " + good + " " + stiff)
                   .c_str());
 }
@@ -257,10 +258,8 @@ TEST_CASE("the mu(I) subset diagnostic reproduces fit on the committed results",
   // the scene's strain threshold must be the stored one (the script refuses otherwise).
   const std::string dir = kRoot + "/data/results/paper-wedge", tsv = tmp("closures.tsv");
   std::string fields;
-  // the main set: V<speed>/ and the slow speeds run at twice the time step (dt0.4/V<speed>/)
-  for (const std::string sub : {"", "/dt0.4"})
-    for (const auto& v : entries(dir + sub))
-      if (v[0] == 'V') fields += " " + dir + sub + "/" + v + "/fields.h5";
+  for (const auto& v : entries(dir))
+    if (v[0] == 'V') fields += " " + dir + "/" + v + "/fields.h5";
   REQUIRE(!fields.empty());
   Result f =
       vc::testing::run_command(std::string(VANECELL_BIN_DIR) + "/fit --skip-failed --fields" +
@@ -318,12 +317,11 @@ TEST_CASE("the committed closures and profiles are what fit and solve_profile gi
   // Levenberg-Marquardt optimum converged to a step of 1e-12 relative (common/nls.cpp) and far
   // below what any change of a fit's points, weights or law moves.
   struct Set {
-    const char *folder, *variant, *variant_set, *strain;
+    const char *folder, *strain;
   };
   const std::string base = kRoot + "/data/results/paper-wedge";
   int sets = 0;
-  for (const Set& s :
-       {Set{"", kLargeDt, kLargeDtSet, ""}, Set{kDense, "", kLargeDtSet, kDenseStrain}}) {
+  for (const Set& s : {Set{"", ""}, Set{kDense, kDenseStrain}}) {
     const std::string dir = base + (*s.folder ? std::string("/") + s.folder : "");
     if (!vc::testing::exists(dir + "/closures.tsv")) continue;
     ++sets;
@@ -334,10 +332,7 @@ TEST_CASE("the committed closures and profiles are what fit and solve_profile gi
         "cd " + kRoot + " && /usr/bin/python3 scripts/results.py closures --results " + copy +
         " --scene data/scenes/paper-wedge.toml --simulate " + VANECELL_BIN_DIR +
         "/simulate --fit " + VANECELL_BIN_DIR + "/fit --solve-profile " + VANECELL_BIN_DIR +
-        "/solve_profile" + (*s.variant ? std::string(" --variant ") + s.variant : "") +
-        (*s.variant_set ? std::string(*s.variant ? " --variant-set " : " --set ") + s.variant_set
-                        : "") +
-        (*s.strain ? std::string(" --strain ") + s.strain : ""));
+        "/solve_profile" + (*s.strain ? std::string(" --strain ") + s.strain : ""));
     INFO(r.err);
     REQUIRE(r.code == 0);
     const auto want = tsv_rows(vc::testing::slurp(dir + "/closures.tsv"));
@@ -352,10 +347,8 @@ TEST_CASE("the committed closures and profiles are what fit and solve_profile gi
       for (size_t i = 0; i < w.size(); ++i) CHECK(same_number(g->second[i], w[i]));
     }
     // the profiles of Eq. 45, grid and solution, beside every speed's fields of the set
-    const std::string globs =
-        std::string(" V*/") + (*s.variant ? std::string(" ") + s.variant + "/V*/" : "");
     const Result p = vc::testing::run_command(
-        "cd " + dir + " && for v in" + globs +
+        "cd " + dir + " && for v in V*/" +
         "; do f=$v/profile.h5; [ -f $f ] || echo \"missing: $f\"; "
         "for d in r T T_dem T_at_dem; do h5diff -p 1e-6 $f " +
         copy + "/$f /$d >/dev/null 2>&1 || echo \"differs: $f /$d\"; done; done");
@@ -368,12 +361,13 @@ TEST_CASE("the committed closures and profiles are what fit and solve_profile gi
 }
 
 TEST_CASE("compare_runs reproduces the documented comparison of two runs", "[results]") {
-  // docs/results.md, "Twice the time step for the slow speeds": the two V = 0.04 runs at the
-  // default time step (two packs, windows of tip strain 10 and 100) differ in phi by mean z
-  // -0.49, rms z 3.60 over the 70 bins of the band (Ri < r < Ri + 14 d, z = 10-30 d)
+  // docs/results.md, "The time step": the two V = 0.04 runs at the default time step (two
+  // packs, windows of tip strain 10 and 100; the first of the previous set) differ in phi by
+  // mean z -0.49, rms z 3.60 over the 70 bins of the band (Ri < r < Ri + 14 d, z = 10-30 d)
   const std::string dir = kRoot + "/data/results/paper-wedge";
-  const std::string a = dir + "/strain100/dt0.2/V0.04/fields.h5", b = dir + "/V0.04/fields.h5";
-  if (!vc::testing::exists(a)) {
+  const std::string a = dir + "/strain100/dt0.2/V0.04/fields.h5",
+                    b = dir + "/previous/V0.04/fields.h5";
+  if (!vc::testing::exists(a) || !vc::testing::exists(b)) {
     WARN("no committed first long-window run");
     return;
   }
@@ -459,4 +453,72 @@ TEST_CASE("compare_closures compares two fits row by row", "[results]") {
   CHECK(bad.code == 1);
   CHECK(vc::testing::lines_with(bad.err, "compare_closures: error: ") == 1);
   CHECK(bad.err.find("/nowhere.tsv") != std::string::npos);
+}
+
+TEST_CASE("the campaign and the one it replaced give the same global laws", "[results]") {
+  // Two campaigns of seven speeds from different packs (and, for five speeds, time steps):
+  // mu(I), D_T, one L~ over all speeds and the viscosity exponent are each one fit over
+  // every speed, so they must agree within their combined errors (|z| < 2, as two
+  // independent estimates do 19 times in 20); previous/closures_compared.tsv is what the
+  // script gives today. (The T-scaling exponent from 6-8 points is not held to it.)
+  const std::string dir = kRoot + "/data/results/paper-wedge";
+  if (!vc::testing::exists(dir + "/previous/closures.tsv")) {
+    WARN("no previous set kept");
+    return;
+  }
+  Result r =
+      vc::testing::run_command("/usr/bin/python3 " + kRoot + "/scripts/compare_closures.py --a " +
+                               dir + "/closures.tsv --b " + dir + "/previous/closures.tsv");
+  INFO(r.err);
+  REQUIRE(r.code == 0);
+  CHECK(r.out == vc::testing::slurp(dir + "/previous/closures_compared.tsv"));
+  for (const char* key : {"mu_I\tmu_s\t", "mu_I\tdmu\t", "mu_I\tI0\t", "diffusion\tDT\t",
+                          "temperature\tL_tilde\t", "viscosity\tb\t"}) {
+    INFO(key);
+    const auto row = tsv_row(r.out, key);
+    REQUIRE(row.size() == 7);
+    CHECK(std::abs(std::stod(row[6])) < 2.0);
+  }
+}
+
+TEST_CASE("the campaign against the one it replaced: seven replica pairs", "[results]") {
+  // Each speed of the set against the previous set's (other packs for six of the seven, the
+  // default time step for five): the inputs of mu(I) and of the dense laws scatter about as
+  // their block errors say, phi in the creeping bed by many block errors (its frozen
+  // structure is one sample per pack); previous/scatter.tsv is what the script gives today.
+  const std::string dir = kRoot + "/data/results/paper-wedge";
+  if (!vc::testing::exists(dir + "/previous/scatter.tsv")) {
+    WARN("no previous set kept");
+    return;
+  }
+  // (the pairs in order of speed, fastest first, as previous/scatter.tsv was made)
+  std::vector<std::pair<double, std::string>> found;
+  for (const std::string sub : {"/previous/", "/previous/dt0.4/"})
+    for (const auto& v : entries(dir + sub))
+      if (v[0] == 'V')
+        found.emplace_back(std::stod(v.substr(1)), " --pair " + dir + "/" + v + "/fields.h5 " +
+                                                       dir + sub + v + "/fields.h5");
+  std::sort(found.begin(), found.end(), [](const auto& x, const auto& y) { return x > y; });
+  CHECK(found.size() == 7);
+  std::string pairs;
+  for (const auto& f : found) pairs += f.second;
+  Result r =
+      vc::testing::run_command("/usr/bin/python3 " + kRoot + "/scripts/replica_scatter.py --fit " +
+                               VANECELL_BIN_DIR + "/fit" + pairs);
+  INFO(r.err);
+  REQUIRE(r.code == 0);
+  const auto mu = tsv_row(r.out, "mu, tip layer"), T = tsv_row(r.out, "T, phi > 0.59"),
+             phi = tsv_row(r.out, "phi, phi > 0.59");
+  REQUIRE(mu.size() == 4);
+  REQUIRE(T.size() == 4);
+  REQUIRE(phi.size() == 4);
+  CHECK(std::stoi(mu[1]) > 60);
+  CHECK(std::stod(mu[3]) < 2.0);
+  CHECK(std::stod(T[3]) < 2.0);
+  CHECK(std::stod(phi[3]) > 5.0);
+  const std::string kept = vc::testing::slurp(dir + "/previous/scatter.tsv");
+  for (const char* family : {"mu, tip layer", "T, phi > 0.59", "stress A/Ri^2", "L~"}) {
+    INFO(family);
+    CHECK(tsv_row(kept, family) == tsv_row(r.out, family));
+  }
 }
