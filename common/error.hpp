@@ -37,6 +37,10 @@ int run_tool(const std::string& tool, const std::function<int()>& body);
 /// 0); any other CLI11 error is rethrown for run_tool (one line, exit 2).
 bool parse_cli(CLI::App& app, int argc, char** argv);
 
+/// The message for a key of a scene file that is none of app's scene keys: the key, the scene
+/// key nearest to it when it looks like a typo.
+std::string unknown_scene_key(const CLI::App& app, const std::string& key);
+
 /// Prints "tool: warning: message" on stderr (one line).
 void warn(const std::string& tool, const std::string& message);
 

@@ -46,6 +46,29 @@ TEST_CASE("unknown scene keys and missing scene files are errors", "[unit][scene
   CHECK_THROWS_AS(parse_args({}), CLI::ParseError);  // --scene is required
 }
 
+TEST_CASE("an unknown key of the scene file is named, with the key it may mistype",
+          "[unit][scene]") {
+  auto path = write_toml("[geometry]\nkind = \"box\"\n[run]\nthreds = 2\n");
+  Scene s;
+  CLI::App app{"t"};
+  add_scene_options(app, s);
+  std::vector<std::string> args = {"t", "--scene", path};
+  std::vector<char*> argv;
+  for (auto& a : args) argv.push_back(a.data());
+  try {
+    parse_cli(app, int(argv.size()), argv.data());
+    FAIL("an unknown key was accepted");
+  } catch (const CLI::ParseError& e) {
+    const std::string m = e.what();
+    CHECK(m.find("run.threds") != std::string::npos);
+    CHECK(m.find("did you mean run.threads?") != std::string::npos);
+    CHECK(m.find("INI") == std::string::npos);
+  }
+  // a key far from every scene key gets no suggestion
+  CHECK_THAT(unknown_scene_key(app, "run.precision"), !Catch::Contains("did you mean"));
+  CHECK_THAT(unknown_scene_key(app, "run.precision"), Catch::Contains("run.precision"));
+}
+
 TEST_CASE("validation rejects unphysical scenes with a named key", "[unit][scene]") {
   Scene s;
   s.geometry.Ro = s.geometry.Ri;
