@@ -28,6 +28,7 @@ import numpy as np
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import compare_runs as cr  # noqa: E402
+from paper_choices import read_closures  # noqa: E402
 from results import write_text_atomic  # noqa: E402
 
 # per-speed rows of closures.tsv compared between the two runs of a pair: family -> prefix
@@ -47,13 +48,9 @@ def fit_alone(fit, fields, tmp):
                         "--tsv", out + ".tsv"], capture_output=True, text=True)
     if r.returncode != 0:
         fail(fields + ": fit failed: " + (r.stderr.strip().splitlines() or ["?"])[-1])
-    rows = {}
-    for line in open(out + ".tsv"):
-        c = line.rstrip("\n").split("\t")
-        if line.startswith("#") or len(c) < 4 or not c[3]:
-            continue
-        rows[c[0] + "\t" + c[1]] = (float(c[2]), float(c[3]))
-    return rows
+    # the rows with an error, keyed "fit\tparameter" as PER_SPEED's prefixes
+    return {f + "\t" + p: vs for (f, p), vs in read_closures(out + ".tsv").items()
+            if np.isfinite(vs[1])}
 
 
 def law_z(a, b):
