@@ -75,12 +75,19 @@ long Engine::compute_forces(Tail last, long steps) {
 
 // The heap is trimmed after a build of the candidates (and after a rebuild) only where the
 // old candidates were large (kTrimBytes): trimming a small heap costs more than it saves.
+// Nor where builds come faster than one per kTrimGapSteps steps: each next build would fault
+// the freed pages back in (docs/DESIGN.md §13, "Tuned constants of the engine").
 bool Engine::large_heap() const {
   size_t bytes = 0;
   for (const auto* cs : {&cand_, &gcand_})
     for (const Candidates& C : *cs)
       bytes += C.k.size() * (3 * sizeof(uint32_t) + 1 + sizeof(double) * H_);
   return bytes >= kTrimBytes;
+}
+
+void Engine::trim_heap(long step) {
+  if (step - last_trim_call_ >= kTrimGapSteps) malloc_trim(0);
+  last_trim_call_ = step;
 }
 
 void Engine::build_all_candidates() {
@@ -348,7 +355,7 @@ void Engine::ForcePass<Model>::candidates(Thread& th) {
   }
   if (trim) {
 #pragma omp single
-    malloc_trim(0);  // (the old candidates)
+    E.trim_heap(E.steps_ + th.step);  // (the old candidates)
   }
 }
 

@@ -375,7 +375,7 @@ void Engine::rebuild_with() {
   build_all_candidates();
   if (!act.empty()) restore_springs(act, nid);  // 5.
   mark_rebuild();                               // 6.
-  if (trim) malloc_trim(0);
+  if (trim) trim_heap(steps_);
 }
 
 void Engine::build_lists() {

@@ -54,7 +54,9 @@ inline constexpr uint64_t kWallEntryWeight = 12;
 inline constexpr uint64_t kTailWeight = 4;
 
 // --- memory -----------------------------------------------------------------------------
-// Candidates' bytes from which the heap is trimmed after a build of the candidates.
+// Candidates' bytes from which the heap is trimmed after a build of the candidates, and the
+// fewest steps since the build before it for a trim: builds closer than that reuse the pages.
 inline constexpr size_t kTrimBytes = size_t(2) << 20;
+inline constexpr long kTrimGapSteps = 20;
 
 }  // namespace vc::sim::tuning
