@@ -402,16 +402,19 @@ void Engine::build_lists() {
 
   std::vector<std::vector<uint32_t>> tj(T), tg(T);
   std::vector<uint32_t> cnt(n), gcnt(n);
-  const Particles& P = p_;
+  // (raw pointers: for all the compiler knows a push_back below could write to any array, and
+  // it would load their addresses again for every partner)
+  const double *X = p_.x.data(), *Y = p_.y.data(), *Z = p_.z.data(), *R = p_.radius.data();
+  const uint32_t *CS = cstart.data(), *RW = rows.data(), *CL = cell.data();
 #pragma omp parallel num_threads(T)
   {
     const int t = omp_get_thread_num();
     auto& J = tj[t];
     auto& G = tg[t];
     for (size_t i = part[t]; i < part[t + 1]; ++i) {
-      const int c = static_cast<int>(cell[i]);
+      const int c = static_cast<int>(CL[i]);
       const int cx = c % g.n[0], cy = (c / g.n[0]) % g.n[1], cz = c / (g.n[0] * g.n[1]);
-      const double xi = P.x[i], yi = P.y[i], zi = P.z[i], ri = P.radius[i];
+      const double xi = X[i], yi = Y[i], zi = Z[i], ri = R[i];
       const size_t j0 = J.size(), g0 = G.size();
       for (int dz = -1; dz <= 1; ++dz) {
         const int z = cz + dz;
@@ -423,11 +426,11 @@ void Engine::build_lists() {
           // their particles in `rows`: one loop (the same partners in the same order)
           const int x0 = std::max(cx - 1, 0), x1 = std::min(cx + 1, g.n[0] - 1);
           const int c0 = (z * g.n[1] + y) * g.n[0];
-          for (uint32_t q = cstart[c0 + x0]; q < cstart[c0 + x1 + 1]; ++q) {
-            const uint32_t j = rows[q];
+          for (uint32_t q = CS[c0 + x0], qe = CS[c0 + x1 + 1]; q < qe; ++q) {
+            const uint32_t j = RW[q];
             if (j < n && j <= i) continue;  // half list among real particles
-            const double ddx = xi - P.x[j], ddy = yi - P.y[j], ddz = zi - P.z[j];
-            const double cut = ri + P.radius[j] + skin;
+            const double ddx = xi - X[j], ddy = yi - Y[j], ddz = zi - Z[j];
+            const double cut = ri + R[j] + skin;
             if (ddx * ddx + ddy * ddy + ddz * ddz < cut * cut) {
               if (j < n)
                 J.push_back(j);
