@@ -13,10 +13,9 @@ free surface, so that the effect of the range of I on mu_s, mu_g - mu_s and I0 i
 not guessed.
 
 usage: scripts/mu_i_subsets.py --results data/results/paper-wedge [--strain-min S] [--zmin Z]
-       [--join SUB ...] [--tsv OUT]
+       [--tsv OUT]
 
-The speeds are those of --results/V*/ and of each joined variant's --results/<join>/V*/ (a
-folder of further speeds of the same set).
+The speeds are those of --results/V*/ (one folder, one set, as in `make figures RESULTS=`).
 """
 import argparse
 import glob
@@ -106,14 +105,10 @@ def main():
     ap.add_argument("--zmin", type=float,
                     help="lowest height / d (default: each file's own analysis.zmin)")
     ap.add_argument("--tsv", help="also write the table here")
-    ap.add_argument("--join", nargs="*", default=[],
-                    help="folders of --results whose speeds join the set")
     ap.add_argument("--strain-min", type=float,
                     help="also refit with this strain threshold instead of the stored validity")
     a = ap.parse_args()
     files = sorted(glob.glob(os.path.join(a.results, "V*", "fields.h5")))
-    for sub in a.join:
-        files += sorted(glob.glob(os.path.join(a.results, sub, "V*", "fields.h5")))
     if not files:
         sys.exit("mu_i_subsets.py: error: no V*/fields.h5 under " + a.results)
     pts, relaxed = [], []
