@@ -404,7 +404,7 @@ class Engine {
                    double* rec);
   void index_wall_rows();
   bool large_heap() const;
-  void trim_heap(long step);  // (after a build of a large heap's candidates)
+  void trim_heap(long step);  // (after a build of large candidates, at step)
   void partition_rows();
   bool need_rebuild() const { return need_rebuild(max_disp2_, time_); }
   // (disp2: the largest squared displacement since the last rebuild, at time)
@@ -528,7 +528,7 @@ class Engine {
   StepStats stats_;
   double time_ = 0;
   long steps_ = 0;
-  long last_trim_call_ = std::numeric_limits<long>::min() / 2;  // (trim_heap)
+  long last_large_build_ = std::numeric_limits<long>::min() / 2;  // its step (trim_heap)
   bool ready_ = false;
 };
 

@@ -86,8 +86,8 @@ bool Engine::large_heap() const {
 }
 
 void Engine::trim_heap(long step) {
-  if (step - last_trim_call_ >= kTrimGapSteps) malloc_trim(0);
-  last_trim_call_ = step;
+  if (step - last_large_build_ >= kTrimGapSteps) malloc_trim(0);
+  last_large_build_ = step;
 }
 
 void Engine::build_all_candidates() {
