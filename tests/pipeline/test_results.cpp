@@ -462,16 +462,17 @@ TEST_CASE("the campaign and the one it replaced give the same global laws", "[re
   // independent estimates do 19 times in 20); previous/closures_compared.tsv is what the
   // script gives today. (The T-scaling exponent from 6-8 points is not held to it.)
   const std::string dir = kRoot + "/data/results/paper-wedge";
-  if (!vc::testing::exists(dir + "/previous/closures.tsv")) {
+  const std::string prev = dir + "/" + kPrevious;
+  if (!vc::testing::exists(prev + "/closures.tsv")) {
     WARN("no previous set kept");
     return;
   }
   Result r =
       vc::testing::run_command("/usr/bin/python3 " + kRoot + "/scripts/compare_closures.py --a " +
-                               dir + "/closures.tsv --b " + dir + "/previous/closures.tsv");
+                               dir + "/closures.tsv --b " + prev + "/closures.tsv");
   INFO(r.err);
   REQUIRE(r.code == 0);
-  CHECK(r.out == vc::testing::slurp(dir + "/previous/closures_compared.tsv"));
+  CHECK(r.out == vc::testing::slurp(prev + "/closures_compared.tsv"));
   for (const char* key : {"mu_I\tmu_s\t", "mu_I\tdmu\t", "mu_I\tI0\t", "diffusion\tDT\t",
                           "temperature\tL_tilde\t", "viscosity\tb\t"}) {
     INFO(key);
@@ -487,17 +488,17 @@ TEST_CASE("the campaign against the one it replaced: seven replica pairs", "[res
   // their block errors say, phi in the creeping bed by many block errors (its frozen
   // structure is one sample per pack); previous/scatter.tsv is what the script gives today.
   const std::string dir = kRoot + "/data/results/paper-wedge";
-  if (!vc::testing::exists(dir + "/previous/scatter.tsv")) {
+  if (!vc::testing::exists(dir + "/" + kPrevious + "/scatter.tsv")) {
     WARN("no previous set kept");
     return;
   }
   // (the pairs in order of speed, fastest first, as previous/scatter.tsv was made)
   std::vector<std::pair<double, std::string>> found;
-  for (const std::string sub : {"/previous/", "/previous/dt0.4/"})
-    for (const auto& v : entries(dir + sub))
+  for (const std::string sub : {kPrevious, kPreviousLargeDt})
+    for (const auto& v : entries(dir + "/" + sub))
       if (v[0] == 'V')
         found.emplace_back(std::stod(v.substr(1)), " --pair " + dir + "/" + v + "/fields.h5 " +
-                                                       dir + sub + v + "/fields.h5");
+                                                       dir + "/" + sub + "/" + v + "/fields.h5");
   std::sort(found.begin(), found.end(), [](const auto& x, const auto& y) { return x > y; });
   CHECK(found.size() == 7);
   std::string pairs;
@@ -516,7 +517,7 @@ TEST_CASE("the campaign against the one it replaced: seven replica pairs", "[res
   CHECK(std::stod(mu[3]) < 2.0);
   CHECK(std::stod(T[3]) < 2.0);
   CHECK(std::stod(phi[3]) > 5.0);
-  const std::string kept = vc::testing::slurp(dir + "/previous/scatter.tsv");
+  const std::string kept = vc::testing::slurp(dir + "/" + kPrevious + "/scatter.tsv");
   for (const char* family : {"mu, tip layer", "T, phi > 0.59", "stress A/Ri^2", "L~"}) {
     INFO(family);
     CHECK(tsv_row(kept, family) == tsv_row(r.out, family));
